@@ -1,0 +1,21 @@
+# One-command set-up: `make example` installs and runs the built-in example,
+# `make test` installs with the test extras and runs the whole test suite.
+PYTHON ?= python3
+VENV ?= .venv
+BIN = $(VENV)/bin
+
+$(BIN)/python:
+	$(PYTHON) -m venv $(VENV)
+	$(BIN)/python -m pip install --quiet --upgrade pip
+
+install: $(BIN)/python
+	$(BIN)/python -m pip install --quiet -e ".[test]"
+
+example: install
+	$(BIN)/landlab-avalanche example
+
+test: install
+	$(BIN)/python -m pytest -n 2
+	$(BIN)/python -m pytest -n 2 -m slow
+
+.PHONY: install example test

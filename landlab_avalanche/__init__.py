@@ -1,0 +1,26 @@
+"""landlab_avalanche: rapid granular mass flows (avalanches, dry debris) as a Landlab component."""
+from . import analytic
+from .component import AvalancheFlow
+from .physics import (
+    EARTH_PRESSURE_MODELS,
+    YIELD_CRITERIA,
+    earth_pressure_coefficients,
+    generalized_friction_coefficient,
+    savage_hutter_coefficients,
+)
+
+__version__ = "0.1.0"
+
+#: The Landlab components this package provides.
+COMPONENTS = (AvalancheFlow,)
+
+__all__ = [
+    "AvalancheFlow",
+    "COMPONENTS",
+    "EARTH_PRESSURE_MODELS",
+    "YIELD_CRITERIA",
+    "analytic",
+    "earth_pressure_coefficients",
+    "generalized_friction_coefficient",
+    "savage_hutter_coefficients",
+]

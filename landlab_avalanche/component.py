@@ -1,0 +1,775 @@
+"""AvalancheFlow: the Landlab component that advances a rapid granular mass flow over a DEM."""
+import math
+import sys
+
+import numpy as np
+from landlab import Component, RasterModelGrid
+
+from .numerics import stepping
+from .numerics.terrain import bed_geometry
+from .physics.earth_pressure import EARTH_PRESSURE_MODELS
+from .physics.yield_criteria import YIELD_CRITERIA, upsilon_table
+
+_CITE_AS = """@article{fei2016yield,
+  author = {Fei, Jianbo and Chen, Jie and Jie, Yuxin and Zhang, Yangbo and Fu, Xudong},
+  title = {A three-dimensional yield-criterion-based flow model for avalanches},
+  journal = {Mechanics Research Communications},
+  volume = {73},
+  pages = {25--30},
+  year = {2016},
+  doi = {10.1016/j.mechrescom.2016.02.004}
+}"""
+
+_DEPTH = "avalanche__flow_depth"
+_U = "avalanche__x_velocity"
+_V = "avalanche__y_velocity"
+
+
+def _finite_positive(name, value, units, allow_zero=False):
+    try:
+        value = float(value)
+    except (TypeError, ValueError):
+        raise ValueError(f"{name}: must be a number in {units} (got {value!r})") from None
+    if not math.isfinite(value) or value < 0.0 or (value == 0.0 and not allow_zero):
+        bound = ">= 0" if allow_zero else "> 0"
+        raise ValueError(f"{name}: must be finite and {bound} {units} (got {value})")
+    return value
+
+
+def _angle(name, value):
+    value = float(value)
+    if not (math.isfinite(value) and 0.0 < value < 90.0):
+        raise ValueError(f"{name}: must lie strictly between 0 and 90 deg (got {value})")
+    return value
+
+
+class AvalancheFlow(Component):
+    r"""Rapid granular mass flow (avalanche) over a DEM, after Fei et al. (2016).
+
+    Advances the bed-normal flow thickness *h* and the depth-averaged,
+    bed-parallel velocity of a dense granular flow over the terrain of a
+    :class:`~landlab.RasterModelGrid`, with lateral earth pressure from a
+    three-dimensional yield criterion and Coulomb basal friction.  The slope
+    of the bed is drawn from ``topographic__elevation`` node by node, and
+    recomputed whenever that field changes (for example by an erosion
+    component run between calls).
+
+    Every core node is a finite-volume cell.  Closed nodes are walls; open
+    boundary nodes (fixed value or fixed gradient) let mass leave, and the
+    volume that leaves is counted in :attr:`volume_out`.
+
+    Parameters
+    ----------
+    grid : RasterModelGrid
+        The grid; its node spacing is horizontal (m).
+    internal_friction_angle : float, optional
+        Internal friction angle phi of the flowing material (deg), in (0, 90).
+    basal_friction_angle : float, array_like or str, optional
+        Coulomb basal friction angle delta (deg), in (0, 90): a scalar, an
+        array of one value per node, or the name of a node field.
+    earth_pressure : {"yield_criterion", "savage_hutter", "hydrostatic", "none"}, optional
+        Law of the earth-pressure coefficients K_x, K_y: from a yield criterion
+        (the model of Fei et al. 2016), the classical Savage-Hutter
+        active/passive values, K = 1, or K = 0 (no lateral pressure).
+    yield_criterion : str, optional
+        Yield criterion giving the generalized friction coefficient upsilon,
+        one of ``"drucker_prager_compression"``, ``"drucker_prager_extension"``,
+        ``"drucker_prager_plane_strain"``, ``"mohr_coulomb"``,
+        ``"matsuoka_nakai"`` (default) and ``"lade_duncan"``.
+    density : float, optional
+        Bulk density rho of the flow (kg/m3), used for the dynamic pressure
+        rho |u|^2 and the kinetic energy.  2000 suits dry debris, 300 dense snow.
+    g : float, optional
+        Gravitational acceleration (m/s2).
+    cfl : float, optional
+        Courant number of the adaptive sub-steps, in (0, 0.5].
+    thin_layer : float, optional
+        Thin-layer thickness h_min (m): below it the velocity is zero.
+    strain_rate_regularization : float, optional
+        gamma_0 (1/s) > 0, regularises the normalised strain rate at rest.
+    k_min, k_max : float, optional
+        Positive bounds (-) between which K_x, K_y of the yield-criterion law
+        are clipped (upsilon close to 1 makes the raw ratio unbounded).
+
+    Examples
+    --------
+    A 2 m thick block released on a 35 degree plane with delta = 25 degrees
+    slides down at a = g (sin 35 - tan 25 cos 35) = 1.88 m/s2:
+
+    >>> import numpy as np
+    >>> from landlab import RasterModelGrid
+    >>> from landlab_avalanche import AvalancheFlow
+    >>> grid = RasterModelGrid((5, 40), xy_spacing=2.0)
+    >>> grid.set_closed_boundaries_at_grid_edges(True, True, True, True)
+    >>> z = grid.add_field("topographic__elevation", -np.tan(np.radians(35.0)) * grid.x_of_node, at="node")
+    >>> h = grid.add_zeros("avalanche__flow_depth", at="node")
+    >>> h[grid.core_nodes] = 2.0
+    >>> flow = AvalancheFlow(grid, basal_friction_angle=25.0, earth_pressure="hydrostatic")
+    >>> flow.run_one_step(0.5)
+    >>> flow.elapsed_time
+    0.5
+    >>> round(float(np.degrees(grid.at_node["topographic__slope_angle"][grid.core_nodes].mean())), 3)
+    35.0
+
+    The block is held between walls, so no mass is lost:
+
+    >>> round(flow.volume / flow.initial_volume, 12)
+    1.0
+
+    Notes
+    -----
+    Unknowns: h (bed-normal, m) and the bed-parallel velocity (m/s).  In
+    bed-parallel coordinates x, y (z normal to the bed, g_z = g cos beta)::
+
+        dh/dt  + d(hu)/dx + d(hv)/dy = 0
+        d(hu)/dt + d(hu^2 + K_x g_z h^2 / 2)/dx + d(huv)/dy = g_x h - (tau_b / rho) u / |u|
+        d(hv)/dt + d(huv)/dx + d(hv^2 + K_y g_z h^2 / 2)/dy = g_y h - (tau_b / rho) v / |u|
+
+    with Coulomb friction tau_b = tan(delta) rho g_z h, applied so that it can
+    stop the mass but never push it.  The earth-pressure laws are in
+    :mod:`landlab_avalanche.physics.earth_pressure`, the yield criteria in
+    :mod:`landlab_avalanche.physics.yield_criteria`, and the discretisation
+    (horizontal-projection finite volumes carrying the bed metric, limited
+    MUSCL reconstruction, central-upwind fluxes, SSP-RK2 with adaptive CFL
+    sub-steps) in :mod:`landlab_avalanche.numerics.stepping`.
+
+    The velocity fields hold the components of the bed-parallel velocity
+    vector along the grid's x and y axes; its vertical component follows from
+    the bed slope, and ``avalanche__speed`` is the full magnitude.
+
+    References
+    ----------
+    **Required Software Citation(s) Specific to this Component**
+
+    Fei, J., Chen, J., Jie, Y., Zhang, Y., Fu, X. (2016). A three-dimensional
+    yield-criterion-based flow model for avalanches. Mechanics Research
+    Communications 73, 25-30. https://doi.org/10.1016/j.mechrescom.2016.02.004
+
+    **Additional References**
+
+    Savage, S. B., Hutter, K. (1989). The motion of a finite mass of granular
+    material down a rough incline. J. Fluid Mech. 199, 177-215.
+
+    Hutter, K., Siegel, M., Savage, S. B., Nohguchi, Y. (1993). Two-dimensional
+    spreading of a granular avalanche down an inclined plane. Acta Mech. 100, 37-68.
+
+    Gray, J. M. N. T., Wieland, M., Hutter, K. (1999). Gravity-driven free
+    surface flow of granular avalanches over complex basal topography.
+    Proc. R. Soc. A 455, 1841-1874.
+
+    Jop, P., Forterre, Y., Pouliquen, O. (2006). A constitutive law for dense
+    granular flows. Nature 441, 727-730.
+
+    Mangeney, A., Heinrich, P., Roche, R. (2000). Analytical solution for
+    testing debris avalanche numerical models. Pure Appl. Geophys. 157, 1081-1096.
+
+    Kurganov, A., Petrova, G. (2007). A second-order well-balanced positivity
+    preserving central-upwind scheme for the Saint-Venant system.
+    Commun. Math. Sci. 5, 133-160.
+
+    Matsuoka, H., Nakai, T. (1974). Stress-deformation and strength
+    characteristics of soil under three different principal stresses.
+    Proc. JSCE 232, 59-70.
+
+    Lade, P. V., Duncan, J. M. (1975). Elastoplastic stress-strain theory for
+    cohesionless soil. J. Geotech. Eng. Div. ASCE 101, 1037-1053.
+    """
+
+    _name = "AvalancheFlow"
+
+    _unit_agnostic = False
+
+    _cite_as = _CITE_AS
+
+    _info = {
+        "topographic__elevation": {
+            "dtype": float,
+            "intent": "in",
+            "optional": False,
+            "units": "m",
+            "mapping": "node",
+            "doc": "Land surface topographic elevation",
+        },
+        _DEPTH: {
+            "dtype": float,
+            "intent": "inout",
+            "optional": False,
+            "units": "m",
+            "mapping": "node",
+            "doc": "Bed-normal thickness of the flowing mass (holds the release)",
+        },
+        _U: {
+            "dtype": float,
+            "intent": "inout",
+            "optional": True,
+            "units": "m/s",
+            "mapping": "node",
+            "doc": "Depth-averaged bed-parallel velocity, component along the grid's x axis",
+        },
+        _V: {
+            "dtype": float,
+            "intent": "inout",
+            "optional": True,
+            "units": "m/s",
+            "mapping": "node",
+            "doc": "Depth-averaged bed-parallel velocity, component along the grid's y axis",
+        },
+        "avalanche__speed": {
+            "dtype": float,
+            "intent": "out",
+            "optional": False,
+            "units": "m/s",
+            "mapping": "node",
+            "doc": "Magnitude of the depth-averaged bed-parallel velocity",
+        },
+        "avalanche__max_flow_depth": {
+            "dtype": float,
+            "intent": "out",
+            "optional": False,
+            "units": "m",
+            "mapping": "node",
+            "doc": "Peak bed-normal flow thickness since the component was created or reset",
+        },
+        "avalanche__max_speed": {
+            "dtype": float,
+            "intent": "out",
+            "optional": False,
+            "units": "m/s",
+            "mapping": "node",
+            "doc": "Peak flow speed since the component was created or reset",
+        },
+        "avalanche__max_pressure": {
+            "dtype": float,
+            "intent": "out",
+            "optional": False,
+            "units": "Pa",
+            "mapping": "node",
+            "doc": "Peak dynamic pressure rho |u|^2 since the component was created or reset",
+        },
+        "topographic__slope_angle": {
+            "dtype": float,
+            "intent": "out",
+            "optional": False,
+            "units": "rad",
+            "mapping": "node",
+            "doc": "Inclination beta of the bed to the horizontal, drawn from the DEM",
+        },
+    }
+
+    def __init__(
+        self,
+        grid,
+        internal_friction_angle=35.0,
+        basal_friction_angle=25.0,
+        earth_pressure="yield_criterion",
+        yield_criterion="matsuoka_nakai",
+        density=2000.0,
+        g=9.81,
+        cfl=0.4,
+        thin_layer=1e-4,
+        strain_rate_regularization=1e-3,
+        k_min=0.05,
+        k_max=20.0,
+    ):
+        if not isinstance(grid, RasterModelGrid):
+            raise ValueError(
+                f"grid: AvalancheFlow works on a RasterModelGrid only (got {type(grid).__name__})"
+            )
+        super().__init__(grid)
+        for name in (_U, _V):
+            if name not in grid.at_node:
+                grid.add_zeros(name, at="node")
+        self.initialize_output_fields()
+
+        self._shape = grid.shape
+        self._dx = float(grid.dx)
+        self._dy = float(grid.dy)
+        self._phi = _angle("internal_friction_angle", internal_friction_angle)
+        self._earth_pressure = self._choice("earth_pressure", earth_pressure, EARTH_PRESSURE_MODELS)
+        self._criterion = self._choice("yield_criterion", yield_criterion, YIELD_CRITERIA)
+        self._density = _finite_positive("density", density, "kg/m3")
+        self._g = _finite_positive("g", g, "m/s2")
+        self.cfl = cfl
+        self._thin_layer = _finite_positive("thin_layer", thin_layer, "m")
+        self._gamma0 = _finite_positive("strain_rate_regularization", strain_rate_regularization, "1/s")
+        self._k_min = _finite_positive("k_min", k_min, "(-)")
+        self._k_max = _finite_positive("k_max", k_max, "(-)")
+        if self._k_min > self._k_max:
+            raise ValueError(f"k_min: must not exceed k_max (got k_min={k_min}, k_max={k_max})")
+        self._upsilon = upsilon_table(self._phi, self._criterion)
+
+        self._elapsed = 0.0
+        self._n_substeps = 0
+        self._volume_out = 0.0
+        self._allocate()
+        self._bc_code = None
+        self._z_seen = None
+        self.basal_friction_angle = basal_friction_angle
+        self._read_fields(check=True)
+        self._initial_volume = self.volume
+        self._update_outputs()
+
+    # ------------------------------------------------------------------ setup
+    @staticmethod
+    def _choice(name, value, allowed):
+        if value not in allowed:
+            raise ValueError(f"{name}: unknown value {value!r}; valid values are {', '.join(allowed)}")
+        return value
+
+    def _allocate(self):
+        shape = self._shape
+        n_rows, n_cols = shape
+        z = lambda: np.zeros(shape)  # noqa: E731
+        self._H, self._QX, self._QY = z(), z(), z()
+        self._H0, self._QX0, self._QY0 = z(), z(), z()
+        self._UX, self._UY = z(), z()
+        self._PXX, self._PYY, self._PXY = z(), z(), z()
+        self._FX = np.zeros((3, n_rows, n_cols - 1))
+        self._FY = np.zeros((3, n_rows - 1, n_cols))
+        self._moving = np.zeros(shape, dtype=np.int8)
+        self._factor = z()
+        self._mu = z()
+        self._written = None
+
+    def _node2d(self, name):
+        return self._grid.at_node[name].reshape(self._shape)
+
+    def _refresh_boundaries(self):
+        """Rebuild the node-status array when the grid's boundary conditions change."""
+        code = self._grid.bc_set_code
+        if code == self._bc_code:
+            return False
+        status = np.asarray(self._grid.status_at_node)
+        if np.any(status == self._grid.BC_NODE_IS_LOOPED):
+            raise ValueError(
+                "grid: looped boundary nodes are not supported by AvalancheFlow; "
+                "use closed (walls) or fixed-value/fixed-gradient (open) boundaries"
+            )
+        self._status = np.ascontiguousarray(status.reshape(self._shape), dtype=np.int8)
+        self._bc_code = code
+        return True
+
+    def _refresh_terrain(self, force=False):
+        """Recompute slope angles and metric when the DEM (or the boundaries) changed."""
+        z = self._grid.at_node["topographic__elevation"]
+        if z.dtype != np.float64:
+            raise ValueError(
+                f"topographic__elevation: must be float64 (got {z.dtype}); convert it with .astype(float)"
+            )
+        if not force and self._z_seen is not None and np.array_equal(z, self._z_seen):
+            return
+        active = self._grid.status_at_node != self._grid.BC_NODE_IS_CLOSED
+        if not np.all(np.isfinite(z[active])):
+            bad = np.flatnonzero(~np.isfinite(z) & active)
+            raise ValueError(
+                f"topographic__elevation: must be finite at every node that is not closed "
+                f"(found {z[bad[0]]} at node {bad[0]}; close nodata nodes first)"
+            )
+        geo = bed_geometry(z.reshape(self._shape), self._status, self._dx, self._dy)
+        self._z_seen = z.copy()
+        c = np.ascontiguousarray
+        self._b_x, self._b_y = c(geo["b_x"]), c(geo["b_y"])
+        self._b_xx, self._b_xy, self._b_yy = c(geo["b_xx"]), c(geo["b_xy"]), c(geo["b_yy"])
+        cos_b = c(geo["cos_beta"])
+        self._cos_beta = cos_b
+        self._zeta, self._theta = geo["zeta"], geo["theta"]
+        half_g_cos2 = 0.5 * self._g * cos_b**2
+        # pressure-tensor weights 0.5 g cos^2(beta) g^ij (see numerics.stepping)
+        self._wxx = c(half_g_cos2 * (1.0 - self._b_x**2 * cos_b**2))
+        self._wyy = c(half_g_cos2 * (1.0 - self._b_y**2 * cos_b**2))
+        self._wxy = c(half_g_cos2 * (-self._b_x * self._b_y * cos_b**2))
+        self._stretch = c(np.sqrt((1.0 + self._b_x**2) / (1.0 + self._b_y**2)))
+        self._grid.at_node["topographic__slope_angle"][:] = geo["beta"].ravel()
+        if self._written is not None:
+            # the state is kept as volume per horizontal area: re-derive it from h
+            self._written = None
+
+    # ------------------------------------------------------------- parameters
+    @property
+    def internal_friction_angle(self):
+        """Internal friction angle phi (deg)."""
+        return self._phi
+
+    @property
+    def earth_pressure(self):
+        """Name of the earth-pressure law."""
+        return self._earth_pressure
+
+    @property
+    def yield_criterion(self):
+        """Name of the yield criterion giving upsilon."""
+        return self._criterion
+
+    @property
+    def density(self):
+        """Bulk density rho (kg/m3)."""
+        return self._density
+
+    @property
+    def g(self):
+        """Gravitational acceleration (m/s2)."""
+        return self._g
+
+    @property
+    def thin_layer(self):
+        """Thin-layer thickness h_min (m) below which the velocity is zero."""
+        return self._thin_layer
+
+    @property
+    def cfl(self):
+        """Courant number of the adaptive sub-steps (-), in (0, 0.5]."""
+        return self._cfl
+
+    @cfl.setter
+    def cfl(self, value):
+        value = float(value)
+        if not (math.isfinite(value) and 0.0 < value <= 0.5):
+            raise ValueError(f"cfl: must lie in (0, 0.5] (got {value})")
+        self._cfl = value
+
+    @property
+    def basal_friction_angle(self):
+        """Basal friction angle delta at nodes (deg), a read-only copy."""
+        out = np.degrees(np.arctan(self._mu.ravel()))
+        out.flags.writeable = False
+        return out
+
+    @basal_friction_angle.setter
+    def basal_friction_angle(self, value):
+        if isinstance(value, str):
+            if value not in self._grid.at_node:
+                raise ValueError(f"basal_friction_angle: no node field named {value!r}")
+            delta = np.asarray(self._grid.at_node[value], dtype=float)
+        else:
+            delta = np.broadcast_to(np.asarray(value, dtype=float), (self._grid.number_of_nodes,))
+        if delta.shape != (self._grid.number_of_nodes,):
+            raise ValueError(
+                f"basal_friction_angle: expected a scalar or one value per node "
+                f"({self._grid.number_of_nodes}), got shape {np.shape(value)}"
+            )
+        self._refresh_boundaries()
+        core = self._grid.status_at_node == self._grid.BC_NODE_IS_CORE
+        d = delta[core]
+        if d.size and (not np.all(np.isfinite(d)) or d.min() <= 0.0 or d.max() >= 90.0):
+            raise ValueError(
+                "basal_friction_angle: must lie strictly between 0 and 90 deg at core nodes "
+                f"(got values from {np.nanmin(d)} to {np.nanmax(d)})"
+            )
+        if self._earth_pressure == "savage_hutter" and d.size and d.max() > self._phi:
+            raise ValueError(
+                "basal_friction_angle: earth_pressure='savage_hutter' needs delta <= phi "
+                f"(delta up to {d.max()} deg > internal_friction_angle {self._phi} deg)"
+            )
+        mu = np.where(core, np.tan(np.radians(np.where(core, delta, 45.0))), 0.0)
+        self._mu[:] = mu.reshape(self._shape)
+
+    # ------------------------------------------------------------- state sync
+    def _read_fields(self, check=False):
+        """Load the state from the fields if a user (or another component) changed them."""
+        changed_bc = self._refresh_boundaries()
+        self._refresh_terrain(force=changed_bc)
+        h = self._grid.at_node[_DEPTH]
+        u = self._grid.at_node[_U]
+        v = self._grid.at_node[_V]
+        if (
+            not check
+            and self._written is not None
+            and np.array_equal(h, self._written[0])
+            and np.array_equal(u, self._written[1])
+            and np.array_equal(v, self._written[2])
+        ):
+            return
+        for name, values in ((_DEPTH, h), (_U, u), (_V, v)):
+            if values.dtype != np.float64:
+                raise ValueError(f"{name}: must be float64 (got {values.dtype})")
+            if not np.all(np.isfinite(values)):
+                bad = np.flatnonzero(~np.isfinite(values))[0]
+                raise ValueError(f"{name}: must be finite everywhere (found {values[bad]} at node {bad})")
+        if np.any(h < 0.0):
+            bad = np.flatnonzero(h < 0.0)[0]
+            raise ValueError(f"{_DEPTH}: must be >= 0 m (found {h[bad]} at node {bad})")
+        core = self._grid.status_at_node == self._grid.BC_NODE_IS_CORE
+        if np.any(h[~core] > 0.0):
+            bad = np.flatnonzero((h > 0.0) & ~core)[0]
+            raise ValueError(
+                f"{_DEPTH}: must be 0 at boundary nodes, which are not part of the flow domain "
+                f"(found {h[bad]} m at node {bad}); put the release on core nodes"
+            )
+        moving_dry = (h == 0.0) & ((u != 0.0) | (v != 0.0))
+        if np.any(moving_dry):
+            bad = np.flatnonzero(moving_dry)[0]
+            raise ValueError(
+                f"{_U}, {_V}: velocity given where there is no mass "
+                f"(node {bad} has u={u[bad]}, v={v[bad]} m/s but {_DEPTH} = 0)"
+            )
+        H = h.reshape(self._shape) / self._cos_beta
+        self._H[:] = H
+        self._QX[:] = H * u.reshape(self._shape)
+        self._QY[:] = H * v.reshape(self._shape)
+
+    def _write_fields(self):
+        h = self._node2d(_DEPTH)
+        u = self._node2d(_U)
+        v = self._node2d(_V)
+        H = self._H
+        h[:] = H * self._cos_beta
+        wet = H > 0.0
+        np.divide(self._QX, H, out=u, where=wet)
+        np.divide(self._QY, H, out=v, where=wet)
+        u[~wet] = 0.0
+        v[~wet] = 0.0
+        uz = self._b_x * u + self._b_y * v
+        self._node2d("avalanche__speed")[:] = np.sqrt(u * u + v * v + uz * uz)
+        self._written = (h.ravel().copy(), u.ravel().copy(), v.ravel().copy())
+
+    def _update_outputs(self):
+        self._write_fields()
+        stepping.update_peaks(
+            self._H, self._QX, self._QY, self._cos_beta, self._b_x, self._b_y, self._status,
+            self._density,
+            self._node2d("avalanche__max_flow_depth"),
+            self._node2d("avalanche__max_speed"),
+            self._node2d("avalanche__max_pressure"),
+        )
+
+    def reset_peaks(self):
+        """Set the peak fields (max depth, speed, pressure) back to zero."""
+        for name in ("avalanche__max_flow_depth", "avalanche__max_speed", "avalanche__max_pressure"):
+            self._grid.at_node[name].fill(0.0)
+
+    # ------------------------------------------------------------- numerics
+    def _velocities_and_pressure(self):
+        """Velocities and pressure coefficients of the current state (steps 1-2 of a stage)."""
+        stepping.cell_velocities(
+            self._H, self._QX, self._QY, self._cos_beta, self._status, self._thin_layer, self._UX, self._UY
+        )
+        args = (self._wxx, self._wyy, self._wxy, self._PXX, self._PYY, self._PXY)
+        if self._earth_pressure == "hydrostatic":
+            stepping.pressure_constant(1.0, self._H, self._status, *args)
+        elif self._earth_pressure == "none":
+            stepping.pressure_constant(0.0, self._H, self._status, *args)
+        elif self._earth_pressure == "yield_criterion":
+            stepping.pressure_yield_criterion(
+                self._UX, self._UY, self._H, self._status, self._stretch, self._dx, self._dy,
+                self._upsilon, self._gamma0, self._k_min, self._k_max, *args,
+            )
+        else:
+            stepping.pressure_savage_hutter(
+                self._UX, self._UY, self._H, self._status, self._stretch, self._dx, self._dy,
+                math.cos(math.radians(self._phi)) ** 2, self._mu, *args,
+            )
+
+    def _stable_step(self):
+        rate = stepping.cfl_rate(self._H, self._UX, self._UY, self._PXX, self._PYY, self._status, self._dx, self._dy)
+        return math.inf if rate <= 0.0 else self._cfl / rate
+
+    def calc_time_step(self):
+        """Largest stable time step (s) of the current state from the CFL condition.
+
+        Returns ``inf`` when nothing is wet or nothing can move.
+
+        Examples
+        --------
+        >>> import numpy as np
+        >>> from landlab import RasterModelGrid
+        >>> from landlab_avalanche import AvalancheFlow
+        >>> grid = RasterModelGrid((3, 3), xy_spacing=1.0)
+        >>> _ = grid.add_zeros("topographic__elevation", at="node")
+        >>> h = grid.add_zeros("avalanche__flow_depth", at="node")
+        >>> h[4] = 1.0
+        >>> flow = AvalancheFlow(grid, earth_pressure="hydrostatic", cfl=0.5)
+        >>> round(flow.calc_time_step(), 6)  # 0.5 / (2 sqrt(g h) / dx)
+        0.079819
+        """
+        self._read_fields()
+        self._velocities_and_pressure()
+        return self._stable_step()
+
+    def _stage(self, dt):
+        """One forward-Euler stage in place; returns the outflow rate (m3/s)."""
+        stepping.face_fluxes(self._H, self._UX, self._UY, self._PXX, self._PYY, self._PXY, self._status, self._FX, self._FY)
+        stepping.update_momentum(
+            self._H, self._QX, self._QY, self._UX, self._UY, self._FX, self._FY, self._status,
+            self._b_x, self._b_y, self._b_xx, self._b_xy, self._b_yy, self._cos_beta, self._mu,
+            self._g, dt, self._dx, self._dy, self._moving,
+        )
+        stepping.gate_and_limit_mass(self._H, self._FX, self._FY, self._status, self._moving, dt, self._dx, self._dy, self._factor)
+        return stepping.update_mass(self._H, self._FX, self._FY, self._status, dt, self._dx, self._dy)
+
+    def _substep(self, max_dt):
+        """One SSP-RK2 sub-step of at most ``max_dt`` seconds; returns the step taken."""
+        self._velocities_and_pressure()
+        dt = min(self._stable_step(), max_dt)
+        self._H0[:] = self._H
+        self._QX0[:] = self._QX
+        self._QY0[:] = self._QY
+        out1 = self._stage(dt)
+        self._velocities_and_pressure()
+        out2 = self._stage(dt)
+        stepping.heun_average(self._H, self._QX, self._QY, self._H0, self._QX0, self._QY0, self._status)
+        stepping.cell_velocities(
+            self._H, self._QX, self._QY, self._cos_beta, self._status, self._thin_layer, self._UX, self._UY
+        )
+        self._volume_out += 0.5 * dt * (out1 + out2)
+        self._n_substeps += 1
+        stepping.update_peaks(
+            self._H, self._QX, self._QY, self._cos_beta, self._b_x, self._b_y, self._status, self._density,
+            self._node2d("avalanche__max_flow_depth"),
+            self._node2d("avalanche__max_speed"),
+            self._node2d("avalanche__max_pressure"),
+        )
+        return dt
+
+    def run_one_step(self, dt):
+        """Advance the flow by exactly ``dt`` seconds in adaptive CFL sub-steps.
+
+        Parameters
+        ----------
+        dt : float
+            Duration (s), finite and > 0.
+        """
+        dt = self._check_dt(dt)
+        self._read_fields()
+        remaining = dt
+        while remaining > 0.0:
+            taken = self._substep(remaining)
+            remaining = remaining - taken if taken < remaining else 0.0
+        self._elapsed += dt
+        self._write_fields()
+
+    @staticmethod
+    def _check_dt(dt):
+        try:
+            dt = float(dt)
+        except (TypeError, ValueError):
+            raise ValueError(f"dt: must be a number of seconds (got {dt!r})") from None
+        if not (math.isfinite(dt) and dt > 0.0):
+            raise ValueError(f"dt: must be finite and > 0 s (got {dt})")
+        return dt
+
+    def run_until_stopped(self, max_time, kinetic_energy_fraction=0.0, progress=False):
+        """Run until the flow has stopped, or for at most ``max_time`` seconds.
+
+        The flow has stopped when every velocity is exactly zero, or when the
+        kinetic energy has fallen below ``kinetic_energy_fraction`` times its
+        peak during this call (checked after every sub-step).
+
+        Parameters
+        ----------
+        max_time : float
+            Longest duration to run (s), finite and > 0.
+        kinetic_energy_fraction : float, optional
+            Fraction (-) of the peak kinetic energy below which the flow counts
+            as stopped; 0 (default) waits for a true stop.
+        progress : bool, optional
+            Print a progress bar to standard error.
+
+        Returns
+        -------
+        float
+            The duration run in this call (s).
+
+        Examples
+        --------
+        >>> import numpy as np
+        >>> from landlab import RasterModelGrid
+        >>> from landlab_avalanche import AvalancheFlow
+        >>> grid = RasterModelGrid((5, 5), xy_spacing=1.0)
+        >>> _ = grid.add_zeros("topographic__elevation", at="node")
+        >>> h = grid.add_zeros("avalanche__flow_depth", at="node")
+        >>> h[12] = 0.5  # a column on flat ground collapses and stops
+        >>> flow = AvalancheFlow(grid, basal_friction_angle=30.0)
+        >>> t = flow.run_until_stopped(60.0)
+        >>> 0.0 < t < 60.0, float(np.abs(grid.at_node["avalanche__speed"]).max())
+        (True, 0.0)
+        """
+        max_time = self._check_dt(max_time)
+        fraction = _finite_positive("kinetic_energy_fraction", kinetic_energy_fraction, "(-)", allow_zero=True)
+        self._read_fields()
+        run = 0.0
+        peak = self.kinetic_energy
+        bar = _Progress(max_time) if progress else None
+        while run < max_time:
+            taken = self._substep(max_time - run)
+            run = run + taken if taken < max_time - run else max_time
+            ke = self._kinetic_energy()
+            peak = max(peak, ke)
+            if bar is not None:
+                bar.update(run)
+            if not (np.any(self._QX) or np.any(self._QY)) or (fraction > 0.0 and ke < fraction * peak):
+                break
+        if bar is not None:
+            bar.close()
+        self._elapsed += run
+        self._write_fields()
+        return run
+
+    # ------------------------------------------------------------- diagnostics
+    @property
+    def elapsed_time(self):
+        """Time simulated since the component was created (s)."""
+        return self._elapsed
+
+    @property
+    def number_of_substeps(self):
+        """Number of adaptive sub-steps taken so far."""
+        return self._n_substeps
+
+    @property
+    def volume(self):
+        """Volume of flowing and deposited mass in the domain, sum of h x bed area (m3)."""
+        return float(np.sum(self._H[self._status == 0])) * self._dx * self._dy
+
+    @property
+    def initial_volume(self):
+        """Volume in the domain when the component was created (m3)."""
+        return self._initial_volume
+
+    @property
+    def volume_out(self):
+        """Volume that has left the domain through open boundary nodes (m3)."""
+        return self._volume_out
+
+    def _kinetic_energy(self):
+        H = self._H
+        wet = H > 0.0
+        ux = np.divide(self._QX, H, out=np.zeros_like(H), where=wet)
+        uy = np.divide(self._QY, H, out=np.zeros_like(H), where=wet)
+        uz = self._b_x * ux + self._b_y * uy
+        return 0.5 * self._density * float(np.sum(H * (ux * ux + uy * uy + uz * uz))) * self._dx * self._dy
+
+    @property
+    def kinetic_energy(self):
+        """Kinetic energy of the flow, sum of rho h |u|^2 / 2 x bed area (J)."""
+        return self._kinetic_energy()
+
+    @property
+    def slope_angle_x(self):
+        """Angle zeta of the bed-parallel x axis to the horizontal at nodes (rad), positive downhill."""
+        return self._zeta.ravel()
+
+    @property
+    def slope_angle_y(self):
+        """Angle theta of the bed-parallel y axis to the horizontal at nodes (rad), positive downhill."""
+        return self._theta.ravel()
+
+
+class _Progress:
+    """A minimal text progress bar on standard error."""
+
+    def __init__(self, total, width=40):
+        self._total = total
+        self._width = width
+        self._shown = -1
+
+    def update(self, done):
+        filled = int(self._width * min(done / self._total, 1.0))
+        if filled != self._shown:
+            self._shown = filled
+            bar = "#" * filled + "-" * (self._width - filled)
+            sys.stderr.write(f"\r[{bar}] {done:8.2f} / {self._total:.2f} s")
+            sys.stderr.flush()
+
+    def close(self):
+        sys.stderr.write("\n")
+        sys.stderr.flush()

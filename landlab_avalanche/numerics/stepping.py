@@ -1,0 +1,414 @@
+"""Compiled kernels of one SSP Runge-Kutta stage of the finite-volume scheme, the CFL step and the Heun average.
+
+Discrete form (horizontal projection with the bed metric)
+---------------------------------------------------------
+Each core node is a cell of horizontal size dX x dY; fluxes live on the faces
+between cells (Landlab's links).  The conserved state of a cell is
+
+    H   = h / cos(beta)          volume per unit horizontal area (m),
+    Q^i = H u^i                  (m2/s), i = X, Y,
+
+where h is the bed-normal thickness and u^i are the components of the
+bed-parallel velocity vector along the grid's X and Y axes (its vertical
+component is ``b_X u^X + b_Y u^Y`` and its magnitude, the speed, is
+``|u| = sqrt(u^X^2 + u^Y^2 + (b_X u^X + b_Y u^Y)^2)``).  The equations of the
+model in bed coordinates become, on the horizontal grid,
+
+    dH/dt   + d_j (H u^j) = 0
+    dQ^i/dt + d_j (Q^i u^j + P^ij) = -H b_i cos^2(beta) (g + b_kl u^k u^l) - F^i
+
+with the depth-integrated pressure tensor
+
+    P^ij = 0.5 * g * cos^2(beta) * g^ij * 0.5 (K_i + K_j) * H^2,
+
+``g^ij = delta_ij - b_i b_j cos^2(beta)`` the inverse bed metric, the first
+source term the downslope pull of gravity ``g b_i cos^2(beta)`` plus the
+geodesic (Christoffel) term that keeps a mass following a curved bed, and
+``F^i`` the basal friction, applied as a pure reduction of the speed
+(:mod:`landlab_avalanche.physics.friction`).  On a plane the metric is
+constant and this system *is* the bed-coordinate system of the model, for any
+orientation of the plane to the grid: the scheme reproduces the
+slope-parallel exact solutions.
+
+One stage (forward Euler of the semi-discrete system)
+-----------------------------------------------------
+1. ``cell_velocities``: u = Q / H; below the thin-layer depth the velocity and
+   momentum are zero.
+2. an earth-pressure kernel fills the pressure-tensor coefficients
+   ``P^ij / H^2`` of every cell.
+3. ``face_fluxes``: limited reconstruction and the central-upwind flux on every
+   face; walls reflect, open boundaries only let mass out.
+4. ``update_momentum``: flux divergence, gravity and curvature, then friction;
+   a cell is *moving* if it had or now has momentum.
+5. ``gate_and_limit_mass``: no mass crosses a face between two cells that are
+   not moving, so a mass at rest stays exactly at rest; outgoing mass fluxes of
+   a cell are scaled so that it can never empty below zero.
+6. ``update_mass``: conservative update of H; the volume leaving through open
+   boundaries is returned.
+
+Two stages and ``heun_average`` make the second-order SSP Runge-Kutta step.
+"""
+import numpy as np
+from numba import njit
+
+from ..physics.earth_pressure import savage_hutter_k, yield_criterion_k
+from ..physics.friction import stopping_factor
+from .fluxes import central_upwind_flux
+from .reconstruct import limited_slope
+
+CORE = 0
+CLOSED = 4
+
+
+@njit(cache=True)
+def cell_velocities(H, QX, QY, cos_beta, status, thin_layer, UX, UY):
+    """Velocities u = Q / H of core cells; zero velocity and momentum below the thin-layer depth."""
+    n_rows, n_cols = H.shape
+    for r in range(n_rows):
+        for c in range(n_cols):
+            if status[r, c] != CORE or H[r, c] * cos_beta[r, c] < thin_layer or H[r, c] <= 0.0:
+                QX[r, c] = 0.0
+                QY[r, c] = 0.0
+                UX[r, c] = 0.0
+                UY[r, c] = 0.0
+            else:
+                UX[r, c] = QX[r, c] / H[r, c]
+                UY[r, c] = QY[r, c] / H[r, c]
+
+
+@njit(cache=True, inline="always")
+def _wet_core(H, status, r, c):
+    return status[r, c] == CORE and H[r, c] > 0.0
+
+
+@njit(cache=True)
+def velocity_gradients(UX, UY, H, status, stretch, r, c, dx, dy):
+    """Bed-frame velocity gradients (du/dx, dv/dy, du/dy, dv/dx) at a cell, in 1/s.
+
+    Central differences over wet core neighbours, one-sided where only one is
+    wet.  ``stretch = sqrt(g_XX / g_YY)`` converts the cross derivatives of the
+    horizontal components to bed-parallel ones.
+    """
+    e = _wet_core(H, status, r, c + 1)
+    w = _wet_core(H, status, r, c - 1)
+    n = _wet_core(H, status, r + 1, c)
+    s = _wet_core(H, status, r - 1, c)
+    if e and w:
+        ix, jx, fx = c + 1, c - 1, 0.5 / dx
+    elif e:
+        ix, jx, fx = c + 1, c, 1.0 / dx
+    elif w:
+        ix, jx, fx = c, c - 1, 1.0 / dx
+    else:
+        ix, jx, fx = c, c, 0.0
+    if n and s:
+        iy, jy, fy = r + 1, r - 1, 0.5 / dy
+    elif n:
+        iy, jy, fy = r + 1, r, 1.0 / dy
+    elif s:
+        iy, jy, fy = r, r - 1, 1.0 / dy
+    else:
+        iy, jy, fy = r, r, 0.0
+    dudx = (UX[r, ix] - UX[r, jx]) * fx
+    dvdx = (UY[r, ix] - UY[r, jx]) * fx / stretch[r, c]
+    dudy = (UX[iy, c] - UX[jy, c]) * fy * stretch[r, c]
+    dvdy = (UY[iy, c] - UY[jy, c]) * fy
+    return dudx, dvdy, dudy, dvdx
+
+
+@njit(cache=True, inline="always")
+def _store_pressure(r, c, kx, ky, wxx, wyy, wxy, PXX, PYY, PXY):
+    PXX[r, c] = wxx[r, c] * kx
+    PYY[r, c] = wyy[r, c] * ky
+    PXY[r, c] = wxy[r, c] * 0.5 * (kx + ky)
+
+
+@njit(cache=True)
+def pressure_constant(k, H, status, wxx, wyy, wxy, PXX, PYY, PXY):
+    """Pressure coefficients with a constant K (hydrostatic: 1, none: 0)."""
+    n_rows, n_cols = H.shape
+    for r in range(n_rows):
+        for c in range(n_cols):
+            if status[r, c] == CORE:
+                _store_pressure(r, c, k, k, wxx, wyy, wxy, PXX, PYY, PXY)
+
+
+@njit(cache=True)
+def pressure_yield_criterion(
+    UX, UY, H, status, stretch, dx, dy, table, gamma0, k_min, k_max, wxx, wyy, wxy, PXX, PYY, PXY
+):
+    """Pressure coefficients with K from the yield-criterion law, cell by cell."""
+    n_rows, n_cols = H.shape
+    for r in range(n_rows):
+        for c in range(n_cols):
+            if status[r, c] != CORE:
+                continue
+            if H[r, c] > 0.0:
+                dudx, dvdy, dudy, dvdx = velocity_gradients(UX, UY, H, status, stretch, r, c, dx, dy)
+                kx, ky = yield_criterion_k(2.0 * dudx, 2.0 * dvdy, dudy + dvdx, table, gamma0, k_min, k_max)
+            else:
+                kx, ky = 1.0, 1.0
+            _store_pressure(r, c, kx, ky, wxx, wyy, wxy, PXX, PYY, PXY)
+
+
+@njit(cache=True)
+def pressure_savage_hutter(UX, UY, H, status, stretch, dx, dy, cos2_phi, mu, wxx, wyy, wxy, PXX, PYY, PXY):
+    """Pressure coefficients with the Savage-Hutter active/passive K, cell by cell."""
+    n_rows, n_cols = H.shape
+    for r in range(n_rows):
+        for c in range(n_cols):
+            if status[r, c] != CORE:
+                continue
+            dudx, dvdy, dudy, dvdx = velocity_gradients(UX, UY, H, status, stretch, r, c, dx, dy)
+            kx, ky = savage_hutter_k(dudx, dvdy, cos2_phi, mu[r, c])
+            _store_pressure(r, c, kx, ky, wxx, wyy, wxy, PXX, PYY, PXY)
+
+
+@njit(cache=True)
+def cfl_rate(H, UX, UY, PXX, PYY, status, dx, dy):
+    """Largest (|u^X| + c_X) / dX + (|u^Y| + c_Y) / dY over wet core cells (1/s)."""
+    n_rows, n_cols = H.shape
+    rate = 0.0
+    for r in range(n_rows):
+        for c in range(n_cols):
+            h = H[r, c]
+            if status[r, c] == CORE and h > 0.0:
+                ax = abs(UX[r, c]) + np.sqrt(2.0 * PXX[r, c] * h)
+                ay = abs(UY[r, c]) + np.sqrt(2.0 * PYY[r, c] * h)
+                rate = max(rate, ax / dx + ay / dy)
+    return rate
+
+
+@njit(cache=True, inline="always")
+def _face_value(H, UN, UT, status, r0, c0, rm, cm, rp, cp, sign):
+    """H, u_n, u_t of cell (r0, c0) reconstructed toward its face in direction ``sign``."""
+    h = H[r0, c0]
+    if h <= 0.0:
+        return 0.0, 0.0, 0.0
+    un = UN[r0, c0]
+    ut = UT[r0, c0]
+    if status[rm, cm] == CORE and status[rp, cp] == CORE:
+        h = h + sign * 0.5 * limited_slope(H[rm, cm], H[r0, c0], H[rp, cp])
+        if H[rm, cm] > 0.0 and H[rp, cp] > 0.0:
+            un = un + sign * 0.5 * limited_slope(UN[rm, cm], UN[r0, c0], UN[rp, cp])
+            ut = ut + sign * 0.5 * limited_slope(UT[rm, cm], UT[r0, c0], UT[rp, cp])
+    return h, un, ut
+
+
+@njit(cache=True, inline="always")
+def _ghost_normal_velocity(un_core, ghost_status, outward_sign):
+    """Normal velocity of the ghost state: a mirror at walls and for inflow, a copy for outflow."""
+    if ghost_status != CLOSED and un_core * outward_sign > 0.0:
+        return un_core
+    return -un_core
+
+
+@njit(cache=True)
+def _riemann(s_l, s_r, h_l, un_l, ut_l, pnn_l, pnt_l, h_r, un_r, ut_r, pnn_r, pnt_r):
+    """Flux at a face with its two sides' statuses; ghost states for non-core sides."""
+    if s_l != CORE:
+        h_l, ut_l, pnn_l, pnt_l = h_r, ut_r, pnn_r, pnt_r
+        un_l = _ghost_normal_velocity(un_r, s_l, -1.0)
+    elif s_r != CORE:
+        h_r, ut_r, pnn_r, pnt_r = h_l, ut_l, pnn_l, pnt_l
+        un_r = _ghost_normal_velocity(un_l, s_r, 1.0)
+    c_l = np.sqrt(2.0 * pnn_l * h_l)
+    c_r = np.sqrt(2.0 * pnn_r * h_r)
+    f_h, f_n, f_t = central_upwind_flux(
+        h_l, un_l, ut_l, pnn_l * h_l * h_l, pnt_l * h_l * h_l, c_l,
+        h_r, un_r, ut_r, pnn_r * h_r * h_r, pnt_r * h_r * h_r, c_r,
+    )
+    if s_l == CLOSED or s_r == CLOSED:
+        f_h = 0.0
+    return f_h, f_n, f_t
+
+
+@njit(cache=True)
+def face_fluxes(H, UX, UY, PXX, PYY, PXY, status, FX, FY):
+    """Central-upwind fluxes on all X faces (FX, shape (3, n_rows, n_cols-1)) and Y faces (FY).
+
+    Component 0 is the mass flux, 1 the flux of the face-normal momentum and 2
+    of the tangential momentum, all per unit face length.
+    """
+    n_rows, n_cols = H.shape
+    for r in range(n_rows):
+        for c in range(n_cols - 1):
+            s_l = status[r, c]
+            s_r = status[r, c + 1]
+            if (s_l != CORE and s_r != CORE) or (H[r, c] <= 0.0 and H[r, c + 1] <= 0.0):
+                FX[0, r, c] = 0.0
+                FX[1, r, c] = 0.0
+                FX[2, r, c] = 0.0
+                continue
+            h_l = un_l = ut_l = h_r = un_r = ut_r = 0.0
+            if s_l == CORE:
+                h_l, un_l, ut_l = _face_value(H, UX, UY, status, r, c, r, c - 1, r, c + 1, 1.0)
+            if s_r == CORE:
+                h_r, un_r, ut_r = _face_value(H, UX, UY, status, r, c + 1, r, c, r, c + 2, -1.0)
+            f = _riemann(
+                s_l, s_r,
+                h_l, un_l, ut_l, PXX[r, c], PXY[r, c],
+                h_r, un_r, ut_r, PXX[r, c + 1], PXY[r, c + 1],
+            )
+            FX[0, r, c], FX[1, r, c], FX[2, r, c] = f
+    for r in range(n_rows - 1):
+        for c in range(n_cols):
+            s_l = status[r, c]
+            s_r = status[r + 1, c]
+            if (s_l != CORE and s_r != CORE) or (H[r, c] <= 0.0 and H[r + 1, c] <= 0.0):
+                FY[0, r, c] = 0.0
+                FY[1, r, c] = 0.0
+                FY[2, r, c] = 0.0
+                continue
+            h_l = un_l = ut_l = h_r = un_r = ut_r = 0.0
+            if s_l == CORE:
+                h_l, un_l, ut_l = _face_value(H, UY, UX, status, r, c, r - 1, c, r + 1, c, 1.0)
+            if s_r == CORE:
+                h_r, un_r, ut_r = _face_value(H, UY, UX, status, r + 1, c, r, c, r + 2, c, -1.0)
+            f = _riemann(
+                s_l, s_r,
+                h_l, un_l, ut_l, PYY[r, c], PXY[r, c],
+                h_r, un_r, ut_r, PYY[r + 1, c], PXY[r + 1, c],
+            )
+            FY[0, r, c], FY[1, r, c], FY[2, r, c] = f
+
+
+@njit(cache=True)
+def update_momentum(
+    H, QX, QY, UX, UY, FX, FY, status, b_x, b_y, b_xx, b_xy, b_yy, cos_beta, mu, g, dt, dx, dy, moving
+):
+    """Forward-Euler momentum update: fluxes, gravity, curvature, then Coulomb friction.
+
+    Sets ``moving`` to 1 for wet cells that had or now have momentum.
+    """
+    n_rows, n_cols = H.shape
+    for r in range(n_rows):
+        for c in range(n_cols):
+            if status[r, c] != CORE:
+                moving[r, c] = 0
+                continue
+            h = H[r, c]
+            had_momentum = QX[r, c] != 0.0 or QY[r, c] != 0.0
+            div_x = (FX[1, r, c] - FX[1, r, c - 1]) / dx + (FY[2, r, c] - FY[2, r - 1, c]) / dy
+            div_y = (FX[2, r, c] - FX[2, r, c - 1]) / dx + (FY[1, r, c] - FY[1, r - 1, c]) / dy
+            ux = UX[r, c]
+            uy = UY[r, c]
+            cos2 = cos_beta[r, c] * cos_beta[r, c]
+            pull = -h * cos2 * (g + b_xx[r, c] * ux * ux + 2.0 * b_xy[r, c] * ux * uy + b_yy[r, c] * uy * uy)
+            qx = QX[r, c] + dt * (b_x[r, c] * pull - div_x)
+            qy = QY[r, c] + dt * (b_y[r, c] * pull - div_y)
+            q_z = b_x[r, c] * qx + b_y[r, c] * qy
+            q_bed = np.sqrt(qx * qx + qy * qy + q_z * q_z)
+            f = stopping_factor(q_bed, mu[r, c] * g * cos_beta[r, c] * h, dt)
+            QX[r, c] = f * qx
+            QY[r, c] = f * qy
+            moving[r, c] = 1 if h > 0.0 and (had_momentum or f > 0.0) else 0
+
+
+@njit(cache=True, inline="always")
+def _gated(f_h, s_l, s_r, m_l, m_r):
+    """Mass flux after the rest rule (no flux between two cells at rest) and outflow-only open faces."""
+    if s_l != CORE:
+        m_l = m_r
+        if f_h > 0.0:
+            return 0.0
+    if s_r != CORE:
+        m_r = m_l
+        if f_h < 0.0:
+            return 0.0
+    if m_l == 0 and m_r == 0:
+        return 0.0
+    return f_h
+
+
+@njit(cache=True)
+def gate_and_limit_mass(H, FX, FY, status, moving, dt, dx, dy, factor):
+    """Apply the rest rule to mass fluxes and scale each cell's outflow so that H stays >= 0."""
+    n_rows, n_cols = H.shape
+    for r in range(n_rows):
+        for c in range(n_cols - 1):
+            FX[0, r, c] = _gated(FX[0, r, c], status[r, c], status[r, c + 1], moving[r, c], moving[r, c + 1])
+    for r in range(n_rows - 1):
+        for c in range(n_cols):
+            FY[0, r, c] = _gated(FY[0, r, c], status[r, c], status[r + 1, c], moving[r, c], moving[r + 1, c])
+    for r in range(n_rows):
+        for c in range(n_cols):
+            factor[r, c] = 1.0
+            if status[r, c] != CORE:
+                continue
+            out = (
+                max(FX[0, r, c], 0.0) / dx
+                + max(-FX[0, r, c - 1], 0.0) / dx
+                + max(FY[0, r, c], 0.0) / dy
+                + max(-FY[0, r - 1, c], 0.0) / dy
+            ) * dt
+            if out > H[r, c]:
+                factor[r, c] = H[r, c] / out
+    for r in range(n_rows):
+        for c in range(n_cols - 1):
+            f = FX[0, r, c]
+            FX[0, r, c] = f * (factor[r, c] if f > 0.0 else factor[r, c + 1])
+    for r in range(n_rows - 1):
+        for c in range(n_cols):
+            f = FY[0, r, c]
+            FY[0, r, c] = f * (factor[r, c] if f > 0.0 else factor[r + 1, c])
+
+
+@njit(cache=True)
+def update_mass(H, FX, FY, status, dt, dx, dy):
+    """Conservative update of H; returns the volume rate (m3/s) leaving through open boundaries."""
+    n_rows, n_cols = H.shape
+    for r in range(n_rows):
+        for c in range(n_cols):
+            if status[r, c] == CORE:
+                h = H[r, c] - dt * (
+                    (FX[0, r, c] - FX[0, r, c - 1]) / dx + (FY[0, r, c] - FY[0, r - 1, c]) / dy
+                )
+                H[r, c] = h if h > 0.0 else 0.0
+    out = 0.0
+    for r in range(n_rows):
+        for c in range(n_cols - 1):
+            if status[r, c] != CORE and status[r, c] != CLOSED:
+                out -= FX[0, r, c] * dy
+            elif status[r, c + 1] != CORE and status[r, c + 1] != CLOSED:
+                out += FX[0, r, c] * dy
+    for r in range(n_rows - 1):
+        for c in range(n_cols):
+            if status[r, c] != CORE and status[r, c] != CLOSED:
+                out -= FY[0, r, c] * dx
+            elif status[r + 1, c] != CORE and status[r + 1, c] != CLOSED:
+                out += FY[0, r, c] * dx
+    return out
+
+
+@njit(cache=True)
+def heun_average(H, QX, QY, H0, QX0, QY0, status):
+    """Second-order SSP Runge-Kutta combination U = (U0 + U) / 2 on core cells."""
+    n_rows, n_cols = H.shape
+    for r in range(n_rows):
+        for c in range(n_cols):
+            if status[r, c] == CORE:
+                H[r, c] = 0.5 * (H0[r, c] + H[r, c])
+                QX[r, c] = 0.5 * (QX0[r, c] + QX[r, c])
+                QY[r, c] = 0.5 * (QY0[r, c] + QY[r, c])
+
+
+@njit(cache=True)
+def update_peaks(H, QX, QY, cos_beta, b_x, b_y, status, density, max_h, max_speed, max_pressure):
+    """Raise the peak thickness (m), speed (m/s) and dynamic pressure rho |u|^2 (Pa) where exceeded."""
+    n_rows, n_cols = H.shape
+    for r in range(n_rows):
+        for c in range(n_cols):
+            if status[r, c] != CORE or H[r, c] <= 0.0:
+                continue
+            h = H[r, c] * cos_beta[r, c]
+            ux = QX[r, c] / H[r, c]
+            uy = QY[r, c] / H[r, c]
+            uz = b_x[r, c] * ux + b_y[r, c] * uy
+            speed2 = ux * ux + uy * uy + uz * uz
+            if h > max_h[r, c]:
+                max_h[r, c] = h
+            if speed2 > max_speed[r, c] * max_speed[r, c]:
+                max_speed[r, c] = np.sqrt(speed2)
+            if density * speed2 > max_pressure[r, c]:
+                max_pressure[r, c] = density * speed2

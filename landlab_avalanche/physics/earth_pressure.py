@@ -1,0 +1,214 @@
+"""Earth-pressure coefficients K_x, K_y: yield-criterion law, Savage-Hutter, hydrostatic.
+
+The depth-integrated lateral pressure on a face normal to the bed-parallel
+direction x is ``0.5 * K_x * rho * g_z * h**2`` (and likewise with K_y), with
+``g_z = g cos(beta)`` the bed-normal gravity.
+
+Yield-criterion law (``earth_pressure="yield_criterion"``, our reading of
+Fei et al. 2016).  From the depth-averaged velocity (u, v)::
+
+    gd_xx = 2 du/dx,  gd_yy = 2 dv/dy,  gd_zz = -(gd_xx + gd_yy),  gd_xy = du/dy + dv/dx
+    |gd|^2 = 0.5 (gd_xx^2 + gd_yy^2 + gd_zz^2 + 2 gd_xy^2)
+    gh_ij = gd_ij / sqrt(|gd|^2 + gd_0^2)
+    K_x = (1 - upsilon gh_xx) / (1 - upsilon gh_zz),  K_y = (1 - upsilon gh_yy) / (1 - upsilon gh_zz)
+
+clipped to ``[K_min, K_max]``; a non-positive numerator gives K_min and a
+non-positive denominator K_max.  upsilon comes from
+:mod:`landlab_avalanche.physics.yield_criteria`.  At rest K = 1; in 1D extension
+K = (1 - upsilon) / (1 + upsilon), in 1D compression the inverse.
+
+Savage-Hutter (``earth_pressure="savage_hutter"``, valid for delta <= phi)::
+
+    K_x = 2 / cos^2(phi) * (1 -+ sqrt(1 - cos^2(phi) / cos^2(delta))) - 1
+    K_y = 0.5 * (K_x + 1 -+ sqrt((K_x - 1)^2 + 4 tan^2(delta)))
+
+with the upper sign (active) where du/dx >= 0 (resp. dv/dy >= 0) and the lower
+(passive) otherwise.
+
+Hydrostatic (``earth_pressure="hydrostatic"``): K_x = K_y = 1.  ``"none"``:
+K_x = K_y = 0, no lateral pressure at all (pressureless flow, used by the
+energy-line check).
+"""
+import numpy as np
+from numba import njit
+
+from .yield_criteria import E3_TRIAXIAL_COMPRESSION, E3_TRIAXIAL_EXTENSION
+
+EARTH_PRESSURE_MODELS = ("yield_criterion", "savage_hutter", "hydrostatic", "none")
+
+
+@njit(cache=True, inline="always")
+def _ratio(num, den, k_min, k_max):
+    if den <= 0.0:
+        return k_max
+    if num <= 0.0:
+        return k_min
+    return min(max(num / den, k_min), k_max)
+
+
+@njit(cache=True)
+def yield_criterion_k(gd_xx, gd_yy, gd_xy, table, gamma0, k_min, k_max):
+    """K_x, K_y of the yield-criterion law for one cell (strain rates in 1/s)."""
+    gd_zz = -(gd_xx + gd_yy)
+    norm2 = 0.5 * (gd_xx * gd_xx + gd_yy * gd_yy + gd_zz * gd_zz + 2.0 * gd_xy * gd_xy)
+    if norm2 <= 0.0:
+        return 1.0, 1.0
+    # strain-rate shape e3 from the unregularised normalised tensor
+    det = gd_zz * (gd_xx * gd_yy - gd_xy * gd_xy)
+    e3 = det / (norm2 * np.sqrt(norm2))
+    n = table.shape[0]
+    pos = (e3 - E3_TRIAXIAL_COMPRESSION) / (E3_TRIAXIAL_EXTENSION - E3_TRIAXIAL_COMPRESSION)
+    pos = min(max(pos, 0.0), 1.0) * (n - 1)
+    i = min(int(pos), n - 2)
+    w = pos - i
+    upsilon = (1.0 - w) * table[i] + w * table[i + 1]
+    scale = upsilon / np.sqrt(norm2 + gamma0 * gamma0)
+    den = 1.0 - scale * gd_zz
+    kx = _ratio(1.0 - scale * gd_xx, den, k_min, k_max)
+    ky = _ratio(1.0 - scale * gd_yy, den, k_min, k_max)
+    return kx, ky
+
+
+@njit(cache=True)
+def savage_hutter_k(dudx, dvdy, cos2_phi, tan_delta):
+    """Savage-Hutter K_x, K_y for one cell (active where the flow extends)."""
+    cos2_delta = 1.0 / (1.0 + tan_delta * tan_delta)
+    root = np.sqrt(max(1.0 - cos2_phi / cos2_delta, 0.0))
+    if dudx >= 0.0:
+        kx = 2.0 / cos2_phi * (1.0 - root) - 1.0
+    else:
+        kx = 2.0 / cos2_phi * (1.0 + root) - 1.0
+    root_y = np.sqrt((kx - 1.0) ** 2 + 4.0 * tan_delta * tan_delta)
+    if dvdy >= 0.0:
+        ky = 0.5 * (kx + 1.0 - root_y)
+    else:
+        ky = 0.5 * (kx + 1.0 + root_y)
+    return kx, ky
+
+
+@njit(cache=True)
+def _yield_k_many(gxx, gyy, gxy, table, gamma0, k_min, k_max, kx, ky):
+    for i in range(gxx.size):
+        kx[i], ky[i] = yield_criterion_k(gxx[i], gyy[i], gxy[i], table, gamma0, k_min, k_max)
+
+
+@njit(cache=True)
+def _sh_k_many(dudx, dvdy, cos2_phi, tan_delta, kx, ky):
+    for i in range(dudx.size):
+        kx[i], ky[i] = savage_hutter_k(dudx[i], dvdy[i], cos2_phi, tan_delta[i])
+
+
+def earth_pressure_coefficients(
+    dudx,
+    dvdy,
+    dudy=0.0,
+    dvdx=0.0,
+    internal_friction_angle=35.0,
+    yield_criterion="matsuoka_nakai",
+    strain_rate_regularization=1e-3,
+    k_min=0.05,
+    k_max=20.0,
+):
+    """K_x, K_y of the yield-criterion law from velocity gradients.
+
+    Parameters
+    ----------
+    dudx, dvdy, dudy, dvdx : float or array_like
+        Bed-parallel velocity gradients (1/s).
+    internal_friction_angle : float
+        phi (deg).
+    yield_criterion : str
+        One of :data:`~landlab_avalanche.physics.YIELD_CRITERIA`.
+    strain_rate_regularization : float
+        gd_0 (1/s), > 0, regularises the state of rest.
+    k_min, k_max : float
+        Positive clipping bounds of K (-).
+
+    Returns
+    -------
+    (ndarray, ndarray)
+        K_x, K_y (-).
+
+    Examples
+    --------
+    1D extension with plane-strain Drucker-Prager gives the Rankine active value
+    (1 - sin phi) / (1 + sin phi), 1/3 at phi = 30 deg:
+
+    >>> from landlab_avalanche.physics import earth_pressure_coefficients
+    >>> kx, ky = earth_pressure_coefficients(1.0, 0.0, internal_friction_angle=30.0,
+    ...     yield_criterion="drucker_prager_plane_strain", strain_rate_regularization=1e-9)
+    >>> round(float(kx), 4)
+    0.3333
+    >>> kx, ky = earth_pressure_coefficients(0.0, 0.0)  # at rest
+    >>> float(kx), float(ky)
+    (1.0, 1.0)
+    """
+    from .yield_criteria import upsilon_table
+
+    if not strain_rate_regularization > 0.0:
+        raise ValueError(
+            f"strain_rate_regularization: must be > 0 1/s (got {strain_rate_regularization})"
+        )
+    table = upsilon_table(internal_friction_angle, yield_criterion)
+    a, b, c, d = np.broadcast_arrays(*(np.asarray(q, dtype=float) for q in (dudx, dvdy, dudy, dvdx)))
+    shape = a.shape
+    gxx = np.ascontiguousarray(2.0 * a).ravel()
+    gyy = np.ascontiguousarray(2.0 * b).ravel()
+    gxy = np.ascontiguousarray(c + d).ravel()
+    kx = np.empty_like(gxx)
+    ky = np.empty_like(gxx)
+    _yield_k_many(gxx, gyy, gxy, table, float(strain_rate_regularization), float(k_min), float(k_max), kx, ky)
+    return kx.reshape(shape), ky.reshape(shape)
+
+
+def savage_hutter_coefficients(internal_friction_angle, basal_friction_angle, dudx=1.0, dvdy=1.0):
+    """Savage-Hutter earth-pressure coefficients K_x, K_y.
+
+    Parameters
+    ----------
+    internal_friction_angle : float
+        phi (deg), strictly between 0 and 90.
+    basal_friction_angle : float or array_like
+        delta (deg), with 0 <= delta <= phi.
+    dudx, dvdy : float or array_like, optional
+        Only their signs matter: >= 0 selects the active, < 0 the passive state.
+
+    Returns
+    -------
+    (ndarray, ndarray)
+        K_x, K_y (-).
+
+    Examples
+    --------
+    With delta = 0 these are the Rankine values (1 -+ sin phi) / (1 +- sin phi):
+
+    >>> from landlab_avalanche.physics import savage_hutter_coefficients
+    >>> kx, ky = savage_hutter_coefficients(30.0, 0.0, dudx=1.0, dvdy=1.0)
+    >>> round(float(kx), 4), round(float(ky), 4)
+    (0.3333, 0.3333)
+    >>> kx, ky = savage_hutter_coefficients(30.0, 0.0, dudx=-1.0, dvdy=-1.0)
+    >>> round(float(kx), 4), round(float(ky), 4)
+    (3.0, 3.0)
+    """
+    phi = float(internal_friction_angle)
+    delta = np.asarray(basal_friction_angle, dtype=float)
+    if not 0.0 < phi < 90.0:
+        raise ValueError(f"internal_friction_angle: must lie strictly between 0 and 90 deg (got {phi})")
+    if np.any(delta < 0.0) or np.any(delta > phi):
+        raise ValueError(
+            "basal_friction_angle: the Savage-Hutter coefficients need 0 <= delta <= phi "
+            f"(phi = {phi} deg, delta up to {np.max(delta)} deg)"
+        )
+    a, b, dl = np.broadcast_arrays(np.asarray(dudx, float), np.asarray(dvdy, float), delta)
+    shape = a.shape
+    kx = np.empty(a.size)
+    ky = np.empty(a.size)
+    _sh_k_many(
+        np.ascontiguousarray(a).ravel(),
+        np.ascontiguousarray(b).ravel(),
+        np.cos(np.radians(phi)) ** 2,
+        np.tan(np.radians(np.ascontiguousarray(dl).ravel())),
+        kx,
+        ky,
+    )
+    return kx.reshape(shape), ky.reshape(shape)
