@@ -104,7 +104,7 @@ def lode_shape_parameter(principal_values):
     norm = np.sqrt(0.5 * np.sum(v**2, axis=-1))
     safe = np.where(norm > 0.0, norm, 1.0)
     e3 = np.prod(v, axis=-1) / safe**3
-    return np.where(norm > 0.0, e3, 0.0)
+    return np.where(norm > 0.0, e3, 0.0) + 0.0  # no negative zero
 
 
 def _largest_principal(e3):
