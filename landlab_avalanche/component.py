@@ -266,7 +266,7 @@ class AvalancheFlow(Component):
         density=2000.0,
         g=9.81,
         cfl=0.4,
-        thin_layer=1e-4,
+        thin_layer=1e-6,
         strain_rate_regularization=1e-3,
         k_min=0.05,
         k_max=20.0,
@@ -327,6 +327,7 @@ class AvalancheFlow(Component):
         self._FX = np.zeros((3, n_rows, n_cols - 1))
         self._FY = np.zeros((3, n_rows - 1, n_cols))
         self._moving = np.zeros(shape, dtype=np.int8)
+        self._stopped = np.zeros(shape, dtype=np.int8)
         self._factor = z()
         self._mu = z()
         self._written = None
@@ -560,7 +561,10 @@ class AvalancheFlow(Component):
             )
 
     def _stable_step(self):
-        rate = stepping.cfl_rate(self._H, self._UX, self._UY, self._PXX, self._PYY, self._status, self._dx, self._dy)
+        rate = stepping.cfl_rate(
+            self._H, self._UX, self._UY, self._PXX, self._PYY, self._cos_beta, self._status,
+            self._g, self._cfl, self._dx, self._dy,
+        )
         return math.inf if rate <= 0.0 else self._cfl / rate
 
     def calc_time_step(self):
@@ -585,16 +589,21 @@ class AvalancheFlow(Component):
         self._velocities_and_pressure()
         return self._stable_step()
 
-    def _stage(self, dt):
+    def _stage(self, dt, first_stage):
         """One forward-Euler stage in place; returns the outflow rate (m3/s)."""
         stepping.face_fluxes(self._H, self._UX, self._UY, self._PXX, self._PYY, self._PXY, self._status, self._FX, self._FY)
-        stepping.update_momentum(
+        stepping.advect_momentum(
             self._H, self._QX, self._QY, self._UX, self._UY, self._FX, self._FY, self._status,
             self._b_x, self._b_y, self._b_xx, self._b_xy, self._b_yy, self._cos_beta, self._mu,
             self._g, dt, self._dx, self._dy, self._moving,
         )
         stepping.gate_and_limit_mass(self._H, self._FX, self._FY, self._status, self._moving, dt, self._dx, self._dy, self._factor)
-        return stepping.update_mass(self._H, self._FX, self._FY, self._status, dt, self._dx, self._dy)
+        out = stepping.update_mass(self._H, self._FX, self._FY, self._status, dt, self._dx, self._dy)
+        stepping.apply_sources_and_friction(
+            self._H, self._QX, self._QY, self._UX, self._UY, self._status, self._b_x, self._b_y,
+            self._b_xx, self._b_xy, self._b_yy, self._cos_beta, self._mu, self._g, dt, self._stopped, first_stage,
+        )
+        return out
 
     def _substep(self, max_dt):
         """One SSP-RK2 sub-step of at most ``max_dt`` seconds; returns the step taken."""
@@ -603,10 +612,12 @@ class AvalancheFlow(Component):
         self._H0[:] = self._H
         self._QX0[:] = self._QX
         self._QY0[:] = self._QY
-        out1 = self._stage(dt)
+        out1 = self._stage(dt, True)
         self._velocities_and_pressure()
-        out2 = self._stage(dt)
-        stepping.heun_average(self._H, self._QX, self._QY, self._H0, self._QX0, self._QY0, self._status)
+        out2 = self._stage(dt, False)
+        stepping.heun_average(
+            self._H, self._QX, self._QY, self._H0, self._QX0, self._QY0, self._status, self._stopped
+        )
         stepping.cell_velocities(
             self._H, self._QX, self._QY, self._cos_beta, self._status, self._thin_layer, self._UX, self._UY
         )

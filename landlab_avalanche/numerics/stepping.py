@@ -38,13 +38,16 @@ One stage (forward Euler of the semi-discrete system)
    ``P^ij / H^2`` of every cell.
 3. ``face_fluxes``: limited reconstruction and the central-upwind flux on every
    face; walls reflect, open boundaries only let mass out.
-4. ``update_momentum``: flux divergence, gravity and curvature, then friction;
-   a cell is *moving* if it had or now has momentum.
+4. ``advect_momentum``: flux divergence of the momentum; a cell is *moving*
+   if it had momentum or its driving force exceeds friction.
 5. ``gate_and_limit_mass``: no mass crosses a face between two cells that are
    not moving, so a mass at rest stays exactly at rest; outgoing mass fluxes of
    a cell are scaled so that it can never empty below zero.
 6. ``update_mass``: conservative update of H; the volume leaving through open
    boundaries is returned.
+7. ``apply_sources_and_friction``: gravity and curvature, then friction as a
+   pure reduction of the momentum, both with the updated mass (so the velocity
+   change per unit mass is exactly that of the law).
 
 Two stages and ``heun_average`` make the second-order SSP Runge-Kutta step.
 """
@@ -165,8 +168,14 @@ def pressure_savage_hutter(UX, UY, H, status, stretch, dx, dy, cos2_phi, mu, wxx
 
 
 @njit(cache=True)
-def cfl_rate(H, UX, UY, PXX, PYY, status, dx, dy):
-    """Largest (|u^X| + c_X) / dX + (|u^Y| + c_Y) / dY over wet core cells (1/s)."""
+def cfl_rate(H, UX, UY, PXX, PYY, cos_beta, status, g, cfl, dx, dy):
+    """Rate (1/s) whose inverse times ``cfl`` is the stable step, over wet core cells.
+
+    The larger of the wave-speed rate ``(|u^X| + c_X) / dX + (|u^Y| + c_Y) / dY``
+    and the acceleration rate ``sqrt(cfl * g sin(beta) / min(dX, dY))``, which
+    keeps a mass starting from rest (or without pressure waves) from crossing
+    more than a fraction ``cfl`` of a cell in one step.
+    """
     n_rows, n_cols = H.shape
     rate = 0.0
     for r in range(n_rows):
@@ -175,7 +184,8 @@ def cfl_rate(H, UX, UY, PXX, PYY, status, dx, dy):
             if status[r, c] == CORE and h > 0.0:
                 ax = abs(UX[r, c]) + np.sqrt(2.0 * PXX[r, c] * h)
                 ay = abs(UY[r, c]) + np.sqrt(2.0 * PYY[r, c] * h)
-                rate = max(rate, ax / dx + ay / dy)
+                sin_beta = np.sqrt(max(1.0 - cos_beta[r, c] * cos_beta[r, c], 0.0))
+                rate = max(rate, ax / dx + ay / dy, np.sqrt(cfl * g * sin_beta / min(dx, dy)))
     return rate
 
 
@@ -273,13 +283,27 @@ def face_fluxes(H, UX, UY, PXX, PYY, PXY, status, FX, FY):
             FY[0, r, c], FY[1, r, c], FY[2, r, c] = f
 
 
+@njit(cache=True, inline="always")
+def _bed_pull(h, ux, uy, g, cos_beta, b_xx, b_xy, b_yy):
+    """Magnitude factor of gravity plus curvature along -grad b: -h cos^2(beta) (g + b_kl u^k u^l)."""
+    return -h * cos_beta * cos_beta * (g + b_xx * ux * ux + 2.0 * b_xy * ux * uy + b_yy * uy * uy)
+
+
+@njit(cache=True, inline="always")
+def _bed_norm(qx, qy, b_x, b_y):
+    """Magnitude of a bed-parallel vector from its horizontal components (bed metric)."""
+    q_z = b_x * qx + b_y * qy
+    return np.sqrt(qx * qx + qy * qy + q_z * q_z)
+
+
 @njit(cache=True)
-def update_momentum(
+def advect_momentum(
     H, QX, QY, UX, UY, FX, FY, status, b_x, b_y, b_xx, b_xy, b_yy, cos_beta, mu, g, dt, dx, dy, moving
 ):
-    """Forward-Euler momentum update: fluxes, gravity, curvature, then Coulomb friction.
+    """Momentum after the flux divergence alone, and the cells that are moving.
 
-    Sets ``moving`` to 1 for wet cells that had or now have momentum.
+    A wet cell is *moving* if it had momentum, or if its driving force (fluxes,
+    gravity, curvature) exceeds what friction can hold over ``dt``.
     """
     n_rows, n_cols = H.shape
     for r in range(n_rows):
@@ -289,20 +313,50 @@ def update_momentum(
                 continue
             h = H[r, c]
             had_momentum = QX[r, c] != 0.0 or QY[r, c] != 0.0
-            div_x = (FX[1, r, c] - FX[1, r, c - 1]) / dx + (FY[2, r, c] - FY[2, r - 1, c]) / dy
-            div_y = (FX[2, r, c] - FX[2, r, c - 1]) / dx + (FY[1, r, c] - FY[1, r - 1, c]) / dy
-            ux = UX[r, c]
-            uy = UY[r, c]
-            cos2 = cos_beta[r, c] * cos_beta[r, c]
-            pull = -h * cos2 * (g + b_xx[r, c] * ux * ux + 2.0 * b_xy[r, c] * ux * uy + b_yy[r, c] * uy * uy)
-            qx = QX[r, c] + dt * (b_x[r, c] * pull - div_x)
-            qy = QY[r, c] + dt * (b_y[r, c] * pull - div_y)
-            q_z = b_x[r, c] * qx + b_y[r, c] * qy
-            q_bed = np.sqrt(qx * qx + qy * qy + q_z * q_z)
-            f = stopping_factor(q_bed, mu[r, c] * g * cos_beta[r, c] * h, dt)
+            qx = QX[r, c] - dt * ((FX[1, r, c] - FX[1, r, c - 1]) / dx + (FY[2, r, c] - FY[2, r - 1, c]) / dy)
+            qy = QY[r, c] - dt * ((FX[2, r, c] - FX[2, r, c - 1]) / dx + (FY[1, r, c] - FY[1, r - 1, c]) / dy)
+            QX[r, c] = qx
+            QY[r, c] = qy
+            if h > 0.0 and not had_momentum:
+                pull = dt * _bed_pull(h, 0.0, 0.0, g, cos_beta[r, c], 0.0, 0.0, 0.0)
+                drive = _bed_norm(qx + pull * b_x[r, c], qy + pull * b_y[r, c], b_x[r, c], b_y[r, c])
+                moving[r, c] = 1 if drive > dt * mu[r, c] * g * cos_beta[r, c] * h else 0
+            else:
+                moving[r, c] = 1 if h > 0.0 else 0
+
+
+@njit(cache=True)
+def apply_sources_and_friction(
+    H, QX, QY, UX, UY, status, b_x, b_y, b_xx, b_xy, b_yy, cos_beta, mu, g, dt, stopped, first_stage
+):
+    """Gravity, curvature and Coulomb friction on the advected momentum, with the updated mass H.
+
+    Using the updated mass makes the velocity change of every cell exactly
+    ``dt`` times the acceleration of the law, whatever mass the fluxes moved.
+    Friction then shrinks the momentum magnitude (bed metric) by
+    ``dt tan(delta) g cos(beta) H`` without ever reversing it.  ``stopped``
+    records the cells that friction holds at rest in every stage of the step
+    (set in the first stage, and-ed in the second).
+    """
+    n_rows, n_cols = H.shape
+    for r in range(n_rows):
+        for c in range(n_cols):
+            if status[r, c] != CORE:
+                continue
+            h = H[r, c]
+            if h <= 0.0:
+                QX[r, c] = 0.0
+                QY[r, c] = 0.0
+                stopped[r, c] = 1 if first_stage else stopped[r, c]
+                continue
+            pull = dt * _bed_pull(h, UX[r, c], UY[r, c], g, cos_beta[r, c], b_xx[r, c], b_xy[r, c], b_yy[r, c])
+            qx = QX[r, c] + pull * b_x[r, c]
+            qy = QY[r, c] + pull * b_y[r, c]
+            f = stopping_factor(_bed_norm(qx, qy, b_x[r, c], b_y[r, c]), mu[r, c] * g * cos_beta[r, c] * h, dt)
             QX[r, c] = f * qx
             QY[r, c] = f * qy
-            moving[r, c] = 1 if h > 0.0 and (had_momentum or f > 0.0) else 0
+            at_rest = 1 if f == 0.0 else 0
+            stopped[r, c] = at_rest if first_stage else (stopped[r, c] & at_rest)
 
 
 @njit(cache=True, inline="always")
@@ -382,15 +436,24 @@ def update_mass(H, FX, FY, status, dt, dx, dy):
 
 
 @njit(cache=True)
-def heun_average(H, QX, QY, H0, QX0, QY0, status):
-    """Second-order SSP Runge-Kutta combination U = (U0 + U) / 2 on core cells."""
+def heun_average(H, QX, QY, H0, QX0, QY0, status, stopped):
+    """Second-order SSP Runge-Kutta combination U = (U0 + U) / 2 on core cells.
+
+    A cell that friction held at rest in both stages is at rest at the end of
+    the step: averaging its initial momentum with zero would only halve it,
+    step after step, and the mass would never come to a true stop.
+    """
     n_rows, n_cols = H.shape
     for r in range(n_rows):
         for c in range(n_cols):
             if status[r, c] == CORE:
                 H[r, c] = 0.5 * (H0[r, c] + H[r, c])
-                QX[r, c] = 0.5 * (QX0[r, c] + QX[r, c])
-                QY[r, c] = 0.5 * (QY0[r, c] + QY[r, c])
+                if stopped[r, c]:
+                    QX[r, c] = 0.0
+                    QY[r, c] = 0.0
+                else:
+                    QX[r, c] = 0.5 * (QX0[r, c] + QX[r, c])
+                    QY[r, c] = 0.5 * (QY0[r, c] + QY[r, c])
 
 
 @njit(cache=True)

@@ -51,8 +51,8 @@ def yield_criterion_k(gd_xx, gd_yy, gd_xy, table, gamma0, k_min, k_max):
     """K_x, K_y of the yield-criterion law for one cell (strain rates in 1/s)."""
     gd_zz = -(gd_xx + gd_yy)
     norm2 = 0.5 * (gd_xx * gd_xx + gd_yy * gd_yy + gd_zz * gd_zz + 2.0 * gd_xy * gd_xy)
-    if norm2 <= 0.0:
-        return 1.0, 1.0
+    if norm2 <= 1e-12 * gamma0 * gamma0:
+        return 1.0, 1.0  # at rest to within the regularisation: gh_ij ~ 0
     # strain-rate shape e3 from the unregularised normalised tensor
     det = gd_zz * (gd_xx * gd_yy - gd_xy * gd_xy)
     e3 = det / (norm2 * np.sqrt(norm2))

@@ -1,0 +1,35 @@
+"""Grids and releases shared by the verification tests (bed coordinates on a horizontal raster)."""
+import numpy as np
+from landlab import RasterModelGrid
+
+
+def inclined_strip(ds, slope_angle, s_min, s_max, rows=3, axis="x", width=1.0):
+    """A strip of ``rows`` node rows descending along +x (or +y) at ``slope_angle`` (deg), walls all round.
+
+    ``ds`` is the cell length along the bed (m); returns the grid and the
+    along-slope bed coordinate s (m) of every node (s = 0 at the origin).
+    """
+    c = np.cos(np.radians(slope_angle))
+    n = int(round((s_max - s_min) / ds)) + 3
+    if axis == "x":
+        grid = RasterModelGrid((rows, n), xy_spacing=(ds * c, width), xy_of_lower_left=((s_min - 1.5 * ds) * c, 0.0))
+        along = grid.x_of_node
+    else:
+        grid = RasterModelGrid((n, rows), xy_spacing=(width, ds * c), xy_of_lower_left=(0.0, (s_min - 1.5 * ds) * c))
+        along = grid.y_of_node
+    grid.set_closed_boundaries_at_grid_edges(True, True, True, True)
+    grid.add_field("topographic__elevation", -np.tan(np.radians(slope_angle)) * along, at="node")
+    grid.add_zeros("avalanche__flow_depth", at="node")
+    return grid, along / c
+
+
+def set_release(grid, h):
+    """Put the bed-normal thickness ``h`` (one value per node) on the core nodes only."""
+    depth = grid.at_node["avalanche__flow_depth"]
+    depth[:] = np.where(grid.status_at_node == grid.BC_NODE_IS_CORE, h, 0.0)
+    return depth
+
+
+def bed_speed(grid):
+    """The along-bed speed field (m/s)."""
+    return grid.at_node["avalanche__speed"]
