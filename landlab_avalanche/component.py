@@ -324,8 +324,8 @@ class AvalancheFlow(Component):
         self._H0, self._QX0, self._QY0 = z(), z(), z()
         self._UX, self._UY = z(), z()
         self._PXX, self._PYY, self._PXY = z(), z(), z()
-        self._FX = np.zeros((3, n_rows, n_cols - 1))
-        self._FY = np.zeros((3, n_rows - 1, n_cols))
+        self._FX = np.zeros((5, n_rows, n_cols - 1))
+        self._FY = np.zeros((5, n_rows - 1, n_cols))
         self._moving = np.zeros(shape, dtype=np.int8)
         self._stopped = np.zeros(shape, dtype=np.int8)
         self._factor = z()
@@ -593,9 +593,8 @@ class AvalancheFlow(Component):
         """One forward-Euler stage in place; returns the outflow rate (m3/s)."""
         stepping.face_fluxes(self._H, self._UX, self._UY, self._PXX, self._PYY, self._PXY, self._status, self._FX, self._FY)
         stepping.advect_momentum(
-            self._H, self._QX, self._QY, self._UX, self._UY, self._FX, self._FY, self._status,
-            self._b_x, self._b_y, self._b_xx, self._b_xy, self._b_yy, self._cos_beta, self._mu,
-            self._g, dt, self._dx, self._dy, self._moving,
+            self._H, self._QX, self._QY, self._PXX, self._PYY, self._PXY, self._FX, self._FY, self._status,
+            self._b_x, self._b_y, self._cos_beta, self._mu, self._g, dt, self._dx, self._dy, self._moving,
         )
         stepping.gate_and_limit_mass(self._H, self._FX, self._FY, self._status, self._moving, dt, self._dx, self._dy, self._factor)
         out = stepping.update_mass(self._H, self._FX, self._FY, self._status, dt, self._dx, self._dy)

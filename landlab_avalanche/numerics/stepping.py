@@ -224,21 +224,23 @@ def _riemann(s_l, s_r, h_l, un_l, ut_l, pnn_l, pnt_l, h_r, un_r, ut_r, pnn_r, pn
         un_r = _ghost_normal_velocity(un_l, s_r, 1.0)
     c_l = np.sqrt(2.0 * pnn_l * h_l)
     c_r = np.sqrt(2.0 * pnn_r * h_r)
-    f_h, f_n, f_t = central_upwind_flux(
+    f_h, f_n, f_t, ln, lt, rn, rt = central_upwind_flux(
         h_l, un_l, ut_l, pnn_l * h_l * h_l, pnt_l * h_l * h_l, c_l,
         h_r, un_r, ut_r, pnn_r * h_r * h_r, pnt_r * h_r * h_r, c_r,
     )
     if s_l == CLOSED or s_r == CLOSED:
         f_h = 0.0
-    return f_h, f_n, f_t
+    return f_h, f_n + ln, f_t + lt, f_n + rn, f_t + rt
 
 
 @njit(cache=True)
 def face_fluxes(H, UX, UY, PXX, PYY, PXY, status, FX, FY):
-    """Central-upwind fluxes on all X faces (FX, shape (3, n_rows, n_cols-1)) and Y faces (FY).
+    """Central-upwind fluxes on all X faces (FX, shape (5, n_rows, n_cols-1)) and Y faces (FY).
 
-    Component 0 is the mass flux, 1 the flux of the face-normal momentum and 2
-    of the tangential momentum, all per unit face length.
+    Component 0 is the mass flux; 1 and 2 the fluxes of the face-normal and
+    tangential momentum as seen by the cell on the low side of the face, 3 and
+    4 as seen by the cell on the high side (they differ by the pressure jump at
+    the face, see :mod:`landlab_avalanche.numerics.fluxes`); all per unit face length.
     """
     n_rows, n_cols = H.shape
     for r in range(n_rows):
@@ -246,9 +248,7 @@ def face_fluxes(H, UX, UY, PXX, PYY, PXY, status, FX, FY):
             s_l = status[r, c]
             s_r = status[r, c + 1]
             if (s_l != CORE and s_r != CORE) or (H[r, c] <= 0.0 and H[r, c + 1] <= 0.0):
-                FX[0, r, c] = 0.0
-                FX[1, r, c] = 0.0
-                FX[2, r, c] = 0.0
+                FX[:, r, c] = 0.0
                 continue
             h_l = un_l = ut_l = h_r = un_r = ut_r = 0.0
             if s_l == CORE:
@@ -260,15 +260,13 @@ def face_fluxes(H, UX, UY, PXX, PYY, PXY, status, FX, FY):
                 h_l, un_l, ut_l, PXX[r, c], PXY[r, c],
                 h_r, un_r, ut_r, PXX[r, c + 1], PXY[r, c + 1],
             )
-            FX[0, r, c], FX[1, r, c], FX[2, r, c] = f
+            FX[0, r, c], FX[1, r, c], FX[2, r, c], FX[3, r, c], FX[4, r, c] = f
     for r in range(n_rows - 1):
         for c in range(n_cols):
             s_l = status[r, c]
             s_r = status[r + 1, c]
             if (s_l != CORE and s_r != CORE) or (H[r, c] <= 0.0 and H[r + 1, c] <= 0.0):
-                FY[0, r, c] = 0.0
-                FY[1, r, c] = 0.0
-                FY[2, r, c] = 0.0
+                FY[:, r, c] = 0.0
                 continue
             h_l = un_l = ut_l = h_r = un_r = ut_r = 0.0
             if s_l == CORE:
@@ -280,7 +278,7 @@ def face_fluxes(H, UX, UY, PXX, PYY, PXY, status, FX, FY):
                 h_l, un_l, ut_l, PYY[r, c], PXY[r, c],
                 h_r, un_r, ut_r, PYY[r + 1, c], PXY[r + 1, c],
             )
-            FY[0, r, c], FY[1, r, c], FY[2, r, c] = f
+            FY[0, r, c], FY[1, r, c], FY[2, r, c], FY[3, r, c], FY[4, r, c] = f
 
 
 @njit(cache=True, inline="always")
@@ -297,13 +295,44 @@ def _bed_norm(qx, qy, b_x, b_y):
 
 
 @njit(cache=True)
+def _resting_drive(H, PXX, PYY, PXY, status, b_x, b_y, cos_beta, g, r, c, dx, dy):
+    """Driving force (per unit horizontal area, m2/s2) on a cell at rest, from its own face values.
+
+    The pressure difference across the cell uses the cell's own limited
+    reconstruction, so it is bounded by the discrete surface slope; the
+    averaged pressure of a face flux would instead push a hair-thin margin
+    cell with the weight of its thick neighbour.
+    """
+    h_e = _face_value(H, H, H, status, r, c, r, c - 1, r, c + 1, 1.0)[0]
+    h_w = _face_value(H, H, H, status, r, c, r, c - 1, r, c + 1, -1.0)[0]
+    h_n = _face_value(H, H, H, status, r, c, r - 1, c, r + 1, c, 1.0)[0]
+    h_s = _face_value(H, H, H, status, r, c, r - 1, c, r + 1, c, -1.0)[0]
+    d_x = (h_e * h_e - h_w * h_w) / dx
+    d_y = (h_n * h_n - h_s * h_s) / dy
+    pull = _bed_pull(H[r, c], 0.0, 0.0, g, cos_beta[r, c], 0.0, 0.0, 0.0)
+    fx = pull * b_x[r, c] - PXX[r, c] * d_x - PXY[r, c] * d_y
+    fy = pull * b_y[r, c] - PXY[r, c] * d_x - PYY[r, c] * d_y
+    return _bed_norm(fx, fy, b_x[r, c], b_y[r, c])
+
+
+@njit(cache=True, inline="always")
+def _neighbour_has_momentum(QX, QY, r, c):
+    return (
+        QX[r, c + 1] != 0.0 or QY[r, c + 1] != 0.0 or QX[r, c - 1] != 0.0 or QY[r, c - 1] != 0.0
+        or QX[r + 1, c] != 0.0 or QY[r + 1, c] != 0.0 or QX[r - 1, c] != 0.0 or QY[r - 1, c] != 0.0
+    )
+
+
+@njit(cache=True)
 def advect_momentum(
-    H, QX, QY, UX, UY, FX, FY, status, b_x, b_y, b_xx, b_xy, b_yy, cos_beta, mu, g, dt, dx, dy, moving
+    H, QX, QY, PXX, PYY, PXY, FX, FY, status, b_x, b_y, cos_beta, mu, g, dt, dx, dy, moving
 ):
     """Momentum after the flux divergence alone, and the cells that are moving.
 
-    A wet cell is *moving* if it had momentum, or if its driving force (fluxes,
-    gravity, curvature) exceeds what friction can hold over ``dt``.
+    A wet cell is *moving* if it or a neighbour had momentum, or if the
+    driving force on it at rest (its own pressure difference and gravity)
+    exceeds what friction can hold.  A cell that is not moving keeps zero
+    momentum: friction holds it.
     """
     n_rows, n_cols = H.shape
     for r in range(n_rows):
@@ -312,17 +341,18 @@ def advect_momentum(
                 moving[r, c] = 0
                 continue
             h = H[r, c]
-            had_momentum = QX[r, c] != 0.0 or QY[r, c] != 0.0
-            qx = QX[r, c] - dt * ((FX[1, r, c] - FX[1, r, c - 1]) / dx + (FY[2, r, c] - FY[2, r - 1, c]) / dy)
-            qy = QY[r, c] - dt * ((FX[2, r, c] - FX[2, r, c - 1]) / dx + (FY[1, r, c] - FY[1, r - 1, c]) / dy)
-            QX[r, c] = qx
-            QY[r, c] = qy
-            if h > 0.0 and not had_momentum:
-                pull = dt * _bed_pull(h, 0.0, 0.0, g, cos_beta[r, c], 0.0, 0.0, 0.0)
-                drive = _bed_norm(qx + pull * b_x[r, c], qy + pull * b_y[r, c], b_x[r, c], b_y[r, c])
-                moving[r, c] = 1 if drive > dt * mu[r, c] * g * cos_beta[r, c] * h else 0
-            else:
-                moving[r, c] = 1 if h > 0.0 else 0
+            held = False
+            if h > 0.0 and QX[r, c] == 0.0 and QY[r, c] == 0.0 and not _neighbour_has_momentum(QX, QY, r, c):
+                drive = _resting_drive(H, PXX, PYY, PXY, status, b_x, b_y, cos_beta, g, r, c, dx, dy)
+                held = drive <= mu[r, c] * g * cos_beta[r, c] * h
+            moving[r, c] = 1 if h > 0.0 and not held else 0
+    # update in a second pass: the test above must see the momentum at the start of the stage
+    for r in range(n_rows):
+        for c in range(n_cols):
+            if status[r, c] != CORE or (moving[r, c] == 0 and H[r, c] > 0.0):
+                continue
+            QX[r, c] -= dt * ((FX[1, r, c] - FX[3, r, c - 1]) / dx + (FY[2, r, c] - FY[4, r - 1, c]) / dy)
+            QY[r, c] -= dt * ((FX[2, r, c] - FX[4, r, c - 1]) / dx + (FY[1, r, c] - FY[3, r - 1, c]) / dy)
 
 
 @njit(cache=True)

@@ -36,6 +36,9 @@ from .yield_criteria import E3_TRIAXIAL_COMPRESSION, E3_TRIAXIAL_EXTENSION
 
 EARTH_PRESSURE_MODELS = ("yield_criterion", "savage_hutter", "hydrostatic", "none")
 
+#: Strain rates (1/s) smaller in magnitude than this count as zero (active state) in Savage-Hutter.
+SH_DEAD_BAND = 1e-9
+
 
 @njit(cache=True, inline="always")
 def _ratio(num, den, k_min, k_max):
@@ -74,12 +77,13 @@ def savage_hutter_k(dudx, dvdy, cos2_phi, tan_delta):
     """Savage-Hutter K_x, K_y for one cell (active where the flow extends)."""
     cos2_delta = 1.0 / (1.0 + tan_delta * tan_delta)
     root = np.sqrt(max(1.0 - cos2_phi / cos2_delta, 0.0))
-    if dudx >= 0.0:
+    # a dead band of SH_DEAD_BAND (1/s) keeps round-off in a zero strain rate from flipping the state
+    if dudx >= -SH_DEAD_BAND:
         kx = 2.0 / cos2_phi * (1.0 - root) - 1.0
     else:
         kx = 2.0 / cos2_phi * (1.0 + root) - 1.0
     root_y = np.sqrt((kx - 1.0) ** 2 + 4.0 * tan_delta * tan_delta)
-    if dvdy >= 0.0:
+    if dvdy >= -SH_DEAD_BAND:
         ky = 0.5 * (kx + 1.0 - root_y)
     else:
         ky = 0.5 * (kx + 1.0 + root_y)

@@ -1,0 +1,338 @@
+"""Command-line interface of landlab_avalanche: ``landlab-avalanche example`` runs the built-in example."""
+import argparse
+import math
+import sys
+import time
+
+import numpy as np
+
+from .physics import EARTH_PRESSURE_MODELS
+
+#: Default kinetic-energy fraction of the stop test: the flow counts as
+#: stopped when its kinetic energy is below 1e-6 of its peak, i.e. its rms
+#: speed is below 0.1 % of the peak rms speed (a true stop ends the run too).
+STOP_FRACTION = 1e-6
+
+#: Default thickness (m) above which a node counts as reached by the flow
+#: (peak thickness) or as part of the deposit (final thickness).
+RUNOUT_THRESHOLD = 0.01
+
+
+def _number(kind, allow_zero=False):
+    """An argparse type: a finite number > 0 (or >= 0), with an error naming the units."""
+
+    def convert(text):
+        try:
+            value = float(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"not a number: {text!r}") from None
+        if not math.isfinite(value) or value < 0.0 or (value == 0.0 and not allow_zero):
+            bound = ">= 0" if allow_zero else "> 0"
+            raise argparse.ArgumentTypeError(f"must be finite and {bound} {kind} (got {text})")
+        return value
+
+    return convert
+
+
+def _angle(text):
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not a number: {text!r}") from None
+    if not (math.isfinite(value) and 0.0 < value < 90.0):
+        raise argparse.ArgumentTypeError(f"must lie strictly between 0 and 90 deg (got {text})")
+    return value
+
+
+def build_parser():
+    """The argument parser of ``landlab-avalanche``."""
+    parser = argparse.ArgumentParser(
+        prog="landlab-avalanche",
+        description="Rapid granular mass flows (avalanches, dry debris) with Landlab.",
+    )
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND")
+    sub.required = True
+    ex = sub.add_parser(
+        "example",
+        help="run the built-in example: a release on a 35 deg plane running out onto flat ground",
+        description=(
+            "Release 100 m x 100 m x 2 m of granular material near the top of a 35 deg plane "
+            "(600 m long, horizontally) that bends (radius 100 m) onto 500 m of flat ground; "
+            "run AvalancheFlow until the flow stops and print the run-out, volumes and peaks."
+        ),
+    )
+    ex.add_argument("--cell-size", type=_number("m"), default=10.0, metavar="M",
+                    help="horizontal node spacing (m, default 10)")
+    ex.add_argument("--friction-angle", type=_angle, default=30.0, metavar="DEG",
+                    help="basal friction angle delta (deg, default 30)")
+    ex.add_argument("--earth-pressure", choices=EARTH_PRESSURE_MODELS, default="yield_criterion",
+                    help="earth-pressure law (default yield_criterion)")
+    ex.add_argument("--max-time", type=_number("s"), default=120.0, metavar="S",
+                    help="longest time to simulate (s, default 120)")
+    ex.add_argument("--stop-fraction", type=_number("(-)", allow_zero=True), default=STOP_FRACTION,
+                    metavar="F",
+                    help=f"the flow has stopped when its kinetic energy is below F times its peak "
+                         f"(-, default {STOP_FRACTION:g}; 0 waits for every velocity to be zero)")
+    ex.add_argument("--runout-threshold", type=_number("m"), default=RUNOUT_THRESHOLD, metavar="M",
+                    help=f"thickness above which a node counts as reached / deposited "
+                         f"(m, default {RUNOUT_THRESHOLD:g})")
+    ex.add_argument("--progress", action=argparse.BooleanOptionalAction, default=None,
+                    help="show a progress bar on standard error (default: on if it is a terminal)")
+    ex.add_argument("--plot", metavar="PATH", default=None,
+                    help="save a PNG map of the deposit and the peak speed to PATH")
+    ex.set_defaults(handler=_example)
+    return parser
+
+
+def _centre_of_mass(x, z, volume):
+    """Volume-weighted horizontal position and bed elevation of the mass (m, m)."""
+    total = float(volume.sum())
+    if total <= 0.0:
+        return math.nan, math.nan
+    return float((volume * x).sum()) / total, float((volume * z).sum()) / total
+
+
+def _travel_angle(z0, z1, x0, x1):
+    """atan(drop / horizontal distance) (deg); nan if the distance is not positive."""
+    if not (x1 - x0 > 0.0):
+        return math.nan
+    return math.degrees(math.atan2(z0 - z1, x1 - x0))
+
+
+def run_example(
+    cell_size=10.0,
+    friction_angle=30.0,
+    earth_pressure="yield_criterion",
+    max_time=120.0,
+    stop_fraction=STOP_FRACTION,
+    runout_threshold=RUNOUT_THRESHOLD,
+    progress=False,
+):
+    """Run the built-in example and measure it.
+
+    Builds :func:`landlab_avalanche.examples.inclined_plane_to_flat`, runs
+    :meth:`AvalancheFlow.run_until_stopped` and measures the result.
+
+    Parameters
+    ----------
+    cell_size : float
+        Horizontal node spacing (m).
+    friction_angle : float
+        Basal friction angle (deg).
+    earth_pressure : str
+        Earth-pressure law of :class:`AvalancheFlow`.
+    max_time : float
+        Longest time to simulate (s).
+    stop_fraction : float
+        Kinetic-energy fraction (-) of the stop test.
+    runout_threshold : float
+        Thickness (m) above which a node counts as reached or deposited.
+    progress : bool
+        Show a progress bar on standard error.
+
+    Returns
+    -------
+    results : dict
+        The measured quantities (see :func:`format_results`).
+    grid : RasterModelGrid
+        The grid with the fields after the run.
+    """
+    from .component import AvalancheFlow
+    from .examples import inclined_plane_to_flat
+
+    start = time.perf_counter()
+    grid = inclined_plane_to_flat(cell_size=cell_size)
+    flow = AvalancheFlow(grid, basal_friction_angle=friction_angle, earth_pressure=earth_pressure)
+
+    x = grid.x_of_node
+    z = grid.at_node["topographic__elevation"]
+    h = grid.at_node["avalanche__flow_depth"]
+    core = grid.status_at_node == grid.BC_NODE_IS_CORE
+    # bed area of a node's cell: dx dy / cos(beta); h is bed-normal
+    cell_area = grid.dx * grid.dy / np.cos(grid.at_node["topographic__slope_angle"])
+
+    released = h > 0.0
+    top = int(np.flatnonzero(released)[np.argmin(x[released])])
+    x_top, z_top = float(x[top]), float(z[top])
+    x_com0, z_com0 = _centre_of_mass(x[core], z[core], (h * cell_area)[core])
+
+    run = flow.run_until_stopped(max_time, kinetic_energy_fraction=stop_fraction, progress=progress)
+    wall = time.perf_counter() - start
+
+    speed = grid.at_node["avalanche__speed"]
+    if not np.any(speed[core] > 0.0):
+        stop = "yes (every velocity is zero)"
+    elif run < max_time:
+        stop = f"yes (kinetic energy below {stop_fraction:g} of its peak)"
+    else:
+        stop = "no (max time reached)"
+
+    x_com1, z_com1 = _centre_of_mass(x[core], z[core], (h * cell_area)[core])
+    released_volume = flow.initial_volume
+    balance = (flow.volume + flow.volume_out - released_volume) / released_volume
+
+    def front(depth):
+        reached = core & (depth > runout_threshold)
+        if not np.any(reached):
+            return math.nan, math.nan
+        node = int(np.flatnonzero(reached)[np.argmax(x[reached])])
+        return float(x[node]) - x_top, _travel_angle(z_top, float(z[node]), x_top, float(x[node]))
+
+    runout, runout_angle = front(grid.at_node["avalanche__max_flow_depth"])
+    deposit, deposit_angle = front(h)
+
+    results = {
+        "grid": f"{grid.shape[0]} x {grid.shape[1]} nodes, {cell_size:g} m cells",
+        "friction_angle": float(friction_angle),
+        "internal_friction_angle": flow.internal_friction_angle,
+        "earth_pressure": earth_pressure,
+        "density": flow.density,
+        "simulated_time": run,
+        "stopped": stop,
+        "substeps": flow.number_of_substeps,
+        "wall_time": wall,
+        "released_volume": released_volume,
+        "volume_in_domain": flow.volume,
+        "volume_out": flow.volume_out,
+        "volume_balance_error": balance,
+        "peak_flow_depth": float(grid.at_node["avalanche__max_flow_depth"].max()),
+        "peak_speed": float(grid.at_node["avalanche__max_speed"].max()),
+        "peak_pressure": float(grid.at_node["avalanche__max_pressure"].max()) / 1000.0,
+        "runout_threshold": runout_threshold,
+        "runout": runout,
+        "travel_angle": runout_angle,
+        "deposit_runout": deposit,
+        "deposit_travel_angle": deposit_angle,
+        "com_x_start": x_com0,
+        "com_z_start": z_com0,
+        "com_x_end": x_com1,
+        "com_z_end": z_com1,
+        "com_travel_angle": _travel_angle(z_com0, z_com1, x_com0, x_com1),
+    }
+    return results, grid
+
+
+def _fmt(value, spec):
+    if isinstance(value, float) and math.isnan(value):
+        return "n/a"
+    return format(value, spec)
+
+
+def format_results(results):
+    """The results of :func:`run_example` as an aligned table with units.
+
+    Examples
+    --------
+    >>> from landlab_avalanche.cli import format_results
+    >>> print(format_results({"simulated_time": 46.8, "substeps": 278}))
+    simulated time  46.80  s
+    sub-steps         278  -
+    """
+    thr = results.get("runout_threshold", RUNOUT_THRESHOLD)
+    rows = [
+        ("simulated_time", "simulated time", ".2f", "s"),
+        ("substeps", "sub-steps", "d", "-"),
+        ("wall_time", "wall time", ".2f", "s"),
+        ("released_volume", "released volume", ".1f", "m3"),
+        ("volume_in_domain", "volume in domain", ".1f", "m3"),
+        ("volume_out", "volume out (east edge)", ".1f", "m3"),
+        ("volume_balance_error", "volume balance error (relative)", ".1e", "-"),
+        ("peak_flow_depth", "peak flow depth", ".2f", "m"),
+        ("peak_speed", "peak speed", ".2f", "m/s"),
+        ("peak_pressure", "peak pressure", ".1f", "kPa"),
+        ("runout", f"runout (peak depth > {thr:g} m)", ".1f", "m"),
+        ("travel_angle", "travel angle", ".2f", "deg"),
+        ("deposit_runout", f"deposit front (depth > {thr:g} m)", ".1f", "m"),
+        ("deposit_travel_angle", "deposit travel angle", ".2f", "deg"),
+        ("com_x_start", "centre of mass x, start", ".1f", "m"),
+        ("com_z_start", "centre of mass z, start", ".1f", "m"),
+        ("com_x_end", "centre of mass x, end", ".1f", "m"),
+        ("com_z_end", "centre of mass z, end", ".2f", "m"),
+        ("com_travel_angle", "centre-of-mass travel angle", ".2f", "deg"),
+    ]
+    cells = [(label, _fmt(results[key], spec), unit) for key, label, spec, unit in rows if key in results]
+    if not cells:
+        return ""
+    w_label = max(len(c[0]) for c in cells)
+    w_value = max(len(c[1]) for c in cells)
+    return "\n".join(f"{label:<{w_label}}  {value:>{w_value}}  {unit}".rstrip() for label, value, unit in cells)
+
+
+def _plot(grid, path):
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    from landlab.plot import imshow_grid
+
+    fig = plt.figure(figsize=(10, 6))
+    try:
+        plt.subplot(2, 1, 1)
+        imshow_grid(grid, "avalanche__flow_depth", plot_name="Deposit (bed-normal thickness)",
+                    var_name="h", var_units="m", cmap="viridis", grid_units=("m", "m"),
+                    color_for_closed="0.6")
+        plt.subplot(2, 1, 2)
+        imshow_grid(grid, "avalanche__max_speed", plot_name="Peak speed",
+                    var_name="|u|", var_units="m/s", cmap="magma", grid_units=("m", "m"),
+                    color_for_closed="0.6")
+        fig.tight_layout()
+        fig.savefig(path, dpi=120)
+    finally:
+        plt.close(fig)
+
+
+def _example(args):
+    progress = sys.stderr.isatty() if args.progress is None else args.progress
+    results, grid = run_example(
+        cell_size=args.cell_size,
+        friction_angle=args.friction_angle,
+        earth_pressure=args.earth_pressure,
+        max_time=args.max_time,
+        stop_fraction=args.stop_fraction,
+        runout_threshold=args.runout_threshold,
+        progress=progress,
+    )
+    print(
+        "landlab-avalanche example: 100 m x 100 m x 2 m release on a 35 deg plane, "
+        "100 m bend, flat run-out"
+    )
+    print(
+        f"grid {results['grid']}; basal friction {results['friction_angle']:g} deg, "
+        f"internal friction {results['internal_friction_angle']:g} deg, "
+        f"earth pressure {results['earth_pressure']}, density {results['density']:g} kg/m3"
+    )
+    print("distances are horizontal, from the top of the release; z is the bed elevation")
+    print()
+    print(format_results(results))
+    print(f"flow stopped: {results['stopped']}")
+    if results["volume_out"] > 0.0:
+        print(
+            f"note: {results['volume_out']:.1f} m3 left through the open east edge; "
+            "the centre of mass is that of the mass left in the domain"
+        )
+    if args.plot:
+        _plot(grid, args.plot)
+        print(f"map of the deposit and peak speed saved to {args.plot}")
+    return 0
+
+
+def main(argv=None):
+    """Entry point of ``landlab-avalanche``; returns the exit status.
+
+    Parameters
+    ----------
+    argv : list of str, optional
+        Command-line arguments without the program name (default ``sys.argv[1:]``).
+
+    Returns
+    -------
+    int
+        0 on success, 2 if the input was rejected.
+    """
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    try:
+        return args.handler(args)
+    except ValueError as error:
+        print(f"{parser.prog}: error: {error}", file=sys.stderr)
+        return 2
