@@ -16,6 +16,6 @@ example: install
 
 test: install
 	$(BIN)/python -m pytest -n 2
-	$(BIN)/python -m pytest -n 2 -m slow
+	$(BIN)/python -m pytest -n 2 -m slow || [ $$? -eq 5 ]  # 5: no slow case collected
 
 .PHONY: install example test
