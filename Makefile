@@ -15,7 +15,6 @@ example: install
 	$(BIN)/landlab-avalanche example
 
 test: install
-	$(BIN)/python -m pytest -n 2
-	$(BIN)/python -m pytest -n 2 -m slow || [ $$? -eq 5 ]  # 5: no slow case collected
+	$(BIN)/python -m pytest -n 2 -m "slow or not slow"  # the default run plus the slow cases
 
 .PHONY: install example test
