@@ -5,6 +5,8 @@ import sys
 import numpy as np
 from landlab import Component, RasterModelGrid
 
+from ._validation import angle as _angle
+from ._validation import as_number, finite_positive as _finite_positive
 from .numerics import stepping
 from .numerics.terrain import bed_geometry
 from .physics.earth_pressure import EARTH_PRESSURE_MODELS
@@ -23,24 +25,6 @@ _CITE_AS = """@article{fei2016yield,
 _DEPTH = "avalanche__flow_depth"
 _U = "avalanche__x_velocity"
 _V = "avalanche__y_velocity"
-
-
-def _finite_positive(name, value, units, allow_zero=False):
-    try:
-        value = float(value)
-    except (TypeError, ValueError):
-        raise ValueError(f"{name}: must be a number in {units} (got {value!r})") from None
-    if not math.isfinite(value) or value < 0.0 or (value == 0.0 and not allow_zero):
-        bound = ">= 0" if allow_zero else "> 0"
-        raise ValueError(f"{name}: must be finite and {bound} {units} (got {value})")
-    return value
-
-
-def _angle(name, value):
-    value = float(value)
-    if not (math.isfinite(value) and 0.0 < value < 90.0):
-        raise ValueError(f"{name}: must lie strictly between 0 and 90 deg (got {value})")
-    return value
 
 
 class AvalancheFlow(Component):
@@ -423,7 +407,7 @@ class AvalancheFlow(Component):
 
     @cfl.setter
     def cfl(self, value):
-        value = float(value)
+        value = as_number("cfl", value, "(-)")
         if not (math.isfinite(value) and 0.0 < value <= 0.5):
             raise ValueError(f"cfl: must lie in (0, 0.5] (got {value})")
         self._cfl = value

@@ -9,18 +9,10 @@ import math
 import numpy as np
 from landlab import RasterModelGrid
 
+from ._validation import angle as _angle
+from ._validation import finite_positive as _positive
+
 __all__ = ["inclined_plane_to_flat", "plane_to_flat_profile"]
-
-
-def _positive(name, value, units, allow_zero=False):
-    try:
-        value = float(value)
-    except (TypeError, ValueError):
-        raise ValueError(f"{name}: must be a number in {units} (got {value!r})") from None
-    if not math.isfinite(value) or value < 0.0 or (value == 0.0 and not allow_zero):
-        bound = ">= 0" if allow_zero else "> 0"
-        raise ValueError(f"{name}: must be finite and {bound} {units} (got {value})")
-    return value
 
 
 def plane_to_flat_profile(x, slope_angle=35.0, slope_length=600.0, bend_radius=100.0):
@@ -55,9 +47,7 @@ def plane_to_flat_profile(x, slope_angle=35.0, slope_length=600.0, bend_radius=1
     >>> [round(float(z), 3) for z in plane_to_flat_profile([0.0, 100.0, 200.0], 45.0, 100.0, 0.0)]
     [100.0, 0.0, 0.0]
     """
-    slope_angle = float(slope_angle)
-    if not (math.isfinite(slope_angle) and 0.0 < slope_angle < 90.0):
-        raise ValueError(f"slope_angle: must lie strictly between 0 and 90 deg (got {slope_angle})")
+    slope_angle = _angle("slope_angle", slope_angle)
     slope_length = _positive("slope_length", slope_length, "m")
     radius = _positive("bend_radius", bend_radius, "m", allow_zero=True)
     theta = math.radians(slope_angle)
@@ -167,9 +157,7 @@ def inclined_plane_to_flat(
         ) from None
     _positive("release_size[0]", rel_length, "m")
     _positive("release_size[1]", rel_width, "m")
-    slope_angle = float(slope_angle)
-    if not (math.isfinite(slope_angle) and 0.0 < slope_angle < 90.0):
-        raise ValueError(f"slope_angle: must lie strictly between 0 and 90 deg (got {slope_angle})")
+    slope_angle = _angle("slope_angle", slope_angle)
     theta = math.radians(slope_angle)
 
     total_length = slope_length + bend_radius * math.sin(theta) + runout_length

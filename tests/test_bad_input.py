@@ -278,11 +278,6 @@ def test_k_min_above_k_max():
     assert "k_max" in str(info.value)
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="component.py _angle and the cfl setter call float() unguarded, so a non-numeric "
-    "value raises numpy/Python's message without the parameter name (TypeError for None); reported",
-)
 @pytest.mark.parametrize("kwds", ({"internal_friction_angle": "steep"}, {"internal_friction_angle": None}, {"cfl": "fast"}))
 def test_non_numeric_parameters_are_named(kwds):
     (name,) = kwds
