@@ -9,7 +9,7 @@ from ._validation import angle as _angle
 from ._validation import as_number, finite_positive as _finite_positive
 from .numerics import stepping
 from .numerics.terrain import bed_geometry
-from .physics.earth_pressure import EARTH_PRESSURE_MODELS
+from .physics.earth_pressure import EARTH_PRESSURE_MODELS, check_k_bounds
 from .physics.yield_criteria import YIELD_CRITERIA, upsilon_table
 
 _CITE_AS = """@article{fei2016yield,
@@ -262,7 +262,7 @@ class AvalancheFlow(Component):
         super().__init__(grid)
         for name in (_U, _V):
             if name not in grid.at_node:
-                grid.add_zeros(name, at="node")
+                grid.add_zeros(name, at="node", units=self._info[name]["units"])
         self.initialize_output_fields()
 
         self._shape = grid.shape
@@ -278,8 +278,7 @@ class AvalancheFlow(Component):
         self._gamma0 = _finite_positive("strain_rate_regularization", strain_rate_regularization, "1/s")
         self._k_min = _finite_positive("k_min", k_min, "(-)")
         self._k_max = _finite_positive("k_max", k_max, "(-)")
-        if self._k_min > self._k_max:
-            raise ValueError(f"k_min: must not exceed k_max (got k_min={k_min}, k_max={k_max})")
+        check_k_bounds(self._k_min, self._k_max)
         self._upsilon = upsilon_table(self._phi, self._criterion)
 
         self._elapsed = 0.0
@@ -426,7 +425,9 @@ class AvalancheFlow(Component):
                 raise ValueError(f"basal_friction_angle: no node field named {value!r}")
             delta = np.asarray(self._grid.at_node[value], dtype=float)
         else:
-            delta = np.broadcast_to(np.asarray(value, dtype=float), (self._grid.number_of_nodes,))
+            delta = np.asarray(value, dtype=float)
+            if delta.ndim == 0:
+                delta = np.full(self._grid.number_of_nodes, float(delta))
         if delta.shape != (self._grid.number_of_nodes,):
             raise ValueError(
                 f"basal_friction_angle: expected a scalar or one value per node "
@@ -438,7 +439,7 @@ class AvalancheFlow(Component):
         if d.size and (not np.all(np.isfinite(d)) or d.min() <= 0.0 or d.max() >= 90.0):
             raise ValueError(
                 "basal_friction_angle: must lie strictly between 0 and 90 deg at core nodes "
-                f"(got values from {np.nanmin(d)} to {np.nanmax(d)})"
+                f"(got values from {d.min()} to {d.max()})"
             )
         if self._earth_pressure == "savage_hutter" and d.size and d.max() > self._phi:
             raise ValueError(
@@ -492,23 +493,26 @@ class AvalancheFlow(Component):
         self._QX[:] = H * u.reshape(self._shape)
         self._QY[:] = H * v.reshape(self._shape)
 
-    def _write_fields(self):
+    def _write_fields(self, state=True):
+        """Write h, u, v from the state (unless ``state`` is False) and the speed derived from them."""
         h = self._node2d(_DEPTH)
         u = self._node2d(_U)
         v = self._node2d(_V)
-        H = self._H
-        h[:] = H * self._cos_beta
-        wet = H > 0.0
-        np.divide(self._QX, H, out=u, where=wet)
-        np.divide(self._QY, H, out=v, where=wet)
-        u[~wet] = 0.0
-        v[~wet] = 0.0
+        if state:
+            H = self._H
+            h[:] = H * self._cos_beta
+            wet = H > 0.0
+            np.divide(self._QX, H, out=u, where=wet)
+            np.divide(self._QY, H, out=v, where=wet)
+            u[~wet] = 0.0
+            v[~wet] = 0.0
         uz = self._b_x * u + self._b_y * v
         self._node2d("avalanche__speed")[:] = np.sqrt(u * u + v * v + uz * uz)
         self._written = (h.ravel().copy(), u.ravel().copy(), v.ravel().copy())
 
     def _update_outputs(self):
-        self._write_fields()
+        """Outputs at creation: the inputs are left exactly as given, only derived fields are written."""
+        self._write_fields(state=False)
         stepping.update_peaks(
             self._H, self._QX, self._QY, self._cos_beta, self._b_x, self._b_y, self._status,
             self._density,

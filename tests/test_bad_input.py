@@ -180,11 +180,6 @@ def test_basal_friction_angle_from_a_field_with_a_bad_value():
         AvalancheFlow(grid, basal_friction_angle="basal__friction_angle")
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="component.py basal_friction_angle setter: np.broadcast_to raises numpy's own ValueError "
-    "before the shape check that names the parameter can run; reported",
-)
 def test_basal_friction_angle_array_of_the_wrong_length():
     with pytest.raises(ValueError, match="basal_friction_angle"):
         AvalancheFlow(make_grid(), basal_friction_angle=np.full(5, 25.0))
@@ -348,11 +343,6 @@ def test_construction_does_not_clip_inputs_on_a_slope():
     assert grid.at_node[DEPTH][grid.core_nodes[2]] > 249.0
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="component.py __init__ -> _update_outputs -> _write_fields rewrites the depth and velocity "
-    "fields as (h / cos b) * cos b and (H u) / H, which changes them in the last place; reported",
-)
 @pytest.mark.parametrize("slope", (0.0, 0.6))
 def test_construction_keeps_the_inputs_bit_for_bit(slope):
     grid = make_grid(slope=slope)

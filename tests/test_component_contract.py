@@ -141,14 +141,7 @@ def _created_fields():
         required = {name for name, _ in _required_inputs(cls)}
         for name, info in cls._info.items():
             if "out" in info["intent"] and name not in required:
-                marks = ()
-                if cls is AvalancheFlow and info["optional"]:
-                    marks = pytest.mark.xfail(
-                        strict=True,
-                        reason="component.py __init__ creates the optional velocity fields with "
-                        "grid.add_zeros(name, at='node') and no units; reported",
-                    )
-                cases.append(pytest.param(cls, name, marks=marks, id=f"{cls.__name__}-{name}"))
+                cases.append(pytest.param(cls, name, id=f"{cls.__name__}-{name}"))
     return cases
 
 

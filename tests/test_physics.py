@@ -395,11 +395,6 @@ def test_k_stays_within_bounds(a, b, c, d, phi, criterion, k_min, k_max):
         assert k_min <= k <= k_max
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="physics/earth_pressure.py yield_criterion_k returns (1.0, 1.0) at exact rest without "
-    "clipping, so K leaves [k_min, k_max] when k_max < 1 (or k_min > 1); reported",
-)
 @pytest.mark.parametrize("k_min, k_max", ((0.1, 0.5), (2.0, 5.0)))
 def test_k_at_rest_respects_bounds_that_exclude_one(k_min, k_max):
     # any gradient, however small, gives K ~ 1 clipped into the bounds; exact rest must agree

@@ -40,6 +40,14 @@ EARTH_PRESSURE_MODELS = ("yield_criterion", "savage_hutter", "hydrostatic", "non
 SH_DEAD_BAND = 1e-9
 
 
+def check_k_bounds(k_min, k_max):
+    """Require 0 < k_min <= 1 <= k_max: K = 1 at rest must lie within the clipping bounds."""
+    if not (0.0 < k_min <= 1.0 <= k_max and np.isfinite(k_max)):
+        raise ValueError(
+            f"k_min, k_max: need 0 < k_min <= 1 <= k_max, finite (K = 1 at rest); got k_min={k_min}, k_max={k_max}"
+        )
+
+
 @njit(cache=True, inline="always")
 def _ratio(num, den, k_min, k_max):
     if den <= 0.0:
@@ -153,6 +161,7 @@ def earth_pressure_coefficients(
         raise ValueError(
             f"strain_rate_regularization: must be > 0 1/s (got {strain_rate_regularization})"
         )
+    check_k_bounds(k_min, k_max)
     table = upsilon_table(internal_friction_angle, yield_criterion)
     a, b, c, d = np.broadcast_arrays(*(np.asarray(q, dtype=float) for q in (dudx, dvdy, dudy, dvdx)))
     shape = a.shape
