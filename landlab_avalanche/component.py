@@ -74,6 +74,10 @@ class AvalancheFlow(Component):
     k_min, k_max : float, optional
         Positive bounds (-) between which K_x, K_y of the yield-criterion law
         are clipped (upsilon close to 1 makes the raw ratio unbounded).
+    peak_threshold : float, optional
+        Thickness (m), >= 0, below which a cell does not count toward the peak
+        speed and peak pressure fields: thin films (the margins of a flow and
+        the numerically smeared tail it leaves) would otherwise set them.
 
     Examples
     --------
@@ -220,7 +224,7 @@ class AvalancheFlow(Component):
             "optional": False,
             "units": "m/s",
             "mapping": "node",
-            "doc": "Peak flow speed since the component was created or reset",
+            "doc": "Peak flow speed where the flow is at least peak_threshold thick, since creation or reset",
         },
         "avalanche__max_pressure": {
             "dtype": float,
@@ -228,7 +232,7 @@ class AvalancheFlow(Component):
             "optional": False,
             "units": "Pa",
             "mapping": "node",
-            "doc": "Peak dynamic pressure rho |u|^2 since the component was created or reset",
+            "doc": "Peak dynamic pressure rho |u|^2 where the flow is at least peak_threshold thick, since creation or reset",
         },
         "topographic__slope_angle": {
             "dtype": float,
@@ -254,6 +258,7 @@ class AvalancheFlow(Component):
         strain_rate_regularization=1e-3,
         k_min=0.05,
         k_max=20.0,
+        peak_threshold=0.01,
     ):
         if not isinstance(grid, RasterModelGrid):
             raise ValueError(
@@ -279,6 +284,7 @@ class AvalancheFlow(Component):
         self._k_min = _finite_positive("k_min", k_min, "(-)")
         self._k_max = _finite_positive("k_max", k_max, "(-)")
         check_k_bounds(self._k_min, self._k_max)
+        self._peak_threshold = _finite_positive("peak_threshold", peak_threshold, "m", allow_zero=True)
         self._upsilon = upsilon_table(self._phi, self._criterion)
 
         self._elapsed = 0.0
@@ -305,12 +311,11 @@ class AvalancheFlow(Component):
         z = lambda: np.zeros(shape)  # noqa: E731
         self._H, self._QX, self._QY = z(), z(), z()
         self._H0, self._QX0, self._QY0 = z(), z(), z()
-        self._UX, self._UY = z(), z()
+        self._UX, self._UY, self._UZ = z(), z(), z()
         self._PXX, self._PYY, self._PXY = z(), z(), z()
-        self._FX = np.zeros((5, n_rows, n_cols - 1))
-        self._FY = np.zeros((5, n_rows - 1, n_cols))
+        self._FX = np.zeros((7, n_rows, n_cols - 1))
+        self._FY = np.zeros((7, n_rows - 1, n_cols))
         self._moving = np.zeros(shape, dtype=np.int8)
-        self._stopped = np.zeros(shape, dtype=np.int8)
         self._factor = z()
         self._mu = z()
         self._written = None
@@ -353,7 +358,6 @@ class AvalancheFlow(Component):
         self._z_seen = z.copy()
         c = np.ascontiguousarray
         self._b_x, self._b_y = c(geo["b_x"]), c(geo["b_y"])
-        self._b_xx, self._b_xy, self._b_yy = c(geo["b_xx"]), c(geo["b_xy"]), c(geo["b_yy"])
         cos_b = c(geo["cos_beta"])
         self._cos_beta = cos_b
         self._zeta, self._theta = geo["zeta"], geo["theta"]
@@ -513,9 +517,12 @@ class AvalancheFlow(Component):
     def _update_outputs(self):
         """Outputs at creation: the inputs are left exactly as given, only derived fields are written."""
         self._write_fields(state=False)
+        self._update_peaks()
+
+    def _update_peaks(self):
         stepping.update_peaks(
             self._H, self._QX, self._QY, self._cos_beta, self._b_x, self._b_y, self._status,
-            self._density,
+            self._density, self._peak_threshold,
             self._node2d("avalanche__max_flow_depth"),
             self._node2d("avalanche__max_speed"),
             self._node2d("avalanche__max_pressure"),
@@ -530,7 +537,8 @@ class AvalancheFlow(Component):
     def _velocities_and_pressure(self):
         """Velocities and pressure coefficients of the current state (steps 1-2 of a stage)."""
         stepping.cell_velocities(
-            self._H, self._QX, self._QY, self._cos_beta, self._status, self._thin_layer, self._UX, self._UY
+            self._H, self._QX, self._QY, self._cos_beta, self._b_x, self._b_y, self._status, self._thin_layer,
+            self._UX, self._UY, self._UZ,
         )
         args = (self._wxx, self._wyy, self._wxy, self._PXX, self._PYY, self._PXY)
         if self._earth_pressure == "hydrostatic":
@@ -577,45 +585,47 @@ class AvalancheFlow(Component):
         self._velocities_and_pressure()
         return self._stable_step()
 
-    def _stage(self, dt, first_stage):
+    def _stage(self, dt):
         """One forward-Euler stage in place; returns the outflow rate (m3/s)."""
-        stepping.face_fluxes(self._H, self._UX, self._UY, self._PXX, self._PYY, self._PXY, self._status, self._FX, self._FY)
+        stepping.face_fluxes(
+            self._H, self._UX, self._UY, self._UZ, self._PXX, self._PYY, self._PXY, self._b_x, self._b_y,
+            self._status, self._FX, self._FY,
+        )
         stepping.advect_momentum(
             self._H, self._QX, self._QY, self._PXX, self._PYY, self._PXY, self._FX, self._FY, self._status,
             self._b_x, self._b_y, self._cos_beta, self._mu, self._g, dt, self._dx, self._dy, self._moving,
         )
         stepping.gate_and_limit_mass(self._H, self._FX, self._FY, self._status, self._moving, dt, self._dx, self._dy, self._factor)
-        out = stepping.update_mass(self._H, self._FX, self._FY, self._status, dt, self._dx, self._dy)
+        return stepping.update_mass(self._H, self._FX, self._FY, self._status, dt, self._dx, self._dy)
+
+    def _sources(self, dt):
+        """Gravity and friction over ``dt`` with the mass held fixed."""
         stepping.apply_sources_and_friction(
-            self._H, self._QX, self._QY, self._UX, self._UY, self._status, self._b_x, self._b_y,
-            self._b_xx, self._b_xy, self._b_yy, self._cos_beta, self._mu, self._g, dt, self._stopped, first_stage,
+            self._H, self._QX, self._QY, self._status, self._b_x, self._b_y,
+            self._cos_beta, self._mu, self._g, self._thin_layer, dt,
         )
-        return out
 
     def _substep(self, max_dt):
-        """One SSP-RK2 sub-step of at most ``max_dt`` seconds; returns the step taken."""
+        """One sub-step of at most ``max_dt`` seconds (half sources, Heun fluxes, half sources)."""
         self._velocities_and_pressure()
         dt = min(self._stable_step(), max_dt)
+        self._sources(0.5 * dt)
+        self._velocities_and_pressure()
         self._H0[:] = self._H
         self._QX0[:] = self._QX
         self._QY0[:] = self._QY
-        out1 = self._stage(dt, True)
+        out1 = self._stage(dt)
         self._velocities_and_pressure()
-        out2 = self._stage(dt, False)
-        stepping.heun_average(
-            self._H, self._QX, self._QY, self._H0, self._QX0, self._QY0, self._status, self._stopped
-        )
+        out2 = self._stage(dt)
+        stepping.heun_average(self._H, self._QX, self._QY, self._H0, self._QX0, self._QY0, self._status)
         stepping.cell_velocities(
-            self._H, self._QX, self._QY, self._cos_beta, self._status, self._thin_layer, self._UX, self._UY
+            self._H, self._QX, self._QY, self._cos_beta, self._b_x, self._b_y, self._status, self._thin_layer,
+            self._UX, self._UY, self._UZ,
         )
+        self._sources(0.5 * dt)
         self._volume_out += 0.5 * dt * (out1 + out2)
         self._n_substeps += 1
-        stepping.update_peaks(
-            self._H, self._QX, self._QY, self._cos_beta, self._b_x, self._b_y, self._status, self._density,
-            self._node2d("avalanche__max_flow_depth"),
-            self._node2d("avalanche__max_speed"),
-            self._node2d("avalanche__max_pressure"),
-        )
+        self._update_peaks()
         return dt
 
     def run_one_step(self, dt):

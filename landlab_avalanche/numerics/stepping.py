@@ -30,8 +30,17 @@ constant and this system *is* the bed-coordinate system of the model, for any
 orientation of the plane to the grid: the scheme reproduces the
 slope-parallel exact solutions.
 
-One stage (forward Euler of the semi-discrete system)
------------------------------------------------------
+One sub-step
+------------
+Sources and friction are split from the fluxes (Strang): half a step of
+gravity, curvature and friction (``apply_sources_and_friction``), the flux
+update over the whole step by two-stage SSP Runge-Kutta (Heun), then the other
+half step of sources and friction.  Applying the sources with the mass held
+fixed makes the velocity change of every cell exactly that of the law, also
+where the fluxes are filling or draining a cell.
+
+One flux stage (forward Euler):
+
 1. ``cell_velocities``: u = Q / H; below the thin-layer depth the velocity and
    momentum are zero.
 2. an earth-pressure kernel fills the pressure-tensor coefficients
@@ -39,17 +48,12 @@ One stage (forward Euler of the semi-discrete system)
 3. ``face_fluxes``: limited reconstruction and the central-upwind flux on every
    face; walls reflect, open boundaries only let mass out.
 4. ``advect_momentum``: flux divergence of the momentum; a cell is *moving*
-   if it had momentum or its driving force exceeds friction.
+   if it or a neighbour has momentum, or its driving force exceeds friction.
 5. ``gate_and_limit_mass``: no mass crosses a face between two cells that are
    not moving, so a mass at rest stays exactly at rest; outgoing mass fluxes of
    a cell are scaled so that it can never empty below zero.
 6. ``update_mass``: conservative update of H; the volume leaving through open
    boundaries is returned.
-7. ``apply_sources_and_friction``: gravity and curvature, then friction as a
-   pure reduction of the momentum, both with the updated mass (so the velocity
-   change per unit mass is exactly that of the law).
-
-Two stages and ``heun_average`` make the second-order SSP Runge-Kutta step.
 """
 import numpy as np
 from numba import njit
@@ -64,8 +68,11 @@ CLOSED = 4
 
 
 @njit(cache=True)
-def cell_velocities(H, QX, QY, cos_beta, status, thin_layer, UX, UY):
-    """Velocities u = Q / H of core cells; zero velocity and momentum below the thin-layer depth."""
+def cell_velocities(H, QX, QY, cos_beta, b_x, b_y, status, thin_layer, UX, UY, UZ):
+    """Velocities u = Q / H of core cells (and the vertical component u_z = b_X u^X + b_Y u^Y).
+
+    Below the thin-layer depth the velocity and momentum are zero.
+    """
     n_rows, n_cols = H.shape
     for r in range(n_rows):
         for c in range(n_cols):
@@ -74,9 +81,11 @@ def cell_velocities(H, QX, QY, cos_beta, status, thin_layer, UX, UY):
                 QY[r, c] = 0.0
                 UX[r, c] = 0.0
                 UY[r, c] = 0.0
+                UZ[r, c] = 0.0
             else:
                 UX[r, c] = QX[r, c] / H[r, c]
                 UY[r, c] = QY[r, c] / H[r, c]
+                UZ[r, c] = b_x[r, c] * UX[r, c] + b_y[r, c] * UY[r, c]
 
 
 @njit(cache=True, inline="always")
@@ -190,19 +199,21 @@ def cfl_rate(H, UX, UY, PXX, PYY, cos_beta, status, g, cfl, dx, dy):
 
 
 @njit(cache=True, inline="always")
-def _face_value(H, UN, UT, status, r0, c0, rm, cm, rp, cp, sign):
-    """H, u_n, u_t of cell (r0, c0) reconstructed toward its face in direction ``sign``."""
+def _face_value(H, UN, UT, UZ, status, r0, c0, rm, cm, rp, cp, sign):
+    """H, u_n, u_t, u_z of cell (r0, c0) reconstructed toward its face in direction ``sign``."""
     h = H[r0, c0]
     if h <= 0.0:
-        return 0.0, 0.0, 0.0
+        return 0.0, 0.0, 0.0, 0.0
     un = UN[r0, c0]
     ut = UT[r0, c0]
+    uz = UZ[r0, c0]
     if status[rm, cm] == CORE and status[rp, cp] == CORE:
         h = h + sign * 0.5 * limited_slope(H[rm, cm], H[r0, c0], H[rp, cp])
         if H[rm, cm] > 0.0 and H[rp, cp] > 0.0:
             un = un + sign * 0.5 * limited_slope(UN[rm, cm], UN[r0, c0], UN[rp, cp])
             ut = ut + sign * 0.5 * limited_slope(UT[rm, cm], UT[r0, c0], UT[rp, cp])
-    return h, un, ut
+            uz = uz + sign * 0.5 * limited_slope(UZ[rm, cm], UZ[r0, c0], UZ[rp, cp])
+    return h, un, ut, uz
 
 
 @njit(cache=True, inline="always")
@@ -214,33 +225,57 @@ def _ghost_normal_velocity(un_core, ghost_status, outward_sign):
 
 
 @njit(cache=True)
-def _riemann(s_l, s_r, h_l, un_l, ut_l, pnn_l, pnt_l, h_r, un_r, ut_r, pnn_r, pnt_r):
-    """Flux at a face with its two sides' statuses; ghost states for non-core sides."""
+def _riemann(s_l, s_r, l, r):
+    """Flux at a face from the two sides' statuses and states; ghost states for non-core sides.
+
+    A side state is (H, u_n, u_t, u_z, P_nn / H^2, P_nt / H^2, P_nz / H^2, b_n),
+    with b_n the bed slope along the face normal (for the vertical velocity of a
+    mirrored ghost).
+    """
+    h_l, un_l, ut_l, uz_l, pnn_l, pnt_l, pnz_l, bn_l = l
+    h_r, un_r, ut_r, uz_r, pnn_r, pnt_r, pnz_r, bn_r = r
     if s_l != CORE:
-        h_l, ut_l, pnn_l, pnt_l = h_r, ut_r, pnn_r, pnt_r
+        h_l, ut_l, pnn_l, pnt_l, pnz_l = h_r, ut_r, pnn_r, pnt_r, pnz_r
         un_l = _ghost_normal_velocity(un_r, s_l, -1.0)
+        uz_l = uz_r + bn_r * (un_l - un_r)
     elif s_r != CORE:
-        h_r, ut_r, pnn_r, pnt_r = h_l, ut_l, pnn_l, pnt_l
+        h_r, ut_r, pnn_r, pnt_r, pnz_r = h_l, ut_l, pnn_l, pnt_l, pnz_l
         un_r = _ghost_normal_velocity(un_l, s_r, 1.0)
+        uz_r = uz_l + bn_l * (un_r - un_l)
     c_l = np.sqrt(2.0 * pnn_l * h_l)
     c_r = np.sqrt(2.0 * pnn_r * h_r)
-    f_h, f_n, f_t, ln, lt, rn, rt = central_upwind_flux(
-        h_l, un_l, ut_l, pnn_l * h_l * h_l, pnt_l * h_l * h_l, c_l,
-        h_r, un_r, ut_r, pnn_r * h_r * h_r, pnt_r * h_r * h_r, c_r,
+    hl2 = h_l * h_l
+    hr2 = h_r * h_r
+    f = central_upwind_flux(
+        h_l, un_l, ut_l, uz_l, pnn_l * hl2, pnt_l * hl2, pnz_l * hl2, c_l,
+        h_r, un_r, ut_r, uz_r, pnn_r * hr2, pnt_r * hr2, pnz_r * hr2, c_r,
     )
     if s_l == CLOSED or s_r == CLOSED:
-        f_h = 0.0
-    return f_h, f_n + ln, f_t + lt, f_n + rn, f_t + rt
+        return 0.0, f[1], f[2], f[3], f[4], f[5], f[6]
+    return f
+
+
+@njit(cache=True, inline="always")
+def _side(H, UN, UT, UZ, status, r0, c0, rm, cm, rp, cp, sign, pnn, pnt, b_n, b_t):
+    """State of one side of a face (see ``_riemann``); zeros for a non-core side."""
+    if status[r0, c0] != CORE:
+        return 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
+    h, un, ut, uz = _face_value(H, UN, UT, UZ, status, r0, c0, rm, cm, rp, cp, sign)
+    p_nn = pnn[r0, c0]
+    p_nt = pnt[r0, c0]
+    bn = b_n[r0, c0]
+    return h, un, ut, uz, p_nn, p_nt, bn * p_nn + b_t[r0, c0] * p_nt, bn
 
 
 @njit(cache=True)
-def face_fluxes(H, UX, UY, PXX, PYY, PXY, status, FX, FY):
-    """Central-upwind fluxes on all X faces (FX, shape (5, n_rows, n_cols-1)) and Y faces (FY).
+def face_fluxes(H, UX, UY, UZ, PXX, PYY, PXY, b_x, b_y, status, FX, FY):
+    """Central-upwind fluxes on all X faces (FX, shape (7, n_rows, n_cols-1)) and Y faces (FY).
 
-    Component 0 is the mass flux; 1 and 2 the fluxes of the face-normal and
-    tangential momentum as seen by the cell on the low side of the face, 3 and
-    4 as seen by the cell on the high side (they differ by the pressure jump at
-    the face, see :mod:`landlab_avalanche.numerics.fluxes`); all per unit face length.
+    Component 0 is the mass flux; 1, 2, 3 the fluxes of the face-normal,
+    tangential and vertical momentum as seen by the cell on the low side of the
+    face, 4, 5, 6 as seen by the cell on the high side (they differ by the
+    pressure jump at the face, see :mod:`landlab_avalanche.numerics.fluxes`);
+    all per unit face length.
     """
     n_rows, n_cols = H.shape
     for r in range(n_rows):
@@ -250,17 +285,11 @@ def face_fluxes(H, UX, UY, PXX, PYY, PXY, status, FX, FY):
             if (s_l != CORE and s_r != CORE) or (H[r, c] <= 0.0 and H[r, c + 1] <= 0.0):
                 FX[:, r, c] = 0.0
                 continue
-            h_l = un_l = ut_l = h_r = un_r = ut_r = 0.0
-            if s_l == CORE:
-                h_l, un_l, ut_l = _face_value(H, UX, UY, status, r, c, r, c - 1, r, c + 1, 1.0)
-            if s_r == CORE:
-                h_r, un_r, ut_r = _face_value(H, UX, UY, status, r, c + 1, r, c, r, c + 2, -1.0)
-            f = _riemann(
-                s_l, s_r,
-                h_l, un_l, ut_l, PXX[r, c], PXY[r, c],
-                h_r, un_r, ut_r, PXX[r, c + 1], PXY[r, c + 1],
+            left = _side(H, UX, UY, UZ, status, r, c, r, c - 1, r, c + 1, 1.0, PXX, PXY, b_x, b_y)
+            right = _side(H, UX, UY, UZ, status, r, c + 1, r, c, r, c + 2, -1.0, PXX, PXY, b_x, b_y)
+            FX[0, r, c], FX[1, r, c], FX[2, r, c], FX[3, r, c], FX[4, r, c], FX[5, r, c], FX[6, r, c] = _riemann(
+                s_l, s_r, left, right
             )
-            FX[0, r, c], FX[1, r, c], FX[2, r, c], FX[3, r, c], FX[4, r, c] = f
     for r in range(n_rows - 1):
         for c in range(n_cols):
             s_l = status[r, c]
@@ -268,23 +297,17 @@ def face_fluxes(H, UX, UY, PXX, PYY, PXY, status, FX, FY):
             if (s_l != CORE and s_r != CORE) or (H[r, c] <= 0.0 and H[r + 1, c] <= 0.0):
                 FY[:, r, c] = 0.0
                 continue
-            h_l = un_l = ut_l = h_r = un_r = ut_r = 0.0
-            if s_l == CORE:
-                h_l, un_l, ut_l = _face_value(H, UY, UX, status, r, c, r - 1, c, r + 1, c, 1.0)
-            if s_r == CORE:
-                h_r, un_r, ut_r = _face_value(H, UY, UX, status, r + 1, c, r, c, r + 2, c, -1.0)
-            f = _riemann(
-                s_l, s_r,
-                h_l, un_l, ut_l, PYY[r, c], PXY[r, c],
-                h_r, un_r, ut_r, PYY[r + 1, c], PXY[r + 1, c],
+            left = _side(H, UY, UX, UZ, status, r, c, r - 1, c, r + 1, c, 1.0, PYY, PXY, b_y, b_x)
+            right = _side(H, UY, UX, UZ, status, r + 1, c, r, c, r + 2, c, -1.0, PYY, PXY, b_y, b_x)
+            FY[0, r, c], FY[1, r, c], FY[2, r, c], FY[3, r, c], FY[4, r, c], FY[5, r, c], FY[6, r, c] = _riemann(
+                s_l, s_r, left, right
             )
-            FY[0, r, c], FY[1, r, c], FY[2, r, c], FY[3, r, c], FY[4, r, c] = f
 
 
 @njit(cache=True, inline="always")
-def _bed_pull(h, ux, uy, g, cos_beta, b_xx, b_xy, b_yy):
-    """Magnitude factor of gravity plus curvature along -grad b: -h cos^2(beta) (g + b_kl u^k u^l)."""
-    return -h * cos_beta * cos_beta * (g + b_xx * ux * ux + 2.0 * b_xy * ux * uy + b_yy * uy * uy)
+def _bed_pull(h, g, cos_beta):
+    """Factor of the downslope pull of gravity along -grad b: -h g cos^2(beta)."""
+    return -h * g * cos_beta * cos_beta
 
 
 @njit(cache=True, inline="always")
@@ -303,13 +326,13 @@ def _resting_drive(H, PXX, PYY, PXY, status, b_x, b_y, cos_beta, g, r, c, dx, dy
     averaged pressure of a face flux would instead push a hair-thin margin
     cell with the weight of its thick neighbour.
     """
-    h_e = _face_value(H, H, H, status, r, c, r, c - 1, r, c + 1, 1.0)[0]
-    h_w = _face_value(H, H, H, status, r, c, r, c - 1, r, c + 1, -1.0)[0]
-    h_n = _face_value(H, H, H, status, r, c, r - 1, c, r + 1, c, 1.0)[0]
-    h_s = _face_value(H, H, H, status, r, c, r - 1, c, r + 1, c, -1.0)[0]
+    h_e = _face_value(H, H, H, H, status, r, c, r, c - 1, r, c + 1, 1.0)[0]
+    h_w = _face_value(H, H, H, H, status, r, c, r, c - 1, r, c + 1, -1.0)[0]
+    h_n = _face_value(H, H, H, H, status, r, c, r - 1, c, r + 1, c, 1.0)[0]
+    h_s = _face_value(H, H, H, H, status, r, c, r - 1, c, r + 1, c, -1.0)[0]
     d_x = (h_e * h_e - h_w * h_w) / dx
     d_y = (h_n * h_n - h_s * h_s) / dy
-    pull = _bed_pull(H[r, c], 0.0, 0.0, g, cos_beta[r, c], 0.0, 0.0, 0.0)
+    pull = _bed_pull(H[r, c], g, cos_beta[r, c])
     fx = pull * b_x[r, c] - PXX[r, c] * d_x - PXY[r, c] * d_y
     fy = pull * b_y[r, c] - PXY[r, c] * d_x - PYY[r, c] * d_y
     return _bed_norm(fx, fy, b_x[r, c], b_y[r, c])
@@ -321,6 +344,25 @@ def _neighbour_has_momentum(QX, QY, r, c):
         QX[r, c + 1] != 0.0 or QY[r, c + 1] != 0.0 or QX[r, c - 1] != 0.0 or QY[r, c - 1] != 0.0
         or QX[r + 1, c] != 0.0 or QY[r + 1, c] != 0.0 or QX[r - 1, c] != 0.0 or QY[r - 1, c] != 0.0
     )
+
+
+@njit(cache=True, inline="always")
+def _onto_bed(qx, qy, qz, b_x, b_y):
+    """Horizontal components of the 3D momentum (qx, qy, qz) turned into the bed's tangent plane.
+
+    The component normal to the bed (taken up by the bed reaction) is removed
+    and the magnitude is kept: the bed redirects the mass without doing work.
+    """
+    j2 = 1.0 + b_x * b_x + b_y * b_y
+    normal = (qz - b_x * qx - b_y * qy) / j2  # (M . n) / |n| with n = (-b_x, -b_y, 1)
+    tx = qx + normal * b_x
+    ty = qy + normal * b_y
+    tz = qz - normal
+    kept = tx * tx + ty * ty + tz * tz
+    if kept <= 0.0:
+        return 0.0, 0.0
+    scale = np.sqrt((qx * qx + qy * qy + qz * qz) / kept)
+    return tx * scale, ty * scale
 
 
 @njit(cache=True)
@@ -351,22 +393,23 @@ def advect_momentum(
         for c in range(n_cols):
             if status[r, c] != CORE or (moving[r, c] == 0 and H[r, c] > 0.0):
                 continue
-            QX[r, c] -= dt * ((FX[1, r, c] - FX[3, r, c - 1]) / dx + (FY[2, r, c] - FY[4, r - 1, c]) / dy)
-            QY[r, c] -= dt * ((FX[2, r, c] - FX[4, r, c - 1]) / dx + (FY[1, r, c] - FY[3, r - 1, c]) / dy)
+            bx = b_x[r, c]
+            by = b_y[r, c]
+            qx = QX[r, c] - dt * ((FX[1, r, c] - FX[4, r, c - 1]) / dx + (FY[2, r, c] - FY[5, r - 1, c]) / dy)
+            qy = QY[r, c] - dt * ((FX[2, r, c] - FX[5, r, c - 1]) / dx + (FY[1, r, c] - FY[4, r - 1, c]) / dy)
+            qz = bx * QX[r, c] + by * QY[r, c]
+            qz -= dt * ((FX[3, r, c] - FX[6, r, c - 1]) / dx + (FY[3, r, c] - FY[6, r - 1, c]) / dy)
+            QX[r, c], QY[r, c] = _onto_bed(qx, qy, qz, bx, by)
 
 
 @njit(cache=True)
-def apply_sources_and_friction(
-    H, QX, QY, UX, UY, status, b_x, b_y, b_xx, b_xy, b_yy, cos_beta, mu, g, dt, stopped, first_stage
-):
-    """Gravity, curvature and Coulomb friction on the advected momentum, with the updated mass H.
+def apply_sources_and_friction(H, QX, QY, status, b_x, b_y, cos_beta, mu, g, thin_layer, dt):
+    """Gravity and Coulomb friction over ``dt``, the mass held fixed.
 
-    Using the updated mass makes the velocity change of every cell exactly
-    ``dt`` times the acceleration of the law, whatever mass the fluxes moved.
-    Friction then shrinks the momentum magnitude (bed metric) by
-    ``dt tan(delta) g cos(beta) H`` without ever reversing it.  ``stopped``
-    records the cells that friction holds at rest in every stage of the step
-    (set in the first stage, and-ed in the second).
+    The momentum gains ``dt`` times the downslope pull of gravity; friction
+    then shrinks its magnitude (bed metric) by ``dt tan(delta) g cos(beta) H``
+    without ever reversing it, so a mass it can hold ends exactly at rest.
+    Below the thin-layer thickness (m) the momentum stays zero.
     """
     n_rows, n_cols = H.shape
     for r in range(n_rows):
@@ -374,19 +417,16 @@ def apply_sources_and_friction(
             if status[r, c] != CORE:
                 continue
             h = H[r, c]
-            if h <= 0.0:
+            if h <= 0.0 or h * cos_beta[r, c] < thin_layer:
                 QX[r, c] = 0.0
                 QY[r, c] = 0.0
-                stopped[r, c] = 1 if first_stage else stopped[r, c]
                 continue
-            pull = dt * _bed_pull(h, UX[r, c], UY[r, c], g, cos_beta[r, c], b_xx[r, c], b_xy[r, c], b_yy[r, c])
+            pull = dt * _bed_pull(h, g, cos_beta[r, c])
             qx = QX[r, c] + pull * b_x[r, c]
             qy = QY[r, c] + pull * b_y[r, c]
             f = stopping_factor(_bed_norm(qx, qy, b_x[r, c], b_y[r, c]), mu[r, c] * g * cos_beta[r, c] * h, dt)
             QX[r, c] = f * qx
             QY[r, c] = f * qy
-            at_rest = 1 if f == 0.0 else 0
-            stopped[r, c] = at_rest if first_stage else (stopped[r, c] & at_rest)
 
 
 @njit(cache=True, inline="always")
@@ -405,9 +445,22 @@ def _gated(f_h, s_l, s_r, m_l, m_r):
     return f_h
 
 
+@njit(cache=True, inline="always")
+def _limit_face(F, r, c, factor):
+    """Scale a face's fluxes by its donor's factor: the momentum goes only with the mass it rides on."""
+    if factor < 1.0:
+        for k in range(F.shape[0]):
+            F[k, r, c] *= factor
+
+
 @njit(cache=True)
 def gate_and_limit_mass(H, FX, FY, status, moving, dt, dx, dy, factor):
-    """Apply the rest rule to mass fluxes and scale each cell's outflow so that H stays >= 0."""
+    """Apply the rest rule to mass fluxes and scale each cell's outflow so that H stays >= 0.
+
+    Where a donor's outflow is scaled, the momentum fluxes of those faces are
+    scaled with it; otherwise a draining cell would hand its neighbour the
+    momentum of more mass than it sends, and the thin film would speed up.
+    """
     n_rows, n_cols = H.shape
     for r in range(n_rows):
         for c in range(n_cols - 1):
@@ -430,12 +483,10 @@ def gate_and_limit_mass(H, FX, FY, status, moving, dt, dx, dy, factor):
                 factor[r, c] = H[r, c] / out
     for r in range(n_rows):
         for c in range(n_cols - 1):
-            f = FX[0, r, c]
-            FX[0, r, c] = f * (factor[r, c] if f > 0.0 else factor[r, c + 1])
+            _limit_face(FX, r, c, factor[r, c] if FX[0, r, c] > 0.0 else factor[r, c + 1])
     for r in range(n_rows - 1):
         for c in range(n_cols):
-            f = FY[0, r, c]
-            FY[0, r, c] = f * (factor[r, c] if f > 0.0 else factor[r + 1, c])
+            _limit_face(FY, r, c, factor[r, c] if FY[0, r, c] > 0.0 else factor[r + 1, c])
 
 
 @njit(cache=True)
@@ -466,29 +517,23 @@ def update_mass(H, FX, FY, status, dt, dx, dy):
 
 
 @njit(cache=True)
-def heun_average(H, QX, QY, H0, QX0, QY0, status, stopped):
-    """Second-order SSP Runge-Kutta combination U = (U0 + U) / 2 on core cells.
-
-    A cell that friction held at rest in both stages is at rest at the end of
-    the step: averaging its initial momentum with zero would only halve it,
-    step after step, and the mass would never come to a true stop.
-    """
+def heun_average(H, QX, QY, H0, QX0, QY0, status):
+    """Second-order SSP Runge-Kutta combination U = (U0 + U) / 2 on core cells."""
     n_rows, n_cols = H.shape
     for r in range(n_rows):
         for c in range(n_cols):
             if status[r, c] == CORE:
                 H[r, c] = 0.5 * (H0[r, c] + H[r, c])
-                if stopped[r, c]:
-                    QX[r, c] = 0.0
-                    QY[r, c] = 0.0
-                else:
-                    QX[r, c] = 0.5 * (QX0[r, c] + QX[r, c])
-                    QY[r, c] = 0.5 * (QY0[r, c] + QY[r, c])
+                QX[r, c] = 0.5 * (QX0[r, c] + QX[r, c])
+                QY[r, c] = 0.5 * (QY0[r, c] + QY[r, c])
 
 
 @njit(cache=True)
-def update_peaks(H, QX, QY, cos_beta, b_x, b_y, status, density, max_h, max_speed, max_pressure):
-    """Raise the peak thickness (m), speed (m/s) and dynamic pressure rho |u|^2 (Pa) where exceeded."""
+def update_peaks(H, QX, QY, cos_beta, b_x, b_y, status, density, threshold, max_h, max_speed, max_pressure):
+    """Raise the peak thickness (m), speed (m/s) and dynamic pressure rho |u|^2 (Pa) where exceeded.
+
+    Speed and pressure count only where the thickness is at least ``threshold`` (m).
+    """
     n_rows, n_cols = H.shape
     for r in range(n_rows):
         for c in range(n_cols):
@@ -501,6 +546,8 @@ def update_peaks(H, QX, QY, cos_beta, b_x, b_y, status, density, max_h, max_spee
             speed2 = ux * ux + uy * uy + uz * uz
             if h > max_h[r, c]:
                 max_h[r, c] = h
+            if h < threshold:
+                continue
             if speed2 > max_speed[r, c] * max_speed[r, c]:
                 max_speed[r, c] = np.sqrt(speed2)
             if density * speed2 > max_pressure[r, c]:

@@ -1,0 +1,36 @@
+"""Peak fields: maxima of thickness, speed and dynamic pressure, and the thin-film threshold."""
+import numpy as np
+import pytest
+from builders import inclined_strip, set_release
+
+from landlab_avalanche import AvalancheFlow, analytic
+
+
+@pytest.mark.parametrize("h0, threshold, counted", [(0.005, 0.01, False), (0.005, 0.0, True), (0.05, 0.01, True)])
+def test_peak_speed_and_pressure_only_count_flow_above_the_threshold(h0, threshold, counted):
+    """A uniform layer sliding on a 35/25 deg plane reaches a t; rho (a t)^2 is its peak pressure."""
+    grid, s = inclined_strip(1.0, 35.0, -20.0, 20.0, rows=5)
+    set_release(grid, h0)
+    flow = AvalancheFlow(grid, basal_friction_angle=25.0, earth_pressure="hydrostatic", density=300.0,
+                         peak_threshold=threshold)
+    flow.run_one_step(1.0)
+    interior = (grid.status_at_node == 0) & (np.abs(s) < 5.0)
+    v = analytic.sliding_mass_velocity(1.0, 35.0, 25.0)
+    assert grid.at_node["avalanche__max_flow_depth"][interior] == pytest.approx(h0, rel=1e-12)
+    if counted:
+        np.testing.assert_allclose(grid.at_node["avalanche__max_speed"][interior], v, rtol=1e-9)
+        np.testing.assert_allclose(grid.at_node["avalanche__max_pressure"][interior], 300.0 * v**2, rtol=1e-9)
+    else:
+        assert not np.any(grid.at_node["avalanche__max_speed"]) and not np.any(grid.at_node["avalanche__max_pressure"])
+
+
+def test_reset_peaks_and_negative_threshold():
+    grid, s = inclined_strip(1.0, 35.0, -20.0, 20.0, rows=5)
+    set_release(grid, 1.0)
+    flow = AvalancheFlow(grid, basal_friction_angle=25.0)
+    flow.run_one_step(0.5)
+    assert grid.at_node["avalanche__max_speed"].max() > 0.0
+    flow.reset_peaks()
+    assert not np.any(grid.at_node["avalanche__max_speed"]) and not np.any(grid.at_node["avalanche__max_flow_depth"])
+    with pytest.raises(ValueError, match="peak_threshold"):
+        AvalancheFlow(grid, peak_threshold=-1.0)
