@@ -313,8 +313,8 @@ class AvalancheFlow(Component):
         self._H0, self._QX0, self._QY0 = z(), z(), z()
         self._UX, self._UY, self._UZ = z(), z(), z()
         self._PXX, self._PYY, self._PXY = z(), z(), z()
-        self._FX = np.zeros((7, n_rows, n_cols - 1))
-        self._FY = np.zeros((7, n_rows - 1, n_cols))
+        self._FX = np.zeros((4, n_rows, n_cols - 1))
+        self._FY = np.zeros((4, n_rows - 1, n_cols))
         self._moving = np.zeros(shape, dtype=np.int8)
         self._factor = z()
         self._mu = z()
@@ -586,17 +586,18 @@ class AvalancheFlow(Component):
         return self._stable_step()
 
     def _stage(self, dt):
-        """One forward-Euler stage in place; returns the outflow rate (m3/s)."""
+        """One forward-Euler stage of the fluxes and pressure, in place; returns the outflow rate (m3/s)."""
+        H, QX, QY, status = self._H, self._QX, self._QY, self._status
         stepping.face_fluxes(
-            self._H, self._UX, self._UY, self._UZ, self._PXX, self._PYY, self._PXY, self._b_x, self._b_y,
-            self._status, self._FX, self._FY,
+            H, self._UX, self._UY, self._UZ, self._PXX, self._PYY, self._b_x, self._b_y, status,
+            self._moving, self._FX, self._FY,
         )
+        stepping.limit_outflow(H, self._FX, self._FY, status, dt, self._dx, self._dy, self._factor)
         stepping.advect_momentum(
-            self._H, self._QX, self._QY, self._PXX, self._PYY, self._PXY, self._FX, self._FY, self._status,
-            self._b_x, self._b_y, self._cos_beta, self._mu, self._g, dt, self._dx, self._dy, self._moving,
+            H, QX, QY, self._PXX, self._PYY, self._PXY, self._FX, self._FY, status,
+            self._b_x, self._b_y, dt, self._dx, self._dy, self._moving,
         )
-        stepping.gate_and_limit_mass(self._H, self._FX, self._FY, self._status, self._moving, dt, self._dx, self._dy, self._factor)
-        return stepping.update_mass(self._H, self._FX, self._FY, self._status, dt, self._dx, self._dy)
+        return stepping.update_mass(H, self._FX, self._FY, status, dt, self._dx, self._dy)
 
     def _sources(self, dt):
         """Gravity and friction over ``dt`` with the mass held fixed."""
@@ -611,6 +612,13 @@ class AvalancheFlow(Component):
         dt = min(self._stable_step(), max_dt)
         self._sources(0.5 * dt)
         self._velocities_and_pressure()
+        # the state of motion is fixed for the whole step: a resting cell that
+        # takes up momentum in the first stage must not start giving mass in the
+        # second before friction (in the closing half step) has had its say
+        stepping.classify_motion(
+            self._H, self._QX, self._QY, self._PXX, self._PYY, self._PXY, self._status, self._b_x, self._b_y,
+            self._cos_beta, self._mu, self._g, self._dx, self._dy, self._moving,
+        )
         self._H0[:] = self._H
         self._QX0[:] = self._QX
         self._QY0[:] = self._QY

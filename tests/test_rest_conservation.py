@@ -2,7 +2,7 @@
 import numpy as np
 import pytest
 from builders import set_release
-from hypothesis import HealthCheck, given, seed, settings
+from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 from landlab import RasterModelGrid
 
@@ -115,25 +115,30 @@ def test_release_symmetric_about_grid_axis_stays_mirror_symmetric(earth_pressure
     assert np.max(np.abs(v2 + v2[::-1])) <= 1e-12 * np.abs(grid.at_node["avalanche__speed"]).max()
 
 
-@pytest.mark.xfail(
+SH_TOE = pytest.mark.xfail(
     strict=True,
-    reason="known bug: with the yield-criterion law, thin cells at the deposit margin keep creeping "
-    "(speeds ~1-2 m/s at h ~1e-6..1e-2 m after 70 s), so no true stop within 300 s",
+    reason="known limitation: with Savage-Hutter's passive K (3.3 here) the steep toe of a resting "
+    "deposit keeps ejecting a thin film upslope (about 3 m/s at h ~ 1e-4 m), which takes longer "
+    "than 300 s to thin below the thin-layer depth",
 )
-def test_coulomb_avalanche_on_bounded_slope_comes_to_a_true_stop():
+
+
+@pytest.mark.parametrize(
+    "earth_pressure", ["yield_criterion", pytest.param("savage_hutter", marks=SH_TOE), "hydrostatic", "none"]
+)
+def test_coulomb_avalanche_on_bounded_slope_comes_to_a_true_stop(earth_pressure):
     grid = _plane((15, 40), 30.0, spacing=2.0)
     z = grid.at_node["topographic__elevation"]
     z[:] = np.maximum(z, z.min() + 20.0)
     r = np.hypot(grid.x_of_node - 15.0, grid.y_of_node - 14.0)
     set_release(grid, np.clip(1.5 * (1.0 - (r / 6.0) ** 2), 0.0, None))
-    flow = AvalancheFlow(grid, basal_friction_angle=24.0)
+    flow = AvalancheFlow(grid, basal_friction_angle=24.0, earth_pressure=earth_pressure)
     t = flow.run_until_stopped(300.0)
     assert t < 300.0
     for name in ("avalanche__x_velocity", "avalanche__y_velocity", "avalanche__speed"):
         assert not np.any(grid.at_node[name])
 
 
-@seed(1)  # a search with other seeds found a failing example that is not yet understood (see the issue note)
 @settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(
     seed=st.integers(0, 2**31 - 1),

@@ -27,35 +27,24 @@ from numba import njit
 
 
 @njit(cache=True, inline="always")
-def _momentum_views(a_plus, a_minus, spread, w, h_l, un_l, u_l, p_l, h_r, un_r, u_r, p_r):
-    """Flux of one momentum component as seen by the left and by the right cell."""
-    q_l = h_l * u_l
-    q_r = h_r * u_r
-    flux = (a_plus * (q_l * un_l + p_l) - a_minus * (q_r * un_r + p_r)) / spread + w * (q_r - q_l)
-    jump = (p_r - p_l) / spread
-    return flux + a_minus * jump, flux + a_plus * jump
-
-
-@njit(cache=True, inline="always")
-def central_upwind_flux(
-    h_l, un_l, ut_l, uz_l, pnn_l, pnt_l, pnz_l, c_l, h_r, un_r, ut_r, uz_r, pnn_r, pnt_r, pnz_r, c_r
-):
-    """Central-upwind flux at one face: mass, then (normal, tangential, vertical) momentum twice.
+def central_upwind_flux(h_l, un_l, ut_l, uz_l, c_l, h_r, un_r, ut_r, uz_r, c_r):
+    """Central-upwind advective flux at one face: mass, then normal, tangential and vertical momentum.
 
     ``h_*`` are face values of H (m), ``un_*, ut_*, uz_*`` the velocity components
-    normal and tangential to the face and vertical (m/s), ``pn*_*`` the
-    pressure-tensor components on the face (m3/s2) and ``c_*`` gravity-wave
-    speeds (m/s).  Returns the mass flux, the three momentum fluxes seen by the
-    left cell and the three seen by the right cell.
+    normal and tangential to the face and vertical (m/s) and ``c_*`` the
+    gravity-wave speeds (m/s), which set the one-sided speeds and so the
+    numerical viscosity.  The pressure is not in this flux (see the module docstring).
     """
     a_plus = max(un_l + c_l, un_r + c_r, 0.0)
     a_minus = min(un_l - c_l, un_r - c_r, 0.0)
     spread = a_plus - a_minus
     if spread <= 0.0:
-        return 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
+        return 0.0, 0.0, 0.0, 0.0
     w = a_plus * a_minus / spread
-    f_h = (a_plus * h_l * un_l - a_minus * h_r * un_r) / spread + w * (h_r - h_l)
-    n_l, n_r = _momentum_views(a_plus, a_minus, spread, w, h_l, un_l, un_l, pnn_l, h_r, un_r, un_r, pnn_r)
-    t_l, t_r = _momentum_views(a_plus, a_minus, spread, w, h_l, un_l, ut_l, pnt_l, h_r, un_r, ut_r, pnt_r)
-    z_l, z_r = _momentum_views(a_plus, a_minus, spread, w, h_l, un_l, uz_l, pnz_l, h_r, un_r, uz_r, pnz_r)
-    return f_h, n_l, t_l, z_l, n_r, t_r, z_r
+    ql_n = h_l * un_l
+    qr_n = h_r * un_r
+    f_h = (a_plus * ql_n - a_minus * qr_n) / spread + w * (h_r - h_l)
+    f_n = (a_plus * ql_n * un_l - a_minus * qr_n * un_r) / spread + w * (qr_n - ql_n)
+    f_t = (a_plus * ql_n * ut_l - a_minus * qr_n * ut_r) / spread + w * (h_r * ut_r - h_l * ut_l)
+    f_z = (a_plus * ql_n * uz_l - a_minus * qr_n * uz_r) / spread + w * (h_r * uz_r - h_l * uz_l)
+    return f_h, f_n, f_t, f_z

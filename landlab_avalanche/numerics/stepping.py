@@ -1,4 +1,4 @@
-"""Compiled kernels of one SSP Runge-Kutta stage of the finite-volume scheme, the CFL step and the Heun average.
+"""Compiled kernels of the finite-volume scheme: flux stages, pressure force, sources, CFL step, Heun average.
 
 Discrete form (horizontal projection with the bed metric)
 ---------------------------------------------------------
@@ -15,25 +15,28 @@ component is ``b_X u^X + b_Y u^Y`` and its magnitude, the speed, is
 model in bed coordinates become, on the horizontal grid,
 
     dH/dt   + d_j (H u^j) = 0
-    dQ^i/dt + d_j (Q^i u^j + P^ij) = -H b_i cos^2(beta) (g + b_kl u^k u^l) - F^i
+    dQ^i/dt + d_j (Q^i u^j) = -d_j P^ij - H g b_i cos^2(beta) - F^i
 
 with the depth-integrated pressure tensor
 
     P^ij = 0.5 * g * cos^2(beta) * g^ij * 0.5 (K_i + K_j) * H^2,
 
-``g^ij = delta_ij - b_i b_j cos^2(beta)`` the inverse bed metric, the first
-source term the downslope pull of gravity ``g b_i cos^2(beta)`` plus the
-geodesic (Christoffel) term that keeps a mass following a curved bed, and
-``F^i`` the basal friction, applied as a pure reduction of the speed
+``g^ij = delta_ij - b_i b_j cos^2(beta)`` the inverse bed metric,
+``g b_i cos^2(beta)`` the downslope pull of gravity and ``F^i`` the basal
+friction, applied as a pure reduction of the speed
 (:mod:`landlab_avalanche.physics.friction`).  On a plane the metric is
 constant and this system *is* the bed-coordinate system of the model, for any
 orientation of the plane to the grid: the scheme reproduces the
-slope-parallel exact solutions.
+slope-parallel exact solutions.  On a curved bed the vertical momentum
+component ``Q^z = b_X Q^X + b_Y Q^Y`` is advected as well, and each cell's 3D
+momentum is turned back into its tangent plane with its magnitude kept: the
+bed reaction redirects the mass without doing work, which is what keeps a
+mass on a curved bed (the geodesic terms of the equations in (X, Y)).
 
 One sub-step
 ------------
 Sources and friction are split from the fluxes (Strang): half a step of
-gravity, curvature and friction (``apply_sources_and_friction``), the flux
+gravity and friction (``apply_sources_and_friction``), the flux
 update over the whole step by two-stage SSP Runge-Kutta (Heun), then the other
 half step of sources and friction.  Applying the sources with the mass held
 fixed makes the velocity change of every cell exactly that of the law, also
@@ -44,15 +47,18 @@ One flux stage (forward Euler):
 1. ``cell_velocities``: u = Q / H; below the thin-layer depth the velocity and
    momentum are zero.
 2. an earth-pressure kernel fills the pressure-tensor coefficients
-   ``P^ij / H^2`` of every cell.
-3. ``face_fluxes``: limited reconstruction and the central-upwind flux on every
-   face; walls reflect, open boundaries only let mass out.
-4. ``advect_momentum``: flux divergence of the momentum; a cell is *moving*
-   if it or a neighbour has momentum, or its driving force exceeds friction.
-5. ``gate_and_limit_mass``: no mass crosses a face between two cells that are
-   not moving, so a mass at rest stays exactly at rest; outgoing mass fluxes of
-   a cell are scaled so that it can never empty below zero.
-6. ``update_mass``: conservative update of H; the volume leaving through open
+   ``p_ij = P^ij / H^2`` of every cell.
+3. ``classify_motion``: a cell is MOVING if it has momentum or its driving
+   force at rest exceeds friction, PUSHED if it rests next to a moving cell,
+   and at rest otherwise.
+4. ``face_fluxes``: limited reconstruction and the central-upwind advective
+   flux between moving cells; a resting cell gives no mass, so a mass at rest
+   stays exactly at rest; walls reflect, open boundaries only let mass out.
+5. ``limit_outflow``: a cell's outgoing fluxes are scaled so that it can
+   never empty below zero.
+6. ``advect_momentum``: flux divergence and pressure force
+   (``pressure_force``), the 3D momentum turned into the bed's tangent plane.
+7. ``update_mass``: conservative update of H; the volume leaving through open
    boundaries is returned.
 """
 import numpy as np
@@ -65,6 +71,10 @@ from .reconstruct import limited_slope
 
 CORE = 0
 CLOSED = 4
+
+#: States of motion of a cell during a stage (see ``advect_momentum``).
+PUSHED = 1
+MOVING = 2
 
 
 @njit(cache=True)
@@ -89,22 +99,23 @@ def cell_velocities(H, QX, QY, cos_beta, b_x, b_y, status, thin_layer, UX, UY, U
 
 
 @njit(cache=True, inline="always")
-def _wet_core(H, status, r, c):
-    return status[r, c] == CORE and H[r, c] > 0.0
+def _deforming(UX, UY, status, r, c):
+    """A core cell that moves (dry and resting cells are not part of the deforming mass)."""
+    return status[r, c] == CORE and (UX[r, c] != 0.0 or UY[r, c] != 0.0)
 
 
 @njit(cache=True)
 def velocity_gradients(UX, UY, H, status, stretch, r, c, dx, dy):
     """Bed-frame velocity gradients (du/dx, dv/dy, du/dy, dv/dx) at a cell, in 1/s.
 
-    Central differences over wet core neighbours, one-sided where only one is
-    wet.  ``stretch = sqrt(g_XX / g_YY)`` converts the cross derivatives of the
+    Central differences over moving core neighbours, one-sided where only one
+    moves (a resting deposit does not deform with the flow beside it).  ``stretch = sqrt(g_XX / g_YY)`` converts the cross derivatives of the
     horizontal components to bed-parallel ones.
     """
-    e = _wet_core(H, status, r, c + 1)
-    w = _wet_core(H, status, r, c - 1)
-    n = _wet_core(H, status, r + 1, c)
-    s = _wet_core(H, status, r - 1, c)
+    e = _deforming(UX, UY, status, r, c + 1)
+    w = _deforming(UX, UY, status, r, c - 1)
+    n = _deforming(UX, UY, status, r + 1, c)
+    s = _deforming(UX, UY, status, r - 1, c)
     if e and w:
         ix, jx, fx = c + 1, c - 1, 0.5 / dx
     elif e:
@@ -149,13 +160,19 @@ def pressure_constant(k, H, status, wxx, wyy, wxy, PXX, PYY, PXY):
 def pressure_yield_criterion(
     UX, UY, H, status, stretch, dx, dy, table, gamma0, k_min, k_max, wxx, wyy, wxy, PXX, PYY, PXY
 ):
-    """Pressure coefficients with K from the yield-criterion law, cell by cell."""
+    """Pressure coefficients with K from the yield-criterion law, cell by cell.
+
+    A cell at rest takes the law's value at rest, K = 1, whatever its
+    neighbours do: its own strain rate is zero, and a K driven by the velocity
+    of a moving neighbour would let a resting deposit push a film sliding onto
+    it back and forth for ever.
+    """
     n_rows, n_cols = H.shape
     for r in range(n_rows):
         for c in range(n_cols):
             if status[r, c] != CORE:
                 continue
-            if H[r, c] > 0.0:
+            if H[r, c] > 0.0 and (UX[r, c] != 0.0 or UY[r, c] != 0.0):
                 dudx, dvdy, dudy, dvdx = velocity_gradients(UX, UY, H, status, stretch, r, c, dx, dy)
                 kx, ky = yield_criterion_k(2.0 * dudx, 2.0 * dvdy, dudy + dvdx, table, gamma0, k_min, k_max)
             else:
@@ -165,14 +182,21 @@ def pressure_yield_criterion(
 
 @njit(cache=True)
 def pressure_savage_hutter(UX, UY, H, status, stretch, dx, dy, cos2_phi, mu, wxx, wyy, wxy, PXX, PYY, PXY):
-    """Pressure coefficients with the Savage-Hutter active/passive K, cell by cell."""
+    """Pressure coefficients with the Savage-Hutter active/passive K, cell by cell.
+
+    A cell at rest takes K = 1 (the active/passive switch is defined for a
+    deforming mass only; see ``pressure_yield_criterion``).
+    """
     n_rows, n_cols = H.shape
     for r in range(n_rows):
         for c in range(n_cols):
             if status[r, c] != CORE:
                 continue
-            dudx, dvdy, dudy, dvdx = velocity_gradients(UX, UY, H, status, stretch, r, c, dx, dy)
-            kx, ky = savage_hutter_k(dudx, dvdy, cos2_phi, mu[r, c])
+            if UX[r, c] != 0.0 or UY[r, c] != 0.0:
+                dudx, dvdy, dudy, dvdx = velocity_gradients(UX, UY, H, status, stretch, r, c, dx, dy)
+                kx, ky = savage_hutter_k(dudx, dvdy, cos2_phi, mu[r, c])
+            else:
+                kx, ky = 1.0, 1.0
             _store_pressure(r, c, kx, ky, wxx, wyy, wxy, PXX, PYY, PXY)
 
 
@@ -225,57 +249,61 @@ def _ghost_normal_velocity(un_core, ghost_status, outward_sign):
 
 
 @njit(cache=True)
-def _riemann(s_l, s_r, l, r):
-    """Flux at a face from the two sides' statuses and states; ghost states for non-core sides.
+def _riemann(s_l, s_r, m_l, m_r, l, r):
+    """Advective flux at a face from the two sides' statuses, states of motion and face states.
 
-    A side state is (H, u_n, u_t, u_z, P_nn / H^2, P_nt / H^2, P_nz / H^2, b_n),
-    with b_n the bed slope along the face normal (for the vertical velocity of a
-    mirrored ghost).
+    A side state is (H, u_n, u_t, u_z, P_nn / H^2, b_n), with b_n the bed slope
+    along the face normal (for the vertical velocity of a mirrored ghost).  A
+    non-core side is a ghost state that moves with its core neighbour.  Between
+    two moving cells the flux is central-upwind; where only one side moves, the
+    resting side gives nothing and the flux is the moving side's own outflow,
+    if it points across the face; between resting cells there is no flux.
     """
-    h_l, un_l, ut_l, uz_l, pnn_l, pnt_l, pnz_l, bn_l = l
-    h_r, un_r, ut_r, uz_r, pnn_r, pnt_r, pnz_r, bn_r = r
+    h_l, un_l, ut_l, uz_l, pnn_l, bn_l = l
+    h_r, un_r, ut_r, uz_r, pnn_r, bn_r = r
     if s_l != CORE:
-        h_l, ut_l, pnn_l, pnt_l, pnz_l = h_r, ut_r, pnn_r, pnt_r, pnz_r
+        h_l, ut_l, pnn_l, m_l = h_r, ut_r, pnn_r, m_r
         un_l = _ghost_normal_velocity(un_r, s_l, -1.0)
         uz_l = uz_r + bn_r * (un_l - un_r)
     elif s_r != CORE:
-        h_r, ut_r, pnn_r, pnt_r, pnz_r = h_l, ut_l, pnn_l, pnt_l, pnz_l
+        h_r, ut_r, pnn_r, m_r = h_l, ut_l, pnn_l, m_l
         un_r = _ghost_normal_velocity(un_l, s_r, 1.0)
         uz_r = uz_l + bn_l * (un_r - un_l)
-    c_l = np.sqrt(2.0 * pnn_l * h_l)
-    c_r = np.sqrt(2.0 * pnn_r * h_r)
-    hl2 = h_l * h_l
-    hr2 = h_r * h_r
-    f = central_upwind_flux(
-        h_l, un_l, ut_l, uz_l, pnn_l * hl2, pnt_l * hl2, pnz_l * hl2, c_l,
-        h_r, un_r, ut_r, uz_r, pnn_r * hr2, pnt_r * hr2, pnz_r * hr2, c_r,
-    )
+    if m_l == MOVING and m_r == MOVING:
+        f_h, f_n, f_t, f_z = central_upwind_flux(
+            h_l, un_l, ut_l, uz_l, np.sqrt(2.0 * pnn_l * h_l), h_r, un_r, ut_r, uz_r, np.sqrt(2.0 * pnn_r * h_r)
+        )
+    elif m_l == MOVING and un_l > 0.0:
+        f_h = h_l * un_l
+        f_n, f_t, f_z = f_h * un_l, f_h * ut_l, f_h * uz_l
+    elif m_r == MOVING and un_r < 0.0:
+        f_h = h_r * un_r
+        f_n, f_t, f_z = f_h * un_r, f_h * ut_r, f_h * uz_r
+    else:
+        return 0.0, 0.0, 0.0, 0.0
     if s_l == CLOSED or s_r == CLOSED:
-        return 0.0, f[1], f[2], f[3], f[4], f[5], f[6]
-    return f
+        f_h = 0.0
+    elif (s_l != CORE and f_h > 0.0) or (s_r != CORE and f_h < 0.0):
+        f_h = 0.0  # open boundaries only let mass out
+    return f_h, f_n, f_t, f_z
 
 
 @njit(cache=True, inline="always")
-def _side(H, UN, UT, UZ, status, r0, c0, rm, cm, rp, cp, sign, pnn, pnt, b_n, b_t):
+def _side(H, UN, UT, UZ, status, r0, c0, rm, cm, rp, cp, sign, pnn, b_n):
     """State of one side of a face (see ``_riemann``); zeros for a non-core side."""
     if status[r0, c0] != CORE:
-        return 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
+        return 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
     h, un, ut, uz = _face_value(H, UN, UT, UZ, status, r0, c0, rm, cm, rp, cp, sign)
-    p_nn = pnn[r0, c0]
-    p_nt = pnt[r0, c0]
-    bn = b_n[r0, c0]
-    return h, un, ut, uz, p_nn, p_nt, bn * p_nn + b_t[r0, c0] * p_nt, bn
+    return h, un, ut, uz, pnn[r0, c0], b_n[r0, c0]
 
 
 @njit(cache=True)
-def face_fluxes(H, UX, UY, UZ, PXX, PYY, PXY, b_x, b_y, status, FX, FY):
-    """Central-upwind fluxes on all X faces (FX, shape (7, n_rows, n_cols-1)) and Y faces (FY).
+def face_fluxes(H, UX, UY, UZ, PXX, PYY, b_x, b_y, status, moving, FX, FY):
+    """Advective fluxes on all X faces (FX, shape (4, n_rows, n_cols-1)) and Y faces (FY).
 
-    Component 0 is the mass flux; 1, 2, 3 the fluxes of the face-normal,
-    tangential and vertical momentum as seen by the cell on the low side of the
-    face, 4, 5, 6 as seen by the cell on the high side (they differ by the
-    pressure jump at the face, see :mod:`landlab_avalanche.numerics.fluxes`);
-    all per unit face length.
+    Component 0 is the mass flux, 1, 2, 3 the fluxes of the face-normal,
+    tangential and vertical momentum, all per unit face length; the pressure
+    acts as a force on each cell (``pressure_force``).
     """
     n_rows, n_cols = H.shape
     for r in range(n_rows):
@@ -285,10 +313,10 @@ def face_fluxes(H, UX, UY, UZ, PXX, PYY, PXY, b_x, b_y, status, FX, FY):
             if (s_l != CORE and s_r != CORE) or (H[r, c] <= 0.0 and H[r, c + 1] <= 0.0):
                 FX[:, r, c] = 0.0
                 continue
-            left = _side(H, UX, UY, UZ, status, r, c, r, c - 1, r, c + 1, 1.0, PXX, PXY, b_x, b_y)
-            right = _side(H, UX, UY, UZ, status, r, c + 1, r, c, r, c + 2, -1.0, PXX, PXY, b_x, b_y)
-            FX[0, r, c], FX[1, r, c], FX[2, r, c], FX[3, r, c], FX[4, r, c], FX[5, r, c], FX[6, r, c] = _riemann(
-                s_l, s_r, left, right
+            left = _side(H, UX, UY, UZ, status, r, c, r, c - 1, r, c + 1, 1.0, PXX, b_x)
+            right = _side(H, UX, UY, UZ, status, r, c + 1, r, c, r, c + 2, -1.0, PXX, b_x)
+            FX[0, r, c], FX[1, r, c], FX[2, r, c], FX[3, r, c] = _riemann(
+                s_l, s_r, moving[r, c], moving[r, c + 1], left, right
             )
     for r in range(n_rows - 1):
         for c in range(n_cols):
@@ -297,10 +325,10 @@ def face_fluxes(H, UX, UY, UZ, PXX, PYY, PXY, b_x, b_y, status, FX, FY):
             if (s_l != CORE and s_r != CORE) or (H[r, c] <= 0.0 and H[r + 1, c] <= 0.0):
                 FY[:, r, c] = 0.0
                 continue
-            left = _side(H, UY, UX, UZ, status, r, c, r - 1, c, r + 1, c, 1.0, PYY, PXY, b_y, b_x)
-            right = _side(H, UY, UX, UZ, status, r + 1, c, r, c, r + 2, c, -1.0, PYY, PXY, b_y, b_x)
-            FY[0, r, c], FY[1, r, c], FY[2, r, c], FY[3, r, c], FY[4, r, c], FY[5, r, c], FY[6, r, c] = _riemann(
-                s_l, s_r, left, right
+            left = _side(H, UY, UX, UZ, status, r, c, r - 1, c, r + 1, c, 1.0, PYY, b_y)
+            right = _side(H, UY, UX, UZ, status, r + 1, c, r, c, r + 2, c, -1.0, PYY, b_y)
+            FY[0, r, c], FY[1, r, c], FY[2, r, c], FY[3, r, c] = _riemann(
+                s_l, s_r, moving[r, c], moving[r + 1, c], left, right
             )
 
 
@@ -317,33 +345,44 @@ def _bed_norm(qx, qy, b_x, b_y):
     return np.sqrt(qx * qx + qy * qy + q_z * q_z)
 
 
+@njit(cache=True, inline="always")
+def _neighbour(A, status, r, c, own):
+    """Value of A at a neighbour; a wall or open boundary node mirrors the cell's own value."""
+    return A[r, c] if status[r, c] == CORE else own
+
+
+@njit(cache=True)
+def pressure_force(H, PXX, PYY, PXY, status, r, c, dx, dy):
+    """Horizontal components of the pressure force -d_j P^ij on a cell (m2/s2), P^ij = p_ij H^2.
+
+    Written as ``-(2 p_ij H d_j H + H^2 d_j p_ij)`` with centred differences:
+    the force per unit mass is then bounded by the discrete surface slope, so
+    a hair-thin margin cell is not pushed with the weight of its thick
+    neighbour (a heap below repose stays at rest), while a thin cell against a
+    thick deposit is held back by it.  On a closed pile with constant K the
+    forces sum to zero exactly.
+    """
+    h = H[r, c]
+    pxx = PXX[r, c]
+    pyy = PYY[r, c]
+    pxy = PXY[r, c]
+    dh_x = (_neighbour(H, status, r, c + 1, h) - _neighbour(H, status, r, c - 1, h)) / (2.0 * dx)
+    dh_y = (_neighbour(H, status, r + 1, c, h) - _neighbour(H, status, r - 1, c, h)) / (2.0 * dy)
+    dpxx_x = (_neighbour(PXX, status, r, c + 1, pxx) - _neighbour(PXX, status, r, c - 1, pxx)) / (2.0 * dx)
+    dpxy_x = (_neighbour(PXY, status, r, c + 1, pxy) - _neighbour(PXY, status, r, c - 1, pxy)) / (2.0 * dx)
+    dpxy_y = (_neighbour(PXY, status, r + 1, c, pxy) - _neighbour(PXY, status, r - 1, c, pxy)) / (2.0 * dy)
+    dpyy_y = (_neighbour(PYY, status, r + 1, c, pyy) - _neighbour(PYY, status, r - 1, c, pyy)) / (2.0 * dy)
+    fx = -(2.0 * h * (pxx * dh_x + pxy * dh_y) + h * h * (dpxx_x + dpxy_y))
+    fy = -(2.0 * h * (pxy * dh_x + pyy * dh_y) + h * h * (dpxy_x + dpyy_y))
+    return fx, fy
+
+
 @njit(cache=True)
 def _resting_drive(H, PXX, PYY, PXY, status, b_x, b_y, cos_beta, g, r, c, dx, dy):
-    """Driving force (per unit horizontal area, m2/s2) on a cell at rest, from its own face values.
-
-    The pressure difference across the cell uses the cell's own limited
-    reconstruction, so it is bounded by the discrete surface slope; the
-    averaged pressure of a face flux would instead push a hair-thin margin
-    cell with the weight of its thick neighbour.
-    """
-    h_e = _face_value(H, H, H, H, status, r, c, r, c - 1, r, c + 1, 1.0)[0]
-    h_w = _face_value(H, H, H, H, status, r, c, r, c - 1, r, c + 1, -1.0)[0]
-    h_n = _face_value(H, H, H, H, status, r, c, r - 1, c, r + 1, c, 1.0)[0]
-    h_s = _face_value(H, H, H, H, status, r, c, r - 1, c, r + 1, c, -1.0)[0]
-    d_x = (h_e * h_e - h_w * h_w) / dx
-    d_y = (h_n * h_n - h_s * h_s) / dy
+    """Magnitude (bed metric) of the driving force on a cell at rest: pressure and gravity."""
+    fx, fy = pressure_force(H, PXX, PYY, PXY, status, r, c, dx, dy)
     pull = _bed_pull(H[r, c], g, cos_beta[r, c])
-    fx = pull * b_x[r, c] - PXX[r, c] * d_x - PXY[r, c] * d_y
-    fy = pull * b_y[r, c] - PXY[r, c] * d_x - PYY[r, c] * d_y
-    return _bed_norm(fx, fy, b_x[r, c], b_y[r, c])
-
-
-@njit(cache=True, inline="always")
-def _neighbour_has_momentum(QX, QY, r, c):
-    return (
-        QX[r, c + 1] != 0.0 or QY[r, c + 1] != 0.0 or QX[r, c - 1] != 0.0 or QY[r, c - 1] != 0.0
-        or QX[r + 1, c] != 0.0 or QY[r + 1, c] != 0.0 or QX[r - 1, c] != 0.0 or QY[r - 1, c] != 0.0
-    )
+    return _bed_norm(fx + pull * b_x[r, c], fy + pull * b_y[r, c], b_x[r, c], b_y[r, c])
 
 
 @njit(cache=True, inline="always")
@@ -366,15 +405,14 @@ def _onto_bed(qx, qy, qz, b_x, b_y):
 
 
 @njit(cache=True)
-def advect_momentum(
-    H, QX, QY, PXX, PYY, PXY, FX, FY, status, b_x, b_y, cos_beta, mu, g, dt, dx, dy, moving
-):
-    """Momentum after the flux divergence alone, and the cells that are moving.
+def classify_motion(H, QX, QY, PXX, PYY, PXY, status, b_x, b_y, cos_beta, mu, g, dx, dy, moving):
+    """The state of motion of every cell at the start of a stage.
 
-    A wet cell is *moving* if it or a neighbour had momentum, or if the
-    driving force on it at rest (its own pressure difference and gravity)
-    exceeds what friction can hold.  A cell that is not moving keeps zero
-    momentum: friction holds it.
+    ``moving`` is MOVING for a wet cell that has momentum or whose driving force
+    at rest (pressure and gravity) exceeds what friction can hold, PUSHED for a
+    resting or dry cell next to a moving one (it takes up the mass and momentum
+    that reach it), and 0 for a cell at rest among cells at rest, whose
+    momentum stays exactly zero.
     """
     n_rows, n_cols = H.shape
     for r in range(n_rows):
@@ -383,22 +421,38 @@ def advect_momentum(
                 moving[r, c] = 0
                 continue
             h = H[r, c]
-            held = False
-            if h > 0.0 and QX[r, c] == 0.0 and QY[r, c] == 0.0 and not _neighbour_has_momentum(QX, QY, r, c):
+            if h <= 0.0:
+                moving[r, c] = 0
+            elif QX[r, c] != 0.0 or QY[r, c] != 0.0:
+                moving[r, c] = MOVING
+            else:
                 drive = _resting_drive(H, PXX, PYY, PXY, status, b_x, b_y, cos_beta, g, r, c, dx, dy)
-                held = drive <= mu[r, c] * g * cos_beta[r, c] * h
-            moving[r, c] = 1 if h > 0.0 and not held else 0
-    # update in a second pass: the test above must see the momentum at the start of the stage
+                moving[r, c] = MOVING if drive > mu[r, c] * g * cos_beta[r, c] * h else 0
     for r in range(n_rows):
         for c in range(n_cols):
-            if status[r, c] != CORE or (moving[r, c] == 0 and H[r, c] > 0.0):
+            if status[r, c] == CORE and moving[r, c] == 0 and (
+                moving[r, c + 1] == MOVING or moving[r, c - 1] == MOVING
+                or moving[r + 1, c] == MOVING or moving[r - 1, c] == MOVING
+            ):
+                moving[r, c] = PUSHED
+
+
+@njit(cache=True)
+def advect_momentum(H, QX, QY, PXX, PYY, PXY, FX, FY, status, b_x, b_y, dt, dx, dy, moving):
+    """Momentum after the fluxes and the pressure force; cells at rest among cells at rest keep zero."""
+    n_rows, n_cols = H.shape
+    for r in range(n_rows):
+        for c in range(n_cols):
+            if status[r, c] != CORE or moving[r, c] == 0:
                 continue
             bx = b_x[r, c]
             by = b_y[r, c]
-            qx = QX[r, c] - dt * ((FX[1, r, c] - FX[4, r, c - 1]) / dx + (FY[2, r, c] - FY[5, r - 1, c]) / dy)
-            qy = QY[r, c] - dt * ((FX[2, r, c] - FX[5, r, c - 1]) / dx + (FY[1, r, c] - FY[4, r - 1, c]) / dy)
-            qz = bx * QX[r, c] + by * QY[r, c]
-            qz -= dt * ((FX[3, r, c] - FX[6, r, c - 1]) / dx + (FY[3, r, c] - FY[6, r - 1, c]) / dy)
+            fx, fy = pressure_force(H, PXX, PYY, PXY, status, r, c, dx, dy) if H[r, c] > 0.0 else (0.0, 0.0)
+            qx = QX[r, c] + dt * (fx - (FX[1, r, c] - FX[1, r, c - 1]) / dx - (FY[2, r, c] - FY[2, r - 1, c]) / dy)
+            qy = QY[r, c] + dt * (fy - (FX[2, r, c] - FX[2, r, c - 1]) / dx - (FY[1, r, c] - FY[1, r - 1, c]) / dy)
+            qz = bx * QX[r, c] + by * QY[r, c] + dt * (
+                bx * fx + by * fy - (FX[3, r, c] - FX[3, r, c - 1]) / dx - (FY[3, r, c] - FY[3, r - 1, c]) / dy
+            )
             QX[r, c], QY[r, c] = _onto_bed(qx, qy, qz, bx, by)
 
 
@@ -430,22 +484,6 @@ def apply_sources_and_friction(H, QX, QY, status, b_x, b_y, cos_beta, mu, g, thi
 
 
 @njit(cache=True, inline="always")
-def _gated(f_h, s_l, s_r, m_l, m_r):
-    """Mass flux after the rest rule (no flux between two cells at rest) and outflow-only open faces."""
-    if s_l != CORE:
-        m_l = m_r
-        if f_h > 0.0:
-            return 0.0
-    if s_r != CORE:
-        m_r = m_l
-        if f_h < 0.0:
-            return 0.0
-    if m_l == 0 and m_r == 0:
-        return 0.0
-    return f_h
-
-
-@njit(cache=True, inline="always")
 def _limit_face(F, r, c, factor):
     """Scale a face's fluxes by its donor's factor: the momentum goes only with the mass it rides on."""
     if factor < 1.0:
@@ -454,20 +492,14 @@ def _limit_face(F, r, c, factor):
 
 
 @njit(cache=True)
-def gate_and_limit_mass(H, FX, FY, status, moving, dt, dx, dy, factor):
-    """Apply the rest rule to mass fluxes and scale each cell's outflow so that H stays >= 0.
+def limit_outflow(H, FX, FY, status, dt, dx, dy, factor):
+    """Scale each cell's outflow so that H stays >= 0.
 
     Where a donor's outflow is scaled, the momentum fluxes of those faces are
     scaled with it; otherwise a draining cell would hand its neighbour the
     momentum of more mass than it sends, and the thin film would speed up.
     """
     n_rows, n_cols = H.shape
-    for r in range(n_rows):
-        for c in range(n_cols - 1):
-            FX[0, r, c] = _gated(FX[0, r, c], status[r, c], status[r, c + 1], moving[r, c], moving[r, c + 1])
-    for r in range(n_rows - 1):
-        for c in range(n_cols):
-            FY[0, r, c] = _gated(FY[0, r, c], status[r, c], status[r + 1, c], moving[r, c], moving[r + 1, c])
     for r in range(n_rows):
         for c in range(n_cols):
             factor[r, c] = 1.0

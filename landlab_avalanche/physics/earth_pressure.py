@@ -25,6 +25,11 @@ Savage-Hutter (``earth_pressure="savage_hutter"``, valid for delta <= phi)::
 with the upper sign (active) where du/dx >= 0 (resp. dv/dy >= 0) and the lower
 (passive) otherwise.
 
+In the component, a cell at rest (zero velocity) takes K_x = K_y = 1 with
+either law: its own strain rate is zero, and letting a moving neighbour's
+velocity set it would make a resting deposit push a film sliding onto it
+back and forth for ever.
+
 Hydrostatic (``earth_pressure="hydrostatic"``): K_x = K_y = 1.  ``"none"``:
 K_x = K_y = 0, no lateral pressure at all (pressureless flow, used by the
 energy-line check).
