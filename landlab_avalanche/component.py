@@ -747,12 +747,8 @@ class AvalancheFlow(Component):
         return self._volume_out
 
     def _kinetic_energy(self):
-        H = self._H
-        wet = H > 0.0
-        ux = np.divide(self._QX, H, out=np.zeros_like(H), where=wet)
-        uy = np.divide(self._QY, H, out=np.zeros_like(H), where=wet)
-        uz = self._b_x * ux + self._b_y * uy
-        return 0.5 * self._density * float(np.sum(H * (ux * ux + uy * uy + uz * uz))) * self._dx * self._dy
+        energy = stepping.momentum_energy(self._H, self._QX, self._QY, self._b_x, self._b_y, self._status)
+        return 0.5 * self._density * energy * self._dx * self._dy
 
     @property
     def kinetic_energy(self):

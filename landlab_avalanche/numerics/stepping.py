@@ -584,3 +584,15 @@ def update_peaks(H, QX, QY, cos_beta, b_x, b_y, status, density, threshold, max_
                 max_speed[r, c] = np.sqrt(speed2)
             if density * speed2 > max_pressure[r, c]:
                 max_pressure[r, c] = density * speed2
+
+
+@njit(cache=True)
+def momentum_energy(H, QX, QY, b_x, b_y, status):
+    """Sum over wet core cells of H |u|^2 (m3/s2 per unit area), |u| the bed-parallel speed."""
+    n_rows, n_cols = H.shape
+    total = 0.0
+    for r in range(n_rows):
+        for c in range(n_cols):
+            if status[r, c] == CORE and H[r, c] > 0.0:
+                total += _bed_norm(QX[r, c], QY[r, c], b_x[r, c], b_y[r, c]) ** 2 / H[r, c]
+    return total
