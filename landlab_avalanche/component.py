@@ -10,6 +10,7 @@ from ._validation import as_number, finite_positive as _finite_positive
 from .numerics import stepping
 from .numerics.terrain import bed_geometry
 from .physics.earth_pressure import EARTH_PRESSURE_MODELS, check_k_bounds
+from .physics.friction import FRICTION_LAWS
 from .physics.yield_criteria import YIELD_CRITERIA, upsilon_table
 
 _CITE_AS = """@article{fei2016yield,
@@ -74,6 +75,29 @@ class AvalancheFlow(Component):
     k_min, k_max : float, optional
         Positive bounds (-) between which K_x, K_y of the yield-criterion law
         are clipped (upsilon close to 1 makes the raw ratio unbounded).
+    basal_friction : {"coulomb", "voellmy", "pouliquen_forterre"}, optional
+        Basal friction law (see :mod:`landlab_avalanche.physics.friction`):
+        Coulomb with ``basal_friction_angle``; Voellmy
+        tau_b = mu rho g_n h + rho g |u|^2 / xi + tau_0; Pouliquen-Forterre
+        mu(h, Fr) rising from tan(delta_1) to tan(delta_2).  Every
+        coefficient below takes a scalar, a node array or a node field name.
+    voellmy_mu : float, array_like or str, optional
+        Voellmy dry-friction coefficient mu (-), > 0.
+    voellmy_xi : float, array_like or str, optional
+        Voellmy turbulence coefficient xi (m/s2), > 0.
+    yield_stress : float, array_like or str, optional
+        Voellmy yield stress tau_0 (Pa), >= 0: holds a layer thinner than
+        tau_0 / (rho g (sin b - mu cos b)) at rest.
+    pouliquen_delta1, pouliquen_delta2 : float, array_like or str, optional
+        Pouliquen-Forterre friction angles delta_1 <= delta_2 (deg), in (0, 90).
+    pouliquen_beta : float, array_like or str, optional
+        Pouliquen-Forterre beta (-), > 0.
+    pouliquen_length : float, array_like or str, optional
+        Pouliquen-Forterre length L (m), > 0 (h_stop scale; 0.65 mm for glass
+        beads in the laboratory, metres for natural debris).
+    curvature : bool, optional
+        Add the centrifugal load kappa |u|^2 of bed curvature along the flow
+        to the bed-normal load g cos(beta) that friction acts on.
     peak_threshold : float, optional
         Thickness (m), >= 0, below which a cell does not count toward the peak
         speed and peak pressure fields: thin films (the margins of a flow and
@@ -259,6 +283,15 @@ class AvalancheFlow(Component):
         k_min=0.05,
         k_max=20.0,
         peak_threshold=0.01,
+        basal_friction="coulomb",
+        voellmy_mu=0.155,
+        voellmy_xi=1000.0,
+        yield_stress=0.0,
+        pouliquen_delta1=20.9,
+        pouliquen_delta2=32.76,
+        pouliquen_beta=0.136,
+        pouliquen_length=6.5e-4,
+        curvature=False,
     ):
         if not isinstance(grid, RasterModelGrid):
             raise ValueError(
@@ -294,6 +327,22 @@ class AvalancheFlow(Component):
         self._bc_code = None
         self._z_seen = None
         self.basal_friction_angle = basal_friction_angle
+        self._friction_name = self._choice("basal_friction", basal_friction, tuple(FRICTION_LAWS))
+        if not isinstance(curvature, (bool, np.bool_)):
+            raise ValueError(f"curvature: must be True or False (got {curvature!r})")
+        self._curvature = 1.0 if curvature else 0.0
+        self._set_friction_law(
+            {
+                "basal_friction_angle": basal_friction_angle,
+                "voellmy_mu": voellmy_mu,
+                "voellmy_xi": voellmy_xi,
+                "yield_stress": yield_stress,
+                "pouliquen_delta1": pouliquen_delta1,
+                "pouliquen_delta2": pouliquen_delta2,
+                "pouliquen_beta": pouliquen_beta,
+                "pouliquen_length": pouliquen_length,
+            }
+        )
         self._read_fields(check=True)
         self._initial_volume = self.volume
         self._update_outputs()
@@ -358,6 +407,7 @@ class AvalancheFlow(Component):
         self._z_seen = z.copy()
         c = np.ascontiguousarray
         self._b_x, self._b_y = c(geo["b_x"]), c(geo["b_y"])
+        self._b_xx, self._b_xy, self._b_yy = c(geo["b_xx"]), c(geo["b_xy"]), c(geo["b_yy"])
         cos_b = c(geo["cos_beta"])
         self._cos_beta = cos_b
         self._zeta, self._theta = geo["zeta"], geo["theta"]
@@ -424,34 +474,79 @@ class AvalancheFlow(Component):
 
     @basal_friction_angle.setter
     def basal_friction_angle(self, value):
+        delta = self._node_values("basal_friction_angle", value, "deg", 0.0, 90.0)
+        if self._earth_pressure == "savage_hutter" and delta.max() > self._phi:
+            raise ValueError(
+                "basal_friction_angle: earth_pressure='savage_hutter' needs delta <= phi "
+                f"(delta up to {delta.max()} deg > internal_friction_angle {self._phi} deg)"
+            )
+        self._mu[:] = np.tan(np.radians(delta)).reshape(self._shape)
+        if getattr(self, "_friction_name", None) == "coulomb":
+            self._P[0] = self._mu
+
+    def _node_values(self, name, value, units, lower, upper, closed_lower=False):
+        """One value per node of a parameter given as a scalar, a node array or a field name.
+
+        Values at core nodes must be finite and lie in (lower, upper) ([lower,
+        upper) with ``closed_lower``); other nodes take a harmless in-range value.
+        """
         if isinstance(value, str):
             if value not in self._grid.at_node:
-                raise ValueError(f"basal_friction_angle: no node field named {value!r}")
-            delta = np.asarray(self._grid.at_node[value], dtype=float)
+                raise ValueError(f"{name}: no node field named {value!r}")
+            values = np.asarray(self._grid.at_node[value], dtype=float)
         else:
-            delta = np.asarray(value, dtype=float)
-            if delta.ndim == 0:
-                delta = np.full(self._grid.number_of_nodes, float(delta))
-        if delta.shape != (self._grid.number_of_nodes,):
+            try:
+                values = np.asarray(value, dtype=float)
+            except (TypeError, ValueError):
+                raise ValueError(f"{name}: must be a number in {units}, a node array or a field name") from None
+            if values.ndim == 0:
+                values = np.full(self._grid.number_of_nodes, float(values))
+        if values.shape != (self._grid.number_of_nodes,):
             raise ValueError(
-                f"basal_friction_angle: expected a scalar or one value per node "
+                f"{name}: expected a scalar or one value per node "
                 f"({self._grid.number_of_nodes}), got shape {np.shape(value)}"
             )
         self._refresh_boundaries()
         core = self._grid.status_at_node == self._grid.BC_NODE_IS_CORE
-        d = delta[core]
-        if d.size and (not np.all(np.isfinite(d)) or d.min() <= 0.0 or d.max() >= 90.0):
+        v = values[core]
+        low_ok = (v >= lower) if closed_lower else (v > lower)
+        if v.size and not (np.all(np.isfinite(v)) and np.all(low_ok) and np.all(v < upper)):
+            bound = "[" if closed_lower else "("
             raise ValueError(
-                "basal_friction_angle: must lie strictly between 0 and 90 deg at core nodes "
-                f"(got values from {d.min()} to {d.max()})"
+                f"{name}: must lie in {bound}{lower}, {upper}) {units} at core nodes "
+                f"(got values from {v.min()} to {v.max()})"
             )
-        if self._earth_pressure == "savage_hutter" and d.size and d.max() > self._phi:
-            raise ValueError(
-                "basal_friction_angle: earth_pressure='savage_hutter' needs delta <= phi "
-                f"(delta up to {d.max()} deg > internal_friction_angle {self._phi} deg)"
-            )
-        mu = np.where(core, np.tan(np.radians(np.where(core, delta, 45.0))), 0.0)
-        self._mu[:] = mu.reshape(self._shape)
+        fill = v.min() if v.size else (lower + 1.0 if np.isinf(upper) else 0.5 * (lower + upper))
+        return np.where(core, values, fill)
+
+    def _set_friction_law(self, values):
+        """Compile-time law and the stack of its coefficients at nodes (see physics.friction)."""
+        law, coefficients = FRICTION_LAWS[self._friction_name]
+        self._law = law
+        self._P = np.zeros((max(len(coefficients), 1),) + self._shape)
+        for k, (name, units, lower, upper, transform) in enumerate(coefficients):
+            if name == "basal_friction_angle":
+                self._P[k] = self._mu
+                continue
+            closed = name == "yield_stress"
+            v = self._node_values(name, values[name], units, 0.0 if closed else lower, upper, closed_lower=closed)
+            if transform == "tan":
+                v = np.tan(np.radians(v))
+            elif transform == "per_density":
+                v = v / self._density
+            self._P[k] = v.reshape(self._shape)
+        if self._friction_name == "pouliquen_forterre" and np.any(self._P[1] < self._P[0]):
+            raise ValueError("pouliquen_delta2: must not be smaller than pouliquen_delta1")
+
+    @property
+    def basal_friction(self):
+        """Name of the basal friction law."""
+        return self._friction_name
+
+    @property
+    def curvature(self):
+        """Whether the centrifugal load of bed curvature enters the friction."""
+        return bool(self._curvature)
 
     # ------------------------------------------------------------- state sync
     def _read_fields(self, check=False):
@@ -602,8 +697,8 @@ class AvalancheFlow(Component):
     def _sources(self, dt):
         """Gravity and friction over ``dt`` with the mass held fixed."""
         stepping.apply_sources_and_friction(
-            self._H, self._QX, self._QY, self._status, self._b_x, self._b_y,
-            self._cos_beta, self._mu, self._g, self._thin_layer, dt,
+            self._H, self._QX, self._QY, self._status, self._b_x, self._b_y, self._b_xx, self._b_xy,
+            self._b_yy, self._cos_beta, self._law, self._P, self._g, self._curvature, self._thin_layer, dt,
         )
 
     def _substep(self, max_dt):
@@ -617,7 +712,7 @@ class AvalancheFlow(Component):
         # second before friction (in the closing half step) has had its say
         stepping.classify_motion(
             self._H, self._QX, self._QY, self._PXX, self._PYY, self._PXY, self._status, self._b_x, self._b_y,
-            self._cos_beta, self._mu, self._g, self._dx, self._dy, self._moving,
+            self._cos_beta, self._law, self._P, self._g, self._dx, self._dy, self._moving,
         )
         self._H0[:] = self._H
         self._QX0[:] = self._QX

@@ -65,7 +65,7 @@ import numpy as np
 from numba import njit
 
 from ..physics.earth_pressure import savage_hutter_k, yield_criterion_k
-from ..physics.friction import stopping_factor
+from ..physics.friction import reduced_speed
 from .fluxes import central_upwind_flux
 from .reconstruct import limited_slope
 
@@ -405,7 +405,7 @@ def _onto_bed(qx, qy, qz, b_x, b_y):
 
 
 @njit(cache=True)
-def classify_motion(H, QX, QY, PXX, PYY, PXY, status, b_x, b_y, cos_beta, mu, g, dx, dy, moving):
+def classify_motion(H, QX, QY, PXX, PYY, PXY, status, b_x, b_y, cos_beta, law, P, g, dx, dy, moving):
     """The state of motion of every cell at the start of a stage.
 
     ``moving`` is MOVING for a wet cell that has momentum or whose driving force
@@ -427,7 +427,8 @@ def classify_motion(H, QX, QY, PXX, PYY, PXY, status, b_x, b_y, cos_beta, mu, g,
                 moving[r, c] = MOVING
             else:
                 drive = _resting_drive(H, PXX, PYY, PXY, status, b_x, b_y, cos_beta, g, r, c, dx, dy)
-                moving[r, c] = MOVING if drive > mu[r, c] * g * cos_beta[r, c] * h else 0
+                c0 = law(P, r, c, h * cos_beta[r, c], 0.0, g, g * cos_beta[r, c])[0]
+                moving[r, c] = MOVING if drive > c0 * h else 0
     for r in range(n_rows):
         for c in range(n_cols):
             if status[r, c] == CORE and moving[r, c] == 0 and (
@@ -457,12 +458,17 @@ def advect_momentum(H, QX, QY, PXX, PYY, PXY, FX, FY, status, b_x, b_y, dt, dx, 
 
 
 @njit(cache=True)
-def apply_sources_and_friction(H, QX, QY, status, b_x, b_y, cos_beta, mu, g, thin_layer, dt):
-    """Gravity and Coulomb friction over ``dt``, the mass held fixed.
+def apply_sources_and_friction(
+    H, QX, QY, status, b_x, b_y, b_xx, b_xy, b_yy, cos_beta, law, P, g, curvature, thin_layer, dt
+):
+    """Gravity and basal friction over ``dt``, the mass held fixed.
 
     The momentum gains ``dt`` times the downslope pull of gravity; friction
-    then shrinks its magnitude (bed metric) by ``dt tan(delta) g cos(beta) H``
-    without ever reversing it, so a mass it can hold ends exactly at rest.
+    (the compiled ``law`` with coefficients ``P``, see
+    :mod:`landlab_avalanche.physics.friction`) then shrinks its magnitude (bed
+    metric) without ever reversing it, so a mass it can hold ends exactly at
+    rest.  The bed-normal load is ``g cos(beta)``, plus ``curvature`` times the
+    centrifugal ``kappa |u|^2 = cos(beta) b_ij u^i u^j`` (never below zero).
     Below the thin-layer thickness (m) the momentum stays zero.
     """
     n_rows, n_cols = H.shape
@@ -470,15 +476,29 @@ def apply_sources_and_friction(H, QX, QY, status, b_x, b_y, cos_beta, mu, g, thi
         for c in range(n_cols):
             if status[r, c] != CORE:
                 continue
-            h = H[r, c]
-            if h <= 0.0 or h * cos_beta[r, c] < thin_layer:
+            big_h = H[r, c]
+            cos_b = cos_beta[r, c]
+            h = big_h * cos_b
+            if big_h <= 0.0 or h < thin_layer:
                 QX[r, c] = 0.0
                 QY[r, c] = 0.0
                 continue
-            pull = dt * _bed_pull(h, g, cos_beta[r, c])
+            pull = dt * _bed_pull(big_h, g, cos_b)
             qx = QX[r, c] + pull * b_x[r, c]
             qy = QY[r, c] + pull * b_y[r, c]
-            f = stopping_factor(_bed_norm(qx, qy, b_x[r, c], b_y[r, c]), mu[r, c] * g * cos_beta[r, c] * h, dt)
+            q = _bed_norm(qx, qy, b_x[r, c], b_y[r, c])
+            ux = qx / big_h
+            uy = qy / big_h
+            g_n = g * cos_b + curvature * cos_b * (
+                b_xx[r, c] * ux * ux + 2.0 * b_xy[r, c] * ux * uy + b_yy[r, c] * uy * uy
+            )
+            g_n = max(g_n, 0.0)
+            u_star = q / big_h
+            speed = u_star
+            for _ in range(2):  # exact for laws with speed-independent c0, c2
+                c0, c2 = law(P, r, c, h, speed, g, g_n)
+                speed = reduced_speed(u_star, c0, c2, dt)
+            f = speed / u_star if u_star > 0.0 else 0.0
             QX[r, c] = f * qx
             QY[r, c] = f * qy
 

@@ -1,16 +1,45 @@
 """Basal friction laws and the rule that friction can stop the mass but never push it.
 
-Coulomb friction (Fei et al. 2016): the basal shear stress is
-``tau_b = tan(delta) * rho * g_z * h`` with ``g_z = g cos(beta)``, opposing the
-velocity; per unit mass it is the deceleration ``a_f = tan(delta) * g_z``.
+Every law gives the basal shear stress tau_b opposing the velocity; per unit
+mass of a layer of bed-normal thickness h it is a deceleration, written
+``a(|u|) = c0 + c2 |u|^2``, with c0 itself allowed to depend on |u|.  ``g_n`` is the
+bed-normal load per unit mass: ``g cos(beta)``, plus the centrifugal term
+``kappa |u|^2`` when curvature is on.
 
-Friction is applied *after* the driving forces, as a pure reduction of speed
-along the direction of the provisional velocity u*::
+``"coulomb"`` (Fei et al. 2016)::
 
-    |u|_new = max(|u*| - dt * a_f, 0)
+    tau_b = tan(delta) rho g_n h                      c0 = tan(delta) g_n,  c2 = 0
 
-so a layer whose driving force is below friction stays exactly at rest, and a
-sliding mass comes to a true stop instead of oscillating about zero.
+``"voellmy"`` (Voellmy 1955, with an optional yield stress tau_0)::
+
+    tau_b = mu rho g_n h + rho g |u|^2 / xi + tau_0   c0 = mu g_n + tau_0 / (rho h),
+                                                      c2 = g / (xi h)
+
+``"pouliquen_forterre"`` (Pouliquen & Forterre 2002): tau_b = mu(h, Fr) rho g_n h
+with the Froude number ``Fr = |u| / sqrt(g_n h)`` and::
+
+    mu = tan(delta_1) + (tan(delta_2) - tan(delta_1)) / (beta h / (L Fr) + 1)   for Fr >= beta
+    mu = tan(delta_1) + (tan(delta_2) - tan(delta_1)) / (h / L + 1)             for Fr <  beta
+
+(the second line, mu_stop(h), is the first at Fr = beta: a layer thinner than
+h_stop(theta) = L (tan delta_2 - tan theta) / (tan theta - tan delta_1) does not
+flow on a slope theta, and steady flows obey Fr = beta h / h_stop(theta)).
+
+Friction is applied *after* the driving forces, implicitly, as a pure
+reduction of speed along the direction of the provisional velocity u*: the new
+speed x solves
+
+    x = max(|u*| - dt a(x), 0)
+
+(a quadratic for given c0, c2; a speed-dependent c0 is iterated twice from
+x = |u*|).  So a layer whose driving force is below friction stays exactly at
+rest, a sliding mass comes to a true stop instead of oscillating about zero,
+and steady flows have the exact steady speed of the law whatever the step.
+
+The laws are compiled scalar functions with one signature,
+``law(P, r, c, h, speed, g, g_n) -> (c0, c2)``, reading their coefficients
+from the stack ``P[k, r, c]`` (one layer per coefficient, so every coefficient
+can vary in space); :data:`FRICTION_LAWS` lists them with their coefficients.
 """
 import numpy as np
 from numba import njit
@@ -43,14 +72,91 @@ def coulomb_friction_deceleration(basal_friction_angle, slope_angle, g=9.81):
 
 
 @njit(cache=True, inline="always")
-def stopping_factor(speed, deceleration, dt):
-    """Factor in [0, 1] by which friction scales a provisional velocity of magnitude ``speed``.
+def reduced_speed(speed, c0, c2, dt):
+    """The speed x >= 0 with x = speed - dt (c0 + c2 x^2), or 0 if friction can stop the mass.
 
-    ``max(speed - dt * deceleration, 0) / speed``, and 0 for a mass at rest.
+    Never larger than ``speed``: friction can only slow the mass down.
     """
-    if speed <= 0.0:
-        return 0.0
-    reduced = speed - dt * deceleration
+    reduced = speed - dt * c0
     if reduced <= 0.0:
         return 0.0
-    return reduced / speed
+    return 2.0 * reduced / (1.0 + np.sqrt(1.0 + 4.0 * dt * c2 * reduced))
+
+
+@njit(cache=True)
+def coulomb(P, r, c, h, speed, g, g_n):
+    """Coulomb friction; P[0] = tan(delta)."""
+    return P[0, r, c] * g_n, 0.0
+
+
+@njit(cache=True)
+def voellmy(P, r, c, h, speed, g, g_n):
+    """Voellmy friction; P[0] = mu (-), P[1] = xi (m/s2), P[2] = tau_0 / rho (m2/s2)."""
+    return P[0, r, c] * g_n + P[2, r, c] / h, g / (P[1, r, c] * h)
+
+
+@njit(cache=True)
+def pouliquen_forterre(P, r, c, h, speed, g, g_n):
+    """Pouliquen-Forterre friction; P[0..3] = tan(delta_1), tan(delta_2), beta (-), L (m)."""
+    t1 = P[0, r, c]
+    t2 = P[1, r, c]
+    beta = P[2, r, c]
+    length = P[3, r, c]
+    froude = speed / np.sqrt(g_n * h) if g_n > 0.0 else 0.0
+    if froude >= beta:
+        mu = t1 + (t2 - t1) / (beta * h / (length * froude) + 1.0)
+    else:
+        mu = t1 + (t2 - t1) / (h / length + 1.0)
+    return mu * g_n, 0.0
+
+
+#: name -> (compiled law, its coefficients as (keyword, units, lower, upper, transform)); values
+#: must lie strictly between lower and upper (yield_stress: >= 0).
+#: ``transform`` turns the user's value into the stored coefficient ("tan" for angles in deg).
+FRICTION_LAWS = {
+    "coulomb": (coulomb, (("basal_friction_angle", "deg", 0.0, 90.0, "tan"),)),
+    "voellmy": (
+        voellmy,
+        (
+            ("voellmy_mu", "(-)", 0.0, np.inf, None),
+            ("voellmy_xi", "m/s2", 0.0, np.inf, None),
+            ("yield_stress", "Pa", -1.0, np.inf, "per_density"),
+        ),
+    ),
+    "pouliquen_forterre": (
+        pouliquen_forterre,
+        (
+            ("pouliquen_delta1", "deg", 0.0, 90.0, "tan"),
+            ("pouliquen_delta2", "deg", 0.0, 90.0, "tan"),
+            ("pouliquen_beta", "(-)", 0.0, np.inf, None),
+            ("pouliquen_length", "m", 0.0, np.inf, None),
+        ),
+    ),
+}
+
+
+def voellmy_steady_speed(h, slope_angle, mu, xi, g=9.81):
+    """Speed (m/s) of steady uniform Voellmy flow: g sin(b) h = mu g cos(b) h + g u^2 / xi.
+
+    Examples
+    --------
+    >>> from landlab_avalanche.physics.friction import voellmy_steady_speed
+    >>> round(float(voellmy_steady_speed(1.0, 30.0, 0.2, 500.0)), 3)
+    12.783
+    """
+    b = np.radians(slope_angle)
+    return np.sqrt(xi * h * (np.sin(b) - mu * np.cos(b)))
+
+
+def pouliquen_h_stop(slope_angle, delta1, delta2, length):
+    """h_stop (m) of the Pouliquen-Forterre law on a slope (deg), for delta1 < slope < delta2.
+
+    Examples
+    --------
+    >>> from landlab_avalanche.physics.friction import pouliquen_h_stop
+    >>> round(float(pouliquen_h_stop(25.0, 20.0, 30.0, 1.0)), 4)
+    1.0851
+    """
+    t = np.tan(np.radians(slope_angle))
+    t1, t2 = np.tan(np.radians(delta1)), np.tan(np.radians(delta2))
+    return length * (t2 - t) / (t - t1)
