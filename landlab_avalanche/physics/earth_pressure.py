@@ -37,7 +37,7 @@ energy-line check).
 import numpy as np
 from numba import njit
 
-from .yield_criteria import E3_TRIAXIAL_COMPRESSION, E3_TRIAXIAL_EXTENSION
+from .yield_criteria import E3_TRIAXIAL_EXTENSION
 
 EARTH_PRESSURE_MODELS = ("yield_criterion", "savage_hutter", "hydrostatic", "none")
 
@@ -73,8 +73,8 @@ def yield_criterion_k(gd_xx, gd_yy, gd_xy, table, gamma0, k_min, k_max):
     det = gd_zz * (gd_xx * gd_yy - gd_xy * gd_xy)
     e3 = det / (norm2 * np.sqrt(norm2))
     n = table.shape[0]
-    pos = (e3 - E3_TRIAXIAL_COMPRESSION) / (E3_TRIAXIAL_EXTENSION - E3_TRIAXIAL_COMPRESSION)
-    pos = min(max(pos, 0.0), 1.0) * (n - 1)
+    lode = np.arcsin(min(max(e3 / E3_TRIAXIAL_EXTENSION, -1.0), 1.0)) / 3.0  # table is uniform in it
+    pos = (lode / (np.pi / 6.0) + 1.0) * 0.5 * (n - 1)
     i = min(int(pos), n - 2)
     w = pos - i
     upsilon = (1.0 - w) * table[i] + w * table[i + 1]

@@ -188,7 +188,12 @@ def generalized_friction_coefficient(internal_friction_angle, criterion="matsuok
 
 
 def upsilon_table(internal_friction_angle, criterion, n=401):
-    """Tabulate upsilon(e3) on a uniform grid of e3 for the compiled kernels.
+    """Tabulate upsilon on a uniform grid of the Lode angle for the compiled kernels.
+
+    The Lode angle t, with ``sin(3 t) = (3 sqrt 3 / 2) e3``, runs from -pi/6
+    (triaxial compression) to pi/6 (triaxial extension).  upsilon is smooth
+    in t, while it is not in e3 at the ends (d t / d e3 is infinite there), so
+    linear interpolation in t is accurate everywhere.
 
     Parameters
     ----------
@@ -202,7 +207,7 @@ def upsilon_table(internal_friction_angle, criterion, n=401):
     Returns
     -------
     ndarray of shape (n,)
-        upsilon at ``e3 = linspace(E3_TRIAXIAL_COMPRESSION, E3_TRIAXIAL_EXTENSION, n)``.
+        upsilon at ``t = linspace(-pi/6, pi/6, n)``.
 
     Examples
     --------
@@ -211,7 +216,8 @@ def upsilon_table(internal_friction_angle, criterion, n=401):
     >>> [round(float(v), 4) for v in t]
     [0.6928, 0.5, 0.4949]
     """
-    e3 = np.linspace(E3_TRIAXIAL_COMPRESSION, E3_TRIAXIAL_EXTENSION, n)
+    lode = np.linspace(-np.pi / 6.0, np.pi / 6.0, n)
+    e3 = np.sin(3.0 * lode) * 2.0 / (3.0 * np.sqrt(3.0))
     return np.ascontiguousarray(
         generalized_friction_coefficient(internal_friction_angle, criterion, e3), dtype=float
     )
