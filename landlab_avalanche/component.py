@@ -26,6 +26,7 @@ _CITE_AS = """@article{fei2016yield,
 _DEPTH = "avalanche__flow_depth"
 _U = "avalanche__x_velocity"
 _V = "avalanche__y_velocity"
+_ERODIBLE = "avalanche__erodible_depth"
 
 
 class AvalancheFlow(Component):
@@ -95,6 +96,11 @@ class AvalancheFlow(Component):
     pouliquen_length : float, array_like or str, optional
         Pouliquen-Forterre length L (m), > 0 (h_stop scale; 0.65 mm for glass
         beads in the laboratory, metres for natural debris).
+    entrainment_coefficient : float, array_like or str, optional
+        Entrainment coefficient k_e (-), >= 0: the flow erodes the bed-normal
+        thickness ``avalanche__erodible_depth`` at the rate ``k_e |u|`` (m/s),
+        never more than is there; the entrained mass joins the flow at rest
+        (it takes momentum from the flow, none is created).  0 turns it off.
     curvature : bool, optional
         Add the centrifugal load kappa |u|^2 of bed curvature along the flow
         to the bed-normal load g cos(beta) that friction acts on.
@@ -226,6 +232,14 @@ class AvalancheFlow(Component):
             "mapping": "node",
             "doc": "Depth-averaged bed-parallel velocity, component along the grid's y axis",
         },
+        _ERODIBLE: {
+            "dtype": float,
+            "intent": "inout",
+            "optional": True,
+            "units": "m",
+            "mapping": "node",
+            "doc": "Bed-normal thickness of erodible bed material that the flow can entrain",
+        },
         "avalanche__speed": {
             "dtype": float,
             "intent": "out",
@@ -292,13 +306,14 @@ class AvalancheFlow(Component):
         pouliquen_beta=0.136,
         pouliquen_length=6.5e-4,
         curvature=False,
+        entrainment_coefficient=0.0,
     ):
         if not isinstance(grid, RasterModelGrid):
             raise ValueError(
                 f"grid: AvalancheFlow works on a RasterModelGrid only (got {type(grid).__name__})"
             )
         super().__init__(grid)
-        for name in (_U, _V):
+        for name in (_U, _V, _ERODIBLE):
             if name not in grid.at_node:
                 grid.add_zeros(name, at="node", units=self._info[name]["units"])
         self.initialize_output_fields()
@@ -343,6 +358,11 @@ class AvalancheFlow(Component):
                 "pouliquen_length": pouliquen_length,
             }
         )
+        self._entrainment = self._node_values(
+            "entrainment_coefficient", entrainment_coefficient, "(-)", 0.0, np.inf, closed_lower=True
+        ).reshape(self._shape)
+        self._entrains = bool(np.any(self._entrainment > 0.0))
+        self._volume_entrained = 0.0
         self._read_fields(check=True)
         self._initial_volume = self.volume
         self._update_outputs()
@@ -556,6 +576,9 @@ class AvalancheFlow(Component):
         h = self._grid.at_node[_DEPTH]
         u = self._grid.at_node[_U]
         v = self._grid.at_node[_V]
+        erodible = self._grid.at_node[_ERODIBLE]
+        if erodible.dtype != np.float64 or not np.all(np.isfinite(erodible)) or np.any(erodible < 0.0):
+            raise ValueError(f"{_ERODIBLE}: must be float64, finite and >= 0 m everywhere")
         if (
             not check
             and self._written is not None
@@ -726,6 +749,11 @@ class AvalancheFlow(Component):
             self._UX, self._UY, self._UZ,
         )
         self._sources(0.5 * dt)
+        if self._entrains:
+            self._volume_entrained += self._dx * self._dy * stepping.entrain(
+                self._H, self._QX, self._QY, self._node2d(_ERODIBLE), self._entrainment, self._status,
+                self._cos_beta, self._b_x, self._b_y, self._thin_layer, dt,
+            )
         self._volume_out += 0.5 * dt * (out1 + out2)
         self._n_substeps += 1
         self._update_peaks()
@@ -835,6 +863,14 @@ class AvalancheFlow(Component):
     def initial_volume(self):
         """Volume in the domain when the component was created (m3)."""
         return self._initial_volume
+
+    @property
+    def volume_entrained(self):
+        """Volume taken up from the erodible bed layer since creation (m3).
+
+        ``volume + volume_out == initial_volume + volume_entrained`` to round-off.
+        """
+        return self._volume_entrained
 
     @property
     def volume_out(self):

@@ -616,3 +616,31 @@ def momentum_energy(H, QX, QY, b_x, b_y, status):
             if status[r, c] == CORE and H[r, c] > 0.0:
                 total += _bed_norm(QX[r, c], QY[r, c], b_x[r, c], b_y[r, c]) ** 2 / H[r, c]
     return total
+
+
+@njit(cache=True)
+def entrain(H, QX, QY, erodible, coefficient, status, cos_beta, b_x, b_y, thin_layer, dt):
+    """Take up erodible bed material at the rate k_e |u| (m/s of bed-normal thickness) over ``dt``.
+
+    Never more than the erodible thickness there; the entrained mass joins
+    the flow at rest, so the momentum Q is unchanged and the flow slows.
+    Returns the entrained volume per unit horizontal cell area, summed (m).
+    """
+    n_rows, n_cols = H.shape
+    total = 0.0
+    for r in range(n_rows):
+        for c in range(n_cols):
+            k = coefficient[r, c]
+            if status[r, c] != CORE or k <= 0.0 or erodible[r, c] <= 0.0 or H[r, c] <= 0.0:
+                continue
+            cos_b = cos_beta[r, c]
+            if H[r, c] * cos_b < thin_layer:
+                continue
+            speed = _bed_norm(QX[r, c], QY[r, c], b_x[r, c], b_y[r, c]) / H[r, c]
+            taken = min(k * speed * dt, erodible[r, c])
+            if taken <= 0.0:
+                continue
+            erodible[r, c] -= taken
+            H[r, c] += taken / cos_b
+            total += taken / cos_b
+    return total
