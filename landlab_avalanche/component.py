@@ -96,6 +96,13 @@ class AvalancheFlow(Component):
     pouliquen_length : float, array_like or str, optional
         Pouliquen-Forterre length L (m), > 0 (h_stop scale; 0.65 mm for glass
         beads in the laboratory, metres for natural debris).
+    cohesion : float, optional
+        Cohesion c (Pa), >= 0, of the yield criterion (``earth_pressure=
+        "yield_criterion"`` only): upsilon becomes upsilon (1 + c cot(phi) / P)
+        with the depth-averaged mean pressure P = rho g cos(beta) h / 2, capped
+        at ``upsilon_max`` where P -> 0.
+    upsilon_max : float, optional
+        Cap (-) in (0, 1] of the cohesive generalized friction coefficient.
     entrainment_coefficient : float, array_like or str, optional
         Entrainment coefficient k_e (-), >= 0: the flow erodes the bed-normal
         thickness ``avalanche__erodible_depth`` at the rate ``k_e |u|`` (m/s),
@@ -307,6 +314,8 @@ class AvalancheFlow(Component):
         pouliquen_length=6.5e-4,
         curvature=False,
         entrainment_coefficient=0.0,
+        cohesion=0.0,
+        upsilon_max=0.95,
     ):
         if not isinstance(grid, RasterModelGrid):
             raise ValueError(
@@ -334,6 +343,11 @@ class AvalancheFlow(Component):
         check_k_bounds(self._k_min, self._k_max)
         self._peak_threshold = _finite_positive("peak_threshold", peak_threshold, "m", allow_zero=True)
         self._upsilon = upsilon_table(self._phi, self._criterion)
+        cohesion = _finite_positive("cohesion", cohesion, "Pa", allow_zero=True)
+        self._upsilon_max = as_number("upsilon_max", upsilon_max, "(-)")
+        if not 0.0 < self._upsilon_max <= 1.0:
+            raise ValueError(f"upsilon_max: must lie in (0, 1] (got {upsilon_max})")
+        self._cohesion_length = 2.0 * cohesion / math.tan(math.radians(self._phi)) / (self._density * self._g)
 
         self._elapsed = 0.0
         self._n_substeps = 0
@@ -666,7 +680,8 @@ class AvalancheFlow(Component):
         elif self._earth_pressure == "yield_criterion":
             stepping.pressure_yield_criterion(
                 self._UX, self._UY, self._H, self._status, self._stretch, self._dx, self._dy,
-                self._upsilon, self._gamma0, self._k_min, self._k_max, *args,
+                self._upsilon, self._gamma0, self._k_min, self._k_max, self._cohesion_length, self._upsilon_max,
+                self._cos_beta, *args,
             )
         else:
             stepping.pressure_savage_hutter(

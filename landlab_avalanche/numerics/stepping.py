@@ -158,9 +158,12 @@ def pressure_constant(k, H, status, wxx, wyy, wxy, PXX, PYY, PXY):
 
 @njit(cache=True)
 def pressure_yield_criterion(
-    UX, UY, H, status, stretch, dx, dy, table, gamma0, k_min, k_max, wxx, wyy, wxy, PXX, PYY, PXY
+    UX, UY, H, status, stretch, dx, dy, table, gamma0, k_min, k_max, cohesion_length, upsilon_max, cos_beta,
+    wxx, wyy, wxy, PXX, PYY, PXY,
 ):
     """Pressure coefficients with K from the yield-criterion law, cell by cell.
+
+    ``cohesion_length`` = 2 c cot(phi) / (rho g) (m) adds cohesion (0 for none).
 
     A cell at rest takes the law's value at rest, K = 1, whatever its
     neighbours do: its own strain rate is zero, and a K driven by the velocity
@@ -174,7 +177,11 @@ def pressure_yield_criterion(
                 continue
             if H[r, c] > 0.0 and (UX[r, c] != 0.0 or UY[r, c] != 0.0):
                 dudx, dvdy, dudy, dvdx = velocity_gradients(UX, UY, H, status, stretch, r, c, dx, dy)
-                kx, ky = yield_criterion_k(2.0 * dudx, 2.0 * dvdy, dudy + dvdx, table, gamma0, k_min, k_max)
+                # c cot(phi) / P with the depth-averaged P = rho g cos(beta) h / 2 = rho g H cos^2(beta) / 2
+                ratio = cohesion_length / (H[r, c] * cos_beta[r, c] * cos_beta[r, c])
+                kx, ky = yield_criterion_k(
+                    2.0 * dudx, 2.0 * dvdy, dudy + dvdx, table, gamma0, k_min, k_max, ratio, upsilon_max
+                )
             else:
                 kx, ky = 1.0, 1.0
             _store_pressure(r, c, kx, ky, wxx, wyy, wxy, PXX, PYY, PXY)

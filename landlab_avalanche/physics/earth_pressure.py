@@ -37,7 +37,7 @@ energy-line check).
 import numpy as np
 from numba import njit
 
-from .yield_criteria import E3_TRIAXIAL_EXTENSION
+from .yield_criteria import E3_TRIAXIAL_EXTENSION, cohesive_upsilon
 
 EARTH_PRESSURE_MODELS = ("yield_criterion", "savage_hutter", "hydrostatic", "none")
 
@@ -63,8 +63,11 @@ def _ratio(num, den, k_min, k_max):
 
 
 @njit(cache=True)
-def yield_criterion_k(gd_xx, gd_yy, gd_xy, table, gamma0, k_min, k_max):
-    """K_x, K_y of the yield-criterion law for one cell (strain rates in 1/s)."""
+def yield_criterion_k(gd_xx, gd_yy, gd_xy, table, gamma0, k_min, k_max, cohesion_ratio=0.0, upsilon_max=1.0):
+    """K_x, K_y of the yield-criterion law for one cell (strain rates in 1/s).
+
+    ``cohesion_ratio`` is c cot(phi) / P (-) (see ``cohesive_upsilon``).
+    """
     gd_zz = -(gd_xx + gd_yy)
     norm2 = 0.5 * (gd_xx * gd_xx + gd_yy * gd_yy + gd_zz * gd_zz + 2.0 * gd_xy * gd_xy)
     if norm2 <= 1e-12 * gamma0 * gamma0:
@@ -78,6 +81,8 @@ def yield_criterion_k(gd_xx, gd_yy, gd_xy, table, gamma0, k_min, k_max):
     i = min(int(pos), n - 2)
     w = pos - i
     upsilon = (1.0 - w) * table[i] + w * table[i + 1]
+    if cohesion_ratio > 0.0:
+        upsilon = cohesive_upsilon(upsilon, cohesion_ratio, upsilon_max)
     scale = upsilon / np.sqrt(norm2 + gamma0 * gamma0)
     den = 1.0 - scale * gd_zz
     kx = _ratio(1.0 - scale * gd_xx, den, k_min, k_max)
@@ -104,9 +109,9 @@ def savage_hutter_k(dudx, dvdy, cos2_phi, tan_delta):
 
 
 @njit(cache=True)
-def _yield_k_many(gxx, gyy, gxy, table, gamma0, k_min, k_max, kx, ky):
+def _yield_k_many(gxx, gyy, gxy, table, gamma0, k_min, k_max, ratio, upsilon_max, kx, ky):
     for i in range(gxx.size):
-        kx[i], ky[i] = yield_criterion_k(gxx[i], gyy[i], gxy[i], table, gamma0, k_min, k_max)
+        kx[i], ky[i] = yield_criterion_k(gxx[i], gyy[i], gxy[i], table, gamma0, k_min, k_max, ratio, upsilon_max)
 
 
 @njit(cache=True)
@@ -125,6 +130,9 @@ def earth_pressure_coefficients(
     strain_rate_regularization=1e-3,
     k_min=0.05,
     k_max=20.0,
+    cohesion=0.0,
+    mean_pressure=np.inf,
+    upsilon_max=0.95,
 ):
     """K_x, K_y of the yield-criterion law from velocity gradients.
 
@@ -140,6 +148,9 @@ def earth_pressure_coefficients(
         gd_0 (1/s), > 0, regularises the state of rest.
     k_min, k_max : float
         Positive clipping bounds of K (-).
+    cohesion, mean_pressure, upsilon_max : float, optional
+        Cohesion c (Pa), mean pressure P (Pa) and cap of upsilon (-), see
+        :func:`~landlab_avalanche.physics.generalized_friction_coefficient`.
 
     Returns
     -------
@@ -175,7 +186,13 @@ def earth_pressure_coefficients(
     gxy = np.ascontiguousarray(c + d).ravel()
     kx = np.empty_like(gxx)
     ky = np.empty_like(gxx)
-    _yield_k_many(gxx, gyy, gxy, table, float(strain_rate_regularization), float(k_min), float(k_max), kx, ky)
+    ratio = 0.0
+    if cohesion > 0.0:
+        ratio = float(cohesion) / np.tan(np.radians(internal_friction_angle)) / float(mean_pressure)
+    _yield_k_many(
+        gxx, gyy, gxy, table, float(strain_rate_regularization), float(k_min), float(k_max), ratio,
+        float(upsilon_max), kx, ky,
+    )
     return kx.reshape(shape), ky.reshape(shape)
 
 

@@ -36,6 +36,7 @@ evaluated cell by cell from the current strain-rate shape; the compiled kernels
 use a table of upsilon(e3) built from :func:`generalized_friction_coefficient`.
 """
 import numpy as np
+from numba import vectorize
 
 #: Lode shape parameter of triaxial compression, plane strain and triaxial extension.
 E3_TRIAXIAL_COMPRESSION = -2.0 / (3.0 * np.sqrt(3.0))
@@ -128,7 +129,15 @@ def _cubic_root(a3, a2, a0, upper):
     return 0.5 * (lo + hi)
 
 
-def generalized_friction_coefficient(internal_friction_angle, criterion="matsuoka_nakai", e3=0.0):
+@vectorize(["float64(float64, float64, float64)"], cache=True)
+def cohesive_upsilon(upsilon, cohesion_ratio, upsilon_max):
+    """upsilon (1 + c cot(phi) / P), capped at ``upsilon_max``; ``cohesion_ratio`` = c cot(phi) / P (-)."""
+    return min(upsilon * (1.0 + cohesion_ratio), upsilon_max)
+
+
+def generalized_friction_coefficient(
+    internal_friction_angle, criterion="matsuoka_nakai", e3=0.0, cohesion=0.0, mean_pressure=np.inf, upsilon_max=0.95
+):
     """Generalized friction coefficient upsilon of a yield criterion.
 
     Parameters
@@ -141,6 +150,16 @@ def generalized_friction_coefficient(internal_friction_angle, criterion="matsuok
         Strain-rate shape (see the module docstring), between -2/(3 sqrt 3)
         (triaxial compression) and 2/(3 sqrt 3) (triaxial extension); 0 is plane
         strain.  Ignored by the Drucker-Prager cones.
+    cohesion : float, optional
+        Cohesion c (Pa), >= 0.  It enters as a shift of the mean stress by
+        c cot(phi) (exact for Mohr-Coulomb and the Drucker-Prager cones, the
+        usual extension for Matsuoka-Nakai and Lade-Duncan):
+        ``upsilon_c = upsilon (1 + c cot(phi) / P)``, which grows without bound
+        as P -> 0 at a flow front and is therefore capped at ``upsilon_max``.
+    mean_pressure : float or array_like, optional
+        Mean pressure P (Pa), > 0; only used with cohesion.
+    upsilon_max : float, optional
+        Cap (-) of the cohesive upsilon, in (0, 1].
 
     Returns
     -------
@@ -156,7 +175,27 @@ def generalized_friction_coefficient(internal_friction_angle, criterion="matsuok
     0.6287
     >>> round(float(ups(30.0, "mohr_coulomb", e3=-2 / 27**0.5)), 4)  # = DP compression
     0.6928
+    >>> round(float(ups(30.0, "mohr_coulomb", cohesion=1000.0, mean_pressure=1e6)), 4)  # 0.5 (1 + 0.0017)
+    0.5009
+    >>> float(ups(30.0, "mohr_coulomb", cohesion=1000.0, mean_pressure=1.0))  # near a front: capped
+    0.95
     """
+    upsilon = _cohesionless(internal_friction_angle, criterion, e3)
+    if cohesion == 0.0:
+        return upsilon
+    if not (np.isfinite(cohesion) and cohesion > 0.0):
+        raise ValueError(f"cohesion: must be finite and >= 0 Pa (got {cohesion})")
+    if not 0.0 < upsilon_max <= 1.0:
+        raise ValueError(f"upsilon_max: must lie in (0, 1] (got {upsilon_max})")
+    pressure = np.asarray(mean_pressure, dtype=float)
+    if np.any(~(pressure > 0.0)):
+        raise ValueError("mean_pressure: must be > 0 Pa")
+    ratio = cohesion / np.tan(np.radians(internal_friction_angle)) / pressure
+    return cohesive_upsilon(upsilon, ratio, upsilon_max)
+
+
+def _cohesionless(internal_friction_angle, criterion, e3):
+    """upsilon of a criterion without cohesion (see generalized_friction_coefficient)."""
     _check_criterion(criterion)
     phi = np.radians(_check_angle("internal_friction_angle", internal_friction_angle))
     e3 = np.asarray(e3, dtype=float)
