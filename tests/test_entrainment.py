@@ -42,7 +42,7 @@ def test_entrained_mass_joins_at_rest_and_at_the_stated_rate():
 
 def test_entrainment_is_limited_by_the_erodible_depth_and_mass_balances_exactly():
     grid, s = inclined_strip(1.0, 35.0, -20.0, 120.0, rows=5)
-    h = set_release(grid, np.clip(2.0 * (1.0 - (s / 15.0) ** 2), 0.0, None))
+    set_release(grid, np.clip(2.0 * (1.0 - (s / 15.0) ** 2), 0.0, None))
     erodible = grid.add_field("avalanche__erodible_depth", np.where(s > 20.0, 0.05, 0.0), at="node")
     core = grid.status_at_node == 0
     bed_area = grid.dx * grid.dy / np.cos(np.radians(35.0))  # m2 per cell
