@@ -1,0 +1,72 @@
+"""Validation: a cap runs down a 35 deg plane through a bend onto flat ground; the deposit forms a
+shock travelling upslope (Tai et al. 2002; Wang, Hutter & Pudasaini 2004)."""
+import numpy as np
+import pytest
+from builders import set_release
+from landlab import RasterModelGrid
+
+from landlab_avalanche import AvalancheFlow, analytic
+
+SLOPE, RADIUS, X_FLAT = 35.0, 60.0, 260.0
+
+
+def _terrain(ds=2.0):
+    t, s = np.tan(np.radians(SLOPE)), np.sin(np.radians(SLOPE))
+    x_b = X_FLAT - RADIUS * s
+    grid = RasterModelGrid((61, int(460 / ds) + 1), xy_spacing=ds, xy_of_lower_left=(0.0, -60.0))
+    grid.set_closed_boundaries_at_grid_edges(True, True, True, True)
+    x = grid.x_of_node
+    z_bend = RADIUS - np.sqrt(np.maximum(RADIUS**2 - (x - X_FLAT) ** 2, 0.0))
+    z_b = RADIUS - np.sqrt(RADIUS**2 - (x_b - X_FLAT) ** 2)
+    grid.add_field("topographic__elevation", np.where(x < x_b, z_b + t * (x_b - x), np.where(x < X_FLAT, z_bend, 0.0)), at="node")
+    grid.add_zeros("avalanche__flow_depth", at="node")
+    return grid
+
+
+def _total_variation(profile):
+    return float(np.sum(np.abs(np.diff(profile))))
+
+
+KNOWN = {
+    "yield_criterion": "known failure: during deposition a late tail clump forms behind the upslope "
+    "shock (a local maximum of about 3 % of the deposit height at t = 30-36 s; the final deposit "
+    "has one hump within 1 %)",
+    "hydrostatic": "known failure: with K = 1 the deposit freezes with an odd-even (checkerboard) "
+    "pattern of up to 7 m on 10 m, and some cells keep moving past 120 s; the centred pressure "
+    "force of the scheme does not see odd-even modes once cells are at rest",
+}
+
+
+@pytest.mark.parametrize(
+    "earth_pressure",
+    [pytest.param(name, marks=pytest.mark.xfail(strict=True, reason=reason)) for name, reason in KNOWN.items()],
+)
+def test_cap_through_a_bend_deposits_without_oscillation(earth_pressure):
+    grid = _terrain()
+    x, y, z = grid.x_of_node, grid.y_of_node, grid.at_node["topographic__elevation"]
+    r2 = ((x - 60.0) / np.cos(np.radians(SLOPE))) ** 2 + y**2
+    h = set_release(grid, 6.0 * np.clip(1.0 - r2 / 20.0**2, 0.0, None))  # parabolic cap, bed-normal
+    delta = 30.0
+    flow = AvalancheFlow(grid, basal_friction_angle=delta, earth_pressure=earth_pressure)
+    weight = lambda: h / np.cos(grid.at_node["topographic__slope_angle"])  # noqa: E731
+    x0, z0 = np.sum(weight() * x) / np.sum(weight()), np.sum(weight() * z) / np.sum(weight())
+    centre_row = grid.nodes[30]
+    assert np.all(y[centre_row] == 0.0)
+    variations, heights = [], []
+    while flow.elapsed_time < 120.0:
+        flow.run_one_step(2.0)
+        profile = h[centre_row]
+        variations.append(_total_variation(profile))
+        heights.append(profile.max())
+        if not np.any(grid.at_node["avalanche__speed"]):
+            break
+    assert not np.any(grid.at_node["avalanche__speed"])  # a true stop
+    deposit_height = heights[-1]
+    # one hump: the profile goes up once and down once; any extra bump adds twice its height
+    assert max(v - 2.0 * hm for v, hm in zip(variations, heights)) <= 2.0 * 0.01 * deposit_height
+    # the deposit sits on the flat and against the bend (the shock ran back up)
+    assert x[centre_row][np.argmax(h[centre_row])] > X_FLAT - 60.0
+    assert flow.volume == pytest.approx(flow.initial_volume, rel=1e-12)
+    w = weight()
+    x1, z1 = np.sum(w * x) / np.sum(w), np.sum(w * z) / np.sum(w)
+    assert analytic.travel_angle(z0, z1, x1 - x0) >= delta - 0.1
