@@ -115,17 +115,7 @@ def test_release_symmetric_about_grid_axis_stays_mirror_symmetric(earth_pressure
     assert np.max(np.abs(v2 + v2[::-1])) <= 1e-12 * np.abs(grid.at_node["avalanche__speed"]).max()
 
 
-SH_TOE = pytest.mark.xfail(
-    strict=True,
-    reason="known limitation: with Savage-Hutter's passive K (3.3 here) the steep toe of a resting "
-    "deposit keeps ejecting a thin film upslope (about 3 m/s at h ~ 1e-4 m), which takes longer "
-    "than 300 s to thin below the thin-layer depth",
-)
-
-
-@pytest.mark.parametrize(
-    "earth_pressure", ["yield_criterion", pytest.param("savage_hutter", marks=SH_TOE), "hydrostatic", "none"]
-)
+@pytest.mark.parametrize("earth_pressure", ["yield_criterion", "savage_hutter", "hydrostatic", "none"])
 def test_coulomb_avalanche_on_bounded_slope_comes_to_a_true_stop(earth_pressure):
     grid = _plane((15, 40), 30.0, spacing=2.0)
     z = grid.at_node["topographic__elevation"]

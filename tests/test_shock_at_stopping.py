@@ -27,19 +27,25 @@ def _total_variation(profile):
     return float(np.sum(np.abs(np.diff(profile))))
 
 
-KNOWN = {
-    "yield_criterion": "known failure: during deposition a late tail clump forms behind the upslope "
-    "shock (a local maximum of about 3 % of the deposit height at t = 30-36 s; the final deposit "
-    "has one hump within 1 %)",
-    "hydrostatic": "known failure: with K = 1 the deposit freezes with an odd-even (checkerboard) "
-    "pattern of up to 7 m on 10 m, and some cells keep moving past 120 s; the centred pressure "
-    "force of the scheme does not see odd-even modes once cells are at rest",
-}
+YIELD_BUMPS = pytest.mark.xfail(
+    strict=True,
+    reason="known failure: with the yield-criterion law the final deposit keeps two small bumps "
+    "of about 2 % of its height (K drops from its passive value to 1 as cells stop), above the "
+    "1 % the case asks for",
+)
+
+
+HYDROSTATIC_EARLY_BUMP = pytest.mark.xfail(
+    strict=True,
+    reason="known failure: with K = 1 the deposit is a single hump within 1 % and the flow stops at "
+    "36 s, but 6 s after release, on the slope, the profile carries a bump of 1.3 % of the "
+    "deposit height",
+)
 
 
 @pytest.mark.parametrize(
     "earth_pressure",
-    [pytest.param(name, marks=pytest.mark.xfail(strict=True, reason=reason)) for name, reason in KNOWN.items()],
+    [pytest.param("yield_criterion", marks=YIELD_BUMPS), pytest.param("hydrostatic", marks=HYDROSTATIC_EARLY_BUMP)],
 )
 def test_cap_through_a_bend_deposits_without_oscillation(earth_pressure):
     grid = _terrain()

@@ -386,10 +386,31 @@ def pressure_force(H, PXX, PYY, PXY, status, r, c, dx, dy):
 
 @njit(cache=True)
 def _resting_drive(H, PXX, PYY, PXY, status, b_x, b_y, cos_beta, g, r, c, dx, dy):
-    """Magnitude (bed metric) of the driving force on a cell at rest: pressure and gravity."""
-    fx, fy = pressure_force(H, PXX, PYY, PXY, status, r, c, dx, dy)
-    pull = _bed_pull(H[r, c], g, cos_beta[r, c])
-    return _bed_norm(fx + pull * b_x[r, c], fy + pull * b_y[r, c], b_x[r, c], b_y[r, c])
+    """Largest driving force (per unit horizontal area, m2/s2) on a cell at rest, pressure and gravity.
+
+    The pressure pushes the cell toward each lower neighbour with its surface
+    slope toward it, ``2 p H (H - H_neighbour) / dx``; the drive is the largest
+    of the four pushes, each with gravity.  A hair-thin margin cell then feels
+    only its own slope and the tip of a heap none (a heap below repose stays
+    at rest), while a spike of deposited mass collapses.
+    """
+    h = H[r, c]
+    bx = b_x[r, c]
+    by = b_y[r, c]
+    pull = _bed_pull(h, g, cos_beta[r, c])
+    gx = pull * bx
+    gy = pull * by
+    two_h = 2.0 * h
+    east = two_h * PXX[r, c] * max(h - _neighbour(H, status, r, c + 1, h), 0.0) / dx
+    west = two_h * PXX[r, c] * max(h - _neighbour(H, status, r, c - 1, h), 0.0) / dx
+    north = two_h * PYY[r, c] * max(h - _neighbour(H, status, r + 1, c, h), 0.0) / dy
+    south = two_h * PYY[r, c] * max(h - _neighbour(H, status, r - 1, c, h), 0.0) / dy
+    return max(
+        _bed_norm(gx + east, gy, bx, by),
+        _bed_norm(gx - west, gy, bx, by),
+        _bed_norm(gx, gy + north, bx, by),
+        _bed_norm(gx, gy - south, bx, by),
+    )
 
 
 @njit(cache=True, inline="always")
