@@ -279,6 +279,14 @@ class AvalancheFlow(Component):
             "mapping": "node",
             "doc": "Peak dynamic pressure rho |u|^2 where the flow is at least peak_threshold thick, since creation or reset",
         },
+        "avalanche__arrival_time": {
+            "dtype": float,
+            "intent": "out",
+            "optional": False,
+            "units": "s",
+            "mapping": "node",
+            "doc": "Time of first arrival of flow at least peak_threshold thick, since creation or reset (NaN where never reached)",
+        },
         "topographic__slope_angle": {
             "dtype": float,
             "intent": "out",
@@ -317,6 +325,8 @@ class AvalancheFlow(Component):
         cohesion=0.0,
         upsilon_max=0.95,
     ):
+        # the constructor's keywords, kept for checkpoints (see landlab_avalanche.io.checkpoint)
+        self._parameters = {k: v for k, v in locals().items() if k not in ("self", "grid", "__class__")}
         if not isinstance(grid, RasterModelGrid):
             raise ValueError(
                 f"grid: AvalancheFlow works on a RasterModelGrid only (got {type(grid).__name__})"
@@ -326,6 +336,8 @@ class AvalancheFlow(Component):
             if name not in grid.at_node:
                 grid.add_zeros(name, at="node", units=self._info[name]["units"])
         self.initialize_output_fields()
+        if "avalanche__arrival_time" in grid.at_node:
+            grid.at_node["avalanche__arrival_time"].fill(np.nan)
 
         self._shape = grid.shape
         self._dx = float(grid.dx)
@@ -350,6 +362,7 @@ class AvalancheFlow(Component):
         self._cohesion_length = 2.0 * cohesion / math.tan(math.radians(self._phi)) / (self._density * self._g)
 
         self._elapsed = 0.0
+        self._clock = 0.0  # time within the current call, sub-step by sub-step (s)
         self._n_substeps = 0
         self._volume_out = 0.0
         self._allocate()
@@ -654,16 +667,18 @@ class AvalancheFlow(Component):
     def _update_peaks(self):
         stepping.update_peaks(
             self._H, self._QX, self._QY, self._cos_beta, self._b_x, self._b_y, self._status,
-            self._density, self._peak_threshold,
+            self._density, self._peak_threshold, self._clock,
             self._node2d("avalanche__max_flow_depth"),
             self._node2d("avalanche__max_speed"),
             self._node2d("avalanche__max_pressure"),
+            self._node2d("avalanche__arrival_time"),
         )
 
     def reset_peaks(self):
-        """Set the peak fields (max depth, speed, pressure) back to zero."""
+        """Set the peak fields (max depth, speed, pressure) back to zero and the arrival times to NaN."""
         for name in ("avalanche__max_flow_depth", "avalanche__max_speed", "avalanche__max_pressure"):
             self._grid.at_node[name].fill(0.0)
+        self._grid.at_node["avalanche__arrival_time"].fill(np.nan)
 
     # ------------------------------------------------------------- numerics
     def _velocities_and_pressure(self):
@@ -771,6 +786,7 @@ class AvalancheFlow(Component):
             )
         self._volume_out += 0.5 * dt * (out1 + out2)
         self._n_substeps += 1
+        self._clock += dt
         self._update_peaks()
         return dt
 
@@ -789,6 +805,7 @@ class AvalancheFlow(Component):
             taken = self._substep(remaining)
             remaining = remaining - taken if taken < remaining else 0.0
         self._elapsed += dt
+        self._clock = self._elapsed
         self._write_fields()
 
     @staticmethod
@@ -855,6 +872,7 @@ class AvalancheFlow(Component):
         if bar is not None:
             bar.close()
         self._elapsed += run
+        self._clock = self._elapsed
         self._write_fields()
         return run
 

@@ -132,7 +132,10 @@ def test_default_build_runs_and_provides_every_output(cls):
             assert name in field, name
             assert field[name].dtype == np.dtype(info["dtype"]), name
             assert field[name].shape == (grid.size(info["mapping"]),), name
-            assert np.all(np.isfinite(field[name])), name
+            if "NaN where" in info["doc"]:  # documented missing values, e.g. never reached
+                assert not np.any(np.isinf(field[name])), name
+            else:
+                assert np.all(np.isfinite(field[name])), name
 
 
 def _created_fields():

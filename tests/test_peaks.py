@@ -34,3 +34,28 @@ def test_reset_peaks_and_negative_threshold():
     assert not np.any(grid.at_node["avalanche__max_speed"]) and not np.any(grid.at_node["avalanche__max_flow_depth"])
     with pytest.raises(ValueError, match="peak_threshold"):
         AvalancheFlow(grid, peak_threshold=-1.0)
+
+
+def test_arrival_time_is_first_time_the_front_reaches_a_node():
+    """On a frictionless-enough plane the front arrives later further downslope, release nodes at 0."""
+    grid, s = inclined_strip(1.0, 35.0, -20.0, 20.0, rows=5)
+    h = set_release(grid, np.where(s < -10.0, 1.0, 0.0))
+    released = h >= 0.01
+    flow = AvalancheFlow(grid, basal_friction_angle=20.0)
+    arrival = grid.at_node["avalanche__arrival_time"]
+    assert np.all(arrival[released] == 0.0) and np.all(np.isnan(arrival[~released]))
+    for _ in range(8):
+        flow.run_one_step(0.25)
+    centre = grid.nodes[2]
+    reached = centre[~np.isnan(arrival[centre])]
+    times = arrival[reached]
+    assert times.size > np.count_nonzero(released[centre])
+    assert np.all(np.diff(times) >= 0.0)  # later downslope
+    assert 0.0 < times.max() <= flow.elapsed_time
+    # the front runs at least as far as a sliding block, s0 + a t^2 / 2 (pressure only adds to it)
+    travelled = analytic.sliding_mass_position(flow.elapsed_time, 35.0, 20.0)
+    assert s[reached].max() >= -10.0 + travelled - 1.0  # within one cell
+    # arrival time is where the thickness first reaches the threshold: nodes never that thick are NaN
+    assert np.all(np.isnan(arrival[grid.at_node["avalanche__max_flow_depth"] < 0.01]))
+    flow.reset_peaks()
+    assert np.all(np.isnan(arrival))

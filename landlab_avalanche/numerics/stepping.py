@@ -609,10 +609,13 @@ def heun_average(H, QX, QY, H0, QX0, QY0, status):
 
 
 @njit(cache=True)
-def update_peaks(H, QX, QY, cos_beta, b_x, b_y, status, density, threshold, max_h, max_speed, max_pressure):
+def update_peaks(
+    H, QX, QY, cos_beta, b_x, b_y, status, density, threshold, time, max_h, max_speed, max_pressure, arrival
+):
     """Raise the peak thickness (m), speed (m/s) and dynamic pressure rho |u|^2 (Pa) where exceeded.
 
-    Speed and pressure count only where the thickness is at least ``threshold`` (m).
+    Speed and pressure count only where the thickness is at least ``threshold`` (m);
+    so does the first arrival: ``arrival`` (s) takes ``time`` where it is still NaN.
     """
     n_rows, n_cols = H.shape
     for r in range(n_rows):
@@ -628,6 +631,8 @@ def update_peaks(H, QX, QY, cos_beta, b_x, b_y, status, density, threshold, max_
                 max_h[r, c] = h
             if h < threshold:
                 continue
+            if np.isnan(arrival[r, c]):
+                arrival[r, c] = time
             if speed2 > max_speed[r, c] * max_speed[r, c]:
                 max_speed[r, c] = np.sqrt(speed2)
             if density * speed2 > max_pressure[r, c]:
