@@ -910,6 +910,40 @@ class AvalancheFlow(Component):
         """Volume that has left the domain through open boundary nodes (m3)."""
         return self._volume_out
 
+    @property
+    def flowing_volume(self):
+        """Volume of the mass that is moving, in cells with a nonzero velocity (m3)."""
+        moving = (self._status == 0) & ((self._QX != 0.0) | (self._QY != 0.0))
+        return float(np.sum(self._H[moving])) * self._dx * self._dy
+
+    # ------------------------------------------------------------- checkpoints
+    _STATE_ARRAYS = ("_H", "_QX", "_QY", "_P", "_mu", "_entrainment")
+    _STATE_SCALARS = (
+        "_elapsed", "_clock", "_n_substeps", "_volume_out", "_volume_entrained", "_initial_volume", "_cfl",
+    )
+
+    def _state(self):
+        """Everything a restart needs beyond the grid's fields: (keywords, arrays, scalars, fields in sync)."""
+        in_sync = self._written is not None and all(
+            np.array_equal(self._grid.at_node[name], seen) for name, seen in zip((_DEPTH, _U, _V), self._written)
+        )
+        arrays = {name: getattr(self, name).copy() for name in self._STATE_ARRAYS}
+        scalars = {name: getattr(self, name) for name in self._STATE_SCALARS}
+        return dict(self._parameters), arrays, scalars, in_sync
+
+    def _restore_state(self, arrays, scalars, in_sync):
+        """Put back what :meth:`_state` returned, on a component built with the same keywords and fields."""
+        for name, values in arrays.items():
+            target = getattr(self, name)
+            if target.shape != values.shape:
+                raise ValueError(f"checkpoint: {name.lstrip('_')} has shape {values.shape}, expected {target.shape}")
+            target[...] = values
+        for name, value in scalars.items():
+            setattr(self, name, type(getattr(self, name))(value))
+        self._entrains = bool(np.any(self._entrainment > 0.0))
+        fields = self._grid.at_node
+        self._written = tuple(fields[name].copy() for name in (_DEPTH, _U, _V)) if in_sync else None
+
     def _kinetic_energy(self):
         energy = stepping.momentum_energy(self._H, self._QX, self._QY, self._b_x, self._b_y, self._status)
         return 0.5 * self._density * energy * self._dx * self._dy

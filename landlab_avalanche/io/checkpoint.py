@@ -1,0 +1,146 @@
+"""Checkpoints: the full state of an AvalancheFlow run in a netCDF file, read back to continue bit for bit."""
+import json
+import os
+
+import numpy as np
+import xarray as xr
+from landlab import RasterModelGrid
+
+from ..component import AvalancheFlow
+
+_FORMAT = "landlab_avalanche checkpoint 1"
+
+
+def _json_value(name, value):
+    if isinstance(value, (bool, np.bool_)):
+        return bool(value)
+    if isinstance(value, (int, np.integer)) and not isinstance(value, bool):
+        return int(value)
+    if isinstance(value, (float, np.floating)):
+        return float(value)
+    if isinstance(value, str) or value is None:
+        return value
+    raise TypeError(name)
+
+
+def write_checkpoint(flow, path):
+    """Write everything needed to continue ``flow`` later to the netCDF file ``path``.
+
+    The file holds the grid (shape, spacing, lower-left corner, node status),
+    every node field, the constructor's keywords, and the solver's own state
+    (the conserved variables, the friction coefficients, the clock, the
+    volume bookkeeping). :func:`read_checkpoint` rebuilds the grid and the
+    component; continuing from it gives bit-identical results to a run that
+    was never interrupted.
+
+    Parameters
+    ----------
+    flow : AvalancheFlow
+        The component to save.
+    path : str or os.PathLike
+        File to write (netCDF4); overwritten if it exists.
+
+    Returns
+    -------
+    str or os.PathLike
+        ``path``.
+
+    Examples
+    --------
+    >>> import os, tempfile
+    >>> import numpy as np
+    >>> from landlab import RasterModelGrid
+    >>> from landlab_avalanche import AvalancheFlow
+    >>> from landlab_avalanche.io import read_checkpoint, write_checkpoint
+    >>> grid = RasterModelGrid((5, 8), xy_spacing=2.0)
+    >>> _ = grid.add_field("topographic__elevation", -0.7 * grid.x_of_node, at="node")
+    >>> h = grid.add_zeros("avalanche__flow_depth", at="node")
+    >>> h[grid.core_nodes[:3]] = 1.0
+    >>> flow = AvalancheFlow(grid, basal_friction_angle=30.0)
+    >>> flow.run_one_step(1.0)
+    >>> with tempfile.TemporaryDirectory() as tmp:
+    ...     _ = write_checkpoint(flow, os.path.join(tmp, "run.nc"))
+    ...     again = read_checkpoint(os.path.join(tmp, "run.nc"))
+    >>> flow.run_one_step(1.0); again.run_one_step(1.0)
+    >>> bool(np.array_equal(grid.at_node["avalanche__flow_depth"], again.grid.at_node["avalanche__flow_depth"]))
+    True
+    """
+    if not isinstance(flow, AvalancheFlow):
+        raise ValueError(f"flow: must be an AvalancheFlow (got {type(flow).__name__})")
+    grid = flow.grid
+    shape = grid.shape
+    parameters, arrays, scalars, in_sync = flow._state()
+    data = {}
+    for name in grid.at_node.keys():
+        data[f"at_node:{name}"] = (("y", "x"), np.asarray(grid.at_node[name]).reshape(shape))
+    data["status_at_node"] = (("y", "x"), np.asarray(grid.status_at_node).reshape(shape).astype(np.int8))
+    for name, values in arrays.items():
+        dims = ("y", "x") if values.ndim == 2 else ("coefficient", "y", "x")
+        data[f"state:{name}"] = (dims, values)
+    plain = {}
+    for name, value in parameters.items():
+        if isinstance(value, np.ndarray) or isinstance(value, (list, tuple)):
+            data[f"parameter:{name}"] = (("node",), np.asarray(value, dtype=float).ravel())
+        else:
+            try:
+                plain[name] = _json_value(name, value)
+            except TypeError:
+                raise ValueError(f"{name}: a value of type {type(value).__name__} cannot be checkpointed") from None
+    attrs = {
+        "format": _FORMAT,
+        "shape": json.dumps(list(shape)),
+        "spacing": json.dumps([float(grid.dx), float(grid.dy)]),
+        "xy_of_lower_left": json.dumps([float(v) for v in grid.xy_of_lower_left]),
+        "parameters": json.dumps(plain),
+        "scalars": json.dumps({k: _json_value(k, v) for k, v in scalars.items()}),
+        "fields_in_sync": int(in_sync),
+    }
+    if "crs__wkt" in grid.at_grid:
+        attrs["crs__wkt"] = str(np.asarray(grid.at_grid["crs__wkt"]).ravel()[0])
+    xr.Dataset(data, attrs=attrs).to_netcdf(path, engine="netcdf4", format="NETCDF4")
+    return path
+
+
+def read_checkpoint(path):
+    """Rebuild the grid and the :class:`~landlab_avalanche.AvalancheFlow` saved by :func:`write_checkpoint`.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        A checkpoint file.
+
+    Returns
+    -------
+    AvalancheFlow
+        The component, ready to continue; its grid is ``flow.grid``.
+    """
+    if not os.path.exists(path):
+        raise FileNotFoundError(f"path: no checkpoint file at {path!r}")
+    with xr.open_dataset(path, engine="netcdf4") as ds:
+        ds.load()
+    if ds.attrs.get("format") != _FORMAT:
+        raise ValueError(f"path: {path!r} is not a landlab_avalanche checkpoint (format {ds.attrs.get('format')!r})")
+    shape = tuple(json.loads(ds.attrs["shape"]))
+    grid = RasterModelGrid(
+        shape, xy_spacing=tuple(json.loads(ds.attrs["spacing"])),
+        xy_of_lower_left=tuple(json.loads(ds.attrs["xy_of_lower_left"])),
+    )
+    grid.status_at_node = ds["status_at_node"].values.ravel()
+    fields = {}
+    for name in ds.data_vars:
+        if name.startswith("at_node:"):
+            fields[name[len("at_node:"):]] = ds[name].values.ravel().copy()
+    for name, values in fields.items():
+        grid.add_field(name, values.copy(), at="node")
+    if "crs__wkt" in ds.attrs:
+        grid.at_grid["crs__wkt"] = ds.attrs["crs__wkt"]
+    parameters = json.loads(ds.attrs["parameters"])
+    for name in ds.data_vars:
+        if name.startswith("parameter:"):
+            parameters[name[len("parameter:"):]] = ds[name].values.copy()
+    flow = AvalancheFlow(grid, **parameters)
+    for name, values in fields.items():  # building the component re-derives outputs: put the saved ones back
+        grid.at_node[name][:] = values
+    arrays = {name[len("state:"):]: ds[name].values for name in ds.data_vars if name.startswith("state:")}
+    flow._restore_state(arrays, json.loads(ds.attrs["scalars"]), bool(ds.attrs["fields_in_sync"]))
+    return flow

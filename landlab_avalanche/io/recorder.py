@@ -1,0 +1,275 @@
+"""Recording a run at chosen times into an xarray Dataset with CF attributes, written as netCDF4."""
+import math
+
+import numpy as np
+import xarray as xr
+
+_CF_VERSION = "CF-1.8"
+
+#: (units, long name) of the variables a recording holds; CF standard names where one exists.
+_VARIABLES = {
+    "avalanche__flow_depth": ("m", "bed-normal thickness of the flowing mass", None),
+    "avalanche__x_velocity": ("m s-1", "depth-averaged bed-parallel velocity, grid x component", None),
+    "avalanche__y_velocity": ("m s-1", "depth-averaged bed-parallel velocity, grid y component", None),
+    "avalanche__speed": ("m s-1", "magnitude of the depth-averaged bed-parallel velocity", None),
+    "topographic__elevation": ("m", "land surface topographic elevation", "surface_altitude"),
+    "avalanche__max_flow_depth": ("m", "peak bed-normal flow thickness", None),
+    "avalanche__max_speed": ("m s-1", "peak flow speed where the flow is at least peak_threshold thick", None),
+    "avalanche__max_pressure": ("Pa", "peak dynamic pressure rho |u|^2 where the flow is at least peak_threshold thick", None),
+    "avalanche__arrival_time": ("s", "time of first arrival of flow at least peak_threshold thick", None),
+    "avalanche__deposit_depth": ("m", "bed-normal thickness of the mass at the last record (the deposit once stopped)", None),
+    "avalanche__erodible_depth": ("m", "bed-normal thickness of erodible bed material left", None),
+}
+
+_LOG = {
+    "volume": ("m3", "volume of flowing and deposited mass in the domain"),
+    "flowing_volume": ("m3", "volume of the mass that is moving"),
+    "volume_out": ("m3", "volume that has left through open boundaries"),
+    "volume_entrained": ("m3", "volume taken up from the erodible bed"),
+    "kinetic_energy": ("J", "kinetic energy of the flow"),
+    "centre_of_mass_x": ("m", "x of the centre of mass"),
+    "centre_of_mass_y": ("m", "y of the centre of mass"),
+    "centre_of_mass_z": ("m", "bed elevation at the centre of mass (mass-weighted mean elevation)"),
+}
+
+
+class Recorder:
+    """Snapshots of an :class:`~landlab_avalanche.AvalancheFlow` run at chosen times, as an xarray Dataset.
+
+    Each record stores the flow thickness and the two velocity components
+    on (time, y, x); every record also appends a row to the mass log
+    (volume, flowing volume, volume out, volume entrained, kinetic energy
+    and centre of mass). The Dataset also holds the terrain, the peak
+    fields, the first-arrival time and the deposit (the thickness at the
+    last record), with CF attributes and a ``crs`` grid mapping when the
+    grid carries a CRS in ``grid.at_grid["crs__wkt"]``.
+
+    Parameters
+    ----------
+    flow : AvalancheFlow
+        The component to record.
+    times : array_like of float, optional
+        Times (s, on the component's clock ``elapsed_time``) at which
+        :meth:`run` records. The time of creation is always recorded.
+    interval : float, optional
+        Record every ``interval`` seconds instead of at ``times``.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from landlab import RasterModelGrid
+    >>> from landlab_avalanche import AvalancheFlow
+    >>> from landlab_avalanche.io import Recorder
+    >>> grid = RasterModelGrid((5, 8), xy_spacing=2.0)
+    >>> z = grid.add_field("topographic__elevation", -0.7 * grid.x_of_node, at="node")
+    >>> h = grid.add_zeros("avalanche__flow_depth", at="node")
+    >>> h[grid.core_nodes[:3]] = 1.0
+    >>> flow = AvalancheFlow(grid, basal_friction_angle=30.0)
+    >>> recorder = Recorder(flow, interval=0.5)
+    >>> recorder.run(2.0)
+    2.0
+    >>> ds = recorder.to_dataset()
+    >>> ds["avalanche__flow_depth"].dims, ds.sizes["time"]
+    (('time', 'y', 'x'), 5)
+    >>> [float(t) for t in ds["time"]]
+    [0.0, 0.5, 1.0, 1.5, 2.0]
+    """
+
+    def __init__(self, flow, times=None, interval=None):
+        self._flow = flow
+        grid = flow.grid
+        self._shape = grid.shape
+        if times is not None and interval is not None:
+            raise ValueError("times, interval: give one or the other, not both")
+        if interval is not None:
+            try:
+                interval = float(interval)
+            except (TypeError, ValueError):
+                raise ValueError(f"interval: must be a number of seconds (got {interval!r})") from None
+            if not (math.isfinite(interval) and interval > 0.0):
+                raise ValueError(f"interval: must be finite and > 0 s (got {interval})")
+        self._interval = interval
+        if times is not None:
+            times = np.asarray(times, dtype=float).ravel()
+            if not np.all(np.isfinite(times)) or np.any(np.diff(times) <= 0.0):
+                raise ValueError(f"times: must be finite and strictly increasing (s) (got {times})")
+            if times.size and times[0] < flow.elapsed_time:
+                raise ValueError(
+                    f"times: {times[0]} s lies before the component's current time {flow.elapsed_time} s"
+                )
+        self._times = times
+        self._time, self._h, self._u, self._v = [], [], [], []
+        self._log = {name: [] for name in _LOG}
+        self._log_time = []
+        self.record()
+
+    @property
+    def flow(self):
+        """The component recorded."""
+        return self._flow
+
+    @property
+    def times(self):
+        """Times of the snapshots taken so far (s)."""
+        return np.array(self._time)
+
+    def record(self):
+        """Take a snapshot of the flow now (and a row of the mass log)."""
+        grid = self._flow.grid
+        t = self._flow.elapsed_time
+        if self._time and t == self._time[-1]:
+            return
+        self._time.append(t)
+        for name, store in (("avalanche__flow_depth", self._h), ("avalanche__x_velocity", self._u),
+                            ("avalanche__y_velocity", self._v)):
+            store.append(grid.at_node[name].reshape(self._shape).copy())
+        self.log()
+
+    def log(self):
+        """Append a row to the mass log only (no snapshot)."""
+        flow, grid = self._flow, self._flow.grid
+        t = flow.elapsed_time
+        if self._log_time and t == self._log_time[-1]:
+            return
+        self._log_time.append(t)
+        weight = grid.at_node["avalanche__flow_depth"] / np.cos(grid.at_node["topographic__slope_angle"])
+        total = weight.sum()
+        com = [np.nan, np.nan, np.nan]
+        if total > 0.0:
+            com = [float(np.dot(weight, q) / total)
+                   for q in (grid.x_of_node, grid.y_of_node, grid.at_node["topographic__elevation"])]
+        values = {
+            "volume": flow.volume,
+            "flowing_volume": flow.flowing_volume,
+            "volume_out": flow.volume_out,
+            "volume_entrained": flow.volume_entrained,
+            "kinetic_energy": flow.kinetic_energy,
+            "centre_of_mass_x": com[0],
+            "centre_of_mass_y": com[1],
+            "centre_of_mass_z": com[2],
+        }
+        for name, value in values.items():
+            self._log[name].append(value)
+
+    def _next_time(self, now):
+        if self._interval is not None:
+            k = math.floor(now / self._interval + 1e-9) + 1
+            return k * self._interval
+        if self._times is None:
+            return math.inf
+        later = self._times[self._times > now * (1.0 + 1e-12) + 1e-12]
+        return float(later[0]) if later.size else math.inf
+
+    def run(self, duration, until_stopped=False, progress=False):
+        """Run the flow for ``duration`` seconds, recording at the chosen times and at the end.
+
+        Parameters
+        ----------
+        duration : float
+            Time to run (s), finite and > 0.
+        until_stopped : bool, optional
+            End early, with a record, once every velocity is zero.
+        progress : bool, optional
+            Print a progress bar to standard error.
+
+        Returns
+        -------
+        float
+            The time run (s).
+        """
+        flow = self._flow
+        duration = flow._check_dt(duration)
+        start = flow.elapsed_time
+        end = start + duration
+        bar = _progress(duration) if progress else None
+        while flow.elapsed_time < end:
+            now = flow.elapsed_time
+            target = self._next_time(now)
+            flow.run_one_step(min(target, end) - now)
+            if target <= end:
+                self.record()
+            if bar is not None:
+                bar.update(flow.elapsed_time - start)
+            if until_stopped and not np.any(flow.grid.at_node["avalanche__speed"]):
+                break
+        self.record()
+        if bar is not None:
+            bar.close()
+        return flow.elapsed_time - start
+
+    def to_dataset(self):
+        """The recording as an :class:`xarray.Dataset` with dimensions (time, y, x) and CF attributes."""
+        grid = self._flow.grid
+        n_rows, n_cols = self._shape
+        x = grid.x_of_node[:n_cols].copy()
+        y = grid.y_of_node[::n_cols].copy()
+        crs = _crs_wkt(grid)
+        coords = {
+            "time": ("time", np.array(self._time), {"units": "s", "long_name": "time since the component was created",
+                                                   "axis": "T"}),
+            "y": ("y", y, {"units": "m", "axis": "Y", "long_name": "y coordinate of node (cell centre)",
+                           "standard_name": "projection_y_coordinate"}),
+            "x": ("x", x, {"units": "m", "axis": "X", "long_name": "x coordinate of node (cell centre)",
+                           "standard_name": "projection_x_coordinate"}),
+            "log_time": ("log_time", np.array(self._log_time), {"units": "s", "long_name": "time of the mass-log row"}),
+        }
+        data = {}
+
+        def add(name, dims, values):
+            units, long_name, standard = _VARIABLES[name]
+            attrs = {"units": units, "long_name": long_name}
+            if standard:
+                attrs["standard_name"] = standard
+            if crs is not None and dims[-2:] == ("y", "x"):
+                attrs["grid_mapping"] = "crs"
+            data[name] = (dims, values, attrs)
+
+        add("avalanche__flow_depth", ("time", "y", "x"), np.stack(self._h))
+        add("avalanche__x_velocity", ("time", "y", "x"), np.stack(self._u))
+        add("avalanche__y_velocity", ("time", "y", "x"), np.stack(self._v))
+        for name in ("topographic__elevation", "avalanche__max_flow_depth", "avalanche__max_speed",
+                     "avalanche__max_pressure", "avalanche__arrival_time", "avalanche__erodible_depth"):
+            if name in grid.at_node:
+                add(name, ("y", "x"), grid.at_node[name].reshape(self._shape).copy())
+        add("avalanche__deposit_depth", ("y", "x"), self._h[-1].copy())
+        for name, (units, long_name) in _LOG.items():
+            data[name] = ("log_time", np.array(self._log[name]), {"units": units, "long_name": long_name})
+        status = np.asarray(grid.status_at_node).reshape(self._shape).astype(np.int8)
+        data["node_status"] = (("y", "x"), status, {
+            "long_name": "Landlab node status", "flag_values": np.array([0, 1, 2, 3, 4], dtype=np.int8),
+            "flag_meanings": "core fixed_value fixed_gradient looped closed"})
+        if crs is not None:
+            data["crs"] = ((), np.int32(0), {"crs_wkt": crs, "spatial_ref": crs})
+        attrs = {
+            "Conventions": _CF_VERSION,
+            "title": "landlab_avalanche run",
+            "source": "landlab_avalanche AvalancheFlow",
+            "dx": float(grid.dx),
+            "dy": float(grid.dy),
+        }
+        return xr.Dataset(data, coords=coords, attrs=attrs)
+
+    def to_netcdf(self, path):
+        """Write :meth:`to_dataset` to a netCDF4 file at ``path`` (compressed); returns the path."""
+        ds = self.to_dataset()
+        encoding = {name: {"zlib": True, "complevel": 4} for name, var in ds.data_vars.items() if var.ndim >= 2}
+        for name in ("avalanche__arrival_time",):
+            if name in ds:
+                encoding.setdefault(name, {})["_FillValue"] = np.nan
+        ds.to_netcdf(path, engine="netcdf4", format="NETCDF4", encoding=encoding)
+        return path
+
+
+def _crs_wkt(grid):
+    """The CRS kept on the grid as WKT, or None."""
+    if "crs__wkt" not in grid.at_grid:
+        return None
+    value = str(np.asarray(grid.at_grid["crs__wkt"]).ravel()[0]) if np.ndim(grid.at_grid["crs__wkt"]) else str(
+        grid.at_grid["crs__wkt"])
+    return value or None
+
+
+def _progress(total):
+    from ..component import _Progress
+
+    return _Progress(total)

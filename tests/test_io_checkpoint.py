@@ -1,0 +1,81 @@
+"""Checkpoint and restart: continuing from a checkpoint is bit-identical to an uninterrupted run."""
+import numpy as np
+import pytest
+from builders import inclined_strip, set_release
+
+from landlab_avalanche import AvalancheFlow
+from landlab_avalanche.io import read_checkpoint, write_checkpoint
+
+STATE_FIELDS = (
+    "avalanche__flow_depth", "avalanche__x_velocity", "avalanche__y_velocity", "avalanche__speed",
+    "avalanche__max_flow_depth", "avalanche__max_speed", "avalanche__max_pressure", "avalanche__arrival_time",
+    "avalanche__erodible_depth",
+)
+
+
+def _build(earth_pressure, basal_friction):
+    grid, s = inclined_strip(1.0, 35.0, -15.0, 25.0, rows=7)
+    y = grid.y_of_node - grid.y_of_node.mean()
+    set_release(grid, np.where((s < -5.0) & (np.abs(y) < 2.0), 1.0 + 0.1 * y, 0.0))
+    grid.add_zeros("avalanche__erodible_depth", at="node")[grid.core_nodes] = 0.1
+    xi = np.full(grid.number_of_nodes, 800.0)  # an array coefficient is saved with the run
+    flow = AvalancheFlow(
+        grid, earth_pressure=earth_pressure, basal_friction=basal_friction, basal_friction_angle=24.0,
+        voellmy_mu=0.3, voellmy_xi=xi, entrainment_coefficient=0.005, curvature=True,
+    )
+    return grid, flow
+
+
+def _snapshot(flow):
+    fields = {name: flow.grid.at_node[name].copy() for name in STATE_FIELDS}
+    scalars = (flow.elapsed_time, flow.number_of_substeps, flow.volume, flow.volume_out, flow.volume_entrained,
+               flow.initial_volume, flow.kinetic_energy)
+    return fields, scalars
+
+
+@pytest.mark.parametrize("earth_pressure, basal_friction",
+                         [("yield_criterion", "coulomb"), ("savage_hutter", "voellmy"), ("hydrostatic", "coulomb")])
+def test_restart_is_bit_identical_to_an_uninterrupted_run(tmp_path, earth_pressure, basal_friction):
+    grid, flow = _build(earth_pressure, basal_friction)
+    for _ in range(3):
+        flow.run_one_step(0.4)
+    write_checkpoint(flow, tmp_path / "check.nc")
+    for _ in range(4):
+        flow.run_one_step(0.4)
+    reference = _snapshot(flow)
+
+    again = read_checkpoint(tmp_path / "check.nc")
+    assert again.elapsed_time == pytest.approx(1.2)
+    for _ in range(4):
+        again.run_one_step(0.4)
+    fields, scalars = _snapshot(again)
+    for name in STATE_FIELDS:
+        np.testing.assert_array_equal(fields[name], reference[0][name], err_msg=name)
+    assert scalars == reference[1]
+    assert again.basal_friction == basal_friction and again.earth_pressure == earth_pressure
+    np.testing.assert_array_equal(again.grid.status_at_node, grid.status_at_node)
+    np.testing.assert_array_equal(again.grid.at_node["topographic__elevation"], grid.at_node["topographic__elevation"])
+    assert again.grid.xy_of_lower_left == grid.xy_of_lower_left
+
+
+def test_a_field_edited_after_the_checkpointed_step_is_read_as_the_original_would(tmp_path):
+    grid, flow = _build("hydrostatic", "coulomb")
+    flow.run_one_step(0.5)
+    grid.at_node["avalanche__flow_depth"][grid.core_nodes[0]] += 0.3  # the user adds mass between steps
+    write_checkpoint(flow, tmp_path / "check.nc")
+    again = read_checkpoint(tmp_path / "check.nc")
+    flow.run_one_step(0.5)
+    again.run_one_step(0.5)
+    np.testing.assert_array_equal(again.grid.at_node["avalanche__flow_depth"], grid.at_node["avalanche__flow_depth"])
+
+
+def test_bad_checkpoint_inputs_are_named(tmp_path):
+    with pytest.raises(FileNotFoundError, match="path"):
+        read_checkpoint(tmp_path / "missing.nc")
+    with pytest.raises(ValueError, match="flow"):
+        write_checkpoint("not a flow", tmp_path / "x.nc")
+    import xarray as xr
+
+    xr.Dataset({"a": ("x", [1.0])}).to_netcdf(tmp_path / "other.nc")
+    with pytest.raises(ValueError, match="not a landlab_avalanche checkpoint"):
+        read_checkpoint(tmp_path / "other.nc")
