@@ -90,6 +90,6 @@ def test_until_stopped_ends_with_a_record_of_the_deposit():
      ({"times": [1.0], "interval": 1.0}, "times, interval")],
 )
 def test_bad_recording_times_are_named(kw, match):
-    grid, flow = _flow()
+    _, flow = _flow()
     with pytest.raises(ValueError, match=match):
         Recorder(flow, **kw)

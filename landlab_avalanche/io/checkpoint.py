@@ -79,7 +79,7 @@ def write_checkpoint(flow, path):
         data[f"state:{name}"] = (dims, values)
     plain = {}
     for name, value in parameters.items():
-        if isinstance(value, np.ndarray) or isinstance(value, (list, tuple)):
+        if isinstance(value, (np.ndarray, list, tuple)):
             data[f"parameter:{name}"] = (("node",), np.asarray(value, dtype=float).ravel())
         else:
             try:

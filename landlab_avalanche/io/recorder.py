@@ -200,7 +200,7 @@ class Recorder:
     def to_dataset(self):
         """The recording as an :class:`xarray.Dataset` with dimensions (time, y, x) and CF attributes."""
         grid = self._flow.grid
-        n_rows, n_cols = self._shape
+        n_cols = self._shape[1]
         x = grid.x_of_node[:n_cols].copy()
         y = grid.y_of_node[::n_cols].copy()
         crs = _crs_wkt(grid)
