@@ -1,0 +1,173 @@
+"""Runout analysis: runout length and travel angle of the centre of mass and of the farthest point, reached area."""
+import math
+from dataclasses import asdict, dataclass
+
+import numpy as np
+
+
+@dataclass(frozen=True)
+class RunoutSummary:
+    """Runout figures of one avalanche (lengths in m, angles in degrees, areas in m2).
+
+    Attributes
+    ----------
+    com_path_length : float
+        Horizontal length of the centre-of-mass path, summed over the
+        recorded positions (m).
+    com_drop : float
+        Fall of the centre of mass, z at the start minus z at the end (m).
+    com_travel_angle : float
+        atan(com_drop / com_path_length) (deg): the energy-line angle; for
+        Coulomb friction with no internal pressure it equals the basal
+        friction angle.
+    runout_length : float
+        Horizontal distance from the top of the release to the farthest
+        node reached (m).
+    drop_to_farthest : float
+        Elevation of the top of the release minus that of the farthest node (m).
+    travel_angle : float
+        atan(drop_to_farthest / runout_length) (deg), the alpha angle of
+        avalanche practice.
+    top_of_release : tuple of float
+        (x, y, z) of the highest released node (m).
+    farthest_point : tuple of float
+        (x, y, z) of the farthest reached node (m).
+    reached_area : float
+        Horizontal area where the peak thickness reached ``thickness_threshold`` (m2).
+    pressure_area : float
+        Horizontal area where the peak pressure reached ``pressure_threshold`` (m2); NaN if not asked.
+    released_volume, deposited_volume : float
+        Volume at the start and at the end of the record (m3).
+    """
+
+    com_path_length: float
+    com_drop: float
+    com_travel_angle: float
+    runout_length: float
+    drop_to_farthest: float
+    travel_angle: float
+    top_of_release: tuple
+    farthest_point: tuple
+    reached_area: float
+    pressure_area: float
+    released_volume: float
+    deposited_volume: float
+
+    def as_dict(self):
+        """The figures as a plain dict."""
+        return asdict(self)
+
+
+def _angle(drop, length):
+    return math.degrees(math.atan2(drop, length)) if length > 0.0 else float("nan")
+
+
+def _positive(name, value, units):
+    try:
+        value = float(value)
+    except (TypeError, ValueError):
+        raise ValueError(f"{name}: must be a number in {units} (got {value!r})") from None
+    if not (math.isfinite(value) and value > 0.0):
+        raise ValueError(f"{name}: must be finite and > 0 {units} (got {value})")
+    return value
+
+
+def runout(dataset, thickness_threshold=0.1, pressure_threshold=None):
+    """Runout length, travel angles and reached area of a recorded run.
+
+    Parameters
+    ----------
+    dataset : xarray.Dataset
+        A recording from :meth:`landlab_avalanche.io.Recorder.to_dataset`
+        (or the netCDF file it wrote, opened with xarray): it needs the
+        mass log's centre of mass, the first snapshot of
+        ``avalanche__flow_depth``, ``topographic__elevation`` and the peak fields.
+    thickness_threshold : float, optional
+        Peak bed-normal thickness (m) above which a node counts as reached
+        and a release node as released (default 0.1 m).
+    pressure_threshold : float, optional
+        Peak dynamic pressure (kPa) for the pressure area; None skips it.
+
+    Returns
+    -------
+    RunoutSummary
+
+    Notes
+    -----
+    The centre of mass is weighted by the volume per horizontal area,
+    h / cos(beta). Its path length is the sum of the horizontal distances
+    between its recorded positions, so record often enough on curved paths.
+    The travel angle of the farthest point is measured from the highest
+    released node, as the alpha angle of avalanche practice.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from landlab import RasterModelGrid
+    >>> from landlab_avalanche import AvalancheFlow
+    >>> from landlab_avalanche.io import Recorder
+    >>> from landlab_avalanche.runout import runout
+    >>> grid = RasterModelGrid((3, 60), xy_spacing=1.0)
+    >>> grid.set_closed_boundaries_at_grid_edges(True, True, True, True)
+    >>> z = grid.add_field("topographic__elevation", np.maximum(30.0 - grid.x_of_node, 0.0) * 0.7, at="node")
+    >>> h = grid.add_zeros("avalanche__flow_depth", at="node")
+    >>> h[(grid.x_of_node > 4) & (grid.x_of_node < 8) & (grid.y_of_node == 1)] = 0.5
+    >>> flow = AvalancheFlow(grid, basal_friction_angle=20.0, earth_pressure="none")
+    >>> recorder = Recorder(flow, interval=0.25)
+    >>> _ = recorder.run(60.0, until_stopped=True)
+    >>> summary = runout(recorder.to_dataset(), thickness_threshold=0.01)
+    >>> round(summary.com_travel_angle, 1), summary.runout_length  # the sharp break of slope costs energy
+    (20.7, 47.0)
+    """
+    thickness_threshold = _positive("thickness_threshold", thickness_threshold, "m")
+    for name in ("centre_of_mass_x", "centre_of_mass_y", "centre_of_mass_z", "avalanche__flow_depth",
+                 "topographic__elevation", "avalanche__max_flow_depth", "volume"):
+        if name not in dataset:
+            raise ValueError(f"dataset: has no variable {name!r}; pass a Recorder's to_dataset()")
+    cx = dataset["centre_of_mass_x"].values
+    cy = dataset["centre_of_mass_y"].values
+    cz = dataset["centre_of_mass_z"].values
+    keep = np.isfinite(cx)
+    if not np.any(keep):
+        raise ValueError("dataset: the record holds no mass (the centre of mass is undefined at every time)")
+    cx, cy, cz = cx[keep], cy[keep], cz[keep]
+    path = float(np.sum(np.hypot(np.diff(cx), np.diff(cy))))
+    drop = float(cz[0] - cz[-1])
+
+    x = dataset["x"].values
+    y = dataset["y"].values
+    X, Y = np.meshgrid(x, y)
+    z = dataset["topographic__elevation"].values
+    released = dataset["avalanche__flow_depth"].values[0] >= thickness_threshold
+    if not np.any(released):
+        raise ValueError(
+            f"thickness_threshold: no node of the first record is {thickness_threshold} m thick; lower it"
+        )
+    top = np.unravel_index(np.argmax(np.where(released, z, -np.inf)), z.shape)
+    reached = dataset["avalanche__max_flow_depth"].values >= thickness_threshold
+    distance = np.where(reached, np.hypot(X - X[top], Y - Y[top]), -1.0)
+    far = np.unravel_index(np.argmax(distance), z.shape)
+    length = float(distance[far])
+    fall = float(z[top] - z[far])
+    cell = float(dataset.attrs.get("dx", abs(x[1] - x[0]))) * float(dataset.attrs.get("dy", abs(y[1] - y[0])))
+    pressure_area = float("nan")
+    if pressure_threshold is not None:
+        pressure_threshold = _positive("pressure_threshold", pressure_threshold, "kPa")
+        if "avalanche__max_pressure" not in dataset:
+            raise ValueError("dataset: has no variable 'avalanche__max_pressure' for pressure_threshold")
+        pressure_area = float(np.count_nonzero(dataset["avalanche__max_pressure"].values >= 1e3 * pressure_threshold)) * cell
+    volume = dataset["volume"].values
+    return RunoutSummary(
+        com_path_length=path,
+        com_drop=drop,
+        com_travel_angle=_angle(drop, path),
+        runout_length=length,
+        drop_to_farthest=fall,
+        travel_angle=_angle(fall, length),
+        top_of_release=(float(X[top]), float(Y[top]), float(z[top])),
+        farthest_point=(float(X[far]), float(Y[far]), float(z[far])),
+        reached_area=float(np.count_nonzero(reached)) * cell,
+        pressure_area=pressure_area,
+        released_volume=float(volume[0]),
+        deposited_volume=float(volume[-1]),
+    )
