@@ -1,5 +1,6 @@
 # One-command set-up: `make example` installs and runs the built-in example,
-# `make test` installs with the test extras and runs the whole test suite.
+# `make test` installs with the test extras and runs the whole test suite,
+# `make bench` runs the benchmarks under benchmarks/.
 PYTHON ?= python3
 VENV ?= .venv
 BIN = $(VENV)/bin
@@ -17,4 +18,7 @@ example: install
 test: install
 	$(BIN)/python -m pytest -n 2 -m "slow or not slow"  # the default run plus the slow cases
 
-.PHONY: install example test
+bench: install
+	$(BIN)/python benchmarks/run_all.py  # prints the tables quoted in the README's performance section
+
+.PHONY: install example test bench

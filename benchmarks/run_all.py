@@ -1,0 +1,22 @@
+"""Run every benchmark and print its tables (the figures quoted in the README's performance section).
+
+Usage: python benchmarks/run_all.py [--quick]   (--quick: smaller grids, for a smoke test)
+"""
+import sys
+
+import memory
+import reference_case
+import scaling
+import throughput
+
+
+def main():
+    quick = "--quick" in sys.argv[1:]
+    throughput.main(["--sizes", "100", "200", "--steps", "2"] if quick else [])
+    reference_case.main(["--cells", "10", "--duration", "5"] if quick else [])
+    scaling.main(["--cell", "10", "--duration", "5"] if quick else [])
+    memory.main(["--size", "100"] if quick else [])
+
+
+if __name__ == "__main__":
+    main()
