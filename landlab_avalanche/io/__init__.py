@@ -1,5 +1,22 @@
 """Reading terrain and releases, recording runs and writing results for GIS and xarray users."""
 from .checkpoint import read_checkpoint, write_checkpoint
+from .dem import get_crs_wkt, load_dem, read_raster_values, set_crs_wkt
+from .rasters import write_peak_rasters, write_raster
 from .recorder import Recorder
+from .release import nodes_in_polygon, release_from_mask, release_from_polygons, release_from_raster
 
-__all__ = ["Recorder", "read_checkpoint", "write_checkpoint"]
+__all__ = [
+    "Recorder",
+    "get_crs_wkt",
+    "load_dem",
+    "nodes_in_polygon",
+    "read_checkpoint",
+    "read_raster_values",
+    "release_from_mask",
+    "release_from_polygons",
+    "release_from_raster",
+    "set_crs_wkt",
+    "write_checkpoint",
+    "write_peak_rasters",
+    "write_raster",
+]

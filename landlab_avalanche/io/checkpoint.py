@@ -7,6 +7,7 @@ import xarray as xr
 from landlab import RasterModelGrid
 
 from ..component import AvalancheFlow
+from .dem import get_crs_wkt, set_crs_wkt
 
 _FORMAT = "landlab_avalanche checkpoint 1"
 
@@ -95,8 +96,8 @@ def write_checkpoint(flow, path):
         "scalars": json.dumps({k: _json_value(k, v) for k, v in scalars.items()}),
         "fields_in_sync": int(in_sync),
     }
-    if "crs__wkt" in grid.at_grid:
-        attrs["crs__wkt"] = str(np.asarray(grid.at_grid["crs__wkt"]).ravel()[0])
+    if get_crs_wkt(grid) is not None:
+        attrs["crs__wkt"] = get_crs_wkt(grid)
     xr.Dataset(data, attrs=attrs).to_netcdf(path, engine="netcdf4", format="NETCDF4")
     return path
 
@@ -133,7 +134,7 @@ def read_checkpoint(path):
     for name, values in fields.items():
         grid.add_field(name, values.copy(), at="node")
     if "crs__wkt" in ds.attrs:
-        grid.at_grid["crs__wkt"] = ds.attrs["crs__wkt"]
+        set_crs_wkt(grid, ds.attrs["crs__wkt"])
     parameters = json.loads(ds.attrs["parameters"])
     for name in ds.data_vars:
         if name.startswith("parameter:"):

@@ -4,6 +4,8 @@ import math
 import numpy as np
 import xarray as xr
 
+from .dem import get_crs_wkt
+
 _CF_VERSION = "CF-1.8"
 
 #: (units, long name) of the variables a recording holds; CF standard names where one exists.
@@ -203,7 +205,7 @@ class Recorder:
         n_cols = self._shape[1]
         x = grid.x_of_node[:n_cols].copy()
         y = grid.y_of_node[::n_cols].copy()
-        crs = _crs_wkt(grid)
+        crs = get_crs_wkt(grid)
         coords = {
             "time": ("time", np.array(self._time), {"units": "s", "long_name": "time since the component was created",
                                                    "axis": "T"}),
@@ -258,15 +260,6 @@ class Recorder:
                 encoding.setdefault(name, {})["_FillValue"] = np.nan
         ds.to_netcdf(path, engine="netcdf4", format="NETCDF4", encoding=encoding)
         return path
-
-
-def _crs_wkt(grid):
-    """The CRS kept on the grid as WKT, or None."""
-    if "crs__wkt" not in grid.at_grid:
-        return None
-    value = str(np.asarray(grid.at_grid["crs__wkt"]).ravel()[0]) if np.ndim(grid.at_grid["crs__wkt"]) else str(
-        grid.at_grid["crs__wkt"])
-    return value or None
 
 
 def _progress(total):

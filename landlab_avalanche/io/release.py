@@ -1,0 +1,613 @@
+"""Release areas for AvalancheFlow from masks, thickness rasters and shapefile polygons."""
+import itertools
+import math
+import os
+import pathlib
+
+import numpy as np
+
+from landlab_avalanche.io.dem import read_raster_values
+
+__all__ = [
+    "nodes_in_polygon",
+    "release_from_mask",
+    "release_from_polygons",
+    "release_from_raster",
+]
+
+_MEASURED = ("vertical", "bed_normal")
+_COMBINE = ("replace", "add")
+
+
+
+def _check_choice(name, value, allowed):
+    if value not in allowed:
+        raise ValueError(f"{name}: must be one of {', '.join(repr(a) for a in allowed)} (got {value!r})")
+
+
+def _cos_beta(grid, slope_angle):
+    """cos of the bed inclination at every node (float64 node array)."""
+    if slope_angle is None:
+        if "topographic__elevation" not in grid.at_node:
+            raise ValueError(
+                "measured: 'vertical' thickness needs the bed slope, but the grid has no "
+                "'topographic__elevation' field; add the DEM first or pass slope_angle="
+            )
+        from landlab_avalanche.numerics.terrain import bed_geometry
+
+        z = np.asarray(grid.at_node["topographic__elevation"], dtype=float).reshape(grid.shape)
+        status = np.asarray(grid.status_at_node).reshape(grid.shape)
+        return bed_geometry(z, status, float(grid.dx), float(grid.dy))["cos_beta"].ravel()
+    if isinstance(slope_angle, str):
+        if slope_angle not in grid.at_node:
+            raise ValueError(f"slope_angle: {slope_angle!r} is not a node field of the grid")
+        beta = grid.at_node[slope_angle]
+    else:
+        beta = slope_angle
+    if np.ndim(beta) == 0:
+        try:
+            beta = np.full(grid.number_of_nodes, float(beta))
+        except (TypeError, ValueError):
+            raise ValueError(f"slope_angle: must be a number in rad, a node array or a field name (got {beta!r})") from None
+    else:
+        beta = _as_node_array(grid, beta, "slope_angle")
+    return np.cos(beta)
+
+
+def _as_node_array(grid, values, name):
+    arr = np.asarray(values)
+    if arr.dtype.kind not in "biuf":
+        raise ValueError(f"{name}: must hold numbers (got dtype {arr.dtype})")
+    if arr.shape not in ((grid.number_of_nodes,), tuple(grid.shape)):
+        raise ValueError(
+            f"{name}: need one value per node, shape ({grid.number_of_nodes},) or {tuple(grid.shape)} "
+            f"with rows from south to north (got shape {arr.shape})"
+        )
+    return arr.astype(np.float64).ravel()
+
+
+def _finish(grid, depth, released, *, measured, out, combine, clip_to_core, slope_angle):
+    """Convert, check against boundaries and write the release; ``depth`` is a fresh node array."""
+    _check_choice("measured", measured, _MEASURED)
+    _check_choice("combine", combine, _COMBINE)
+    if released.any():
+        bad = released & ~(np.isfinite(depth) & (depth >= 0.0))
+        if bad.any():
+            node = int(np.flatnonzero(bad)[0])
+            raise ValueError(
+                f"thickness: must be finite and >= 0 m in the release area "
+                f"(got {depth[node]} at node {node}, {int(bad.sum())} such node(s))"
+            )
+    depth = np.where(released, depth, 0.0)
+    if measured == "vertical" and released.any():
+        cos_b = _cos_beta(grid, slope_angle)
+        on = released & (depth > 0.0)
+        bad = on & ~(np.isfinite(cos_b) & (cos_b > 0.0) & (cos_b <= 1.0))
+        if bad.any():
+            node = int(np.flatnonzero(bad)[0])
+            raise ValueError(
+                f"slope_angle: bed inclination must be finite and within [0, 90) deg where the release is "
+                f"(cos(beta)={cos_b[node]} at node {node})"
+            )
+        depth = np.where(on, depth * np.where(on, cos_b, 1.0), 0.0)
+    outside = (depth > 0.0) & (np.asarray(grid.status_at_node) != grid.BC_NODE_IS_CORE)
+    if outside.any():
+        if not clip_to_core:
+            nodes = np.flatnonzero(outside)
+            shown = ", ".join(str(n) for n in nodes[:5]) + (", ..." if nodes.size > 5 else "")
+            raise ValueError(
+                f"release: {nodes.size} released node(s) lie on boundary or closed nodes "
+                f"(nodes {shown}); AvalancheFlow takes no mass there - shrink the release area "
+                "or pass clip_to_core=True to set the thickness to 0 on those nodes"
+            )
+        depth[outside] = 0.0
+    depth = depth.astype(np.float64)
+    if out is not None:
+        if not isinstance(out, str) or not out:
+            raise ValueError(f"out: must be a node field name or None (got {out!r})")
+        if out in grid.at_node:
+            current = grid.at_node[out]
+            new = depth + np.asarray(current, dtype=np.float64) if combine == "add" else depth
+            if current.dtype == np.float64:
+                current[:] = new
+            else:
+                grid.at_node[out] = new.copy()
+        else:
+            grid.add_field(out, depth.copy(), at="node")
+    return depth
+
+
+def release_from_mask(
+    grid,
+    mask,
+    thickness,
+    *,
+    measured="vertical",
+    out="avalanche__flow_depth",
+    combine="replace",
+    clip_to_core=False,
+    slope_angle=None,
+):
+    """Release a given thickness on the nodes of a boolean mask.
+
+    The thickness is converted to the bed-normal thickness h the component
+    expects: a thickness d measured vertically gives ``h = d cos(beta)``,
+    with beta the local bed inclination. By default beta is computed from
+    ``topographic__elevation`` with the same finite differences
+    AvalancheFlow uses (so it equals the ``topographic__slope_angle`` the
+    component will report); closed nodes are not used in the differences.
+
+    AvalancheFlow takes no mass on boundary (non-core) nodes, so a release
+    that reaches a boundary or closed node (the grid perimeter, nodata
+    holes) raises a ValueError unless ``clip_to_core=True``, which sets the
+    thickness to 0 there.
+
+    Parameters
+    ----------
+    grid : RasterModelGrid
+        Grid with ``topographic__elevation`` (m) (needed when `measured`
+        is ``'vertical'`` and `slope_angle` is not given).
+    mask : array_like of bool
+        True at released nodes; shape ``(n_nodes,)`` or ``grid.shape`` (rows
+        from south to north).
+    thickness : float or array_like
+        Release thickness (m), a scalar or one value per node; must be
+        finite and >= 0 where `mask` is True (ignored elsewhere).
+    measured : {'vertical', 'bed_normal'}, optional
+        How `thickness` is measured: vertically (e.g. from differencing
+        DEMs) or normal to the bed.
+    out : str or None, optional
+        Node field that receives the release (created if absent, as
+        float64). ``None`` leaves the grid unchanged.
+    combine : {'replace', 'add'}, optional
+        ``'replace'`` (default) overwrites the whole `out` field, so nodes
+        outside this release become 0; ``'add'`` adds this release to what
+        the field holds (several release areas).
+    clip_to_core : bool, optional
+        Set the release to 0 on boundary and closed nodes instead of
+        raising.
+    slope_angle : float, array_like or str, optional
+        Bed inclination beta (rad), a scalar, a node array or the name of a
+        node field (e.g. ``"topographic__slope_angle"``), instead of the
+        slope computed from the DEM.
+
+    Returns
+    -------
+    ndarray of float
+        Bed-normal thickness (m) of this release at every node (a new
+        array; with ``combine='add'`` the field holds the sum).
+
+    Raises
+    ------
+    ValueError
+        If `mask` or `thickness` do not match the grid, a thickness is
+        negative or not finite, the keywords are not allowed, or the release
+        touches boundary nodes without `clip_to_core`.
+
+    Examples
+    --------
+    A plane inclined at 30 deg; a 1 m vertical release is ``cos(30 deg)``
+    m thick normal to the bed:
+
+    >>> import numpy as np
+    >>> from landlab import RasterModelGrid
+    >>> from landlab_avalanche.io.release import release_from_mask
+    >>> grid = RasterModelGrid((5, 5), xy_spacing=10.0)
+    >>> z = grid.add_field("topographic__elevation", -np.tan(np.radians(30.0)) * grid.x_of_node, at="node")
+    >>> mask = np.zeros(grid.number_of_nodes, dtype=bool)
+    >>> mask[grid.core_nodes] = True
+    >>> h = release_from_mask(grid, mask, 1.0)
+    >>> np.allclose(h[grid.core_nodes], np.cos(np.radians(30.0)))
+    True
+    >>> grid.at_node["avalanche__flow_depth"][grid.boundary_nodes].max()
+    np.float64(0.0)
+    """
+    mask_arr = np.asarray(mask)
+    if mask_arr.dtype != bool:
+        raise ValueError(f"mask: must be a boolean array (got dtype {mask_arr.dtype})")
+    released = _as_node_array(grid, mask_arr, "mask") != 0.0
+    if np.ndim(thickness) == 0:
+        try:
+            value = float(thickness)
+        except (TypeError, ValueError):
+            raise ValueError(f"thickness: must be a number in m or a node array (got {thickness!r})") from None
+        depth = np.full(grid.number_of_nodes, value)
+    else:
+        depth = _as_node_array(grid, thickness, "thickness").copy()
+    return _finish(
+        grid,
+        depth,
+        released,
+        measured=measured,
+        out=out,
+        combine=combine,
+        clip_to_core=clip_to_core,
+        slope_angle=slope_angle,
+    )
+
+
+def release_from_raster(
+    grid,
+    path_or_array,
+    *,
+    measured="vertical",
+    out="avalanche__flow_depth",
+    combine="replace",
+    clip_to_core=False,
+    slope_angle=None,
+    fmt=None,
+    variable=None,
+    band=1,
+    nodata=None,
+):
+    """Release the thickness given by a raster (file or node array).
+
+    The thickness is converted to the bed-normal thickness h the component
+    expects: a thickness d measured vertically gives ``h = d cos(beta)``,
+    with beta the local bed inclination. By default beta is computed from
+    ``topographic__elevation`` with the same finite differences
+    AvalancheFlow uses (so it equals the ``topographic__slope_angle`` the
+    component will report); closed nodes are not used in the differences.
+
+    AvalancheFlow takes no mass on boundary (non-core) nodes, so a release
+    that reaches a boundary or closed node (the grid perimeter, nodata
+    holes) raises a ValueError unless ``clip_to_core=True``, which sets the
+    thickness to 0 there.
+
+    Cells with no data (the file's nodata value, NaN) and cells of
+    thickness 0 are not released; negative thickness is an error.
+
+    Parameters
+    ----------
+    grid : RasterModelGrid
+        Grid the release goes on.
+    path_or_array : str, path-like or array_like
+        A thickness raster (m) in any format
+        :func:`~landlab_avalanche.io.dem.load_dem` reads, with the same
+        shape, spacing and lower-left node as the grid; or a node array of
+        shape ``(n_nodes,)`` or ``grid.shape`` (rows from south to north).
+    measured : {'vertical', 'bed_normal'}, optional
+        How the thickness is measured.
+    out : str or None, optional
+        Node field that receives the release (created if absent).
+    combine : {'replace', 'add'}, optional
+        Overwrite the `out` field (default) or add to it.
+    clip_to_core : bool, optional
+        Set the release to 0 on boundary and closed nodes instead of
+        raising.
+    slope_angle : float, array_like or str, optional
+        Bed inclination (rad) to use instead of the slope of the DEM.
+    fmt, variable, band, nodata : optional
+        Passed to the raster reader for a file (see
+        :func:`~landlab_avalanche.io.dem.load_dem`).
+
+    Returns
+    -------
+    ndarray of float
+        Bed-normal release thickness (m) at every node.
+
+    Raises
+    ------
+    FileNotFoundError
+        If the file does not exist.
+    ValueError
+        If the raster does not match the grid (shape, spacing or origin),
+        holds negative thickness, or the release touches boundary nodes
+        without `clip_to_core`.
+
+    Examples
+    --------
+    >>> import pathlib, tempfile
+    >>> import numpy as np
+    >>> from landlab import RasterModelGrid
+    >>> from landlab_avalanche.io.rasters import write_raster
+    >>> from landlab_avalanche.io.release import release_from_raster
+    >>> grid = RasterModelGrid((4, 4), xy_spacing=5.0)
+    >>> z = grid.add_zeros("topographic__elevation", at="node")
+    >>> d = np.zeros(grid.number_of_nodes)
+    >>> d[[5, 6]] = 2.0
+    >>> with tempfile.TemporaryDirectory() as tmp:
+    ...     path = write_raster(grid, d, pathlib.Path(tmp) / "release.asc")
+    ...     h = release_from_raster(grid, path)
+    >>> h.reshape(grid.shape)[1]
+    array([0., 2., 2., 0.])
+    """
+    if isinstance(path_or_array, (str, os.PathLike)):
+        info = read_raster_values(path_or_array, fmt=fmt, nodata=nodata, variable=variable, band=band)
+        _check_same_raster(grid, info, path_or_array)
+        depth = info["values"]
+    else:
+        depth = _as_node_array(grid, path_or_array, "path_or_array").copy()
+    released = ~np.isnan(depth) & (depth != 0.0)
+    depth = np.where(np.isnan(depth), 0.0, depth)
+    return _finish(
+        grid,
+        depth,
+        released,
+        measured=measured,
+        out=out,
+        combine=combine,
+        clip_to_core=clip_to_core,
+        slope_angle=slope_angle,
+    )
+
+
+def _check_same_raster(grid, info, path):
+    shape = tuple(int(n) for n in info["shape"])
+    spacing = tuple(float(s) for s in info["xy_spacing"])
+    origin = tuple(float(c) for c in info["xy_of_lower_left"])
+    grid_spacing = (float(grid.dx), float(grid.dy))
+    grid_origin = tuple(float(c) for c in grid.xy_of_lower_left)
+    where = f"path_or_array: raster {str(path)!r}"
+    if shape != tuple(grid.shape):
+        raise ValueError(f"{where} has shape {shape} (rows, cols), the grid {tuple(grid.shape)}; they must match")
+    if not np.allclose(spacing, grid_spacing, rtol=1e-9, atol=0.0):
+        raise ValueError(f"{where} has cell size (dx, dy) = {spacing} m, the grid {grid_spacing} m; they must match")
+    tol = 1e-6 * min(grid_spacing)
+    if not np.allclose(origin, grid_origin, rtol=0.0, atol=tol):
+        raise ValueError(
+            f"{where} has its lower-left cell centre at {origin}, the grid's lower-left node is at "
+            f"{grid_origin}; they must match"
+        )
+
+
+def nodes_in_polygon(grid, rings):
+    """Find the nodes of a raster grid inside a polygon, by the even-odd rule.
+
+    A node is inside if a ray from it toward +x crosses the rings an odd
+    number of times, so holes (and parts of a multi-part polygon) need no
+    particular orientation. A node exactly on an edge is inside on the
+    western and southern edges and outside on the eastern and northern ones,
+    so polygons that share an edge never both take a node.
+
+    Parameters
+    ----------
+    grid : RasterModelGrid
+        The grid.
+    rings : sequence of array_like
+        Rings of the polygon, each a sequence of (x, y) vertices (m, the
+        grid's coordinates), closed or not.
+
+    Returns
+    -------
+    ndarray of bool
+        True at nodes inside the polygon.
+
+    Raises
+    ------
+    ValueError
+        If a ring is not an (n, 2+) array of finite coordinates.
+
+    Examples
+    --------
+    A 4 m square with a 2 m square hole on a 1 m grid:
+
+    >>> from landlab import RasterModelGrid
+    >>> from landlab_avalanche.io.release import nodes_in_polygon
+    >>> grid = RasterModelGrid((6, 6))
+    >>> outer = [(0.5, 0.5), (4.5, 0.5), (4.5, 4.5), (0.5, 4.5)]
+    >>> hole = [(1.5, 1.5), (1.5, 3.5), (3.5, 3.5), (3.5, 1.5)]
+    >>> nodes_in_polygon(grid, [outer, hole]).reshape(grid.shape).astype(int)
+    array([[0, 0, 0, 0, 0, 0],
+           [0, 1, 1, 1, 1, 0],
+           [0, 1, 0, 0, 1, 0],
+           [0, 1, 0, 0, 1, 0],
+           [0, 1, 1, 1, 1, 0],
+           [0, 0, 0, 0, 0, 0]])
+    """
+    n_rows, n_cols = grid.shape
+    xs = np.asarray(grid.x_of_node[:n_cols], dtype=float)
+    ys = np.asarray(grid.y_of_node[::n_cols], dtype=float)
+    x1s, y1s, x2s, y2s = [], [], [], []
+    for k, ring in enumerate(rings):
+        pts = np.asarray(ring, dtype=float)
+        if pts.ndim != 2 or pts.shape[1] < 2 or pts.shape[0] < 3 or not np.all(np.isfinite(pts[:, :2])):
+            raise ValueError(
+                f"rings: ring {k} must be at least 3 finite (x, y) vertices (got shape {pts.shape})"
+            )
+        x1, y1 = pts[:, 0], pts[:, 1]
+        x1s.append(x1)
+        y1s.append(y1)
+        x2s.append(np.roll(x1, -1))
+        y2s.append(np.roll(y1, -1))
+    if not x1s:
+        return np.zeros(grid.number_of_nodes, dtype=bool)
+    x1, y1, x2, y2 = (np.concatenate(a) for a in (x1s, y1s, x2s, y2s))
+    # rows whose y satisfies min(y1, y2) <= y < max(y1, y2) are crossed by the edge
+    lo = np.searchsorted(ys, np.minimum(y1, y2), side="left")
+    hi = np.searchsorted(ys, np.maximum(y1, y2), side="left")
+    counts = hi - lo
+    edge = np.repeat(np.arange(x1.size), counts)
+    start = np.repeat(np.cumsum(counts) - counts, counts)
+    row = np.repeat(lo, counts) + (np.arange(edge.size) - start)
+    ey1, ey2, ex1, ex2 = y1[edge], y2[edge], x1[edge], x2[edge]
+    x_cross = ex1 + (ys[row] - ey1) * (ex2 - ex1) / (ey2 - ey1)
+    # a crossing at x_cross toggles every node of its row with x < x_cross
+    n_left = np.searchsorted(xs, x_cross, side="left")
+    toggles = np.zeros((n_rows, n_cols + 1), dtype=np.int64)
+    np.add.at(toggles, (row, np.zeros_like(row)), 1)
+    np.add.at(toggles, (row, n_left), -1)
+    crossings = np.cumsum(toggles, axis=1)[:, :n_cols]
+    return (crossings % 2 == 1).ravel()
+
+
+_POLYGON_TYPES = (5, 15, 25)  # POLYGON, POLYGONZ, POLYGONM
+_NULL_TYPE = 0
+
+
+def _read_polygons(shapefile_path, thickness_field, thickness):
+    import shapefile
+
+    path = pathlib.Path(shapefile_path)
+    shp = path if path.suffix.lower() == ".shp" else path.with_name(path.name + ".shp")
+    if not shp.is_file():
+        raise FileNotFoundError(f"shapefile_path: no such shapefile {str(shp)!r}")
+    polygons = []
+    with shapefile.Reader(str(shp)) as reader:
+        if reader.shapeType not in _POLYGON_TYPES:
+            raise ValueError(
+                f"shapefile_path: {str(shp)!r} holds shape type {reader.shapeType} "
+                "(need polygons: type 5, 15 or 25)"
+            )
+        for index, item in enumerate(reader.iterShapeRecords()):
+            shape, record = item.shape, item.record
+            if shape.shapeType == _NULL_TYPE or not shape.points:
+                continue
+            if thickness is not None:
+                value = thickness
+            else:
+                attrs = record.as_dict()
+                if thickness_field not in attrs:
+                    raise ValueError(
+                        f"thickness_field: {thickness_field!r} is not an attribute of {str(shp)!r} "
+                        f"(attributes: {sorted(attrs)}); name the field or pass thickness="
+                    )
+                value = attrs[thickness_field]
+            raw = value
+            try:
+                value = float(value)
+            except (TypeError, ValueError):
+                value = math.nan
+            if not (math.isfinite(value) and value >= 0.0):
+                what = "thickness" if thickness is not None else f"thickness_field {thickness_field!r} of polygon {index}"
+                raise ValueError(f"{what}: must be a finite number >= 0 m (got {raw!r})")
+            points = np.asarray(shape.points, dtype=float)
+            parts = list(shape.parts) + [len(points)]
+            rings = [points[a:b] for a, b in itertools.pairwise(parts) if b - a >= 3]
+            polygons.append((index, rings, value, tuple(shape.bbox)))
+    return shp, polygons
+
+
+def release_from_polygons(
+    grid,
+    shapefile_path,
+    *,
+    thickness_field="thickness",
+    thickness=None,
+    measured="vertical",
+    out="avalanche__flow_depth",
+    combine="replace",
+    clip_to_core=False,
+    slope_angle=None,
+):
+    """Release the nodes that lie inside the polygons of an ESRI shapefile.
+
+    The thickness is converted to the bed-normal thickness h the component
+    expects: a thickness d measured vertically gives ``h = d cos(beta)``,
+    with beta the local bed inclination. By default beta is computed from
+    ``topographic__elevation`` with the same finite differences
+    AvalancheFlow uses (so it equals the ``topographic__slope_angle`` the
+    component will report); closed nodes are not used in the differences.
+
+    AvalancheFlow takes no mass on boundary (non-core) nodes, so a release
+    that reaches a boundary or closed node (the grid perimeter, nodata
+    holes) raises a ValueError unless ``clip_to_core=True``, which sets the
+    thickness to 0 there.
+
+    A node is released if its (x, y) lies inside a polygon, by the even-odd
+    rule over all the parts of that polygon (so holes are honoured; see
+    :func:`nodes_in_polygon`). The polygons must be in the grid's
+    coordinates (no reprojection is done). Where polygons overlap they must
+    give the same thickness.
+
+    Parameters
+    ----------
+    grid : RasterModelGrid
+        Grid the release goes on.
+    shapefile_path : str or path-like
+        The ``.shp`` file (or its name without extension) of a polygon
+        shapefile, read with pyshp.
+    thickness_field : str, optional
+        Attribute holding each polygon's release thickness (m).
+    thickness : float, optional
+        One thickness (m) for every polygon, instead of the attribute.
+    measured : {'vertical', 'bed_normal'}, optional
+        How the thickness is measured.
+    out : str or None, optional
+        Node field that receives the release (created if absent).
+    combine : {'replace', 'add'}, optional
+        Overwrite the `out` field (default) or add to it.
+    clip_to_core : bool, optional
+        Set the release to 0 on boundary and closed nodes instead of
+        raising.
+    slope_angle : float, array_like or str, optional
+        Bed inclination (rad) to use instead of the slope of the DEM.
+
+    Returns
+    -------
+    ndarray of float
+        Bed-normal release thickness (m) at every node.
+
+    Raises
+    ------
+    FileNotFoundError
+        If the shapefile does not exist.
+    ValueError
+        If it does not hold polygons, the thickness attribute is missing or
+        not a finite number >= 0, overlapping polygons disagree, no node lies
+        inside any polygon (often a coordinate-system mismatch), or the
+        release touches boundary nodes without `clip_to_core`.
+
+    Examples
+    --------
+    >>> import pathlib, tempfile
+    >>> import numpy as np
+    >>> import shapefile
+    >>> from landlab import RasterModelGrid
+    >>> from landlab_avalanche.io.release import release_from_polygons
+    >>> grid = RasterModelGrid((5, 5), xy_spacing=10.0)
+    >>> z = grid.add_zeros("topographic__elevation", at="node")
+    >>> with tempfile.TemporaryDirectory() as tmp:
+    ...     path = pathlib.Path(tmp) / "release.shp"
+    ...     with shapefile.Writer(str(path), shapeType=shapefile.POLYGON) as w:
+    ...         w.field("thickness", "N", decimal=2)
+    ...         w.poly([[(5, 5), (5, 25), (25, 25), (25, 5), (5, 5)]])
+    ...         w.record(1.5)
+    ...     h = release_from_polygons(grid, path)
+    >>> h.reshape(grid.shape)
+    array([[0. , 0. , 0. , 0. , 0. ],
+           [0. , 1.5, 1.5, 0. , 0. ],
+           [0. , 1.5, 1.5, 0. , 0. ],
+           [0. , 0. , 0. , 0. , 0. ],
+           [0. , 0. , 0. , 0. , 0. ]])
+    """
+    if thickness is None and (not isinstance(thickness_field, str) or not thickness_field):
+        raise ValueError(f"thickness_field: must be an attribute name (got {thickness_field!r})")
+    shp, polygons = _read_polygons(shapefile_path, thickness_field, thickness)
+    depth = np.zeros(grid.number_of_nodes)
+    owner = np.full(grid.number_of_nodes, -1)
+    for index, rings, value, _ in polygons:
+        inside = nodes_in_polygon(grid, rings)
+        clash = inside & (owner >= 0) & (depth != value)
+        if clash.any():
+            node = int(np.flatnonzero(clash)[0])
+            raise ValueError(
+                f"shapefile_path: polygons {owner[node]} and {index} of {str(shp)!r} overlap "
+                f"(e.g. at node {node}) with different thickness ({depth[node]} m and {value} m)"
+            )
+        depth[inside] = value
+        owner[inside] = np.where(owner[inside] >= 0, owner[inside], index)
+    released = owner >= 0
+    if not released.any():
+        if polygons:
+            bbox = np.array([p[3] for p in polygons])
+            extent = (bbox[:, 0].min(), bbox[:, 1].min(), bbox[:, 2].max(), bbox[:, 3].max())
+        else:
+            extent = None
+        x, y = grid.x_of_node, grid.y_of_node
+        raise ValueError(
+            f"shapefile_path: no node of the grid lies inside the polygons of {str(shp)!r} "
+            f"(polygon extent {extent}, grid nodes span x {x.min()}..{x.max()}, y {y.min()}..{y.max()}); "
+            "check that both use the same coordinate system"
+        )
+    return _finish(
+        grid,
+        depth,
+        released,
+        measured=measured,
+        out=out,
+        combine=combine,
+        clip_to_core=clip_to_core,
+        slope_angle=slope_angle,
+    )
+
