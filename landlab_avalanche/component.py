@@ -10,7 +10,7 @@ from ._validation import as_number, finite_positive as _finite_positive
 from .numerics import stepping
 from .numerics.terrain import bed_geometry
 from .physics.earth_pressure import EARTH_PRESSURE_MODELS, check_k_bounds
-from .physics.friction import FRICTION_LAWS
+from .physics.friction import FRICTION_LAWS, LAW_CODES
 from .physics.yield_criteria import YIELD_CRITERIA, upsilon_table
 
 _CITE_AS = """@article{fei2016yield,
@@ -568,8 +568,8 @@ class AvalancheFlow(Component):
 
     def _set_friction_law(self, values):
         """Compile-time law and the stack of its coefficients at nodes (see physics.friction)."""
-        law, coefficients = FRICTION_LAWS[self._friction_name]
-        self._law = law
+        _, coefficients = FRICTION_LAWS[self._friction_name]
+        self._law = LAW_CODES[self._friction_name]
         self._P = np.zeros((max(len(coefficients), 1),) + self._shape)
         for k, (name, units, lower, upper, transform) in enumerate(coefficients):
             if name == "basal_friction_angle":

@@ -26,7 +26,7 @@ heap below its friction angle stays at rest instead of creeping at its foot
 from numba import njit
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def central_upwind_flux(h_l, un_l, ut_l, uz_l, c_l, h_r, un_r, ut_r, uz_r, c_r):
     """Central-upwind advective flux at one face: mass, then normal, tangential and vertical momentum.
 

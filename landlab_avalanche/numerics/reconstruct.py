@@ -16,7 +16,7 @@ from numba import njit
 LIMITER_THETA = 1.5
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def minmod3(a, b, c):
     """Smallest-magnitude argument when all three share a sign, else 0."""
     if a > 0.0 and b > 0.0 and c > 0.0:
@@ -26,7 +26,7 @@ def minmod3(a, b, c):
     return 0.0
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def limited_slope(q_minus, q_center, q_plus):
     """Generalized minmod slope (per cell, not per metre) of three consecutive values."""
     return minmod3(

@@ -65,7 +65,7 @@ import numpy as np
 from numba import njit
 
 from ..physics.earth_pressure import savage_hutter_k, yield_criterion_k
-from ..physics.friction import reduced_speed
+from ..physics.friction import basal_law, reduced_speed
 from .fluxes import central_upwind_flux
 from .reconstruct import limited_slope
 
@@ -98,7 +98,7 @@ def cell_velocities(H, QX, QY, cos_beta, b_x, b_y, status, thin_layer, UX, UY, U
                 UZ[r, c] = b_x[r, c] * UX[r, c] + b_y[r, c] * UY[r, c]
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def _deforming(UX, UY, status, r, c):
     """A core cell that moves (dry and resting cells are not part of the deforming mass)."""
     return status[r, c] == CORE and (UX[r, c] != 0.0 or UY[r, c] != 0.0)
@@ -139,7 +139,7 @@ def velocity_gradients(UX, UY, H, status, stretch, r, c, dx, dy):
     return dudx, dvdy, dudy, dvdx
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def _store_pressure(r, c, kx, ky, wxx, wyy, wxy, PXX, PYY, PXY):
     PXX[r, c] = wxx[r, c] * kx
     PYY[r, c] = wyy[r, c] * ky
@@ -229,7 +229,7 @@ def cfl_rate(H, UX, UY, PXX, PYY, cos_beta, status, g, cfl, dx, dy):
     return rate
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def _face_value(H, UN, UT, UZ, status, r0, c0, rm, cm, rp, cp, sign):
     """H, u_n, u_t, u_z of cell (r0, c0) reconstructed toward its face in direction ``sign``."""
     h = H[r0, c0]
@@ -247,7 +247,7 @@ def _face_value(H, UN, UT, UZ, status, r0, c0, rm, cm, rp, cp, sign):
     return h, un, ut, uz
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def _ghost_normal_velocity(un_core, ghost_status, outward_sign):
     """Normal velocity of the ghost state: a mirror at walls and for inflow, a copy for outflow."""
     if ghost_status != CLOSED and un_core * outward_sign > 0.0:
@@ -295,7 +295,7 @@ def _riemann(s_l, s_r, m_l, m_r, l, r):
     return f_h, f_n, f_t, f_z
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def _side(H, UN, UT, UZ, status, r0, c0, rm, cm, rp, cp, sign, pnn, b_n):
     """State of one side of a face (see ``_riemann``); zeros for a non-core side."""
     if status[r0, c0] != CORE:
@@ -339,20 +339,20 @@ def face_fluxes(H, UX, UY, UZ, PXX, PYY, b_x, b_y, status, moving, FX, FY):
             )
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def _bed_pull(h, g, cos_beta):
     """Factor of the downslope pull of gravity along -grad b: -h g cos^2(beta)."""
     return -h * g * cos_beta * cos_beta
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def _bed_norm(qx, qy, b_x, b_y):
     """Magnitude of a bed-parallel vector from its horizontal components (bed metric)."""
     q_z = b_x * qx + b_y * qy
     return np.sqrt(qx * qx + qy * qy + q_z * q_z)
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def _neighbour(A, status, r, c, own):
     """Value of A at a neighbour; a wall or open boundary node mirrors the cell's own value."""
     return A[r, c] if status[r, c] == CORE else own
@@ -413,7 +413,7 @@ def _resting_drive(H, PXX, PYY, PXY, status, b_x, b_y, cos_beta, g, r, c, dx, dy
     )
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def _onto_bed(qx, qy, qz, b_x, b_y):
     """Horizontal components of the 3D momentum (qx, qy, qz) turned into the bed's tangent plane.
 
@@ -455,7 +455,7 @@ def classify_motion(H, QX, QY, PXX, PYY, PXY, status, b_x, b_y, cos_beta, law, P
                 moving[r, c] = MOVING
             else:
                 drive = _resting_drive(H, PXX, PYY, PXY, status, b_x, b_y, cos_beta, g, r, c, dx, dy)
-                c0 = law(P, r, c, h * cos_beta[r, c], 0.0, g, g * cos_beta[r, c])[0]
+                c0 = basal_law(law, P, r, c, h * cos_beta[r, c], 0.0, g, g * cos_beta[r, c])[0]
                 moving[r, c] = MOVING if drive > c0 * h else 0
     for r in range(n_rows):
         for c in range(n_cols):
@@ -492,7 +492,7 @@ def apply_sources_and_friction(
     """Gravity and basal friction over ``dt``, the mass held fixed.
 
     The momentum gains ``dt`` times the downslope pull of gravity; friction
-    (the compiled ``law`` with coefficients ``P``, see
+    (the law with integer code ``law`` and coefficients ``P``, see
     :mod:`landlab_avalanche.physics.friction`) then shrinks its magnitude (bed
     metric) without ever reversing it, so a mass it can hold ends exactly at
     rest.  The bed-normal load is ``g cos(beta)``, plus ``curvature`` times the
@@ -524,14 +524,14 @@ def apply_sources_and_friction(
             u_star = q / big_h
             speed = u_star
             for _ in range(2):  # exact for laws with speed-independent c0, c2
-                c0, c2 = law(P, r, c, h, speed, g, g_n)
+                c0, c2 = basal_law(law, P, r, c, h, speed, g, g_n)
                 speed = reduced_speed(u_star, c0, c2, dt)
             f = speed / u_star if u_star > 0.0 else 0.0
             QX[r, c] = f * qx
             QY[r, c] = f * qy
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def _limit_face(F, r, c, factor):
     """Scale a face's fluxes by its donor's factor: the momentum goes only with the mass it rides on."""
     if factor < 1.0:

@@ -53,7 +53,7 @@ def check_k_bounds(k_min, k_max):
         )
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def _ratio(num, den, k_min, k_max):
     if den <= 0.0:
         return k_max

@@ -37,7 +37,8 @@ rest, a sliding mass comes to a true stop instead of oscillating about zero,
 and steady flows have the exact steady speed of the law whatever the step.
 
 The laws are compiled scalar functions with one signature,
-``law(P, r, c, h, speed, g, g_n) -> (c0, c2)``, reading their coefficients
+``law(P, r, c, h, speed, g, g_n) -> (c0, c2)``, selected in the kernels by an
+integer code through :func:`basal_law`, reading their coefficients
 from the stack ``P[k, r, c]`` (one layer per coefficient, so every coefficient
 can vary in space); :data:`FRICTION_LAWS` lists them with their coefficients.
 """
@@ -71,7 +72,7 @@ def coulomb_friction_deceleration(basal_friction_angle, slope_angle, g=9.81):
     return np.tan(np.radians(basal_friction_angle)) * g * np.cos(np.radians(slope_angle))
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def reduced_speed(speed, c0, c2, dt):
     """The speed x >= 0 with x = speed - dt (c0 + c2 x^2), or 0 if friction can stop the mass.
 
@@ -108,6 +109,25 @@ def pouliquen_forterre(P, r, c, h, speed, g, g_n):
     else:
         mu = t1 + (t2 - t1) / (h / length + 1.0)
     return mu * g_n, 0.0
+
+
+#: Integer code of each law, as the compiled kernels take it (see :func:`basal_law`).
+LAW_CODES = {"coulomb": 0, "voellmy": 1, "pouliquen_forterre": 2}
+
+
+@njit(cache=True)
+def basal_law(code, P, r, c, h, speed, g, g_n):
+    """(c0, c2) of the law with this code (:data:`LAW_CODES`), at cell (r, c).
+
+    The kernels take the law as an integer rather than as a compiled
+    function: numba cannot cache a kernel that takes a function argument,
+    so every new process would compile it again.
+    """
+    if code == 0:
+        return coulomb(P, r, c, h, speed, g, g_n)
+    if code == 1:
+        return voellmy(P, r, c, h, speed, g, g_n)
+    return pouliquen_forterre(P, r, c, h, speed, g, g_n)
 
 
 #: name -> (compiled law, its coefficients as (keyword, units, lower, upper, transform)); values
