@@ -1,4 +1,4 @@
-"""Command-line interface of landlab_avalanche: ``landlab-avalanche example`` runs the built-in example."""
+"""Command-line interface: ``landlab-avalanche example`` runs the built-in example, ``run`` a DEM and a release file."""
 import argparse
 import math
 import sys
@@ -81,6 +81,46 @@ def build_parser():
     ex.add_argument("--plot", metavar="PATH", default=None,
                     help="save a PNG map of the deposit and the peak speed to PATH")
     ex.set_defaults(handler=_example)
+
+    run = sub.add_parser(
+        "run",
+        help="run a DEM file with a release file; write a netCDF of the run and GIS rasters of the peaks",
+        description=(
+            "Load a DEM (ESRI ASCII .asc, netCDF .nc or GeoTIFF .tif), release the material given by a "
+            "shapefile of polygons (.shp, thickness from an attribute or --release-thickness) or by a "
+            "thickness raster, run AvalancheFlow until the flow stops, and write OUT/run.nc (time slices, "
+            "peaks, arrival time, deposit, mass log) and the peak fields as rasters in the DEM's format."
+        ),
+    )
+    run.add_argument("dem", help="DEM file (.asc, .nc, .tif)")
+    run.add_argument("release", help="release: polygons (.shp) or a thickness raster (.asc, .nc, .tif)")
+    run.add_argument("--out", default="avalanche_out", metavar="DIR",
+                     help="directory for the results (default avalanche_out)")
+    run.add_argument("--release-thickness", type=_number("m"), default=None, metavar="M",
+                     help="thickness of every polygon (m); default: the shapefile attribute 'thickness'")
+    run.add_argument("--thickness-measured", choices=("vertical", "bed_normal"), default="vertical",
+                     help="how the release thickness is measured (default vertical; converted with cos beta)")
+    run.add_argument("--friction-angle", type=_angle, default=30.0, metavar="DEG",
+                     help="basal friction angle delta (deg, default 30; Coulomb law)")
+    run.add_argument("--basal-friction", choices=("coulomb", "voellmy"), default="coulomb",
+                     help="basal friction law (default coulomb)")
+    run.add_argument("--voellmy-mu", type=_number("(-)"), default=0.155, metavar="MU",
+                     help="Voellmy dry-friction coefficient (-, default 0.155)")
+    run.add_argument("--voellmy-xi", type=_number("m/s2"), default=1000.0, metavar="XI",
+                     help="Voellmy turbulent coefficient (m/s2, default 1000)")
+    run.add_argument("--earth-pressure", choices=EARTH_PRESSURE_MODELS, default="yield_criterion",
+                     help="earth-pressure law (default yield_criterion)")
+    run.add_argument("--boundaries", choices=("open", "closed"), default="open",
+                     help="DEM edges: open (mass leaves, counted) or closed walls (default open)")
+    run.add_argument("--max-time", type=_number("s"), default=300.0, metavar="S",
+                     help="longest time to simulate (s, default 300)")
+    run.add_argument("--output-interval", type=_number("s"), default=5.0, metavar="S",
+                     help="time between snapshots in run.nc (s, default 5)")
+    run.add_argument("--format", choices=("asc", "tif"), default=None,
+                     help="format of the peak rasters (default: the DEM's, asc for netCDF DEMs)")
+    run.add_argument("--progress", action=argparse.BooleanOptionalAction, default=None,
+                     help="show a progress bar on standard error (default: on if it is a terminal)")
+    run.set_defaults(handler=_run)
     return parser
 
 
@@ -313,6 +353,102 @@ def _example(args):
     if args.plot:
         _plot(grid, args.plot)
         print(f"map of the deposit and peak speed saved to {args.plot}")
+    return 0
+
+
+def run_files(
+    dem, release, out="avalanche_out", release_thickness=None, thickness_measured="vertical",
+    boundaries="open", max_time=300.0, output_interval=5.0, raster_format=None, progress=False, **parameters,
+):
+    """From a DEM file and a release file to a netCDF of the run and GIS rasters of the peak fields.
+
+    Parameters
+    ----------
+    dem : str or path-like
+        DEM (:func:`landlab_avalanche.io.load_dem`: .asc, .nc, .tif).
+    release : str or path-like
+        Polygons (.shp, :func:`~landlab_avalanche.io.release_from_polygons`) or a
+        thickness raster on the DEM's grid (:func:`~landlab_avalanche.io.release_from_raster`).
+    out : str or path-like
+        Directory for ``run.nc`` and the peak rasters (created if needed).
+    release_thickness : float, optional
+        Thickness (m) of every polygon; default the shapefile's ``thickness`` attribute.
+    thickness_measured : {"vertical", "bed_normal"}
+        How the release thickness is measured.
+    boundaries : {"open", "closed"}
+        DEM edges: open (mass leaves and is counted in ``volume_out``) or walls.
+    max_time : float
+        Longest time simulated (s); the run ends earlier when every velocity is zero.
+    output_interval : float
+        Time between snapshots (s).
+    raster_format : {"asc", "tif"}, optional
+        Format of the peak rasters; default the DEM's own (asc for netCDF).
+    progress : bool
+        Show a progress bar on standard error.
+    **parameters
+        Keywords of :class:`~landlab_avalanche.AvalancheFlow`.
+
+    Returns
+    -------
+    dict
+        ``flow`` (the component), ``netcdf`` (path), ``rasters`` (paths) and
+        ``runout`` (:class:`~landlab_avalanche.runout.RunoutSummary`).
+    """
+    import os
+
+    from . import io
+    from .component import AvalancheFlow
+    from .runout import runout
+
+    grid = io.load_dem(dem, boundaries=boundaries)
+    kind = os.path.splitext(str(release))[1].lower()
+    if kind == ".shp":
+        io.release_from_polygons(grid, release, thickness=release_thickness, measured=thickness_measured,
+                                 clip_to_core=True)
+    else:
+        if release_thickness is not None:
+            raise ValueError("release_thickness: only for polygon (.shp) releases; a raster gives its own thickness")
+        io.release_from_raster(grid, release, measured=thickness_measured, clip_to_core=True)
+    flow = AvalancheFlow(grid, **parameters)
+    if flow.initial_volume <= 0.0:
+        raise ValueError(f"release: {release!r} releases no mass on the DEM's core nodes")
+    recorder = io.Recorder(flow, interval=output_interval)
+    recorder.run(max_time, until_stopped=True, progress=progress)
+    os.makedirs(out, exist_ok=True)
+    netcdf = recorder.to_netcdf(os.path.join(out, "run.nc"))
+    if raster_format is None:
+        raster_format = "tif" if os.path.splitext(str(dem))[1].lower() in (".tif", ".tiff") else "asc"
+    rasters = io.write_peak_rasters(grid, out, fmt=raster_format)
+    summary = runout(recorder.to_dataset(), thickness_threshold=RUNOUT_THRESHOLD, pressure_threshold=1.0)
+    return {"flow": flow, "netcdf": netcdf, "rasters": rasters, "runout": summary}
+
+
+def _run(args):
+    progress = sys.stderr.isatty() if args.progress is None else args.progress
+    parameters = {"basal_friction": args.basal_friction, "earth_pressure": args.earth_pressure}
+    if args.basal_friction == "coulomb":
+        parameters["basal_friction_angle"] = args.friction_angle
+    else:
+        parameters.update(voellmy_mu=args.voellmy_mu, voellmy_xi=args.voellmy_xi)
+    start = time.perf_counter()
+    result = run_files(
+        args.dem, args.release, out=args.out, release_thickness=args.release_thickness,
+        thickness_measured=args.thickness_measured, boundaries=args.boundaries, max_time=args.max_time,
+        output_interval=args.output_interval, raster_format=args.format, progress=progress, **parameters,
+    )
+    flow, summary = result["flow"], result["runout"]
+    stopped = "yes" if not flow.grid.at_node["avalanche__speed"].any() else "no (max time reached)"
+    print(f"landlab-avalanche run: {args.dem} with release {args.release}")
+    print(f"simulated {flow.elapsed_time:.2f} s in {flow.number_of_substeps} sub-steps "
+          f"({time.perf_counter() - start:.2f} s wall); flow stopped: {stopped}")
+    print(f"released {flow.initial_volume:.1f} m3, in domain {flow.volume:.1f} m3, out {flow.volume_out:.1f} m3")
+    print(f"runout {summary.runout_length:.1f} m, travel angle {summary.travel_angle:.2f} deg; centre of mass "
+          f"{summary.com_path_length:.1f} m, {summary.com_travel_angle:.2f} deg")
+    print(f"reached area {summary.reached_area:.0f} m2 (peak depth > {RUNOUT_THRESHOLD:g} m), "
+          f"{summary.pressure_area:.0f} m2 above 1 kPa")
+    print(f"wrote {result['netcdf']}")
+    for path in result["rasters"]:
+        print(f"wrote {path}")
     return 0
 
 
