@@ -415,6 +415,8 @@ class AvalancheFlow(Component):
         self._factor = z()
         self._mu = z()
         self._written = None
+        # the wet region [r0, r1, c0, c1) the kernels work on (numerics.stepping.track_wet_region)
+        self._box = np.array([0, n_rows, 0, n_cols], dtype=np.int64)
 
     def _node2d(self, name):
         return self._grid.at_node[name].reshape(self._shape)
@@ -638,6 +640,7 @@ class AvalancheFlow(Component):
                 f"(node {bad} has u={u[bad]}, v={v[bad]} m/s but {_DEPTH} = 0)"
             )
         H = h.reshape(self._shape) / self._cos_beta
+        self._box[:] = (0, self._shape[0], 0, self._shape[1])  # the whole grid until tracked
         self._H[:] = H
         self._QX[:] = H * u.reshape(self._shape)
         self._QY[:] = H * v.reshape(self._shape)
@@ -671,7 +674,7 @@ class AvalancheFlow(Component):
             self._node2d("avalanche__max_flow_depth"),
             self._node2d("avalanche__max_speed"),
             self._node2d("avalanche__max_pressure"),
-            self._node2d("avalanche__arrival_time"),
+            self._node2d("avalanche__arrival_time"), self._box,
         )
 
     def reset_peaks(self):
@@ -685,29 +688,29 @@ class AvalancheFlow(Component):
         """Velocities and pressure coefficients of the current state (steps 1-2 of a stage)."""
         stepping.cell_velocities(
             self._H, self._QX, self._QY, self._cos_beta, self._b_x, self._b_y, self._status, self._thin_layer,
-            self._UX, self._UY, self._UZ,
+            self._UX, self._UY, self._UZ, self._box,
         )
         args = (self._wxx, self._wyy, self._wxy, self._PXX, self._PYY, self._PXY)
         if self._earth_pressure == "hydrostatic":
-            stepping.pressure_constant(1.0, self._H, self._status, *args)
+            stepping.pressure_constant(1.0, self._H, self._status, *args, self._box)
         elif self._earth_pressure == "none":
-            stepping.pressure_constant(0.0, self._H, self._status, *args)
+            stepping.pressure_constant(0.0, self._H, self._status, *args, self._box)
         elif self._earth_pressure == "yield_criterion":
             stepping.pressure_yield_criterion(
                 self._UX, self._UY, self._H, self._status, self._stretch, self._dx, self._dy,
                 self._upsilon, self._gamma0, self._k_min, self._k_max, self._cohesion_length, self._upsilon_max,
-                self._cos_beta, *args,
+                self._cos_beta, *args, self._box,
             )
         else:
             stepping.pressure_savage_hutter(
                 self._UX, self._UY, self._H, self._status, self._stretch, self._dx, self._dy,
-                math.cos(math.radians(self._phi)) ** 2, self._mu, *args,
+                math.cos(math.radians(self._phi)) ** 2, self._mu, *args, self._box,
             )
 
     def _stable_step(self):
         rate = stepping.cfl_rate(
             self._H, self._UX, self._UY, self._PXX, self._PYY, self._cos_beta, self._status,
-            self._g, self._cfl, self._dx, self._dy,
+            self._g, self._cfl, self._dx, self._dy, self._box,
         )
         return math.inf if rate <= 0.0 else self._cfl / rate
 
@@ -730,6 +733,8 @@ class AvalancheFlow(Component):
         0.079819
         """
         self._read_fields()
+        if not self._track():
+            return math.inf
         self._velocities_and_pressure()
         return self._stable_step()
 
@@ -738,24 +743,32 @@ class AvalancheFlow(Component):
         H, QX, QY, status = self._H, self._QX, self._QY, self._status
         stepping.face_fluxes(
             H, self._UX, self._UY, self._UZ, self._PXX, self._PYY, self._b_x, self._b_y, status,
-            self._moving, self._FX, self._FY,
+            self._moving, self._FX, self._FY, self._box,
         )
-        stepping.limit_outflow(H, self._FX, self._FY, status, dt, self._dx, self._dy, self._factor)
+        stepping.limit_outflow(H, self._FX, self._FY, status, dt, self._dx, self._dy, self._factor, self._box)
         stepping.advect_momentum(
             H, QX, QY, self._PXX, self._PYY, self._PXY, self._FX, self._FY, status,
-            self._b_x, self._b_y, dt, self._dx, self._dy, self._moving,
+            self._b_x, self._b_y, dt, self._dx, self._dy, self._moving, self._box,
         )
-        return stepping.update_mass(H, self._FX, self._FY, status, dt, self._dx, self._dy)
+        return stepping.update_mass(H, self._FX, self._FY, status, dt, self._dx, self._dy, self._box)
 
     def _sources(self, dt):
         """Gravity and friction over ``dt`` with the mass held fixed."""
         stepping.apply_sources_and_friction(
             self._H, self._QX, self._QY, self._status, self._b_x, self._b_y, self._b_xx, self._b_xy,
-            self._b_yy, self._cos_beta, self._law, self._P, self._g, self._curvature, self._thin_layer, dt,
+            self._b_yy, self._cos_beta, self._law, self._P, self._g, self._curvature, self._thin_layer, dt, self._box,
+        )
+
+    def _track(self):
+        return stepping.track_wet_region(
+            self._H, self._status, self._box, self._UX, self._UY, self._UZ, self._moving, self._FX, self._FY
         )
 
     def _substep(self, max_dt):
         """One sub-step of at most ``max_dt`` seconds (half sources, Heun fluxes, half sources)."""
+        if not self._track():  # nothing to move: time passes
+            self._clock += max_dt
+            return max_dt
         self._velocities_and_pressure()
         dt = min(self._stable_step(), max_dt)
         self._sources(0.5 * dt)
@@ -765,24 +778,22 @@ class AvalancheFlow(Component):
         # second before friction (in the closing half step) has had its say
         stepping.classify_motion(
             self._H, self._QX, self._QY, self._PXX, self._PYY, self._PXY, self._status, self._b_x, self._b_y,
-            self._cos_beta, self._law, self._P, self._g, self._dx, self._dy, self._moving,
+            self._cos_beta, self._law, self._P, self._g, self._dx, self._dy, self._moving, self._box,
         )
-        self._H0[:] = self._H
-        self._QX0[:] = self._QX
-        self._QY0[:] = self._QY
+        stepping.save_state(self._H, self._QX, self._QY, self._H0, self._QX0, self._QY0, self._box)
         out1 = self._stage(dt)
         self._velocities_and_pressure()
         out2 = self._stage(dt)
-        stepping.heun_average(self._H, self._QX, self._QY, self._H0, self._QX0, self._QY0, self._status)
+        stepping.heun_average(self._H, self._QX, self._QY, self._H0, self._QX0, self._QY0, self._status, self._box)
         stepping.cell_velocities(
             self._H, self._QX, self._QY, self._cos_beta, self._b_x, self._b_y, self._status, self._thin_layer,
-            self._UX, self._UY, self._UZ,
+            self._UX, self._UY, self._UZ, self._box,
         )
         self._sources(0.5 * dt)
         if self._entrains:
             self._volume_entrained += self._dx * self._dy * stepping.entrain(
                 self._H, self._QX, self._QY, self._node2d(_ERODIBLE), self._entrainment, self._status,
-                self._cos_beta, self._b_x, self._b_y, self._thin_layer, dt,
+                self._cos_beta, self._b_x, self._b_y, self._thin_layer, dt, self._box,
             )
         self._volume_out += 0.5 * dt * (out1 + out2)
         self._n_substeps += 1
@@ -867,7 +878,7 @@ class AvalancheFlow(Component):
             peak = max(peak, ke)
             if bar is not None:
                 bar.update(run)
-            if not (np.any(self._QX) or np.any(self._QY)) or (fraction > 0.0 and ke < fraction * peak):
+            if not stepping.any_momentum(self._QX, self._QY, self._box) or (fraction > 0.0 and ke < fraction * peak):
                 break
         if bar is not None:
             bar.close()
@@ -941,11 +952,12 @@ class AvalancheFlow(Component):
         for name, value in scalars.items():
             setattr(self, name, type(getattr(self, name))(value))
         self._entrains = bool(np.any(self._entrainment > 0.0))
+        self._box[:] = (0, self._shape[0], 0, self._shape[1])
         fields = self._grid.at_node
         self._written = tuple(fields[name].copy() for name in (_DEPTH, _U, _V)) if in_sync else None
 
     def _kinetic_energy(self):
-        energy = stepping.momentum_energy(self._H, self._QX, self._QY, self._b_x, self._b_y, self._status)
+        energy = stepping.momentum_energy(self._H, self._QX, self._QY, self._b_x, self._b_y, self._status, self._box)
         return 0.5 * self._density * energy * self._dx * self._dy
 
     @property

@@ -42,6 +42,10 @@ half step of sources and friction.  Applying the sources with the mass held
 fixed makes the velocity change of every cell exactly that of the law, also
 where the fluxes are filling or draining a cell.
 
+The kernels work on the wet region only (``track_wet_region``): the cells
+of a box around the wet cells with a halo of ``WET_HALO`` dry cells, and the
+faces touching them.
+
 One flux stage (forward Euler):
 
 1. ``cell_velocities``: u = Q / H; below the thin-layer depth the velocity and
@@ -77,15 +81,85 @@ PUSHED = 1
 MOVING = 2
 
 
+#: Cells of dry ground kept around the wet region: mass travels at most one
+#: cell per flux stage (CFL <= 0.5), two per step, and the stencils reach one more.
+WET_HALO = 3
+
+
 @njit(cache=True)
-def cell_velocities(H, QX, QY, cos_beta, b_x, b_y, status, thin_layer, UX, UY, UZ):
+def track_wet_region(H, status, box, UX, UY, UZ, moving, FX, FY):
+    """Fit ``box`` = [r0, r1, c0, c1) to the wet core cells plus ``WET_HALO`` cells; False if all is dry.
+
+    The kernels loop over the box only, so their cost follows the area the
+    flow covers, not the grid.  Only the current box is scanned: within a
+    step no mass leaves it.  Cells that drop out of the box are dry; their
+    velocities, state of motion and face fluxes are cleared so that nothing
+    stale is read from outside the box later.
+    """
+    n_rows, n_cols = H.shape
+    r_lo, r_hi, c_lo, c_hi = n_rows, -1, n_cols, -1
+    for r in range(box[0], box[1]):
+        for c in range(box[2], box[3]):
+            if H[r, c] > 0.0 and status[r, c] == CORE:
+                r_lo = min(r_lo, r)
+                r_hi = max(r_hi, r)
+                c_lo = min(c_lo, c)
+                c_hi = max(c_hi, c)
+    if r_hi < 0:
+        n0, n1, n2, n3 = 0, 0, 0, 0
+    else:
+        n0, n1 = max(r_lo - WET_HALO, 0), min(r_hi + 1 + WET_HALO, n_rows)
+        n2, n3 = max(c_lo - WET_HALO, 0), min(c_hi + 1 + WET_HALO, n_cols)
+    for r in range(box[0], box[1]):
+        for c in range(box[2], box[3]):
+            if n0 <= r < n1 and n2 <= c < n3:
+                continue
+            UX[r, c] = 0.0
+            UY[r, c] = 0.0
+            UZ[r, c] = 0.0
+            moving[r, c] = 0
+            for k in range(FX.shape[0]):
+                if c < n_cols - 1:
+                    FX[k, r, c] = 0.0
+                if c > 0:
+                    FX[k, r, c - 1] = 0.0
+                if r < n_rows - 1:
+                    FY[k, r, c] = 0.0
+                if r > 0:
+                    FY[k, r - 1, c] = 0.0
+    box[0], box[1], box[2], box[3] = n0, n1, n2, n3
+    return r_hi >= 0
+
+
+@njit(cache=True)
+def save_state(H, QX, QY, H0, QX0, QY0, box):
+    """Copy the state of the cells in ``box`` (the start of a Heun step)."""
+    for r in range(box[0], box[1]):
+        for c in range(box[2], box[3]):
+            H0[r, c] = H[r, c]
+            QX0[r, c] = QX[r, c]
+            QY0[r, c] = QY[r, c]
+
+
+@njit(cache=True)
+def any_momentum(QX, QY, box):
+    """True if any cell in ``box`` has momentum (the flow has not stopped)."""
+    for r in range(box[0], box[1]):
+        for c in range(box[2], box[3]):
+            if QX[r, c] != 0.0 or QY[r, c] != 0.0:
+                return True
+    return False
+
+
+@njit(cache=True)
+def cell_velocities(H, QX, QY, cos_beta, b_x, b_y, status, thin_layer, UX, UY, UZ, box):
     """Velocities u = Q / H of core cells (and the vertical component u_z = b_X u^X + b_Y u^Y).
 
     Below the thin-layer depth the velocity and momentum are zero.
     """
     n_rows, n_cols = H.shape
-    for r in range(n_rows):
-        for c in range(n_cols):
+    for r in range(box[0], box[1]):
+        for c in range(box[2], box[3]):
             if status[r, c] != CORE or H[r, c] * cos_beta[r, c] < thin_layer or H[r, c] <= 0.0:
                 QX[r, c] = 0.0
                 QY[r, c] = 0.0
@@ -147,11 +221,11 @@ def _store_pressure(r, c, kx, ky, wxx, wyy, wxy, PXX, PYY, PXY):
 
 
 @njit(cache=True)
-def pressure_constant(k, H, status, wxx, wyy, wxy, PXX, PYY, PXY):
+def pressure_constant(k, H, status, wxx, wyy, wxy, PXX, PYY, PXY, box):
     """Pressure coefficients with a constant K (hydrostatic: 1, none: 0)."""
     n_rows, n_cols = H.shape
-    for r in range(n_rows):
-        for c in range(n_cols):
+    for r in range(box[0], box[1]):
+        for c in range(box[2], box[3]):
             if status[r, c] == CORE:
                 _store_pressure(r, c, k, k, wxx, wyy, wxy, PXX, PYY, PXY)
 
@@ -159,7 +233,7 @@ def pressure_constant(k, H, status, wxx, wyy, wxy, PXX, PYY, PXY):
 @njit(cache=True)
 def pressure_yield_criterion(
     UX, UY, H, status, stretch, dx, dy, table, gamma0, k_min, k_max, cohesion_length, upsilon_max, cos_beta,
-    wxx, wyy, wxy, PXX, PYY, PXY,
+    wxx, wyy, wxy, PXX, PYY, PXY, box,
 ):
     """Pressure coefficients with K from the yield-criterion law, cell by cell.
 
@@ -171,8 +245,8 @@ def pressure_yield_criterion(
     it back and forth for ever.
     """
     n_rows, n_cols = H.shape
-    for r in range(n_rows):
-        for c in range(n_cols):
+    for r in range(box[0], box[1]):
+        for c in range(box[2], box[3]):
             if status[r, c] != CORE:
                 continue
             if H[r, c] > 0.0 and (UX[r, c] != 0.0 or UY[r, c] != 0.0):
@@ -188,15 +262,15 @@ def pressure_yield_criterion(
 
 
 @njit(cache=True)
-def pressure_savage_hutter(UX, UY, H, status, stretch, dx, dy, cos2_phi, mu, wxx, wyy, wxy, PXX, PYY, PXY):
+def pressure_savage_hutter(UX, UY, H, status, stretch, dx, dy, cos2_phi, mu, wxx, wyy, wxy, PXX, PYY, PXY, box):
     """Pressure coefficients with the Savage-Hutter active/passive K, cell by cell.
 
     A cell at rest takes K = 1 (the active/passive switch is defined for a
     deforming mass only; see ``pressure_yield_criterion``).
     """
     n_rows, n_cols = H.shape
-    for r in range(n_rows):
-        for c in range(n_cols):
+    for r in range(box[0], box[1]):
+        for c in range(box[2], box[3]):
             if status[r, c] != CORE:
                 continue
             if UX[r, c] != 0.0 or UY[r, c] != 0.0:
@@ -208,7 +282,7 @@ def pressure_savage_hutter(UX, UY, H, status, stretch, dx, dy, cos2_phi, mu, wxx
 
 
 @njit(cache=True)
-def cfl_rate(H, UX, UY, PXX, PYY, cos_beta, status, g, cfl, dx, dy):
+def cfl_rate(H, UX, UY, PXX, PYY, cos_beta, status, g, cfl, dx, dy, box):
     """Rate (1/s) whose inverse times ``cfl`` is the stable step, over wet core cells.
 
     The larger of the wave-speed rate ``(|u^X| + c_X) / dX + (|u^Y| + c_Y) / dY``
@@ -218,8 +292,8 @@ def cfl_rate(H, UX, UY, PXX, PYY, cos_beta, status, g, cfl, dx, dy):
     """
     n_rows, n_cols = H.shape
     rate = 0.0
-    for r in range(n_rows):
-        for c in range(n_cols):
+    for r in range(box[0], box[1]):
+        for c in range(box[2], box[3]):
             h = H[r, c]
             if status[r, c] == CORE and h > 0.0:
                 ax = abs(UX[r, c]) + np.sqrt(2.0 * PXX[r, c] * h)
@@ -305,7 +379,7 @@ def _side(H, UN, UT, UZ, status, r0, c0, rm, cm, rp, cp, sign, pnn, b_n):
 
 
 @njit(cache=True)
-def face_fluxes(H, UX, UY, UZ, PXX, PYY, b_x, b_y, status, moving, FX, FY):
+def face_fluxes(H, UX, UY, UZ, PXX, PYY, b_x, b_y, status, moving, FX, FY, box):
     """Advective fluxes on all X faces (FX, shape (4, n_rows, n_cols-1)) and Y faces (FY).
 
     Component 0 is the mass flux, 1, 2, 3 the fluxes of the face-normal,
@@ -313,8 +387,8 @@ def face_fluxes(H, UX, UY, UZ, PXX, PYY, b_x, b_y, status, moving, FX, FY):
     acts as a force on each cell (``pressure_force``).
     """
     n_rows, n_cols = H.shape
-    for r in range(n_rows):
-        for c in range(n_cols - 1):
+    for r in range(box[0], box[1]):
+        for c in range(max(box[2] - 1, 0), min(box[3], n_cols - 1)):
             s_l = status[r, c]
             s_r = status[r, c + 1]
             if (s_l != CORE and s_r != CORE) or (H[r, c] <= 0.0 and H[r, c + 1] <= 0.0):
@@ -325,8 +399,8 @@ def face_fluxes(H, UX, UY, UZ, PXX, PYY, b_x, b_y, status, moving, FX, FY):
             FX[0, r, c], FX[1, r, c], FX[2, r, c], FX[3, r, c] = _riemann(
                 s_l, s_r, moving[r, c], moving[r, c + 1], left, right
             )
-    for r in range(n_rows - 1):
-        for c in range(n_cols):
+    for r in range(max(box[0] - 1, 0), min(box[1], n_rows - 1)):
+        for c in range(box[2], box[3]):
             s_l = status[r, c]
             s_r = status[r + 1, c]
             if (s_l != CORE and s_r != CORE) or (H[r, c] <= 0.0 and H[r + 1, c] <= 0.0):
@@ -433,7 +507,7 @@ def _onto_bed(qx, qy, qz, b_x, b_y):
 
 
 @njit(cache=True)
-def classify_motion(H, QX, QY, PXX, PYY, PXY, status, b_x, b_y, cos_beta, law, P, g, dx, dy, moving):
+def classify_motion(H, QX, QY, PXX, PYY, PXY, status, b_x, b_y, cos_beta, law, P, g, dx, dy, moving, box):
     """The state of motion of every cell at the start of a stage.
 
     ``moving`` is MOVING for a wet cell that has momentum or whose driving force
@@ -443,8 +517,8 @@ def classify_motion(H, QX, QY, PXX, PYY, PXY, status, b_x, b_y, cos_beta, law, P
     momentum stays exactly zero.
     """
     n_rows, n_cols = H.shape
-    for r in range(n_rows):
-        for c in range(n_cols):
+    for r in range(box[0], box[1]):
+        for c in range(box[2], box[3]):
             if status[r, c] != CORE:
                 moving[r, c] = 0
                 continue
@@ -457,8 +531,8 @@ def classify_motion(H, QX, QY, PXX, PYY, PXY, status, b_x, b_y, cos_beta, law, P
                 drive = _resting_drive(H, PXX, PYY, PXY, status, b_x, b_y, cos_beta, g, r, c, dx, dy)
                 c0 = basal_law(law, P, r, c, h * cos_beta[r, c], 0.0, g, g * cos_beta[r, c])[0]
                 moving[r, c] = MOVING if drive > c0 * h else 0
-    for r in range(n_rows):
-        for c in range(n_cols):
+    for r in range(box[0], box[1]):
+        for c in range(box[2], box[3]):
             if status[r, c] == CORE and moving[r, c] == 0 and (
                 moving[r, c + 1] == MOVING or moving[r, c - 1] == MOVING
                 or moving[r + 1, c] == MOVING or moving[r - 1, c] == MOVING
@@ -467,11 +541,11 @@ def classify_motion(H, QX, QY, PXX, PYY, PXY, status, b_x, b_y, cos_beta, law, P
 
 
 @njit(cache=True)
-def advect_momentum(H, QX, QY, PXX, PYY, PXY, FX, FY, status, b_x, b_y, dt, dx, dy, moving):
+def advect_momentum(H, QX, QY, PXX, PYY, PXY, FX, FY, status, b_x, b_y, dt, dx, dy, moving, box):
     """Momentum after the fluxes and the pressure force; cells at rest among cells at rest keep zero."""
     n_rows, n_cols = H.shape
-    for r in range(n_rows):
-        for c in range(n_cols):
+    for r in range(box[0], box[1]):
+        for c in range(box[2], box[3]):
             if status[r, c] != CORE or moving[r, c] == 0:
                 continue
             bx = b_x[r, c]
@@ -487,7 +561,7 @@ def advect_momentum(H, QX, QY, PXX, PYY, PXY, FX, FY, status, b_x, b_y, dt, dx, 
 
 @njit(cache=True)
 def apply_sources_and_friction(
-    H, QX, QY, status, b_x, b_y, b_xx, b_xy, b_yy, cos_beta, law, P, g, curvature, thin_layer, dt
+    H, QX, QY, status, b_x, b_y, b_xx, b_xy, b_yy, cos_beta, law, P, g, curvature, thin_layer, dt, box
 ):
     """Gravity and basal friction over ``dt``, the mass held fixed.
 
@@ -500,8 +574,8 @@ def apply_sources_and_friction(
     Below the thin-layer thickness (m) the momentum stays zero.
     """
     n_rows, n_cols = H.shape
-    for r in range(n_rows):
-        for c in range(n_cols):
+    for r in range(box[0], box[1]):
+        for c in range(box[2], box[3]):
             if status[r, c] != CORE:
                 continue
             big_h = H[r, c]
@@ -540,7 +614,7 @@ def _limit_face(F, r, c, factor):
 
 
 @njit(cache=True)
-def limit_outflow(H, FX, FY, status, dt, dx, dy, factor):
+def limit_outflow(H, FX, FY, status, dt, dx, dy, factor, box):
     """Scale each cell's outflow so that H stays >= 0.
 
     Where a donor's outflow is scaled, the momentum fluxes of those faces are
@@ -548,8 +622,8 @@ def limit_outflow(H, FX, FY, status, dt, dx, dy, factor):
     momentum of more mass than it sends, and the thin film would speed up.
     """
     n_rows, n_cols = H.shape
-    for r in range(n_rows):
-        for c in range(n_cols):
+    for r in range(box[0], box[1]):
+        for c in range(box[2], box[3]):
             factor[r, c] = 1.0
             if status[r, c] != CORE:
                 continue
@@ -561,34 +635,34 @@ def limit_outflow(H, FX, FY, status, dt, dx, dy, factor):
             ) * dt
             if out > H[r, c]:
                 factor[r, c] = H[r, c] / out
-    for r in range(n_rows):
-        for c in range(n_cols - 1):
+    for r in range(box[0], box[1]):
+        for c in range(max(box[2] - 1, 0), min(box[3], n_cols - 1)):
             _limit_face(FX, r, c, factor[r, c] if FX[0, r, c] > 0.0 else factor[r, c + 1])
-    for r in range(n_rows - 1):
-        for c in range(n_cols):
+    for r in range(max(box[0] - 1, 0), min(box[1], n_rows - 1)):
+        for c in range(box[2], box[3]):
             _limit_face(FY, r, c, factor[r, c] if FY[0, r, c] > 0.0 else factor[r + 1, c])
 
 
 @njit(cache=True)
-def update_mass(H, FX, FY, status, dt, dx, dy):
+def update_mass(H, FX, FY, status, dt, dx, dy, box):
     """Conservative update of H; returns the volume rate (m3/s) leaving through open boundaries."""
     n_rows, n_cols = H.shape
-    for r in range(n_rows):
-        for c in range(n_cols):
+    for r in range(box[0], box[1]):
+        for c in range(box[2], box[3]):
             if status[r, c] == CORE:
                 h = H[r, c] - dt * (
                     (FX[0, r, c] - FX[0, r, c - 1]) / dx + (FY[0, r, c] - FY[0, r - 1, c]) / dy
                 )
                 H[r, c] = h if h > 0.0 else 0.0
     out = 0.0
-    for r in range(n_rows):
-        for c in range(n_cols - 1):
+    for r in range(box[0], box[1]):
+        for c in range(max(box[2] - 1, 0), min(box[3], n_cols - 1)):
             if status[r, c] != CORE and status[r, c] != CLOSED:
                 out -= FX[0, r, c] * dy
             elif status[r, c + 1] != CORE and status[r, c + 1] != CLOSED:
                 out += FX[0, r, c] * dy
-    for r in range(n_rows - 1):
-        for c in range(n_cols):
+    for r in range(max(box[0] - 1, 0), min(box[1], n_rows - 1)):
+        for c in range(box[2], box[3]):
             if status[r, c] != CORE and status[r, c] != CLOSED:
                 out -= FY[0, r, c] * dx
             elif status[r + 1, c] != CORE and status[r + 1, c] != CLOSED:
@@ -597,11 +671,11 @@ def update_mass(H, FX, FY, status, dt, dx, dy):
 
 
 @njit(cache=True)
-def heun_average(H, QX, QY, H0, QX0, QY0, status):
+def heun_average(H, QX, QY, H0, QX0, QY0, status, box):
     """Second-order SSP Runge-Kutta combination U = (U0 + U) / 2 on core cells."""
     n_rows, n_cols = H.shape
-    for r in range(n_rows):
-        for c in range(n_cols):
+    for r in range(box[0], box[1]):
+        for c in range(box[2], box[3]):
             if status[r, c] == CORE:
                 H[r, c] = 0.5 * (H0[r, c] + H[r, c])
                 QX[r, c] = 0.5 * (QX0[r, c] + QX[r, c])
@@ -610,7 +684,7 @@ def heun_average(H, QX, QY, H0, QX0, QY0, status):
 
 @njit(cache=True)
 def update_peaks(
-    H, QX, QY, cos_beta, b_x, b_y, status, density, threshold, time, max_h, max_speed, max_pressure, arrival
+    H, QX, QY, cos_beta, b_x, b_y, status, density, threshold, time, max_h, max_speed, max_pressure, arrival, box
 ):
     """Raise the peak thickness (m), speed (m/s) and dynamic pressure rho |u|^2 (Pa) where exceeded.
 
@@ -618,8 +692,8 @@ def update_peaks(
     so does the first arrival: ``arrival`` (s) takes ``time`` where it is still NaN.
     """
     n_rows, n_cols = H.shape
-    for r in range(n_rows):
-        for c in range(n_cols):
+    for r in range(box[0], box[1]):
+        for c in range(box[2], box[3]):
             if status[r, c] != CORE or H[r, c] <= 0.0:
                 continue
             h = H[r, c] * cos_beta[r, c]
@@ -640,19 +714,19 @@ def update_peaks(
 
 
 @njit(cache=True)
-def momentum_energy(H, QX, QY, b_x, b_y, status):
+def momentum_energy(H, QX, QY, b_x, b_y, status, box):
     """Sum over wet core cells of H |u|^2 (m3/s2 per unit area), |u| the bed-parallel speed."""
     n_rows, n_cols = H.shape
     total = 0.0
-    for r in range(n_rows):
-        for c in range(n_cols):
+    for r in range(box[0], box[1]):
+        for c in range(box[2], box[3]):
             if status[r, c] == CORE and H[r, c] > 0.0:
                 total += _bed_norm(QX[r, c], QY[r, c], b_x[r, c], b_y[r, c]) ** 2 / H[r, c]
     return total
 
 
 @njit(cache=True)
-def entrain(H, QX, QY, erodible, coefficient, status, cos_beta, b_x, b_y, thin_layer, dt):
+def entrain(H, QX, QY, erodible, coefficient, status, cos_beta, b_x, b_y, thin_layer, dt, box):
     """Take up erodible bed material at the rate k_e |u| (m/s of bed-normal thickness) over ``dt``.
 
     Never more than the erodible thickness there; the entrained mass joins
@@ -661,8 +735,8 @@ def entrain(H, QX, QY, erodible, coefficient, status, cos_beta, b_x, b_y, thin_l
     """
     n_rows, n_cols = H.shape
     total = 0.0
-    for r in range(n_rows):
-        for c in range(n_cols):
+    for r in range(box[0], box[1]):
+        for c in range(box[2], box[3]):
             k = coefficient[r, c]
             if status[r, c] != CORE or k <= 0.0 or erodible[r, c] <= 0.0 or H[r, c] <= 0.0:
                 continue
