@@ -1,6 +1,7 @@
 """landlab_avalanche: rapid granular mass flows (avalanches, dry debris) as a Landlab component."""
 from . import analytic
 from .component import AvalancheFlow
+from .coupling import AvalancheDeposition, AvalancheRelease
 from .physics import (
     EARTH_PRESSURE_MODELS,
     YIELD_CRITERIA,
@@ -12,10 +13,12 @@ from .physics import (
 __version__ = "0.1.0"
 
 #: The Landlab components this package provides.
-COMPONENTS = (AvalancheFlow,)
+COMPONENTS = (AvalancheFlow, AvalancheRelease, AvalancheDeposition)
 
 __all__ = [
+    "AvalancheDeposition",
     "AvalancheFlow",
+    "AvalancheRelease",
     "COMPONENTS",
     "EARTH_PRESSURE_MODELS",
     "YIELD_CRITERIA",
