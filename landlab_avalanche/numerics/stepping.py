@@ -172,7 +172,7 @@ def cell_velocities(H, QX, QY, cos_beta, b_x, b_y, status, thin_layer, UX, UY, U
                 UZ[r, c] = b_x[r, c] * UX[r, c] + b_y[r, c] * UY[r, c]
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")  # array arguments: see _face_value
 def _deforming(UX, UY, status, r, c):
     """A core cell that moves (dry and resting cells are not part of the deforming mass)."""
     return status[r, c] == CORE and (UX[r, c] != 0.0 or UY[r, c] != 0.0)
@@ -213,7 +213,7 @@ def velocity_gradients(UX, UY, H, status, stretch, r, c, dx, dy):
     return dudx, dvdy, dudy, dvdx
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")  # array arguments: see _face_value
 def _store_pressure(r, c, kx, ky, wxx, wyy, wxy, PXX, PYY, PXY):
     PXX[r, c] = wxx[r, c] * kx
     PYY[r, c] = wyy[r, c] * ky
@@ -304,20 +304,24 @@ def cfl_rate(H, UX, UY, PXX, PYY, cos_beta, status, g, cfl, dx, dy, box):
 
 
 @njit(cache=True)
-def _face_value(H, UN, UT, UZ, status, r0, c0, rm, cm, rp, cp, sign):
-    """H, u_n, u_t, u_z of cell (r0, c0) reconstructed toward its face in direction ``sign``."""
-    h = H[r0, c0]
-    if h <= 0.0:
+def _face_value(h_m, h_0, h_p, un_m, un_0, un_p, ut_m, ut_0, ut_p, uz_m, uz_0, uz_p, limited, sign):
+    """H, u_n, u_t, u_z of a cell (values ``*_0``) reconstructed toward its face in direction ``sign``.
+
+    ``*_m`` and ``*_p`` are the values of its neighbours behind and ahead
+    along the face normal; ``limited`` is False next to a boundary (first
+    order there).  The helpers of the kernels take scalars, not arrays:
+    numba counts the references of every array passed to a function, and
+    those atomic updates cost more than the arithmetic here.
+    """
+    if h_0 <= 0.0:
         return 0.0, 0.0, 0.0, 0.0
-    un = UN[r0, c0]
-    ut = UT[r0, c0]
-    uz = UZ[r0, c0]
-    if status[rm, cm] == CORE and status[rp, cp] == CORE:
-        h = h + sign * 0.5 * limited_slope(H[rm, cm], H[r0, c0], H[rp, cp])
-        if H[rm, cm] > 0.0 and H[rp, cp] > 0.0:
-            un = un + sign * 0.5 * limited_slope(UN[rm, cm], UN[r0, c0], UN[rp, cp])
-            ut = ut + sign * 0.5 * limited_slope(UT[rm, cm], UT[r0, c0], UT[rp, cp])
-            uz = uz + sign * 0.5 * limited_slope(UZ[rm, cm], UZ[r0, c0], UZ[rp, cp])
+    h, un, ut, uz = h_0, un_0, ut_0, uz_0
+    if limited:
+        h = h + sign * 0.5 * limited_slope(h_m, h_0, h_p)
+        if h_m > 0.0 and h_p > 0.0:
+            un = un + sign * 0.5 * limited_slope(un_m, un_0, un_p)
+            ut = ut + sign * 0.5 * limited_slope(ut_m, ut_0, ut_p)
+            uz = uz + sign * 0.5 * limited_slope(uz_m, uz_0, uz_p)
     return h, un, ut, uz
 
 
@@ -370,15 +374,6 @@ def _riemann(s_l, s_r, m_l, m_r, l, r):
 
 
 @njit(cache=True)
-def _side(H, UN, UT, UZ, status, r0, c0, rm, cm, rp, cp, sign, pnn, b_n):
-    """State of one side of a face (see ``_riemann``); zeros for a non-core side."""
-    if status[r0, c0] != CORE:
-        return 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
-    h, un, ut, uz = _face_value(H, UN, UT, UZ, status, r0, c0, rm, cm, rp, cp, sign)
-    return h, un, ut, uz, pnn[r0, c0], b_n[r0, c0]
-
-
-@njit(cache=True)
 def face_fluxes(H, UX, UY, UZ, PXX, PYY, b_x, b_y, status, moving, FX, FY, box):
     """Advective fluxes on all X faces (FX, shape (4, n_rows, n_cols-1)) and Y faces (FY).
 
@@ -392,10 +387,26 @@ def face_fluxes(H, UX, UY, UZ, PXX, PYY, b_x, b_y, status, moving, FX, FY, box):
             s_l = status[r, c]
             s_r = status[r, c + 1]
             if (s_l != CORE and s_r != CORE) or (H[r, c] <= 0.0 and H[r, c + 1] <= 0.0):
-                FX[:, r, c] = 0.0
+                FX[0, r, c] = FX[1, r, c] = FX[2, r, c] = FX[3, r, c] = 0.0
                 continue
-            left = _side(H, UX, UY, UZ, status, r, c, r, c - 1, r, c + 1, 1.0, PXX, b_x)
-            right = _side(H, UX, UY, UZ, status, r, c + 1, r, c, r, c + 2, -1.0, PXX, b_x)
+            cm = max(c - 1, 0)
+            cp = min(c + 2, n_cols - 1)
+            left = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
+            right = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
+            if s_l == CORE:
+                h, un, ut, uz = _face_value(
+                    H[r, cm], H[r, c], H[r, c + 1], UX[r, cm], UX[r, c], UX[r, c + 1],
+                    UY[r, cm], UY[r, c], UY[r, c + 1], UZ[r, cm], UZ[r, c], UZ[r, c + 1],
+                    status[r, cm] == CORE and s_r == CORE, 1.0,
+                )
+                left = (h, un, ut, uz, PXX[r, c], b_x[r, c])
+            if s_r == CORE:
+                h, un, ut, uz = _face_value(
+                    H[r, c], H[r, c + 1], H[r, cp], UX[r, c], UX[r, c + 1], UX[r, cp],
+                    UY[r, c], UY[r, c + 1], UY[r, cp], UZ[r, c], UZ[r, c + 1], UZ[r, cp],
+                    s_l == CORE and status[r, cp] == CORE, -1.0,
+                )
+                right = (h, un, ut, uz, PXX[r, c + 1], b_x[r, c + 1])
             FX[0, r, c], FX[1, r, c], FX[2, r, c], FX[3, r, c] = _riemann(
                 s_l, s_r, moving[r, c], moving[r, c + 1], left, right
             )
@@ -404,10 +415,26 @@ def face_fluxes(H, UX, UY, UZ, PXX, PYY, b_x, b_y, status, moving, FX, FY, box):
             s_l = status[r, c]
             s_r = status[r + 1, c]
             if (s_l != CORE and s_r != CORE) or (H[r, c] <= 0.0 and H[r + 1, c] <= 0.0):
-                FY[:, r, c] = 0.0
+                FY[0, r, c] = FY[1, r, c] = FY[2, r, c] = FY[3, r, c] = 0.0
                 continue
-            left = _side(H, UY, UX, UZ, status, r, c, r - 1, c, r + 1, c, 1.0, PYY, b_y)
-            right = _side(H, UY, UX, UZ, status, r + 1, c, r, c, r + 2, c, -1.0, PYY, b_y)
+            rm = max(r - 1, 0)
+            rp = min(r + 2, n_rows - 1)
+            left = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
+            right = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
+            if s_l == CORE:
+                h, un, ut, uz = _face_value(
+                    H[rm, c], H[r, c], H[r + 1, c], UY[rm, c], UY[r, c], UY[r + 1, c],
+                    UX[rm, c], UX[r, c], UX[r + 1, c], UZ[rm, c], UZ[r, c], UZ[r + 1, c],
+                    status[rm, c] == CORE and s_r == CORE, 1.0,
+                )
+                left = (h, un, ut, uz, PYY[r, c], b_y[r, c])
+            if s_r == CORE:
+                h, un, ut, uz = _face_value(
+                    H[r, c], H[r + 1, c], H[rp, c], UY[r, c], UY[r + 1, c], UY[rp, c],
+                    UX[r, c], UX[r + 1, c], UX[rp, c], UZ[r, c], UZ[r + 1, c], UZ[rp, c],
+                    s_l == CORE and status[rp, c] == CORE, -1.0,
+                )
+                right = (h, un, ut, uz, PYY[r + 1, c], b_y[r + 1, c])
             FY[0, r, c], FY[1, r, c], FY[2, r, c], FY[3, r, c] = _riemann(
                 s_l, s_r, moving[r, c], moving[r + 1, c], left, right
             )
@@ -426,7 +453,7 @@ def _bed_norm(qx, qy, b_x, b_y):
     return np.sqrt(qx * qx + qy * qy + q_z * q_z)
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")  # array arguments: see _face_value
 def _neighbour(A, status, r, c, own):
     """Value of A at a neighbour; a wall or open boundary node mirrors the cell's own value."""
     return A[r, c] if status[r, c] == CORE else own
@@ -605,7 +632,7 @@ def apply_sources_and_friction(
             QY[r, c] = f * qy
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")  # array arguments: see _face_value
 def _limit_face(F, r, c, factor):
     """Scale a face's fluxes by its donor's factor: the momentum goes only with the mass it rides on."""
     if factor < 1.0:
