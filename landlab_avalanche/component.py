@@ -367,7 +367,7 @@ class AvalancheFlow(Component):
         self._volume_out = 0.0
         self._allocate()
         self._bc_code = None
-        self._z_seen = None
+        self._z_sum = None  # checksum of the DEM the geometry was derived from
         self.basal_friction_angle = basal_friction_angle
         self._friction_name = self._choice("basal_friction", basal_friction, tuple(FRICTION_LAWS))
         if not isinstance(curvature, (bool, np.bool_)):
@@ -389,6 +389,8 @@ class AvalancheFlow(Component):
             "entrainment_coefficient", entrainment_coefficient, "(-)", 0.0, np.inf, closed_lower=True
         ).reshape(self._shape)
         self._entrains = bool(np.any(self._entrainment > 0.0))
+        if not self._entrains:
+            self._entrainment = np.zeros((1, 1))  # not used: keep no array of it
         self._volume_entrained = 0.0
         self._read_fields(check=True)
         self._initial_volume = self.volume
@@ -414,7 +416,7 @@ class AvalancheFlow(Component):
         self._moving = np.zeros(shape, dtype=np.int8)
         self._factor = z()
         self._mu = z()
-        self._written = None
+        self._stale = True  # the fields may differ from the state: read them at the next call
         # the wet region [r0, r1, c0, c1) the kernels work on (numerics.stepping.track_wet_region)
         self._box = np.array([0, n_rows, 0, n_cols], dtype=np.int64)
 
@@ -443,7 +445,8 @@ class AvalancheFlow(Component):
             raise ValueError(
                 f"topographic__elevation: must be float64 (got {z.dtype}); convert it with .astype(float)"
             )
-        if not force and self._z_seen is not None and np.array_equal(z, self._z_seen):
+        z_sum = stepping.checksum(z)
+        if not force and self._z_sum is not None and z_sum == self._z_sum:
             return
         active = self._grid.status_at_node != self._grid.BC_NODE_IS_CLOSED
         if not np.all(np.isfinite(z[active])):
@@ -453,13 +456,15 @@ class AvalancheFlow(Component):
                 f"(found {z[bad[0]]} at node {bad[0]}; close nodata nodes first)"
             )
         geo = bed_geometry(z.reshape(self._shape), self._status, self._dx, self._dy)
-        self._z_seen = z.copy()
+        self._z_sum = z_sum
         c = np.ascontiguousarray
         self._b_x, self._b_y = c(geo["b_x"]), c(geo["b_y"])
-        self._b_xx, self._b_xy, self._b_yy = c(geo["b_xx"]), c(geo["b_xy"]), c(geo["b_yy"])
+        if self._curvature:
+            self._b_xx, self._b_xy, self._b_yy = c(geo["b_xx"]), c(geo["b_xy"]), c(geo["b_yy"])
+        else:  # the kernels read them only with curvature on
+            self._b_xx = self._b_xy = self._b_yy = np.zeros((1, 1))
         cos_b = c(geo["cos_beta"])
         self._cos_beta = cos_b
-        self._zeta, self._theta = geo["zeta"], geo["theta"]
         half_g_cos2 = 0.5 * self._g * cos_b**2
         # pressure-tensor weights 0.5 g cos^2(beta) g^ij (see numerics.stepping)
         self._wxx = c(half_g_cos2 * (1.0 - self._b_x**2 * cos_b**2))
@@ -467,9 +472,8 @@ class AvalancheFlow(Component):
         self._wxy = c(half_g_cos2 * (-self._b_x * self._b_y * cos_b**2))
         self._stretch = c(np.sqrt((1.0 + self._b_x**2) / (1.0 + self._b_y**2)))
         self._grid.at_node["topographic__slope_angle"][:] = geo["beta"].ravel()
-        if self._written is not None:
-            # the state is kept as volume per horizontal area: re-derive it from h
-            self._written = None
+        # the state is kept as volume per horizontal area: re-derive it from h
+        self._stale = True
 
     # ------------------------------------------------------------- parameters
     @property
@@ -572,6 +576,9 @@ class AvalancheFlow(Component):
         """Compile-time law and the stack of its coefficients at nodes (see physics.friction)."""
         _, coefficients = FRICTION_LAWS[self._friction_name]
         self._law = LAW_CODES[self._friction_name]
+        if self._friction_name == "coulomb":  # its one coefficient is tan(delta) itself: share the array
+            self._P = self._mu[np.newaxis]
+            return
         self._P = np.zeros((max(len(coefficients), 1),) + self._shape)
         for k, (name, units, lower, upper, transform) in enumerate(coefficients):
             if name == "basal_friction_angle":
@@ -610,10 +617,11 @@ class AvalancheFlow(Component):
             raise ValueError(f"{_ERODIBLE}: must be float64, finite and >= 0 m everywhere")
         if (
             not check
-            and self._written is not None
-            and np.array_equal(h, self._written[0])
-            and np.array_equal(u, self._written[1])
-            and np.array_equal(v, self._written[2])
+            and not self._stale
+            and stepping.fields_in_sync(
+                h.reshape(self._shape), u.reshape(self._shape), v.reshape(self._shape),
+                self._H, self._QX, self._QY, self._cos_beta,
+            )
         ):
             return
         for name, values in ((_DEPTH, h), (_U, u), (_V, v)):
@@ -660,7 +668,7 @@ class AvalancheFlow(Component):
             v[~wet] = 0.0
         uz = self._b_x * u + self._b_y * v
         self._node2d("avalanche__speed")[:] = np.sqrt(u * u + v * v + uz * uz)
-        self._written = (h.ravel().copy(), u.ravel().copy(), v.ravel().copy())
+        self._stale = False
 
     def _update_outputs(self):
         """Outputs at creation: the inputs are left exactly as given, only derived fields are written."""
@@ -935,8 +943,10 @@ class AvalancheFlow(Component):
 
     def _state(self):
         """Everything a restart needs beyond the grid's fields: (keywords, arrays, scalars, fields in sync)."""
-        in_sync = self._written is not None and all(
-            np.array_equal(self._grid.at_node[name], seen) for name, seen in zip((_DEPTH, _U, _V), self._written)
+        fields = self._grid.at_node
+        in_sync = not self._stale and stepping.fields_in_sync(
+            *(fields[name].reshape(self._shape) for name in (_DEPTH, _U, _V)), self._H, self._QX, self._QY,
+            self._cos_beta,
         )
         arrays = {name: getattr(self, name).copy() for name in self._STATE_ARRAYS}
         scalars = {name: getattr(self, name) for name in self._STATE_SCALARS}
@@ -953,8 +963,7 @@ class AvalancheFlow(Component):
             setattr(self, name, type(getattr(self, name))(value))
         self._entrains = bool(np.any(self._entrainment > 0.0))
         self._box[:] = (0, self._shape[0], 0, self._shape[1])
-        fields = self._grid.at_node
-        self._written = tuple(fields[name].copy() for name in (_DEPTH, _U, _V)) if in_sync else None
+        self._stale = not in_sync
 
     def _kinetic_energy(self):
         energy = stepping.momentum_energy(self._H, self._QX, self._QY, self._b_x, self._b_y, self._status, self._box)
@@ -968,12 +977,12 @@ class AvalancheFlow(Component):
     @property
     def slope_angle_x(self):
         """Angle zeta of the bed-parallel x axis to the horizontal at nodes (rad), positive downhill."""
-        return self._zeta.ravel()
+        return np.arcsin(-self._b_x / np.sqrt(1.0 + self._b_x**2)).ravel()
 
     @property
     def slope_angle_y(self):
         """Angle theta of the bed-parallel y axis to the horizontal at nodes (rad), positive downhill."""
-        return self._theta.ravel()
+        return np.arcsin(-self._b_y * self._cos_beta / np.sqrt(1.0 + self._b_x**2)).ravel()
 
 
 class _Progress:

@@ -76,7 +76,12 @@ def write_checkpoint(flow, path):
         data[f"at_node:{name}"] = (("y", "x"), np.asarray(grid.at_node[name]).reshape(shape))
     data["status_at_node"] = (("y", "x"), np.asarray(grid.status_at_node).reshape(shape).astype(np.int8))
     for name, values in arrays.items():
-        dims = ("y", "x") if values.ndim == 2 else ("coefficient", "y", "x")
+        if values.shape == shape:
+            dims = ("y", "x")
+        elif values.shape[1:] == shape:
+            dims = (f"{name}_layer", "y", "x")
+        else:  # a placeholder of an unused option
+            dims = tuple(f"{name}_{i}" for i in range(values.ndim))
         data[f"state:{name}"] = (dims, values)
     plain = {}
     for name, value in parameters.items():

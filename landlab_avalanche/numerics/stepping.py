@@ -152,6 +152,40 @@ def any_momentum(QX, QY, box):
 
 
 @njit(cache=True)
+def fields_in_sync(h, u, v, H, QX, QY, cos_beta):
+    """True if the fields h, u, v (2-D views) are exactly what the state H, Q gives.
+
+    The component writes h = H cos(beta) and u = Q / H after each call; any
+    other value means a user or another component changed a field, and the
+    state must be read back from the fields.  (Keeping copies of the fields
+    instead would cost three arrays.)
+    """
+    n_rows, n_cols = H.shape
+    for r in range(n_rows):
+        for c in range(n_cols):
+            big_h = H[r, c]
+            if h[r, c] != big_h * cos_beta[r, c]:
+                return False
+            if big_h > 0.0:
+                if u[r, c] != QX[r, c] / big_h or v[r, c] != QY[r, c] / big_h:
+                    return False
+            elif u[r, c] != 0.0 or v[r, c] != 0.0:
+                return False
+    return True
+
+
+@njit(cache=True)
+def checksum(z):
+    """A 64-bit FNV-1a hash of the bit patterns of a float64 array (detects a changed DEM)."""
+    bits = z.ravel().view(np.uint64)
+    value = np.uint64(14695981039346656037)
+    prime = np.uint64(1099511628211)
+    for i in range(bits.size):
+        value = (value ^ bits[i]) * prime
+    return value
+
+
+@njit(cache=True)
 def cell_velocities(H, QX, QY, cos_beta, b_x, b_y, status, thin_layer, UX, UY, UZ, box):
     """Velocities u = Q / H of core cells (and the vertical component u_z = b_X u^X + b_Y u^Y).
 
@@ -618,10 +652,10 @@ def apply_sources_and_friction(
             q = _bed_norm(qx, qy, b_x[r, c], b_y[r, c])
             ux = qx / big_h
             uy = qy / big_h
-            g_n = g * cos_b + curvature * cos_b * (
-                b_xx[r, c] * ux * ux + 2.0 * b_xy[r, c] * ux * uy + b_yy[r, c] * uy * uy
-            )
-            g_n = max(g_n, 0.0)
+            g_n = g * cos_b
+            if curvature > 0.0:  # b_xx, b_xy, b_yy are only allocated with curvature on
+                g_n += curvature * cos_b * (b_xx[r, c] * ux * ux + 2.0 * b_xy[r, c] * ux * uy + b_yy[r, c] * uy * uy)
+                g_n = max(g_n, 0.0)
             u_star = q / big_h
             speed = u_star
             for _ in range(2):  # exact for laws with speed-independent c0, c2
