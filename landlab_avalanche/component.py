@@ -409,12 +409,12 @@ class AvalancheFlow(Component):
         z = lambda: np.zeros(shape)  # noqa: E731
         self._H, self._QX, self._QY = z(), z(), z()
         self._H0, self._QX0, self._QY0 = z(), z(), z()
-        self._UX, self._UY, self._UZ = z(), z(), z()
+        self._UX, self._UY = z(), z()
         self._PXX, self._PYY, self._PXY = z(), z(), z()
         self._FX = np.zeros((4, n_rows, n_cols - 1))
         self._FY = np.zeros((4, n_rows - 1, n_cols))
         self._moving = np.zeros(shape, dtype=np.int8)
-        self._factor = z()
+        self._factor = np.zeros((2, n_cols))  # outflow factors of two rows (stepping.limit_outflow)
         self._mu = z()
         self._stale = True  # the fields may differ from the state: read them at the next call
         # the wet region [r0, r1, c0, c1) the kernels work on (numerics.stepping.track_wet_region)
@@ -695,8 +695,8 @@ class AvalancheFlow(Component):
     def _velocities_and_pressure(self):
         """Velocities and pressure coefficients of the current state (steps 1-2 of a stage)."""
         stepping.cell_velocities(
-            self._H, self._QX, self._QY, self._cos_beta, self._b_x, self._b_y, self._status, self._thin_layer,
-            self._UX, self._UY, self._UZ, self._box,
+            self._H, self._QX, self._QY, self._cos_beta, self._status, self._thin_layer,
+            self._UX, self._UY, self._box,
         )
         args = (self._wxx, self._wyy, self._wxy, self._PXX, self._PYY, self._PXY)
         if self._earth_pressure == "hydrostatic":
@@ -750,7 +750,7 @@ class AvalancheFlow(Component):
         """One forward-Euler stage of the fluxes and pressure, in place; returns the outflow rate (m3/s)."""
         H, QX, QY, status = self._H, self._QX, self._QY, self._status
         stepping.face_fluxes(
-            H, self._UX, self._UY, self._UZ, self._PXX, self._PYY, self._b_x, self._b_y, status,
+            H, self._UX, self._UY, self._PXX, self._PYY, self._b_x, self._b_y, status,
             self._moving, self._FX, self._FY, self._box,
         )
         stepping.limit_outflow(H, self._FX, self._FY, status, dt, self._dx, self._dy, self._factor, self._box)
@@ -769,7 +769,7 @@ class AvalancheFlow(Component):
 
     def _track(self):
         return stepping.track_wet_region(
-            self._H, self._status, self._box, self._UX, self._UY, self._UZ, self._moving, self._FX, self._FY
+            self._H, self._status, self._box, self._UX, self._UY, self._moving, self._FX, self._FY
         )
 
     def _substep(self, max_dt):
@@ -794,8 +794,8 @@ class AvalancheFlow(Component):
         out2 = self._stage(dt)
         stepping.heun_average(self._H, self._QX, self._QY, self._H0, self._QX0, self._QY0, self._status, self._box)
         stepping.cell_velocities(
-            self._H, self._QX, self._QY, self._cos_beta, self._b_x, self._b_y, self._status, self._thin_layer,
-            self._UX, self._UY, self._UZ, self._box,
+            self._H, self._QX, self._QY, self._cos_beta, self._status, self._thin_layer,
+            self._UX, self._UY, self._box,
         )
         self._sources(0.5 * dt)
         if self._entrains:

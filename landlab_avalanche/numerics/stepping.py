@@ -87,7 +87,7 @@ WET_HALO = 3
 
 
 @njit(cache=True)
-def track_wet_region(H, status, box, UX, UY, UZ, moving, FX, FY):
+def track_wet_region(H, status, box, UX, UY, moving, FX, FY):
     """Fit ``box`` = [r0, r1, c0, c1) to the wet core cells plus ``WET_HALO`` cells; False if all is dry.
 
     The kernels loop over the box only, so their cost follows the area the
@@ -116,7 +116,6 @@ def track_wet_region(H, status, box, UX, UY, UZ, moving, FX, FY):
                 continue
             UX[r, c] = 0.0
             UY[r, c] = 0.0
-            UZ[r, c] = 0.0
             moving[r, c] = 0
             for k in range(FX.shape[0]):
                 if c < n_cols - 1:
@@ -186,8 +185,8 @@ def checksum(z):
 
 
 @njit(cache=True)
-def cell_velocities(H, QX, QY, cos_beta, b_x, b_y, status, thin_layer, UX, UY, UZ, box):
-    """Velocities u = Q / H of core cells (and the vertical component u_z = b_X u^X + b_Y u^Y).
+def cell_velocities(H, QX, QY, cos_beta, status, thin_layer, UX, UY, box):
+    """Velocities u = Q / H of core cells (the vertical component u_z = b_X u^X + b_Y u^Y follows, ``_uz``).
 
     Below the thin-layer depth the velocity and momentum are zero.
     """
@@ -199,11 +198,9 @@ def cell_velocities(H, QX, QY, cos_beta, b_x, b_y, status, thin_layer, UX, UY, U
                 QY[r, c] = 0.0
                 UX[r, c] = 0.0
                 UY[r, c] = 0.0
-                UZ[r, c] = 0.0
             else:
                 UX[r, c] = QX[r, c] / H[r, c]
                 UY[r, c] = QY[r, c] / H[r, c]
-                UZ[r, c] = b_x[r, c] * UX[r, c] + b_y[r, c] * UY[r, c]
 
 
 @njit(cache=True, inline="always")  # array arguments: see _face_value
@@ -407,8 +404,14 @@ def _riemann(s_l, s_r, m_l, m_r, l, r):
     return f_h, f_n, f_t, f_z
 
 
+@njit(cache=True, inline="always")  # array arguments: see _face_value
+def _uz(UX, UY, b_x, b_y, r, c):
+    """Vertical component b_X u^X + b_Y u^Y of the bed-parallel velocity of a cell (m/s)."""
+    return b_x[r, c] * UX[r, c] + b_y[r, c] * UY[r, c]
+
+
 @njit(cache=True)
-def face_fluxes(H, UX, UY, UZ, PXX, PYY, b_x, b_y, status, moving, FX, FY, box):
+def face_fluxes(H, UX, UY, PXX, PYY, b_x, b_y, status, moving, FX, FY, box):
     """Advective fluxes on all X faces (FX, shape (4, n_rows, n_cols-1)) and Y faces (FY).
 
     Component 0 is the mass flux, 1, 2, 3 the fluxes of the face-normal,
@@ -430,14 +433,14 @@ def face_fluxes(H, UX, UY, UZ, PXX, PYY, b_x, b_y, status, moving, FX, FY, box):
             if s_l == CORE:
                 h, un, ut, uz = _face_value(
                     H[r, cm], H[r, c], H[r, c + 1], UX[r, cm], UX[r, c], UX[r, c + 1],
-                    UY[r, cm], UY[r, c], UY[r, c + 1], UZ[r, cm], UZ[r, c], UZ[r, c + 1],
+                    UY[r, cm], UY[r, c], UY[r, c + 1], _uz(UX, UY, b_x, b_y, r, cm), _uz(UX, UY, b_x, b_y, r, c), _uz(UX, UY, b_x, b_y, r, c + 1),
                     status[r, cm] == CORE and s_r == CORE, 1.0,
                 )
                 left = (h, un, ut, uz, PXX[r, c], b_x[r, c])
             if s_r == CORE:
                 h, un, ut, uz = _face_value(
                     H[r, c], H[r, c + 1], H[r, cp], UX[r, c], UX[r, c + 1], UX[r, cp],
-                    UY[r, c], UY[r, c + 1], UY[r, cp], UZ[r, c], UZ[r, c + 1], UZ[r, cp],
+                    UY[r, c], UY[r, c + 1], UY[r, cp], _uz(UX, UY, b_x, b_y, r, c), _uz(UX, UY, b_x, b_y, r, c + 1), _uz(UX, UY, b_x, b_y, r, cp),
                     s_l == CORE and status[r, cp] == CORE, -1.0,
                 )
                 right = (h, un, ut, uz, PXX[r, c + 1], b_x[r, c + 1])
@@ -458,14 +461,14 @@ def face_fluxes(H, UX, UY, UZ, PXX, PYY, b_x, b_y, status, moving, FX, FY, box):
             if s_l == CORE:
                 h, un, ut, uz = _face_value(
                     H[rm, c], H[r, c], H[r + 1, c], UY[rm, c], UY[r, c], UY[r + 1, c],
-                    UX[rm, c], UX[r, c], UX[r + 1, c], UZ[rm, c], UZ[r, c], UZ[r + 1, c],
+                    UX[rm, c], UX[r, c], UX[r + 1, c], _uz(UX, UY, b_x, b_y, rm, c), _uz(UX, UY, b_x, b_y, r, c), _uz(UX, UY, b_x, b_y, r + 1, c),
                     status[rm, c] == CORE and s_r == CORE, 1.0,
                 )
                 left = (h, un, ut, uz, PYY[r, c], b_y[r, c])
             if s_r == CORE:
                 h, un, ut, uz = _face_value(
                     H[r, c], H[r + 1, c], H[rp, c], UY[r, c], UY[r + 1, c], UY[rp, c],
-                    UX[r, c], UX[r + 1, c], UX[rp, c], UZ[r, c], UZ[r + 1, c], UZ[rp, c],
+                    UX[r, c], UX[r + 1, c], UX[rp, c], _uz(UX, UY, b_x, b_y, r, c), _uz(UX, UY, b_x, b_y, r + 1, c), _uz(UX, UY, b_x, b_y, rp, c),
                     s_l == CORE and status[rp, c] == CORE, -1.0,
                 )
                 right = (h, un, ut, uz, PYY[r + 1, c], b_y[r + 1, c])
@@ -674,6 +677,20 @@ def _limit_face(F, r, c, factor):
             F[k, r, c] *= factor
 
 
+@njit(cache=True, inline="always")  # array arguments: see _face_value
+def _outflow_factor(H, FX, FY, status, dt, dx, dy, r, c):
+    """Factor (<= 1) that scales a cell's outgoing fluxes so that it cannot empty below zero."""
+    if status[r, c] != CORE:
+        return 1.0
+    out = (
+        max(FX[0, r, c], 0.0) / dx
+        + max(-FX[0, r, c - 1], 0.0) / dx
+        + max(FY[0, r, c], 0.0) / dy
+        + max(-FY[0, r - 1, c], 0.0) / dy
+    ) * dt
+    return H[r, c] / out if out > H[r, c] else 1.0
+
+
 @njit(cache=True)
 def limit_outflow(H, FX, FY, status, dt, dx, dy, factor, box):
     """Scale each cell's outflow so that H stays >= 0.
@@ -681,27 +698,27 @@ def limit_outflow(H, FX, FY, status, dt, dx, dy, factor, box):
     Where a donor's outflow is scaled, the momentum fluxes of those faces are
     scaled with it; otherwise a draining cell would hand its neighbour the
     momentum of more mass than it sends, and the thin film would speed up.
+    ``factor`` is a scratch of two rows (shape (2, n_cols)): the factors of a
+    row and of the next are computed from the unscaled fluxes just before the
+    faces between them are scaled.  Only faces with both cells in ``box``
+    are scaled; the others lie between dry cells and carry nothing.
     """
-    n_rows, n_cols = H.shape
-    for r in range(box[0], box[1]):
-        for c in range(box[2], box[3]):
-            factor[r, c] = 1.0
-            if status[r, c] != CORE:
-                continue
-            out = (
-                max(FX[0, r, c], 0.0) / dx
-                + max(-FX[0, r, c - 1], 0.0) / dx
-                + max(FY[0, r, c], 0.0) / dy
-                + max(-FY[0, r - 1, c], 0.0) / dy
-            ) * dt
-            if out > H[r, c]:
-                factor[r, c] = H[r, c] / out
-    for r in range(box[0], box[1]):
-        for c in range(max(box[2] - 1, 0), min(box[3], n_cols - 1)):
-            _limit_face(FX, r, c, factor[r, c] if FX[0, r, c] > 0.0 else factor[r, c + 1])
-    for r in range(max(box[0] - 1, 0), min(box[1], n_rows - 1)):
-        for c in range(box[2], box[3]):
-            _limit_face(FY, r, c, factor[r, c] if FY[0, r, c] > 0.0 else factor[r + 1, c])
+    r0, r1, c_lo, c_hi = box[0], box[1], box[2], box[3]
+    if r0 >= r1:
+        return
+    for c in range(c_lo, c_hi):
+        factor[r0 % 2, c] = _outflow_factor(H, FX, FY, status, dt, dx, dy, r0, c)
+    for r in range(r0, r1):
+        cur = r % 2
+        nxt = 1 - cur
+        if r + 1 < r1:
+            for c in range(c_lo, c_hi):
+                factor[nxt, c] = _outflow_factor(H, FX, FY, status, dt, dx, dy, r + 1, c)
+        for c in range(c_lo, c_hi - 1):
+            _limit_face(FX, r, c, factor[cur, c] if FX[0, r, c] > 0.0 else factor[cur, c + 1])
+        if r + 1 < r1:
+            for c in range(c_lo, c_hi):
+                _limit_face(FY, r, c, factor[cur, c] if FY[0, r, c] > 0.0 else factor[nxt, c])
 
 
 @njit(cache=True)
