@@ -414,6 +414,7 @@ class AvalancheFlow(Component):
         self._FX = np.zeros((4, n_rows, n_cols - 1))
         self._FY = np.zeros((4, n_rows - 1, n_cols))
         self._moving = np.zeros(shape, dtype=np.int8)
+        self._rest = np.zeros(shape, dtype=np.int8)  # rest (1) or motion (2) at the start of a sub-step
         self._factor = np.zeros((2, n_cols))  # outflow factors of two rows (stepping.limit_outflow)
         self._mu = z()
         self._stale = True  # the fields may differ from the state: read them at the next call
@@ -465,12 +466,6 @@ class AvalancheFlow(Component):
             self._b_xx = self._b_xy = self._b_yy = np.zeros((1, 1))
         cos_b = c(geo["cos_beta"])
         self._cos_beta = cos_b
-        half_g_cos2 = 0.5 * self._g * cos_b**2
-        # pressure-tensor weights 0.5 g cos^2(beta) g^ij (see numerics.stepping)
-        self._wxx = c(half_g_cos2 * (1.0 - self._b_x**2 * cos_b**2))
-        self._wyy = c(half_g_cos2 * (1.0 - self._b_y**2 * cos_b**2))
-        self._wxy = c(half_g_cos2 * (-self._b_x * self._b_y * cos_b**2))
-        self._stretch = c(np.sqrt((1.0 + self._b_x**2) / (1.0 + self._b_y**2)))
         self._grid.at_node["topographic__slope_angle"][:] = geo["beta"].ravel()
         # the state is kept as volume per horizontal area: re-derive it from h
         self._stale = True
@@ -698,21 +693,22 @@ class AvalancheFlow(Component):
             self._H, self._QX, self._QY, self._cos_beta, self._status, self._thin_layer,
             self._UX, self._UY, self._box,
         )
-        args = (self._wxx, self._wyy, self._wxy, self._PXX, self._PYY, self._PXY)
+        args = (self._PXX, self._PYY, self._PXY)
+        geometry = (self._b_x, self._b_y, self._cos_beta, self._g)
         if self._earth_pressure == "hydrostatic":
-            stepping.pressure_constant(1.0, self._H, self._status, *args, self._box)
+            stepping.pressure_constant(1.0, self._H, self._status, *geometry, *args, self._box)
         elif self._earth_pressure == "none":
-            stepping.pressure_constant(0.0, self._H, self._status, *args, self._box)
+            stepping.pressure_constant(0.0, self._H, self._status, *geometry, *args, self._box)
         elif self._earth_pressure == "yield_criterion":
             stepping.pressure_yield_criterion(
-                self._UX, self._UY, self._H, self._status, self._stretch, self._dx, self._dy,
+                self._UX, self._UY, self._H, self._status, self._b_x, self._b_y, self._dx, self._dy,
                 self._upsilon, self._gamma0, self._k_min, self._k_max, self._cohesion_length, self._upsilon_max,
-                self._cos_beta, *args, self._box,
+                self._cos_beta, self._g, *args, self._box,
             )
         else:
             stepping.pressure_savage_hutter(
-                self._UX, self._UY, self._H, self._status, self._stretch, self._dx, self._dy,
-                math.cos(math.radians(self._phi)) ** 2, self._mu, *args, self._box,
+                self._UX, self._UY, self._H, self._status, self._b_x, self._b_y, self._dx, self._dy,
+                math.cos(math.radians(self._phi)) ** 2, self._mu, self._cos_beta, self._g, *args, self._box,
             )
 
     def _stable_step(self):
@@ -756,7 +752,7 @@ class AvalancheFlow(Component):
         stepping.limit_outflow(H, self._FX, self._FY, status, dt, self._dx, self._dy, self._factor, self._box)
         stepping.advect_momentum(
             H, QX, QY, self._PXX, self._PYY, self._PXY, self._FX, self._FY, status,
-            self._b_x, self._b_y, dt, self._dx, self._dy, self._moving, self._box,
+            self._b_x, self._b_y, dt, self._dx, self._dy, self._moving, self._rest, self._box,
         )
         return stepping.update_mass(H, self._FX, self._FY, status, dt, self._dx, self._dy, self._box)
 
@@ -778,6 +774,8 @@ class AvalancheFlow(Component):
             self._clock += max_dt
             return max_dt
         self._velocities_and_pressure()
+        # rest and motion at the start of the sub-step, before gravity acts (see stepping._difference)
+        stepping.rest_state(self._H, self._QX, self._QY, self._status, self._rest, self._box)
         dt = min(self._stable_step(), max_dt)
         self._sources(0.5 * dt)
         self._velocities_and_pressure()

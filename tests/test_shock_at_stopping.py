@@ -13,7 +13,7 @@ SLOPE, RADIUS, X_FLAT = 35.0, 60.0, 260.0
 def _terrain(ds=2.0):
     t, s = np.tan(np.radians(SLOPE)), np.sin(np.radians(SLOPE))
     x_b = X_FLAT - RADIUS * s
-    grid = RasterModelGrid((61, int(460 / ds) + 1), xy_spacing=ds, xy_of_lower_left=(0.0, -60.0))
+    grid = RasterModelGrid((int(120 / ds) + 1, int(460 / ds) + 1), xy_spacing=ds, xy_of_lower_left=(0.0, -60.0))
     grid.set_closed_boundaries_at_grid_edges(True, True, True, True)
     x = grid.x_of_node
     z_bend = RADIUS - np.sqrt(np.maximum(RADIUS**2 - (x - X_FLAT) ** 2, 0.0))
@@ -29,26 +29,34 @@ def _total_variation(profile):
 
 YIELD_BUMPS = pytest.mark.xfail(
     strict=True,
-    reason="known failure: with the yield-criterion law the final deposit keeps two small bumps "
-    "of about 2 % of its height (K drops from its passive value to 1 as cells stop), above the "
-    "1 % the case asks for",
+    reason="known failure: with the yield-criterion law the final deposit keeps bumps of 8.4 % (x = 260 m) "
+    "and 5.7 % (x = 252 m) of its height, above the 1 % the case asks for; measured 10.3 % before the "
+    "one-sided pressure slope at rest-motion interfaces.  Suspected cause: K drops from its passive value "
+    "to 1 as cells stop (a K kept from the last motion removes the bumps but keeps other avalanches from "
+    "stopping)",
 )
 
 
-HYDROSTATIC_EARLY_BUMP = pytest.mark.xfail(
+HYDROSTATIC_BEND_HUMP = pytest.mark.xfail(
     strict=True,
-    reason="known failure: with K = 1 the deposit is a single hump within 1 % and the flow stops at "
-    "36 s, but 6 s after release, on the slope, the profile carries a bump of 1.3 % of the "
-    "deposit height",
+    reason="known failure: with K = 1 the deposit is a single hump and the flow stops at 35 s, but at "
+    "t = 17 s, as the front decelerates in the bend, the profile carries a second hump (a smooth "
+    "compression of the sheet at the bend, far from any resting cell) of 1.74 % of the deposit height; "
+    "it is 1.75 % on 1 m cells, so it converges and is probably physical rather than an oscillation "
+    "(on 1 m cells the final deposit also keeps a 2.9 % bump)",
 )
 
 
-@pytest.mark.parametrize(
-    "earth_pressure",
-    [pytest.param("yield_criterion", marks=YIELD_BUMPS), pytest.param("hydrostatic", marks=HYDROSTATIC_EARLY_BUMP)],
+YIELD_FINE_NEVER_STOPS = pytest.mark.xfail(
+    strict=True,
+    reason="known failure: with the yield-criterion law on 1 m cells the deposit sloshes (stick-slip) "
+    "and has not stopped at 120 s (measured before the one-sided interface slope: bumps of up to 24 % "
+    "of its height; still not stopping after it)",
 )
-def test_cap_through_a_bend_deposits_without_oscillation(earth_pressure):
-    grid = _terrain()
+
+
+def _run_cap(earth_pressure, ds):
+    grid = _terrain(ds)
     x, y, z = grid.x_of_node, grid.y_of_node, grid.at_node["topographic__elevation"]
     r2 = ((x - 60.0) / np.cos(np.radians(SLOPE))) ** 2 + y**2
     h = set_release(grid, 6.0 * np.clip(1.0 - r2 / 20.0**2, 0.0, None))  # parabolic cap, bed-normal
@@ -56,11 +64,11 @@ def test_cap_through_a_bend_deposits_without_oscillation(earth_pressure):
     flow = AvalancheFlow(grid, basal_friction_angle=delta, earth_pressure=earth_pressure)
     weight = lambda: h / np.cos(grid.at_node["topographic__slope_angle"])  # noqa: E731
     x0, z0 = np.sum(weight() * x) / np.sum(weight()), np.sum(weight() * z) / np.sum(weight())
-    centre_row = grid.nodes[30]
+    centre_row = grid.nodes[grid.shape[0] // 2]
     assert np.all(y[centre_row] == 0.0)
     variations, heights = [], []
     while flow.elapsed_time < 120.0:
-        flow.run_one_step(2.0)
+        flow.run_one_step(0.5)  # sample often: a transient bump must not slip between samples
         profile = h[centre_row]
         variations.append(_total_variation(profile))
         heights.append(profile.max())
@@ -76,3 +84,17 @@ def test_cap_through_a_bend_deposits_without_oscillation(earth_pressure):
     w = weight()
     x1, z1 = np.sum(w * x) / np.sum(w), np.sum(w * z) / np.sum(w)
     assert analytic.travel_angle(z0, z1, x1 - x0) >= delta - 0.1
+
+
+@pytest.mark.parametrize(
+    "earth_pressure",
+    [pytest.param("yield_criterion", marks=YIELD_BUMPS), pytest.param("hydrostatic", marks=HYDROSTATIC_BEND_HUMP)],
+)
+def test_cap_through_a_bend_deposits_without_oscillation(earth_pressure):
+    _run_cap(earth_pressure, 2.0)
+
+
+@pytest.mark.slow
+@YIELD_FINE_NEVER_STOPS
+def test_cap_through_a_bend_stops_on_fine_cells():
+    _run_cap("yield_criterion", 1.0)

@@ -210,11 +210,11 @@ def _deforming(UX, UY, status, r, c):
 
 
 @njit(cache=True)
-def velocity_gradients(UX, UY, H, status, stretch, r, c, dx, dy):
+def velocity_gradients(UX, UY, H, status, b_x, b_y, r, c, dx, dy):
     """Bed-frame velocity gradients (du/dx, dv/dy, du/dy, dv/dx) at a cell, in 1/s.
 
     Central differences over moving core neighbours, one-sided where only one
-    moves (a resting deposit does not deform with the flow beside it).  ``stretch = sqrt(g_XX / g_YY)`` converts the cross derivatives of the
+    moves (a resting deposit does not deform with the flow beside it).  ``stretch = sqrt(g_XX / g_YY) = sqrt((1 + b_X^2) / (1 + b_Y^2))`` converts the cross derivatives of the
     horizontal components to bed-parallel ones.
     """
     e = _deforming(UX, UY, status, r, c + 1)
@@ -238,33 +238,41 @@ def velocity_gradients(UX, UY, H, status, stretch, r, c, dx, dy):
     else:
         iy, jy, fy = r, r, 0.0
     dudx = (UX[r, ix] - UX[r, jx]) * fx
-    dvdx = (UY[r, ix] - UY[r, jx]) * fx / stretch[r, c]
-    dudy = (UX[iy, c] - UX[jy, c]) * fy * stretch[r, c]
+    bx = b_x[r, c]
+    by = b_y[r, c]
+    stretch = np.sqrt((1.0 + bx * bx) / (1.0 + by * by))
+    dvdx = (UY[r, ix] - UY[r, jx]) * fx / stretch
+    dudy = (UX[iy, c] - UX[jy, c]) * fy * stretch
     dvdy = (UY[iy, c] - UY[jy, c]) * fy
     return dudx, dvdy, dudy, dvdx
 
 
 @njit(cache=True, inline="always")  # array arguments: see _face_value
-def _store_pressure(r, c, kx, ky, wxx, wyy, wxy, PXX, PYY, PXY):
-    PXX[r, c] = wxx[r, c] * kx
-    PYY[r, c] = wyy[r, c] * ky
-    PXY[r, c] = wxy[r, c] * 0.5 * (kx + ky)
+def _store_pressure(r, c, kx, ky, b_x, b_y, cos_beta, g, PXX, PYY, PXY):
+    """p_ij = 0.5 g cos^2(beta) g^ij 0.5 (K_i + K_j), g^ij = delta_ij - b_i b_j cos^2(beta)."""
+    cos2 = cos_beta[r, c] * cos_beta[r, c]
+    half_g_cos2 = 0.5 * g * cos2
+    bx = b_x[r, c]
+    by = b_y[r, c]
+    PXX[r, c] = half_g_cos2 * (1.0 - bx * bx * cos2) * kx
+    PYY[r, c] = half_g_cos2 * (1.0 - by * by * cos2) * ky
+    PXY[r, c] = half_g_cos2 * (-bx * by * cos2) * 0.5 * (kx + ky)
 
 
 @njit(cache=True)
-def pressure_constant(k, H, status, wxx, wyy, wxy, PXX, PYY, PXY, box):
+def pressure_constant(k, H, status, b_x, b_y, cos_beta, g, PXX, PYY, PXY, box):
     """Pressure coefficients with a constant K (hydrostatic: 1, none: 0)."""
     n_rows, n_cols = H.shape
     for r in range(box[0], box[1]):
         for c in range(box[2], box[3]):
             if status[r, c] == CORE:
-                _store_pressure(r, c, k, k, wxx, wyy, wxy, PXX, PYY, PXY)
+                _store_pressure(r, c, k, k, b_x, b_y, cos_beta, g, PXX, PYY, PXY)
 
 
 @njit(cache=True)
 def pressure_yield_criterion(
-    UX, UY, H, status, stretch, dx, dy, table, gamma0, k_min, k_max, cohesion_length, upsilon_max, cos_beta,
-    wxx, wyy, wxy, PXX, PYY, PXY, box,
+    UX, UY, H, status, b_x, b_y, dx, dy, table, gamma0, k_min, k_max, cohesion_length, upsilon_max, cos_beta,
+    g, PXX, PYY, PXY, box,
 ):
     """Pressure coefficients with K from the yield-criterion law, cell by cell.
 
@@ -281,7 +289,7 @@ def pressure_yield_criterion(
             if status[r, c] != CORE:
                 continue
             if H[r, c] > 0.0 and (UX[r, c] != 0.0 or UY[r, c] != 0.0):
-                dudx, dvdy, dudy, dvdx = velocity_gradients(UX, UY, H, status, stretch, r, c, dx, dy)
+                dudx, dvdy, dudy, dvdx = velocity_gradients(UX, UY, H, status, b_x, b_y, r, c, dx, dy)
                 # c cot(phi) / P with the depth-averaged P = rho g cos(beta) h / 2 = rho g H cos^2(beta) / 2
                 ratio = cohesion_length / (H[r, c] * cos_beta[r, c] * cos_beta[r, c])
                 kx, ky = yield_criterion_k(
@@ -289,11 +297,11 @@ def pressure_yield_criterion(
                 )
             else:
                 kx, ky = 1.0, 1.0
-            _store_pressure(r, c, kx, ky, wxx, wyy, wxy, PXX, PYY, PXY)
+            _store_pressure(r, c, kx, ky, b_x, b_y, cos_beta, g, PXX, PYY, PXY)
 
 
 @njit(cache=True)
-def pressure_savage_hutter(UX, UY, H, status, stretch, dx, dy, cos2_phi, mu, wxx, wyy, wxy, PXX, PYY, PXY, box):
+def pressure_savage_hutter(UX, UY, H, status, b_x, b_y, dx, dy, cos2_phi, mu, cos_beta, g, PXX, PYY, PXY, box):
     """Pressure coefficients with the Savage-Hutter active/passive K, cell by cell.
 
     A cell at rest takes K = 1 (the active/passive switch is defined for a
@@ -305,11 +313,11 @@ def pressure_savage_hutter(UX, UY, H, status, stretch, dx, dy, cos2_phi, mu, wxx
             if status[r, c] != CORE:
                 continue
             if UX[r, c] != 0.0 or UY[r, c] != 0.0:
-                dudx, dvdy, dudy, dvdx = velocity_gradients(UX, UY, H, status, stretch, r, c, dx, dy)
+                dudx, dvdy, dudy, dvdx = velocity_gradients(UX, UY, H, status, b_x, b_y, r, c, dx, dy)
                 kx, ky = savage_hutter_k(dudx, dvdy, cos2_phi, mu[r, c])
             else:
                 kx, ky = 1.0, 1.0
-            _store_pressure(r, c, kx, ky, wxx, wyy, wxy, PXX, PYY, PXY)
+            _store_pressure(r, c, kx, ky, b_x, b_y, cos_beta, g, PXX, PYY, PXY)
 
 
 @njit(cache=True)
@@ -496,8 +504,30 @@ def _neighbour(A, status, r, c, own):
     return A[r, c] if status[r, c] == CORE else own
 
 
+@njit(cache=True, inline="always")  # array arguments: see _face_value
+def _difference(A, status, rest, r, c, rm, cm, rp, cp, d):
+    """d A / d(axis) at a cell from its neighbours (rm, cm) and (rp, cp), spacing ``d``.
+
+    Centred, except at a rest-motion interface along the axis (one
+    neighbour at rest, ``rest == 1``, the other moving, ``rest == 2``): there
+    it is one-sided toward the moving neighbour.  The resting side's face then
+    neither holds a crest that has formed against released mass, nor pulls
+    the mass released next to it.
+    """
+    own = A[r, c]
+    a_m = _neighbour(A, status, rm, cm, own)
+    a_p = _neighbour(A, status, rp, cp, own)
+    s_m = rest[rm, cm] if status[rm, cm] == CORE else 0
+    s_p = rest[rp, cp] if status[rp, cp] == CORE else 0
+    if s_m == 1 and s_p == 2:
+        return (a_p - own) / d
+    if s_m == 2 and s_p == 1:
+        return (own - a_m) / d
+    return (a_p - a_m) / (2.0 * d)
+
+
 @njit(cache=True)
-def pressure_force(H, PXX, PYY, PXY, status, r, c, dx, dy):
+def pressure_force(H, PXX, PYY, PXY, status, rest, r, c, dx, dy):
     """Horizontal components of the pressure force -d_j P^ij on a cell (m2/s2), P^ij = p_ij H^2.
 
     Written as ``-(2 p_ij H d_j H + H^2 d_j p_ij)`` with centred differences:
@@ -511,8 +541,8 @@ def pressure_force(H, PXX, PYY, PXY, status, r, c, dx, dy):
     pxx = PXX[r, c]
     pyy = PYY[r, c]
     pxy = PXY[r, c]
-    dh_x = (_neighbour(H, status, r, c + 1, h) - _neighbour(H, status, r, c - 1, h)) / (2.0 * dx)
-    dh_y = (_neighbour(H, status, r + 1, c, h) - _neighbour(H, status, r - 1, c, h)) / (2.0 * dy)
+    dh_x = _difference(H, status, rest, r, c, r, c - 1, r, c + 1, dx)
+    dh_y = _difference(H, status, rest, r, c, r - 1, c, r + 1, c, dy)
     dpxx_x = (_neighbour(PXX, status, r, c + 1, pxx) - _neighbour(PXX, status, r, c - 1, pxx)) / (2.0 * dx)
     dpxy_x = (_neighbour(PXY, status, r, c + 1, pxy) - _neighbour(PXY, status, r, c - 1, pxy)) / (2.0 * dx)
     dpxy_y = (_neighbour(PXY, status, r + 1, c, pxy) - _neighbour(PXY, status, r - 1, c, pxy)) / (2.0 * dy)
@@ -605,7 +635,7 @@ def classify_motion(H, QX, QY, PXX, PYY, PXY, status, b_x, b_y, cos_beta, law, P
 
 
 @njit(cache=True)
-def advect_momentum(H, QX, QY, PXX, PYY, PXY, FX, FY, status, b_x, b_y, dt, dx, dy, moving, box):
+def advect_momentum(H, QX, QY, PXX, PYY, PXY, FX, FY, status, b_x, b_y, dt, dx, dy, moving, rest, box):
     """Momentum after the fluxes and the pressure force; cells at rest among cells at rest keep zero."""
     n_rows, n_cols = H.shape
     for r in range(box[0], box[1]):
@@ -614,7 +644,7 @@ def advect_momentum(H, QX, QY, PXX, PYY, PXY, FX, FY, status, b_x, b_y, dt, dx, 
                 continue
             bx = b_x[r, c]
             by = b_y[r, c]
-            fx, fy = pressure_force(H, PXX, PYY, PXY, status, r, c, dx, dy) if H[r, c] > 0.0 else (0.0, 0.0)
+            fx, fy = pressure_force(H, PXX, PYY, PXY, status, rest, r, c, dx, dy) if H[r, c] > 0.0 else (0.0, 0.0)
             qx = QX[r, c] + dt * (fx - (FX[1, r, c] - FX[1, r, c - 1]) / dx - (FY[2, r, c] - FY[2, r - 1, c]) / dy)
             qy = QY[r, c] + dt * (fy - (FX[2, r, c] - FX[2, r, c - 1]) / dx - (FY[1, r, c] - FY[1, r - 1, c]) / dy)
             qz = bx * QX[r, c] + by * QY[r, c] + dt * (
@@ -746,6 +776,19 @@ def update_mass(H, FX, FY, status, dt, dx, dy, box):
             elif status[r + 1, c] != CORE and status[r + 1, c] != CLOSED:
                 out += FY[0, r, c] * dx
     return out
+
+
+@njit(cache=True)
+def rest_state(H, QX, QY, status, rest, box):
+    """1 for a wet core cell at rest (zero momentum), 2 for a moving one, 0 otherwise (see ``_difference``)."""
+    for r in range(box[0], box[1]):
+        for c in range(box[2], box[3]):
+            if status[r, c] != CORE or H[r, c] <= 0.0:
+                rest[r, c] = 0
+            elif QX[r, c] == 0.0 and QY[r, c] == 0.0:
+                rest[r, c] = 1
+            else:
+                rest[r, c] = 2
 
 
 @njit(cache=True)
