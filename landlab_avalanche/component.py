@@ -410,7 +410,7 @@ class AvalancheFlow(Component):
         self._H, self._QX, self._QY = z(), z(), z()
         self._H0, self._QX0, self._QY0 = z(), z(), z()
         self._UX, self._UY = z(), z()
-        self._PXX, self._PYY, self._PXY = z(), z(), z()
+        self._PXX, self._PYY = z(), z()  # p_XY follows from them (stepping._pxy)
         self._FX = np.zeros((4, n_rows, n_cols - 1))
         self._FY = np.zeros((4, n_rows - 1, n_cols))
         self._moving = np.zeros(shape, dtype=np.int8)
@@ -693,7 +693,7 @@ class AvalancheFlow(Component):
             self._H, self._QX, self._QY, self._cos_beta, self._status, self._thin_layer,
             self._UX, self._UY, self._box,
         )
-        args = (self._PXX, self._PYY, self._PXY)
+        args = (self._PXX, self._PYY)
         geometry = (self._b_x, self._b_y, self._cos_beta, self._g)
         if self._earth_pressure == "hydrostatic":
             stepping.pressure_constant(1.0, self._H, self._status, *geometry, *args, self._box)
@@ -751,7 +751,7 @@ class AvalancheFlow(Component):
         )
         stepping.limit_outflow(H, self._FX, self._FY, status, dt, self._dx, self._dy, self._factor, self._box)
         stepping.advect_momentum(
-            H, QX, QY, self._PXX, self._PYY, self._PXY, self._FX, self._FY, status,
+            H, QX, QY, self._PXX, self._PYY, self._cos_beta, self._FX, self._FY, status,
             self._b_x, self._b_y, dt, self._dx, self._dy, self._moving, self._rest, self._box,
         )
         return stepping.update_mass(H, self._FX, self._FY, status, dt, self._dx, self._dy, self._box)
@@ -783,7 +783,7 @@ class AvalancheFlow(Component):
         # takes up momentum in the first stage must not start giving mass in the
         # second before friction (in the closing half step) has had its say
         stepping.classify_motion(
-            self._H, self._QX, self._QY, self._PXX, self._PYY, self._PXY, self._status, self._b_x, self._b_y,
+            self._H, self._QX, self._QY, self._PXX, self._PYY, self._status, self._b_x, self._b_y,
             self._cos_beta, self._law, self._P, self._g, self._dx, self._dy, self._moving, self._box,
         )
         stepping.save_state(self._H, self._QX, self._QY, self._H0, self._QX0, self._QY0, self._box)

@@ -51,7 +51,8 @@ One flux stage (forward Euler):
 1. ``cell_velocities``: u = Q / H; below the thin-layer depth the velocity and
    momentum are zero.
 2. an earth-pressure kernel fills the pressure-tensor coefficients
-   ``p_ij = P^ij / H^2`` of every cell.
+   ``p_ij = P^ij / H^2`` of every cell (p_XX and p_YY are stored, p_XY
+   follows from them).
 3. ``classify_motion``: a cell is MOVING if it has momentum or its driving
    force at rest exceeds friction, PUSHED if it rests next to a moving cell,
    and at rest otherwise.
@@ -248,31 +249,42 @@ def velocity_gradients(UX, UY, H, status, b_x, b_y, r, c, dx, dy):
 
 
 @njit(cache=True, inline="always")  # array arguments: see _face_value
-def _store_pressure(r, c, kx, ky, b_x, b_y, cos_beta, g, PXX, PYY, PXY):
-    """p_ij = 0.5 g cos^2(beta) g^ij 0.5 (K_i + K_j), g^ij = delta_ij - b_i b_j cos^2(beta)."""
+def _store_pressure(r, c, kx, ky, b_x, b_y, cos_beta, g, PXX, PYY):
+    """p_ij = 0.5 g cos^2(beta) g^ij 0.5 (K_i + K_j), g^ij = delta_ij - b_i b_j cos^2(beta).
+
+    Only p_XX and p_YY are stored; p_XY follows from them (``_pxy``).
+    """
     cos2 = cos_beta[r, c] * cos_beta[r, c]
     half_g_cos2 = 0.5 * g * cos2
     bx = b_x[r, c]
     by = b_y[r, c]
     PXX[r, c] = half_g_cos2 * (1.0 - bx * bx * cos2) * kx
     PYY[r, c] = half_g_cos2 * (1.0 - by * by * cos2) * ky
-    PXY[r, c] = half_g_cos2 * (-bx * by * cos2) * 0.5 * (kx + ky)
+
+
+@njit(cache=True, inline="always")  # array arguments: see _face_value
+def _pxy(PXX, PYY, b_x, b_y, cos_beta, r, c):
+    """p_XY of a cell from its p_XX and p_YY: g^XY 0.5 (K_X + K_Y) with K_X = p_XX / g^XX (weights > 0)."""
+    cos2 = cos_beta[r, c] * cos_beta[r, c]
+    bx = b_x[r, c]
+    by = b_y[r, c]
+    return -bx * by * cos2 * 0.5 * (PXX[r, c] / (1.0 - bx * bx * cos2) + PYY[r, c] / (1.0 - by * by * cos2))
 
 
 @njit(cache=True)
-def pressure_constant(k, H, status, b_x, b_y, cos_beta, g, PXX, PYY, PXY, box):
+def pressure_constant(k, H, status, b_x, b_y, cos_beta, g, PXX, PYY, box):
     """Pressure coefficients with a constant K (hydrostatic: 1, none: 0)."""
     n_rows, n_cols = H.shape
     for r in range(box[0], box[1]):
         for c in range(box[2], box[3]):
             if status[r, c] == CORE:
-                _store_pressure(r, c, k, k, b_x, b_y, cos_beta, g, PXX, PYY, PXY)
+                _store_pressure(r, c, k, k, b_x, b_y, cos_beta, g, PXX, PYY)
 
 
 @njit(cache=True)
 def pressure_yield_criterion(
     UX, UY, H, status, b_x, b_y, dx, dy, table, gamma0, k_min, k_max, cohesion_length, upsilon_max, cos_beta,
-    g, PXX, PYY, PXY, box,
+    g, PXX, PYY, box,
 ):
     """Pressure coefficients with K from the yield-criterion law, cell by cell.
 
@@ -297,11 +309,11 @@ def pressure_yield_criterion(
                 )
             else:
                 kx, ky = 1.0, 1.0
-            _store_pressure(r, c, kx, ky, b_x, b_y, cos_beta, g, PXX, PYY, PXY)
+            _store_pressure(r, c, kx, ky, b_x, b_y, cos_beta, g, PXX, PYY)
 
 
 @njit(cache=True)
-def pressure_savage_hutter(UX, UY, H, status, b_x, b_y, dx, dy, cos2_phi, mu, cos_beta, g, PXX, PYY, PXY, box):
+def pressure_savage_hutter(UX, UY, H, status, b_x, b_y, dx, dy, cos2_phi, mu, cos_beta, g, PXX, PYY, box):
     """Pressure coefficients with the Savage-Hutter active/passive K, cell by cell.
 
     A cell at rest takes K = 1 (the active/passive switch is defined for a
@@ -317,7 +329,7 @@ def pressure_savage_hutter(UX, UY, H, status, b_x, b_y, dx, dy, cos2_phi, mu, co
                 kx, ky = savage_hutter_k(dudx, dvdy, cos2_phi, mu[r, c])
             else:
                 kx, ky = 1.0, 1.0
-            _store_pressure(r, c, kx, ky, b_x, b_y, cos_beta, g, PXX, PYY, PXY)
+            _store_pressure(r, c, kx, ky, b_x, b_y, cos_beta, g, PXX, PYY)
 
 
 @njit(cache=True)
@@ -527,7 +539,7 @@ def _difference(A, status, rest, r, c, rm, cm, rp, cp, d):
 
 
 @njit(cache=True)
-def pressure_force(H, PXX, PYY, PXY, status, rest, r, c, dx, dy):
+def pressure_force(H, PXX, PYY, b_x, b_y, cos_beta, status, rest, r, c, dx, dy):
     """Horizontal components of the pressure force -d_j P^ij on a cell (m2/s2), P^ij = p_ij H^2.
 
     Written as ``-(2 p_ij H d_j H + H^2 d_j p_ij)`` with centred differences:
@@ -540,12 +552,16 @@ def pressure_force(H, PXX, PYY, PXY, status, rest, r, c, dx, dy):
     h = H[r, c]
     pxx = PXX[r, c]
     pyy = PYY[r, c]
-    pxy = PXY[r, c]
+    pxy = _pxy(PXX, PYY, b_x, b_y, cos_beta, r, c)
     dh_x = _difference(H, status, rest, r, c, r, c - 1, r, c + 1, dx)
     dh_y = _difference(H, status, rest, r, c, r - 1, c, r + 1, c, dy)
     dpxx_x = (_neighbour(PXX, status, r, c + 1, pxx) - _neighbour(PXX, status, r, c - 1, pxx)) / (2.0 * dx)
-    dpxy_x = (_neighbour(PXY, status, r, c + 1, pxy) - _neighbour(PXY, status, r, c - 1, pxy)) / (2.0 * dx)
-    dpxy_y = (_neighbour(PXY, status, r + 1, c, pxy) - _neighbour(PXY, status, r - 1, c, pxy)) / (2.0 * dy)
+    pxy_e = _pxy(PXX, PYY, b_x, b_y, cos_beta, r, c + 1) if status[r, c + 1] == CORE else pxy
+    pxy_w = _pxy(PXX, PYY, b_x, b_y, cos_beta, r, c - 1) if status[r, c - 1] == CORE else pxy
+    pxy_n = _pxy(PXX, PYY, b_x, b_y, cos_beta, r + 1, c) if status[r + 1, c] == CORE else pxy
+    pxy_s = _pxy(PXX, PYY, b_x, b_y, cos_beta, r - 1, c) if status[r - 1, c] == CORE else pxy
+    dpxy_x = (pxy_e - pxy_w) / (2.0 * dx)
+    dpxy_y = (pxy_n - pxy_s) / (2.0 * dy)
     dpyy_y = (_neighbour(PYY, status, r + 1, c, pyy) - _neighbour(PYY, status, r - 1, c, pyy)) / (2.0 * dy)
     fx = -(2.0 * h * (pxx * dh_x + pxy * dh_y) + h * h * (dpxx_x + dpxy_y))
     fy = -(2.0 * h * (pxy * dh_x + pyy * dh_y) + h * h * (dpxy_x + dpyy_y))
@@ -553,7 +569,7 @@ def pressure_force(H, PXX, PYY, PXY, status, rest, r, c, dx, dy):
 
 
 @njit(cache=True)
-def _resting_drive(H, PXX, PYY, PXY, status, b_x, b_y, cos_beta, g, r, c, dx, dy):
+def _resting_drive(H, PXX, PYY, status, b_x, b_y, cos_beta, g, r, c, dx, dy):
     """Largest driving force (per unit horizontal area, m2/s2) on a cell at rest, pressure and gravity.
 
     The pressure pushes the cell toward each lower neighbour with its surface
@@ -601,7 +617,7 @@ def _onto_bed(qx, qy, qz, b_x, b_y):
 
 
 @njit(cache=True)
-def classify_motion(H, QX, QY, PXX, PYY, PXY, status, b_x, b_y, cos_beta, law, P, g, dx, dy, moving, box):
+def classify_motion(H, QX, QY, PXX, PYY, status, b_x, b_y, cos_beta, law, P, g, dx, dy, moving, box):
     """The state of motion of every cell at the start of a stage.
 
     ``moving`` is MOVING for a wet cell that has momentum or whose driving force
@@ -622,7 +638,7 @@ def classify_motion(H, QX, QY, PXX, PYY, PXY, status, b_x, b_y, cos_beta, law, P
             elif QX[r, c] != 0.0 or QY[r, c] != 0.0:
                 moving[r, c] = MOVING
             else:
-                drive = _resting_drive(H, PXX, PYY, PXY, status, b_x, b_y, cos_beta, g, r, c, dx, dy)
+                drive = _resting_drive(H, PXX, PYY, status, b_x, b_y, cos_beta, g, r, c, dx, dy)
                 c0 = basal_law(law, P, r, c, h * cos_beta[r, c], 0.0, g, g * cos_beta[r, c])[0]
                 moving[r, c] = MOVING if drive > c0 * h else 0
     for r in range(box[0], box[1]):
@@ -635,7 +651,7 @@ def classify_motion(H, QX, QY, PXX, PYY, PXY, status, b_x, b_y, cos_beta, law, P
 
 
 @njit(cache=True)
-def advect_momentum(H, QX, QY, PXX, PYY, PXY, FX, FY, status, b_x, b_y, dt, dx, dy, moving, rest, box):
+def advect_momentum(H, QX, QY, PXX, PYY, cos_beta, FX, FY, status, b_x, b_y, dt, dx, dy, moving, rest, box):
     """Momentum after the fluxes and the pressure force; cells at rest among cells at rest keep zero."""
     n_rows, n_cols = H.shape
     for r in range(box[0], box[1]):
@@ -644,7 +660,11 @@ def advect_momentum(H, QX, QY, PXX, PYY, PXY, FX, FY, status, b_x, b_y, dt, dx, 
                 continue
             bx = b_x[r, c]
             by = b_y[r, c]
-            fx, fy = pressure_force(H, PXX, PYY, PXY, status, rest, r, c, dx, dy) if H[r, c] > 0.0 else (0.0, 0.0)
+            fx, fy = (
+                pressure_force(H, PXX, PYY, b_x, b_y, cos_beta, status, rest, r, c, dx, dy)
+                if H[r, c] > 0.0
+                else (0.0, 0.0)
+            )
             qx = QX[r, c] + dt * (fx - (FX[1, r, c] - FX[1, r, c - 1]) / dx - (FY[2, r, c] - FY[2, r - 1, c]) / dy)
             qy = QY[r, c] + dt * (fy - (FX[2, r, c] - FX[2, r, c - 1]) / dx - (FY[1, r, c] - FY[1, r - 1, c]) / dy)
             qz = bx * QX[r, c] + by * QY[r, c] + dt * (
