@@ -409,7 +409,6 @@ class AvalancheFlow(Component):
         z = lambda: np.zeros(shape)  # noqa: E731
         self._H, self._QX, self._QY = z(), z(), z()
         self._H0, self._QX0, self._QY0 = z(), z(), z()
-        self._UX, self._UY = z(), z()
         self._PXX, self._PYY = z(), z()  # p_XY follows from them (stepping._pxy)
         self._FX = np.zeros((4, n_rows, n_cols - 1))
         self._FY = np.zeros((4, n_rows - 1, n_cols))
@@ -689,10 +688,7 @@ class AvalancheFlow(Component):
     # ------------------------------------------------------------- numerics
     def _velocities_and_pressure(self):
         """Velocities and pressure coefficients of the current state (steps 1-2 of a stage)."""
-        stepping.cell_velocities(
-            self._H, self._QX, self._QY, self._cos_beta, self._status, self._thin_layer,
-            self._UX, self._UY, self._box,
-        )
+        stepping.zero_thin_layers(self._H, self._QX, self._QY, self._cos_beta, self._status, self._thin_layer, self._box)
         args = (self._PXX, self._PYY)
         geometry = (self._b_x, self._b_y, self._cos_beta, self._g)
         if self._earth_pressure == "hydrostatic":
@@ -701,19 +697,19 @@ class AvalancheFlow(Component):
             stepping.pressure_constant(0.0, self._H, self._status, *geometry, *args, self._box)
         elif self._earth_pressure == "yield_criterion":
             stepping.pressure_yield_criterion(
-                self._UX, self._UY, self._H, self._status, self._b_x, self._b_y, self._dx, self._dy,
+                self._QX, self._QY, self._H, self._status, self._b_x, self._b_y, self._dx, self._dy,
                 self._upsilon, self._gamma0, self._k_min, self._k_max, self._cohesion_length, self._upsilon_max,
                 self._cos_beta, self._g, *args, self._box,
             )
         else:
             stepping.pressure_savage_hutter(
-                self._UX, self._UY, self._H, self._status, self._b_x, self._b_y, self._dx, self._dy,
+                self._QX, self._QY, self._H, self._status, self._b_x, self._b_y, self._dx, self._dy,
                 math.cos(math.radians(self._phi)) ** 2, self._mu, self._cos_beta, self._g, *args, self._box,
             )
 
     def _stable_step(self):
         rate = stepping.cfl_rate(
-            self._H, self._UX, self._UY, self._PXX, self._PYY, self._cos_beta, self._status,
+            self._H, self._QX, self._QY, self._PXX, self._PYY, self._cos_beta, self._status,
             self._g, self._cfl, self._dx, self._dy, self._box,
         )
         return math.inf if rate <= 0.0 else self._cfl / rate
@@ -746,7 +742,7 @@ class AvalancheFlow(Component):
         """One forward-Euler stage of the fluxes and pressure, in place; returns the outflow rate (m3/s)."""
         H, QX, QY, status = self._H, self._QX, self._QY, self._status
         stepping.face_fluxes(
-            H, self._UX, self._UY, self._PXX, self._PYY, self._b_x, self._b_y, status,
+            H, self._QX, self._QY, self._PXX, self._PYY, self._b_x, self._b_y, status,
             self._moving, self._FX, self._FY, self._box,
         )
         stepping.limit_outflow(H, self._FX, self._FY, status, dt, self._dx, self._dy, self._factor, self._box)
@@ -765,7 +761,7 @@ class AvalancheFlow(Component):
 
     def _track(self):
         return stepping.track_wet_region(
-            self._H, self._status, self._box, self._UX, self._UY, self._moving, self._FX, self._FY
+            self._H, self._status, self._box, self._moving, self._FX, self._FY
         )
 
     def _substep(self, max_dt):
@@ -791,10 +787,7 @@ class AvalancheFlow(Component):
         self._velocities_and_pressure()
         out2 = self._stage(dt)
         stepping.heun_average(self._H, self._QX, self._QY, self._H0, self._QX0, self._QY0, self._status, self._box)
-        stepping.cell_velocities(
-            self._H, self._QX, self._QY, self._cos_beta, self._status, self._thin_layer,
-            self._UX, self._UY, self._box,
-        )
+        stepping.zero_thin_layers(self._H, self._QX, self._QY, self._cos_beta, self._status, self._thin_layer, self._box)
         self._sources(0.5 * dt)
         if self._entrains:
             self._volume_entrained += self._dx * self._dy * stepping.entrain(

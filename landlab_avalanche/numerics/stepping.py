@@ -48,8 +48,8 @@ faces touching them.
 
 One flux stage (forward Euler):
 
-1. ``cell_velocities``: u = Q / H; below the thin-layer depth the velocity and
-   momentum are zero.
+1. ``zero_thin_layers``: below the thin-layer depth the momentum is zero;
+   velocities u = Q / H are not stored but divided out where needed (``_u``).
 2. an earth-pressure kernel fills the pressure-tensor coefficients
    ``p_ij = P^ij / H^2`` of every cell (p_XX and p_YY are stored, p_XY
    follows from them).
@@ -88,13 +88,13 @@ WET_HALO = 3
 
 
 @njit(cache=True)
-def track_wet_region(H, status, box, UX, UY, moving, FX, FY):
+def track_wet_region(H, status, box, moving, FX, FY):
     """Fit ``box`` = [r0, r1, c0, c1) to the wet core cells plus ``WET_HALO`` cells; False if all is dry.
 
     The kernels loop over the box only, so their cost follows the area the
     flow covers, not the grid.  Only the current box is scanned: within a
     step no mass leaves it.  Cells that drop out of the box are dry; their
-    velocities, state of motion and face fluxes are cleared so that nothing
+    state of motion and face fluxes are cleared so that nothing
     stale is read from outside the box later.
     """
     n_rows, n_cols = H.shape
@@ -115,8 +115,6 @@ def track_wet_region(H, status, box, UX, UY, moving, FX, FY):
         for c in range(box[2], box[3]):
             if n0 <= r < n1 and n2 <= c < n3:
                 continue
-            UX[r, c] = 0.0
-            UY[r, c] = 0.0
             moving[r, c] = 0
             for k in range(FX.shape[0]):
                 if c < n_cols - 1:
@@ -185,43 +183,43 @@ def checksum(z):
     return value
 
 
-@njit(cache=True)
-def cell_velocities(H, QX, QY, cos_beta, status, thin_layer, UX, UY, box):
-    """Velocities u = Q / H of core cells (the vertical component u_z = b_X u^X + b_Y u^Y follows, ``_uz``).
+@njit(cache=True, inline="always")  # array arguments: see _face_value
+def _u(Q, H, r, c):
+    """Velocity component Q / H of a cell (m/s), 0 where it is dry.
 
-    Below the thin-layer depth the velocity and momentum are zero.
+    Velocities are not stored: every kernel divides where it needs them.
     """
-    n_rows, n_cols = H.shape
+    return Q[r, c] / H[r, c] if H[r, c] > 0.0 else 0.0
+
+
+@njit(cache=True)
+def zero_thin_layers(H, QX, QY, cos_beta, status, thin_layer, box):
+    """Below the thin-layer depth (and outside the core) the momentum, hence the velocity, is zero."""
     for r in range(box[0], box[1]):
         for c in range(box[2], box[3]):
             if status[r, c] != CORE or H[r, c] * cos_beta[r, c] < thin_layer or H[r, c] <= 0.0:
                 QX[r, c] = 0.0
                 QY[r, c] = 0.0
-                UX[r, c] = 0.0
-                UY[r, c] = 0.0
-            else:
-                UX[r, c] = QX[r, c] / H[r, c]
-                UY[r, c] = QY[r, c] / H[r, c]
 
 
 @njit(cache=True, inline="always")  # array arguments: see _face_value
-def _deforming(UX, UY, status, r, c):
+def _deforming(QX, QY, status, r, c):
     """A core cell that moves (dry and resting cells are not part of the deforming mass)."""
-    return status[r, c] == CORE and (UX[r, c] != 0.0 or UY[r, c] != 0.0)
+    return status[r, c] == CORE and (QX[r, c] != 0.0 or QY[r, c] != 0.0)
 
 
 @njit(cache=True)
-def velocity_gradients(UX, UY, H, status, b_x, b_y, r, c, dx, dy):
+def velocity_gradients(QX, QY, H, status, b_x, b_y, r, c, dx, dy):
     """Bed-frame velocity gradients (du/dx, dv/dy, du/dy, dv/dx) at a cell, in 1/s.
 
     Central differences over moving core neighbours, one-sided where only one
     moves (a resting deposit does not deform with the flow beside it).  ``stretch = sqrt(g_XX / g_YY) = sqrt((1 + b_X^2) / (1 + b_Y^2))`` converts the cross derivatives of the
     horizontal components to bed-parallel ones.
     """
-    e = _deforming(UX, UY, status, r, c + 1)
-    w = _deforming(UX, UY, status, r, c - 1)
-    n = _deforming(UX, UY, status, r + 1, c)
-    s = _deforming(UX, UY, status, r - 1, c)
+    e = _deforming(QX, QY, status, r, c + 1)
+    w = _deforming(QX, QY, status, r, c - 1)
+    n = _deforming(QX, QY, status, r + 1, c)
+    s = _deforming(QX, QY, status, r - 1, c)
     if e and w:
         ix, jx, fx = c + 1, c - 1, 0.5 / dx
     elif e:
@@ -238,13 +236,13 @@ def velocity_gradients(UX, UY, H, status, b_x, b_y, r, c, dx, dy):
         iy, jy, fy = r, r - 1, 1.0 / dy
     else:
         iy, jy, fy = r, r, 0.0
-    dudx = (UX[r, ix] - UX[r, jx]) * fx
+    dudx = (_u(QX, H, r, ix) - _u(QX, H, r, jx)) * fx
     bx = b_x[r, c]
     by = b_y[r, c]
     stretch = np.sqrt((1.0 + bx * bx) / (1.0 + by * by))
-    dvdx = (UY[r, ix] - UY[r, jx]) * fx / stretch
-    dudy = (UX[iy, c] - UX[jy, c]) * fy * stretch
-    dvdy = (UY[iy, c] - UY[jy, c]) * fy
+    dvdx = (_u(QY, H, r, ix) - _u(QY, H, r, jx)) * fx / stretch
+    dudy = (_u(QX, H, iy, c) - _u(QX, H, jy, c)) * fy * stretch
+    dvdy = (_u(QY, H, iy, c) - _u(QY, H, jy, c)) * fy
     return dudx, dvdy, dudy, dvdx
 
 
@@ -283,7 +281,7 @@ def pressure_constant(k, H, status, b_x, b_y, cos_beta, g, PXX, PYY, box):
 
 @njit(cache=True)
 def pressure_yield_criterion(
-    UX, UY, H, status, b_x, b_y, dx, dy, table, gamma0, k_min, k_max, cohesion_length, upsilon_max, cos_beta,
+    QX, QY, H, status, b_x, b_y, dx, dy, table, gamma0, k_min, k_max, cohesion_length, upsilon_max, cos_beta,
     g, PXX, PYY, box,
 ):
     """Pressure coefficients with K from the yield-criterion law, cell by cell.
@@ -300,8 +298,8 @@ def pressure_yield_criterion(
         for c in range(box[2], box[3]):
             if status[r, c] != CORE:
                 continue
-            if H[r, c] > 0.0 and (UX[r, c] != 0.0 or UY[r, c] != 0.0):
-                dudx, dvdy, dudy, dvdx = velocity_gradients(UX, UY, H, status, b_x, b_y, r, c, dx, dy)
+            if H[r, c] > 0.0 and (QX[r, c] != 0.0 or QY[r, c] != 0.0):
+                dudx, dvdy, dudy, dvdx = velocity_gradients(QX, QY, H, status, b_x, b_y, r, c, dx, dy)
                 # c cot(phi) / P with the depth-averaged P = rho g cos(beta) h / 2 = rho g H cos^2(beta) / 2
                 ratio = cohesion_length / (H[r, c] * cos_beta[r, c] * cos_beta[r, c])
                 kx, ky = yield_criterion_k(
@@ -313,7 +311,7 @@ def pressure_yield_criterion(
 
 
 @njit(cache=True)
-def pressure_savage_hutter(UX, UY, H, status, b_x, b_y, dx, dy, cos2_phi, mu, cos_beta, g, PXX, PYY, box):
+def pressure_savage_hutter(QX, QY, H, status, b_x, b_y, dx, dy, cos2_phi, mu, cos_beta, g, PXX, PYY, box):
     """Pressure coefficients with the Savage-Hutter active/passive K, cell by cell.
 
     A cell at rest takes K = 1 (the active/passive switch is defined for a
@@ -324,8 +322,8 @@ def pressure_savage_hutter(UX, UY, H, status, b_x, b_y, dx, dy, cos2_phi, mu, co
         for c in range(box[2], box[3]):
             if status[r, c] != CORE:
                 continue
-            if UX[r, c] != 0.0 or UY[r, c] != 0.0:
-                dudx, dvdy, dudy, dvdx = velocity_gradients(UX, UY, H, status, b_x, b_y, r, c, dx, dy)
+            if QX[r, c] != 0.0 or QY[r, c] != 0.0:
+                dudx, dvdy, dudy, dvdx = velocity_gradients(QX, QY, H, status, b_x, b_y, r, c, dx, dy)
                 kx, ky = savage_hutter_k(dudx, dvdy, cos2_phi, mu[r, c])
             else:
                 kx, ky = 1.0, 1.0
@@ -333,7 +331,7 @@ def pressure_savage_hutter(UX, UY, H, status, b_x, b_y, dx, dy, cos2_phi, mu, co
 
 
 @njit(cache=True)
-def cfl_rate(H, UX, UY, PXX, PYY, cos_beta, status, g, cfl, dx, dy, box):
+def cfl_rate(H, QX, QY, PXX, PYY, cos_beta, status, g, cfl, dx, dy, box):
     """Rate (1/s) whose inverse times ``cfl`` is the stable step, over wet core cells.
 
     The larger of the wave-speed rate ``(|u^X| + c_X) / dX + (|u^Y| + c_Y) / dY``
@@ -347,32 +345,46 @@ def cfl_rate(H, UX, UY, PXX, PYY, cos_beta, status, g, cfl, dx, dy, box):
         for c in range(box[2], box[3]):
             h = H[r, c]
             if status[r, c] == CORE and h > 0.0:
-                ax = abs(UX[r, c]) + np.sqrt(2.0 * PXX[r, c] * h)
-                ay = abs(UY[r, c]) + np.sqrt(2.0 * PYY[r, c] * h)
+                ax = abs(QX[r, c] / h) + np.sqrt(2.0 * PXX[r, c] * h)
+                ay = abs(QY[r, c] / h) + np.sqrt(2.0 * PYY[r, c] * h)
                 sin_beta = np.sqrt(max(1.0 - cos_beta[r, c] * cos_beta[r, c], 0.0))
                 rate = max(rate, ax / dx + ay / dy, np.sqrt(cfl * g * sin_beta / min(dx, dy)))
     return rate
 
 
 @njit(cache=True)
-def _face_value(h_m, h_0, h_p, un_m, un_0, un_p, ut_m, ut_0, ut_p, uz_m, uz_0, uz_p, limited, sign):
+def _velocity(h, qn, qt, bn, bt):
+    """(u_n, u_t, u_z) of a cell from its state: u = Q / H (0 where dry), u_z = b_n u_n + b_t u_t."""
+    if h <= 0.0:
+        return 0.0, 0.0, 0.0
+    un = qn / h
+    ut = qt / h
+    return un, ut, bn * un + bt * ut
+
+
+@njit(cache=True)
+def _face_value(h_m, h_0, h_p, qn_m, qn_0, qn_p, qt_m, qt_0, qt_p, bn_m, bn_0, bn_p, bt_m, bt_0, bt_p, limited, sign):
     """H, u_n, u_t, u_z of a cell (values ``*_0``) reconstructed toward its face in direction ``sign``.
 
     ``*_m`` and ``*_p`` are the values of its neighbours behind and ahead
-    along the face normal; ``limited`` is False next to a boundary (first
-    order there).  The helpers of the kernels take scalars, not arrays:
-    numba counts the references of every array passed to a function, and
-    those atomic updates cost more than the arithmetic here.
+    along the face normal (H, the momentum components normal and tangential
+    to the face, and the bed slopes along them); ``limited`` is False next to
+    a boundary (first order there).  The helpers of the kernels take
+    scalars, not arrays: numba counts the references of every array passed to
+    a function, and those atomic updates cost more than the arithmetic here.
     """
     if h_0 <= 0.0:
         return 0.0, 0.0, 0.0, 0.0
-    h, un, ut, uz = h_0, un_0, ut_0, uz_0
+    un, ut, uz = _velocity(h_0, qn_0, qt_0, bn_0, bt_0)
+    h = h_0
     if limited:
         h = h + sign * 0.5 * limited_slope(h_m, h_0, h_p)
         if h_m > 0.0 and h_p > 0.0:
-            un = un + sign * 0.5 * limited_slope(un_m, un_0, un_p)
-            ut = ut + sign * 0.5 * limited_slope(ut_m, ut_0, ut_p)
-            uz = uz + sign * 0.5 * limited_slope(uz_m, uz_0, uz_p)
+            un_m, ut_m, uz_m = _velocity(h_m, qn_m, qt_m, bn_m, bt_m)
+            un_p, ut_p, uz_p = _velocity(h_p, qn_p, qt_p, bn_p, bt_p)
+            un = un + sign * 0.5 * limited_slope(un_m, un, un_p)
+            ut = ut + sign * 0.5 * limited_slope(ut_m, ut, ut_p)
+            uz = uz + sign * 0.5 * limited_slope(uz_m, uz, uz_p)
     return h, un, ut, uz
 
 
@@ -424,14 +436,8 @@ def _riemann(s_l, s_r, m_l, m_r, l, r):
     return f_h, f_n, f_t, f_z
 
 
-@njit(cache=True, inline="always")  # array arguments: see _face_value
-def _uz(UX, UY, b_x, b_y, r, c):
-    """Vertical component b_X u^X + b_Y u^Y of the bed-parallel velocity of a cell (m/s)."""
-    return b_x[r, c] * UX[r, c] + b_y[r, c] * UY[r, c]
-
-
 @njit(cache=True)
-def face_fluxes(H, UX, UY, PXX, PYY, b_x, b_y, status, moving, FX, FY, box):
+def face_fluxes(H, QX, QY, PXX, PYY, b_x, b_y, status, moving, FX, FY, box):
     """Advective fluxes on all X faces (FX, shape (4, n_rows, n_cols-1)) and Y faces (FY).
 
     Component 0 is the mass flux, 1, 2, 3 the fluxes of the face-normal,
@@ -452,16 +458,16 @@ def face_fluxes(H, UX, UY, PXX, PYY, b_x, b_y, status, moving, FX, FY, box):
             right = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
             if s_l == CORE:
                 h, un, ut, uz = _face_value(
-                    H[r, cm], H[r, c], H[r, c + 1], UX[r, cm], UX[r, c], UX[r, c + 1],
-                    UY[r, cm], UY[r, c], UY[r, c + 1], _uz(UX, UY, b_x, b_y, r, cm), _uz(UX, UY, b_x, b_y, r, c), _uz(UX, UY, b_x, b_y, r, c + 1),
-                    status[r, cm] == CORE and s_r == CORE, 1.0,
+                    H[r, cm], H[r, c], H[r, c + 1], QX[r, cm], QX[r, c], QX[r, c + 1],
+                    QY[r, cm], QY[r, c], QY[r, c + 1], b_x[r, cm], b_x[r, c], b_x[r, c + 1],
+                    b_y[r, cm], b_y[r, c], b_y[r, c + 1], status[r, cm] == CORE and s_r == CORE, 1.0,
                 )
                 left = (h, un, ut, uz, PXX[r, c], b_x[r, c])
             if s_r == CORE:
                 h, un, ut, uz = _face_value(
-                    H[r, c], H[r, c + 1], H[r, cp], UX[r, c], UX[r, c + 1], UX[r, cp],
-                    UY[r, c], UY[r, c + 1], UY[r, cp], _uz(UX, UY, b_x, b_y, r, c), _uz(UX, UY, b_x, b_y, r, c + 1), _uz(UX, UY, b_x, b_y, r, cp),
-                    s_l == CORE and status[r, cp] == CORE, -1.0,
+                    H[r, c], H[r, c + 1], H[r, cp], QX[r, c], QX[r, c + 1], QX[r, cp],
+                    QY[r, c], QY[r, c + 1], QY[r, cp], b_x[r, c], b_x[r, c + 1], b_x[r, cp],
+                    b_y[r, c], b_y[r, c + 1], b_y[r, cp], s_l == CORE and status[r, cp] == CORE, -1.0,
                 )
                 right = (h, un, ut, uz, PXX[r, c + 1], b_x[r, c + 1])
             FX[0, r, c], FX[1, r, c], FX[2, r, c], FX[3, r, c] = _riemann(
@@ -480,16 +486,16 @@ def face_fluxes(H, UX, UY, PXX, PYY, b_x, b_y, status, moving, FX, FY, box):
             right = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
             if s_l == CORE:
                 h, un, ut, uz = _face_value(
-                    H[rm, c], H[r, c], H[r + 1, c], UY[rm, c], UY[r, c], UY[r + 1, c],
-                    UX[rm, c], UX[r, c], UX[r + 1, c], _uz(UX, UY, b_x, b_y, rm, c), _uz(UX, UY, b_x, b_y, r, c), _uz(UX, UY, b_x, b_y, r + 1, c),
-                    status[rm, c] == CORE and s_r == CORE, 1.0,
+                    H[rm, c], H[r, c], H[r + 1, c], QY[rm, c], QY[r, c], QY[r + 1, c],
+                    QX[rm, c], QX[r, c], QX[r + 1, c], b_y[rm, c], b_y[r, c], b_y[r + 1, c],
+                    b_x[rm, c], b_x[r, c], b_x[r + 1, c], status[rm, c] == CORE and s_r == CORE, 1.0,
                 )
                 left = (h, un, ut, uz, PYY[r, c], b_y[r, c])
             if s_r == CORE:
                 h, un, ut, uz = _face_value(
-                    H[r, c], H[r + 1, c], H[rp, c], UY[r, c], UY[r + 1, c], UY[rp, c],
-                    UX[r, c], UX[r + 1, c], UX[rp, c], _uz(UX, UY, b_x, b_y, r, c), _uz(UX, UY, b_x, b_y, r + 1, c), _uz(UX, UY, b_x, b_y, rp, c),
-                    s_l == CORE and status[rp, c] == CORE, -1.0,
+                    H[r, c], H[r + 1, c], H[rp, c], QY[r, c], QY[r + 1, c], QY[rp, c],
+                    QX[r, c], QX[r + 1, c], QX[rp, c], b_y[r, c], b_y[r + 1, c], b_y[rp, c],
+                    b_x[r, c], b_x[r + 1, c], b_x[rp, c], s_l == CORE and status[rp, c] == CORE, -1.0,
                 )
                 right = (h, un, ut, uz, PYY[r + 1, c], b_y[r + 1, c])
             FY[0, r, c], FY[1, r, c], FY[2, r, c], FY[3, r, c] = _riemann(
