@@ -18,7 +18,8 @@ def main(argv=None):
     parser.add_argument("--size", type=int, default=400)
     args = parser.parse_args(argv)
     print(f"machine: {machine()}")
-    AvalancheFlow(wet_plane(20)).run_one_step(0.1)  # compile outside the measurement
+    for ep in ("yield_criterion", "savage_hutter", "hydrostatic"):  # compile outside the measurement
+        AvalancheFlow(wet_plane(20), earth_pressure=ep).run_one_step(0.1)
     rows = []
     for ep in ("yield_criterion", "savage_hutter", "hydrostatic"):
         grid = wet_plane(args.size)

@@ -1,4 +1,11 @@
 """landlab_avalanche: rapid granular mass flows (avalanches, dry debris) as a Landlab component."""
+import os
+
+# The kernels run on numba's threads (prange).  OpenMP's default spin-waiting
+# makes two such processes on the same cores 30x slower; waiting passively
+# costs nothing measurable alone.  Set before numba loads its OpenMP pool.
+os.environ.setdefault("OMP_WAIT_POLICY", "PASSIVE")
+
 from . import analytic
 from .component import AvalancheFlow
 from .coupling import AvalancheDeposition, AvalancheRelease

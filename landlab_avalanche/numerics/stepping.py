@@ -42,6 +42,11 @@ half step of sources and friction.  Applying the sources with the mass held
 fixed makes the velocity change of every cell exactly that of the law, also
 where the fluxes are filling or draining a cell.
 
+The heaviest kernels (pressure, fluxes, momentum, sources) run their rows
+in parallel on numba's threads (``prange``; ``numba.set_num_threads`` or
+``NUMBA_NUM_THREADS`` sets how many); each row writes only its own cells, so
+the results do not depend on the number of threads.
+
 The kernels work on the wet region only (``track_wet_region``): the cells
 of a box around the wet cells with a halo of ``WET_HALO`` dry cells, and the
 faces touching them.
@@ -67,7 +72,7 @@ One flux stage (forward Euler):
    boundaries is returned.
 """
 import numpy as np
-from numba import njit
+from numba import njit, prange
 
 from ..physics.earth_pressure import savage_hutter_k, yield_criterion_k
 from ..physics.friction import basal_law, reduced_speed
@@ -279,7 +284,7 @@ def pressure_constant(k, H, status, b_x, b_y, cos_beta, g, PXX, PYY, box):
                 _store_pressure(r, c, k, k, b_x, b_y, cos_beta, g, PXX, PYY)
 
 
-@njit(cache=True)
+@njit(cache=True, parallel=True)
 def pressure_yield_criterion(
     QX, QY, H, status, b_x, b_y, dx, dy, table, gamma0, k_min, k_max, cohesion_length, upsilon_max, cos_beta,
     g, PXX, PYY, box,
@@ -294,7 +299,7 @@ def pressure_yield_criterion(
     it back and forth for ever.
     """
     n_rows, n_cols = H.shape
-    for r in range(box[0], box[1]):
+    for r in prange(box[0], box[1]):
         for c in range(box[2], box[3]):
             if status[r, c] != CORE:
                 continue
@@ -436,7 +441,7 @@ def _riemann(s_l, s_r, m_l, m_r, l, r):
     return f_h, f_n, f_t, f_z
 
 
-@njit(cache=True)
+@njit(cache=True, parallel=True)
 def face_fluxes(H, QX, QY, PXX, PYY, b_x, b_y, status, moving, FX, FY, box):
     """Advective fluxes on all X faces (FX, shape (4, n_rows, n_cols-1)) and Y faces (FY).
 
@@ -445,7 +450,7 @@ def face_fluxes(H, QX, QY, PXX, PYY, b_x, b_y, status, moving, FX, FY, box):
     acts as a force on each cell (``pressure_force``).
     """
     n_rows, n_cols = H.shape
-    for r in range(box[0], box[1]):
+    for r in prange(box[0], box[1]):
         for c in range(max(box[2] - 1, 0), min(box[3], n_cols - 1)):
             s_l = status[r, c]
             s_r = status[r, c + 1]
@@ -473,7 +478,7 @@ def face_fluxes(H, QX, QY, PXX, PYY, b_x, b_y, status, moving, FX, FY, box):
             FX[0, r, c], FX[1, r, c], FX[2, r, c], FX[3, r, c] = _riemann(
                 s_l, s_r, moving[r, c], moving[r, c + 1], left, right
             )
-    for r in range(max(box[0] - 1, 0), min(box[1], n_rows - 1)):
+    for r in prange(max(box[0] - 1, 0), min(box[1], n_rows - 1)):
         for c in range(box[2], box[3]):
             s_l = status[r, c]
             s_r = status[r + 1, c]
@@ -656,11 +661,11 @@ def classify_motion(H, QX, QY, PXX, PYY, status, b_x, b_y, cos_beta, law, P, g, 
                 moving[r, c] = PUSHED
 
 
-@njit(cache=True)
+@njit(cache=True, parallel=True)
 def advect_momentum(H, QX, QY, PXX, PYY, cos_beta, FX, FY, status, b_x, b_y, dt, dx, dy, moving, rest, box):
     """Momentum after the fluxes and the pressure force; cells at rest among cells at rest keep zero."""
     n_rows, n_cols = H.shape
-    for r in range(box[0], box[1]):
+    for r in prange(box[0], box[1]):
         for c in range(box[2], box[3]):
             if status[r, c] != CORE or moving[r, c] == 0:
                 continue
@@ -679,7 +684,7 @@ def advect_momentum(H, QX, QY, PXX, PYY, cos_beta, FX, FY, status, b_x, b_y, dt,
             QX[r, c], QY[r, c] = _onto_bed(qx, qy, qz, bx, by)
 
 
-@njit(cache=True)
+@njit(cache=True, parallel=True)
 def apply_sources_and_friction(
     H, QX, QY, status, b_x, b_y, b_xx, b_xy, b_yy, cos_beta, law, P, g, curvature, thin_layer, dt, box
 ):
@@ -694,7 +699,7 @@ def apply_sources_and_friction(
     Below the thin-layer thickness (m) the momentum stays zero.
     """
     n_rows, n_cols = H.shape
-    for r in range(box[0], box[1]):
+    for r in prange(box[0], box[1]):
         for c in range(box[2], box[3]):
             if status[r, c] != CORE:
                 continue
