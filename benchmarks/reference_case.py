@@ -31,12 +31,24 @@ def simulate(cell_size, duration):
     return wall, flow.number_of_substeps, wet, grid.number_of_nodes
 
 
+def _peak_rss_mib():
+    """Peak resident memory of this process (MiB): VmHWM, which (unlike ru_maxrss) starts afresh at exec."""
+    try:
+        with open("/proc/self/status") as f:
+            for line in f:
+                if line.startswith("VmHWM:"):
+                    return float(line.split()[1]) / 1024.0
+    except OSError:
+        pass
+    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
+
+
 def _child(cell_size, duration):
     t0 = time.perf_counter()
     import landlab_avalanche  # noqa: F401  (imports count in the whole-process time)
 
     wall, steps, wet, nodes = simulate(cell_size, duration)
-    peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
+    peak = _peak_rss_mib()
     print(f"{wall} {steps} {wet} {nodes} {peak} {time.perf_counter() - t0}")
 
 
@@ -62,8 +74,8 @@ def main(argv=None):
     args = parser.parse_args(argv)
     print(f"machine: {machine()}")
     rows = []
-    with tempfile.TemporaryDirectory() as cache:
-        for cell in args.cells:
+    for cell in args.cells:
+        with tempfile.TemporaryDirectory() as cache:
             cold = whole_process(cell, args.duration, cache)  # empty numba cache: compiles
             warm = whole_process(cell, args.duration, cache)  # second process reads the cache
             rows.append((f"{cell:g} m", warm[4], warm[1], warm[2], warm[3], cold[0], warm[0], warm[5]))
