@@ -808,7 +808,7 @@ class AvalancheFlow(Component):
         dt : float
             Duration (s), finite and > 0.
         """
-        dt = self._check_dt(dt)
+        dt = _finite_positive("dt", dt, "s")
         self._read_fields()
         remaining = dt
         while remaining > 0.0:
@@ -817,16 +817,6 @@ class AvalancheFlow(Component):
         self._elapsed += dt
         self._clock = self._elapsed
         self._write_fields()
-
-    @staticmethod
-    def _check_dt(dt):
-        try:
-            dt = float(dt)
-        except (TypeError, ValueError):
-            raise ValueError(f"dt: must be a number of seconds (got {dt!r})") from None
-        if not (math.isfinite(dt) and dt > 0.0):
-            raise ValueError(f"dt: must be finite and > 0 s (got {dt})")
-        return dt
 
     def run_until_stopped(self, max_time, kinetic_energy_fraction=0.0, progress=False):
         """Run until the flow has stopped, or for at most ``max_time`` seconds.
@@ -864,7 +854,7 @@ class AvalancheFlow(Component):
         >>> 0.0 < t < 60.0, float(np.abs(grid.at_node["avalanche__speed"]).max())
         (True, 0.0)
         """
-        max_time = self._check_dt(max_time)
+        max_time = _finite_positive("max_time", max_time, "s")
         fraction = _finite_positive("kinetic_energy_fraction", kinetic_energy_fraction, "(-)", allow_zero=True)
         self._read_fields()
         run = 0.0

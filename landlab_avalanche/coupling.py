@@ -93,13 +93,7 @@ def _check_raster(grid, component):
 
 
 def _check_dt(dt):
-    try:
-        dt = float(dt)
-    except (TypeError, ValueError):
-        raise ValueError(f"dt: must be a number of seconds (got {dt!r})") from None
-    if not (math.isfinite(dt) and dt > 0.0):
-        raise ValueError(f"dt: must be finite and > 0 s (got {dt})")
-    return dt
+    return _finite_positive("dt", dt, "s")
 
 
 def _field(grid, name, where, nonnegative=False):

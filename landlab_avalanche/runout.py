@@ -4,6 +4,8 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 
+from ._validation import finite_positive
+
 
 @dataclass(frozen=True)
 class RunoutSummary:
@@ -62,16 +64,6 @@ def _angle(drop, length):
     return math.degrees(math.atan2(drop, length)) if length > 0.0 else float("nan")
 
 
-def _positive(name, value, units):
-    try:
-        value = float(value)
-    except (TypeError, ValueError):
-        raise ValueError(f"{name}: must be a number in {units} (got {value!r})") from None
-    if not (math.isfinite(value) and value > 0.0):
-        raise ValueError(f"{name}: must be finite and > 0 {units} (got {value})")
-    return value
-
-
 def runout(dataset, thickness_threshold=0.1, pressure_threshold=None):
     """Runout length, travel angles and reached area of a recorded run.
 
@@ -119,7 +111,7 @@ def runout(dataset, thickness_threshold=0.1, pressure_threshold=None):
     >>> round(summary.com_travel_angle, 1), summary.runout_length  # the sharp break of slope costs energy
     (20.7, 47.0)
     """
-    thickness_threshold = _positive("thickness_threshold", thickness_threshold, "m")
+    thickness_threshold = finite_positive("thickness_threshold", thickness_threshold, "m")
     for name in ("centre_of_mass_x", "centre_of_mass_y", "centre_of_mass_z", "avalanche__flow_depth",
                  "topographic__elevation", "avalanche__max_flow_depth", "volume"):
         if name not in dataset:
@@ -152,7 +144,7 @@ def runout(dataset, thickness_threshold=0.1, pressure_threshold=None):
     cell = float(dataset.attrs.get("dx", abs(x[1] - x[0]))) * float(dataset.attrs.get("dy", abs(y[1] - y[0])))
     pressure_area = float("nan")
     if pressure_threshold is not None:
-        pressure_threshold = _positive("pressure_threshold", pressure_threshold, "kPa")
+        pressure_threshold = finite_positive("pressure_threshold", pressure_threshold, "kPa")
         if "avalanche__max_pressure" not in dataset:
             raise ValueError("dataset: has no variable 'avalanche__max_pressure' for pressure_threshold")
         pressure_area = float(np.count_nonzero(dataset["avalanche__max_pressure"].values >= 1e3 * pressure_threshold)) * cell

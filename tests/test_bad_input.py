@@ -360,3 +360,13 @@ def test_running_never_changes_the_elevation():
     flow = AvalancheFlow(grid)
     flow.run_one_step(0.5)
     np.testing.assert_array_equal(grid.at_node[ELEV], z)
+
+
+@pytest.mark.parametrize("bad", (0.0, -1.0, np.nan, np.inf, "ten"))
+def test_run_durations_name_their_parameter(bad):
+    flow = AvalancheFlow(make_grid())
+    with pytest.raises(ValueError, match=r"^dt: "):
+        flow.run_one_step(bad)
+    with pytest.raises(ValueError, match=r"^max_time: "):
+        flow.run_until_stopped(bad)
+    assert flow.elapsed_time == 0.0

@@ -4,6 +4,7 @@ import math
 import numpy as np
 import xarray as xr
 
+from .._validation import finite_positive
 from .dem import get_crs_wkt
 
 _CF_VERSION = "CF-1.8"
@@ -84,12 +85,7 @@ class Recorder:
         if times is not None and interval is not None:
             raise ValueError("times, interval: give one or the other, not both")
         if interval is not None:
-            try:
-                interval = float(interval)
-            except (TypeError, ValueError):
-                raise ValueError(f"interval: must be a number of seconds (got {interval!r})") from None
-            if not (math.isfinite(interval) and interval > 0.0):
-                raise ValueError(f"interval: must be finite and > 0 s (got {interval})")
+            interval = finite_positive("interval", interval, "s")
         self._interval = interval
         if times is not None:
             times = np.asarray(times, dtype=float).ravel()
@@ -180,7 +176,7 @@ class Recorder:
             The time run (s).
         """
         flow = self._flow
-        duration = flow._check_dt(duration)
+        duration = finite_positive("duration", duration, "s")
         start = flow.elapsed_time
         end = start + duration
         bar = _progress(duration) if progress else None
