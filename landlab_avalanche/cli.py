@@ -401,14 +401,18 @@ def run_files(
     from .runout import runout
 
     grid = io.load_dem(dem, boundaries=boundaries)
+    if raster_format is None:  # the DEM's own format; ESRI ASCII holds square cells only
+        tif = os.path.splitext(str(dem))[1].lower() in (".tif", ".tiff") or grid.dx != grid.dy
+        raster_format = "tif" if tif else "asc"
+    elif raster_format == "asc" and grid.dx != grid.dy:
+        raise ValueError(f"raster_format: ESRI ASCII needs square cells (the DEM has dx={grid.dx}, dy={grid.dy}); use 'tif'")
     kind = os.path.splitext(str(release))[1].lower()
     if kind == ".shp":
-        io.release_from_polygons(grid, release, thickness=release_thickness, measured=thickness_measured,
-                                 clip_to_core=True)
+        io.release_from_polygons(grid, release, thickness=release_thickness, measured=thickness_measured)
     else:
         if release_thickness is not None:
             raise ValueError("release_thickness: only for polygon (.shp) releases; a raster gives its own thickness")
-        io.release_from_raster(grid, release, measured=thickness_measured, clip_to_core=True)
+        io.release_from_raster(grid, release, measured=thickness_measured)
     flow = AvalancheFlow(grid, **parameters)
     if flow.initial_volume <= 0.0:
         raise ValueError(f"release: {release!r} releases no mass on the DEM's core nodes")
@@ -416,8 +420,6 @@ def run_files(
     recorder.run(max_time, until_stopped=True, progress=progress)
     os.makedirs(out, exist_ok=True)
     netcdf = recorder.to_netcdf(os.path.join(out, "run.nc"))
-    if raster_format is None:
-        raster_format = "tif" if os.path.splitext(str(dem))[1].lower() in (".tif", ".tiff") else "asc"
     rasters = io.write_peak_rasters(grid, out, fmt=raster_format)
     summary = runout(recorder.to_dataset(), thickness_threshold=RUNOUT_THRESHOLD, pressure_threshold=1.0)
     return {"flow": flow, "netcdf": netcdf, "rasters": rasters, "runout": summary}

@@ -1,5 +1,6 @@
 """Runout analysis: runout length and travel angle of the centre of mass and of the farthest point, reached area."""
 import math
+import warnings
 from dataclasses import asdict, dataclass
 
 import numpy as np
@@ -39,7 +40,13 @@ class RunoutSummary:
     pressure_area : float
         Horizontal area where the peak pressure reached ``pressure_threshold`` (m2); NaN if not asked.
     released_volume, deposited_volume : float
-        Volume at the start and at the end of the record (m3).
+        Volume in the domain at the start and at the end of the record (m3).
+    volume_out : float
+        Volume that left through open boundaries during the record (m3).
+    reached_open_boundary : bool
+        Whether the flow reached a node next to an open boundary: then the
+        farthest point is the domain's edge and the lengths are lower bounds,
+        and the centre of mass is that of the mass left in the domain.
     """
 
     com_path_length: float
@@ -54,6 +61,8 @@ class RunoutSummary:
     pressure_area: float
     released_volume: float
     deposited_volume: float
+    volume_out: float
+    reached_open_boundary: bool
 
     def as_dict(self):
         """The figures as a plain dict."""
@@ -149,6 +158,26 @@ def runout(dataset, thickness_threshold=0.1, pressure_threshold=None):
             raise ValueError("dataset: has no variable 'avalanche__max_pressure' for pressure_threshold")
         pressure_area = float(np.count_nonzero(dataset["avalanche__max_pressure"].values >= 1e3 * pressure_threshold)) * cell
     volume = dataset["volume"].values
+    volume_out = 0.0
+    if "volume_out" in dataset:
+        out = dataset["volume_out"].values
+        volume_out = float(out[-1] - out[0])
+    at_edge = False
+    if "node_status" in dataset:
+        status = dataset["node_status"].values
+        open_edge = (status == 1) | (status == 2)  # fixed value or fixed gradient
+        near = np.zeros_like(open_edge)
+        near[1:, :] |= open_edge[:-1, :]
+        near[:-1, :] |= open_edge[1:, :]
+        near[:, 1:] |= open_edge[:, :-1]
+        near[:, :-1] |= open_edge[:, 1:]
+        at_edge = bool(np.any(reached & near))
+    if volume_out > 0.01 * float(volume[0]):
+        warnings.warn(
+            f"runout: {volume_out:.6g} m3 ({100.0 * volume_out / float(volume[0]):.1f} % of the release) left the "
+            "domain; the runout lengths are lower bounds and the centre of mass is that of the mass left",
+            stacklevel=2,
+        )
     return RunoutSummary(
         com_path_length=path,
         com_drop=drop,
@@ -162,4 +191,6 @@ def runout(dataset, thickness_threshold=0.1, pressure_threshold=None):
         pressure_area=pressure_area,
         released_volume=float(volume[0]),
         deposited_volume=float(volume[-1]),
+        volume_out=volume_out,
+        reached_open_boundary=at_edge,
     )

@@ -58,3 +58,25 @@ def test_run_rejects_a_release_that_misses_the_dem(capsys, tmp_path):
     release = _polygon(tmp_path, 5000.0, 5100.0, 5000.0, 5100.0, 1.0)
     assert main(["run", str(dem), str(release), "--out", str(tmp_path / "o"), "--no-progress"]) == 2
     assert "error" in capsys.readouterr().err
+
+
+def test_a_release_on_the_dem_edge_is_refused_not_clipped(capsys, tmp_path):
+    _, dem = _dem(tmp_path)
+    release = _polygon(tmp_path, -20.0, 40.0, 75.0, 125.0, 1.0)  # reaches over the west edge
+    assert main(["run", str(dem), str(release), "--out", str(tmp_path / "o"), "--no-progress"]) == 2
+    err = capsys.readouterr().err
+    assert "boundary" in err or "core" in err
+
+
+def test_rectangular_cells_get_geotiff_rasters(capsys, tmp_path):
+    x = 10.0 * np.arange(50)
+    y = 8.0 * np.arange(25)
+    X, _ = np.meshgrid(x, y)
+    z = 0.7 * np.maximum(300.0 - X, 0.0)
+    xr.Dataset({"elevation": (("y", "x"), z)}, coords={"x": x, "y": y}).to_netcdf(tmp_path / "dem.nc")
+    release = _polygon(tmp_path, 45.0, 95.0, 70.0, 130.0, 1.0)
+    out = tmp_path / "out"
+    assert main(["run", str(tmp_path / "dem.nc"), str(release), "--out", str(out), "--max-time", "30",
+                 "--no-progress"]) == 0
+    assert (out / "max_pressure_kpa.tif").exists() and not (out / "max_pressure_kpa.asc").exists()
+    capsys.readouterr()

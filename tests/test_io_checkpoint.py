@@ -79,3 +79,17 @@ def test_bad_checkpoint_inputs_are_named(tmp_path):
     xr.Dataset({"a": ("x", [1.0])}).to_netcdf(tmp_path / "other.nc")
     with pytest.raises(ValueError, match="not a landlab_avalanche checkpoint"):
         read_checkpoint(tmp_path / "other.nc")
+
+
+def test_zero_dimensional_and_array_parameters_round_trip(tmp_path):
+    grid, s = inclined_strip(1.0, 35.0, -10.0, 10.0, rows=5)
+    set_release(grid, np.where(s < 0.0, 1.0, 0.0))
+    flow = AvalancheFlow(grid, basal_friction_angle=np.array(26.0), density=np.array(1800.0),
+                         entrainment_coefficient=np.full(grid.number_of_nodes, 0.0))
+    flow.run_one_step(0.5)
+    write_checkpoint(flow, tmp_path / "c.nc")
+    again = read_checkpoint(tmp_path / "c.nc")
+    flow.run_one_step(0.5)
+    again.run_one_step(0.5)
+    np.testing.assert_array_equal(again.grid.at_node["avalanche__flow_depth"], grid.at_node["avalanche__flow_depth"])
+    assert again.density == 1800.0

@@ -354,3 +354,12 @@ def test_geotiff_not_georeferenced_rejected(tmp_path):
         path = _write_tif(tmp_path / "plain.tif", ROWS_NORTH_FIRST, Affine.identity())
         with pytest.raises(ValueError, match="not georeferenced"):
             load_dem(path)
+
+
+def test_esri_ascii_with_dx_dy_headers_is_refused_clearly(tmp_path):
+    from landlab_avalanche.io.dem import load_dem as _load
+
+    path = tmp_path / "rect.asc"
+    path.write_text("NCOLS 3\nNROWS 2\nXLLCORNER 0\nYLLCORNER 0\nDX 10\nDY 5\n1 2 3\n4 5 6\n")
+    with pytest.raises(ValueError, match="CELLSIZE"):
+        _load(path)

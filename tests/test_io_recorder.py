@@ -93,3 +93,34 @@ def test_bad_recording_times_are_named(kw, match):
     _, flow = _flow()
     with pytest.raises(ValueError, match=match):
         Recorder(flow, **kw)
+
+
+def test_many_short_runs_record_each_output_time_once_and_exactly():
+    """The component's clock carries round-off; records still land on k x interval, once each."""
+    _, flow = _flow()
+    recorder = Recorder(flow, interval=0.1)
+    for _ in range(20):
+        recorder.run(0.1)
+    ds = recorder.to_dataset()
+    np.testing.assert_allclose(ds["time"].values, 0.1 * np.arange(21), rtol=0, atol=1e-12)
+    assert ds.sizes["time"] == 21 and ds.sizes["log_time"] == 21
+    assert float(ds.sel(time=0.3)["avalanche__flow_depth"].sum()) > 0.0
+
+
+def test_until_stopped_records_the_stopping_time_not_the_next_output_time():
+    grid, s = inclined_strip(1.0, 0.0, -10.0, 10.0, rows=5)
+    set_release(grid, np.where(np.abs(s) < 2.0, 1.0, 0.0))
+    flow = AvalancheFlow(grid, basal_friction_angle=30.0, earth_pressure="hydrostatic")
+    recorder = Recorder(flow, interval=50.0)
+    recorder.run(200.0, until_stopped=True)
+    t = recorder.times
+    assert t[-1] == flow.elapsed_time < 50.0 and len(t) == 2  # start and the stop
+
+
+def test_centre_of_mass_ignores_nodata_elevations_at_closed_nodes():
+    grid, flow = _flow()
+    node = int(np.flatnonzero(grid.status_at_node == grid.BC_NODE_IS_CLOSED)[0])
+    grid.at_node["topographic__elevation"][node] = np.nan  # nodata, as load_dem leaves it
+    recorder = Recorder(AvalancheFlow(grid, basal_friction_angle=25.0), interval=0.5)
+    recorder.run(1.0)
+    assert np.all(np.isfinite(recorder.to_dataset()["centre_of_mass_z"].values))

@@ -27,6 +27,7 @@ def test_centre_of_mass_travel_angle_is_the_friction_angle_without_pressure():
     assert summary.runout_length > summary.com_path_length
     assert summary.deposited_volume == pytest.approx(summary.released_volume, rel=1e-12)
     assert 0.0 < summary.pressure_area <= summary.reached_area
+    assert summary.volume_out == 0.0 and not summary.reached_open_boundary  # walls all round
 
 
 def _synthetic(com, depth0, max_depth, max_pressure, z, dx=2.0):
@@ -80,3 +81,20 @@ def test_bad_runout_inputs_are_named():
         runout(ds)
     with pytest.raises(ValueError, match="dataset: has no variable"):
         runout(ds.drop_vars("volume"))
+
+
+def test_mass_leaving_the_domain_is_reported_and_warned_about():
+    from landlab import RasterModelGrid
+
+    grid = RasterModelGrid((7, 30), xy_spacing=2.0)  # open edges all round
+    grid.add_field("topographic__elevation", -np.tan(np.radians(35.0)) * grid.x_of_node, at="node")
+    h = grid.add_zeros("avalanche__flow_depth", at="node")
+    h[(grid.x_of_node < 10.0) & (grid.status_at_node == 0)] = 1.0
+    flow = AvalancheFlow(grid, basal_friction_angle=20.0)
+    recorder = Recorder(flow, interval=1.0)
+    recorder.run(20.0)
+    with pytest.warns(UserWarning, match="left the domain"):
+        summary = runout(recorder.to_dataset(), thickness_threshold=0.01)
+    assert summary.volume_out == pytest.approx(flow.volume_out, rel=1e-12)
+    assert summary.volume_out + summary.deposited_volume == pytest.approx(summary.released_volume, rel=1e-12)
+    assert summary.reached_open_boundary

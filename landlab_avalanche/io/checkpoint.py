@@ -85,8 +85,10 @@ def write_checkpoint(flow, path):
         data[f"state:{name}"] = (dims, values)
     plain = {}
     for name, value in parameters.items():
+        if isinstance(value, (np.ndarray, list, tuple)) and np.ndim(value) == 0:
+            value = np.asarray(value).item()  # a 0-d array is a scalar
         if isinstance(value, (np.ndarray, list, tuple)):
-            data[f"parameter:{name}"] = (("node",), np.asarray(value, dtype=float).ravel())
+            data[f"parameter:{name}"] = ((f"{name}_node",), np.asarray(value, dtype=float).ravel())
         else:
             try:
                 plain[name] = _json_value(name, value)

@@ -161,6 +161,11 @@ def _read_asc(path, band, variable):
         args, data = esri_ascii.lazy_loads(text, at="node", name="values")
     except (esri_ascii.EsriAsciiError, ValueError) as exc:
         raise ValueError(f"path: {str(path)!r} is not a readable ESRI ASCII grid ({exc})") from None
+    except TypeError as exc:  # e.g. DX/DY headers instead of CELLSIZE
+        raise ValueError(
+            f"path: {str(path)!r}: ESRI ASCII needs a CELLSIZE header (square cells) ({exc}); "
+            "give rectangular cells as GeoTIFF or netCDF"
+        ) from None
     nodata = info.get("nodata_value")
     prj = path.with_suffix(".prj")
     wkt = prj.read_text().strip() if prj.is_file() else None

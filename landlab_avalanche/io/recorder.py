@@ -111,30 +111,44 @@ class Recorder:
         """Times of the snapshots taken so far (s)."""
         return np.array(self._time)
 
-    def record(self):
-        """Take a snapshot of the flow now (and a row of the mass log)."""
+    def _tolerance(self):
+        """Times closer than this (s) are the same time: the component's clock carries round-off."""
+        scale = self._interval if self._interval is not None else 1.0
+        return 1e-9 * max(1.0, scale, abs(self._flow.elapsed_time))
+
+    def record(self, time=None):
+        """Take a snapshot of the flow now (and a row of the mass log).
+
+        Parameters
+        ----------
+        time : float, optional
+            The time (s) to label it with; default the component's
+            ``elapsed_time``. A record within round-off of the previous one
+            is not taken again.
+        """
         grid = self._flow.grid
-        t = self._flow.elapsed_time
-        if self._time and t == self._time[-1]:
+        t = self._flow.elapsed_time if time is None else float(time)
+        if self._time and abs(t - self._time[-1]) <= self._tolerance():
             return
         self._time.append(t)
         for name, store in (("avalanche__flow_depth", self._h), ("avalanche__x_velocity", self._u),
                             ("avalanche__y_velocity", self._v)):
             store.append(grid.at_node[name].reshape(self._shape).copy())
-        self.log()
+        self.log(t)
 
-    def log(self):
-        """Append a row to the mass log only (no snapshot)."""
+    def log(self, time=None):
+        """Append a row to the mass log only (no snapshot); ``time`` as in :meth:`record`."""
         flow, grid = self._flow, self._flow.grid
-        t = flow.elapsed_time
-        if self._log_time and t == self._log_time[-1]:
+        t = flow.elapsed_time if time is None else float(time)
+        if self._log_time and abs(t - self._log_time[-1]) <= self._tolerance():
             return
         self._log_time.append(t)
         weight = grid.at_node["avalanche__flow_depth"] / np.cos(grid.at_node["topographic__slope_angle"])
-        total = weight.sum()
+        wet = weight > 0.0  # closed nodata nodes may hold NaN elevations: leave them out
+        total = weight[wet].sum()
         com = [np.nan, np.nan, np.nan]
         if total > 0.0:
-            com = [float(np.dot(weight, q) / total)
+            com = [float(np.dot(weight[wet], q[wet]) / total)
                    for q in (grid.x_of_node, grid.y_of_node, grid.at_node["topographic__elevation"])]
         values = {
             "volume": flow.volume,
@@ -150,12 +164,16 @@ class Recorder:
             self._log[name].append(value)
 
     def _next_time(self, now):
+        """The first output time later than ``now`` by more than round-off (inf if none)."""
+        tol = self._tolerance()
         if self._interval is not None:
-            k = math.floor(now / self._interval + 1e-9) + 1
-            return k * self._interval
+            k = math.floor(now / self._interval) + 1
+            while k * self._interval <= now + tol:
+                k += 1
+            return round(k * self._interval, 12)  # 3 x 0.1 is labelled 0.3, as a user types it
         if self._times is None:
             return math.inf
-        later = self._times[self._times > now * (1.0 + 1e-12) + 1e-12]
+        later = self._times[self._times > now + tol]
         return float(later[0]) if later.size else math.inf
 
     def run(self, duration, until_stopped=False, progress=False):
@@ -166,7 +184,7 @@ class Recorder:
         duration : float
             Time to run (s), finite and > 0.
         until_stopped : bool, optional
-            End early, with a record, once every velocity is zero.
+            End early, with a record at the stopping time, once every velocity is zero.
         progress : bool, optional
             Print a progress bar to standard error.
 
@@ -179,17 +197,25 @@ class Recorder:
         duration = finite_positive("duration", duration, "s")
         start = flow.elapsed_time
         end = start + duration
+        tol = self._tolerance()
         bar = _progress(duration) if progress else None
-        while flow.elapsed_time < end:
+        while flow.elapsed_time < end - tol:
             now = flow.elapsed_time
             target = self._next_time(now)
-            flow.run_one_step(min(target, end) - now)
-            if target <= end:
-                self.record()
+            label = target
+            if target >= end - tol:  # the end of the run (an output time if within round-off of one)
+                target, label = end, (target if abs(target - end) <= tol else None)
+            if until_stopped:
+                stopped = flow.run_until_stopped(target - now) < target - now - tol
+            else:
+                flow.run_one_step(target - now)
+                stopped = False
             if bar is not None:
                 bar.update(flow.elapsed_time - start)
-            if until_stopped and not np.any(flow.grid.at_node["avalanche__speed"]):
+            if stopped:
                 break
+            if label is not None:
+                self.record(label)
         self.record()
         if bar is not None:
             bar.close()
