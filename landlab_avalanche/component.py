@@ -414,7 +414,7 @@ class AvalancheFlow(Component):
         self._FY = np.zeros((4, n_rows - 1, n_cols))
         self._moving = np.zeros(shape, dtype=np.int8)
         self._rest = np.zeros(shape, dtype=np.int8)  # rest (1) or motion (2) at the start of a sub-step
-        self._factor = np.zeros((2, n_cols))  # outflow factors of two rows (stepping.limit_outflow)
+        self._factor = np.zeros(shape, dtype=np.float32)  # outflow factors (stepping.limit_outflow)
         self._mu = z()
         self._stale = True  # the fields may differ from the state: read them at the next call
         # the wet region [r0, r1, c0, c1) the kernels work on (numerics.stepping.track_wet_region)
@@ -643,6 +643,7 @@ class AvalancheFlow(Component):
             )
         H = h.reshape(self._shape) / self._cos_beta
         self._box[:] = (0, self._shape[0], 0, self._shape[1])  # the whole grid until tracked
+        self._unzeroed = True  # the thin-layer rule is still to be applied
         self._H[:] = H
         self._QX[:] = H * u.reshape(self._shape)
         self._QY[:] = H * v.reshape(self._shape)
@@ -686,9 +687,16 @@ class AvalancheFlow(Component):
         self._grid.at_node["avalanche__arrival_time"].fill(np.nan)
 
     # ------------------------------------------------------------- numerics
-    def _velocities_and_pressure(self):
-        """Velocities and pressure coefficients of the current state (steps 1-2 of a stage)."""
-        stepping.zero_thin_layers(self._H, self._QX, self._QY, self._cos_beta, self._status, self._thin_layer, self._box)
+    def _velocities_and_pressure(self, zero=True):
+        """Pressure coefficients of the current state, after the thin-layer rule unless ``zero`` is False.
+
+        The rule is needed after a flux stage and after the state was read
+        from the fields; the sources apply it themselves.
+        """
+        if zero:
+            stepping.zero_thin_layers(
+                self._H, self._QX, self._QY, self._cos_beta, self._status, self._thin_layer, self._box
+            )
         args = (self._PXX, self._PYY)
         geometry = (self._b_x, self._b_y, self._cos_beta, self._g)
         if self._earth_pressure == "hydrostatic":
@@ -769,12 +777,13 @@ class AvalancheFlow(Component):
         if not self._track():  # nothing to move: time passes
             self._clock += max_dt
             return max_dt
-        self._velocities_and_pressure()
+        self._velocities_and_pressure(zero=self._unzeroed)
+        self._unzeroed = False
         # rest and motion at the start of the sub-step, before gravity acts (see stepping._difference)
         stepping.rest_state(self._H, self._QX, self._QY, self._status, self._rest, self._box)
         dt = min(self._stable_step(), max_dt)
         self._sources(0.5 * dt)
-        self._velocities_and_pressure()
+        self._velocities_and_pressure(zero=False)  # the sources applied the thin-layer rule
         # the state of motion is fixed for the whole step: a resting cell that
         # takes up momentum in the first stage must not start giving mass in the
         # second before friction (in the closing half step) has had its say
@@ -787,8 +796,7 @@ class AvalancheFlow(Component):
         self._velocities_and_pressure()
         out2 = self._stage(dt)
         stepping.heun_average(self._H, self._QX, self._QY, self._H0, self._QX0, self._QY0, self._status, self._box)
-        stepping.zero_thin_layers(self._H, self._QX, self._QY, self._cos_beta, self._status, self._thin_layer, self._box)
-        self._sources(0.5 * dt)
+        self._sources(0.5 * dt)  # applies the thin-layer rule
         if self._entrains:
             self._volume_entrained += self._dx * self._dy * stepping.entrain(
                 self._H, self._QX, self._QY, self._node2d(_ERODIBLE), self._entrainment, self._status,
@@ -944,6 +952,7 @@ class AvalancheFlow(Component):
             setattr(self, name, type(getattr(self, name))(value))
         self._entrains = bool(np.any(self._entrainment > 0.0))
         self._box[:] = (0, self._shape[0], 0, self._shape[1])
+        self._unzeroed = True
         self._stale = not in_sync
 
     def _kinetic_energy(self):

@@ -752,34 +752,34 @@ def _outflow_factor(H, FX, FY, status, dt, dx, dy, r, c):
     return H[r, c] / out if out > H[r, c] else 1.0
 
 
-@njit(cache=True)
+@njit(cache=True, parallel=True)
 def limit_outflow(H, FX, FY, status, dt, dx, dy, factor, box):
     """Scale each cell's outflow so that H stays >= 0.
 
     Where a donor's outflow is scaled, the momentum fluxes of those faces are
     scaled with it; otherwise a draining cell would hand its neighbour the
     momentum of more mass than it sends, and the thin film would speed up.
-    ``factor`` is a scratch of two rows (shape (2, n_cols)): the factors of a
-    row and of the next are computed from the unscaled fluxes just before the
-    faces between them are scaled.  Only faces with both cells in ``box``
-    are scaled; the others lie between dry cells and carry nothing.
+    ``factor`` is a float32 scratch array (half the memory of float64): each
+    factor is rounded down, so the scaled outflow never exceeds H; mass is
+    conserved exactly whatever the factor, since a face's one scaled flux
+    leaves one cell and enters the other.  The factors are computed from the
+    unscaled fluxes first, then each row scales its own faces (X faces of the
+    row and Y faces to the next row), so rows run in parallel.
     """
-    r0, r1, c_lo, c_hi = box[0], box[1], box[2], box[3]
-    if r0 >= r1:
-        return
-    for c in range(c_lo, c_hi):
-        factor[r0 % 2, c] = _outflow_factor(H, FX, FY, status, dt, dx, dy, r0, c)
-    for r in range(r0, r1):
-        cur = r % 2
-        nxt = 1 - cur
-        if r + 1 < r1:
-            for c in range(c_lo, c_hi):
-                factor[nxt, c] = _outflow_factor(H, FX, FY, status, dt, dx, dy, r + 1, c)
-        for c in range(c_lo, c_hi - 1):
-            _limit_face(FX, r, c, factor[cur, c] if FX[0, r, c] > 0.0 else factor[cur, c + 1])
-        if r + 1 < r1:
-            for c in range(c_lo, c_hi):
-                _limit_face(FY, r, c, factor[cur, c] if FY[0, r, c] > 0.0 else factor[nxt, c])
+    n_rows, n_cols = H.shape
+    for r in prange(box[0], box[1]):
+        for c in range(box[2], box[3]):
+            f = _outflow_factor(H, FX, FY, status, dt, dx, dy, r, c)
+            f32 = np.float32(f)
+            if f32 > f:
+                f32 = np.nextafter(f32, np.float32(0.0))
+            factor[r, c] = f32
+    for r in prange(box[0], box[1]):
+        for c in range(box[2], box[3] - 1):
+            _limit_face(FX, r, c, factor[r, c] if FX[0, r, c] > 0.0 else factor[r, c + 1])
+        if r + 1 < box[1]:
+            for c in range(box[2], box[3]):
+                _limit_face(FY, r, c, factor[r, c] if FY[0, r, c] > 0.0 else factor[r + 1, c])
 
 
 @njit(cache=True)
