@@ -1,8 +1,9 @@
 """Benchmark 2: the reference avalanche (150 m x 150 m x 1 m on a 35 deg plane into flat ground, 20 s).
 
-Simulation wall time at 5 m and 2.5 m cells, sub-steps, peak memory, and the
-whole process (imports and compilation included) with a cold and a warm
-numba cache. Usage:
+Simulation wall time at 5 m and 2.5 m cells (after the kernels are loaded by a
+one-second run on 50 m cells), sub-steps, peak memory, and the whole process
+(imports, compilation or cache loading included) with a cold and a warm numba
+cache. Usage:
     python benchmarks/reference_case.py [--cells 5 2.5] [--duration 20]
 """
 import argparse
@@ -47,6 +48,7 @@ def _child(cell_size, duration):
     t0 = time.perf_counter()
     import landlab_avalanche  # noqa: F401  (imports count in the whole-process time)
 
+    simulate(50.0, 1.0)  # load (or compile) the kernels: the whole-process time counts it, the simulation not
     wall, steps, wet, nodes = simulate(cell_size, duration)
     peak = _peak_rss_mib()
     print(f"{wall} {steps} {wet} {nodes} {peak} {time.perf_counter() - t0}")

@@ -213,7 +213,7 @@ def _deforming(QX, QY, status, r, c):
     return status[r, c] == CORE and (QX[r, c] != 0.0 or QY[r, c] != 0.0)
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")  # array arguments, called from parallel loops: see _face_value
 def velocity_gradients(QX, QY, H, status, b_x, b_y, r, c, dx, dy):
     """Bed-frame velocity gradients (du/dx, dv/dy, du/dy, dv/dx) at a cell, in 1/s.
 
@@ -549,7 +549,7 @@ def _difference(A, status, rest, r, c, rm, cm, rp, cp, d):
     return (a_p - a_m) / (2.0 * d)
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")  # array arguments, called from parallel loops: see _face_value
 def pressure_force(H, PXX, PYY, b_x, b_y, cos_beta, status, rest, r, c, dx, dy):
     """Horizontal components of the pressure force -d_j P^ij on a cell (m2/s2), P^ij = p_ij H^2.
 
@@ -579,7 +579,7 @@ def pressure_force(H, PXX, PYY, b_x, b_y, cos_beta, status, rest, r, c, dx, dy):
     return fx, fy
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")  # array arguments, called from parallel loops: see _face_value
 def _resting_drive(H, PXX, PYY, status, b_x, b_y, cos_beta, g, r, c, dx, dy):
     """Largest driving force (per unit horizontal area, m2/s2) on a cell at rest, pressure and gravity.
 

@@ -62,7 +62,7 @@ def _ratio(num, den, k_min, k_max):
     return min(max(num / den, k_min), k_max)
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")  # takes the upsilon table: inlined into the parallel kernel
 def yield_criterion_k(gd_xx, gd_yy, gd_xy, table, gamma0, k_min, k_max, cohesion_ratio=0.0, upsilon_max=1.0):
     """K_x, K_y of the yield-criterion law for one cell (strain rates in 1/s).
 

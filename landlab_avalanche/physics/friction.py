@@ -84,19 +84,19 @@ def reduced_speed(speed, c0, c2, dt):
     return 2.0 * reduced / (1.0 + np.sqrt(1.0 + 4.0 * dt * c2 * reduced))
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")  # takes the coefficient array P: inlined into the kernels
 def coulomb(P, r, c, h, speed, g, g_n):
     """Coulomb friction; P[0] = tan(delta)."""
     return P[0, r, c] * g_n, 0.0
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")  # takes the coefficient array P: inlined into the kernels
 def voellmy(P, r, c, h, speed, g, g_n):
     """Voellmy friction; P[0] = mu (-), P[1] = xi (m/s2), P[2] = tau_0 / rho (m2/s2)."""
     return P[0, r, c] * g_n + P[2, r, c] / h, g / (P[1, r, c] * h)
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")  # takes the coefficient array P: inlined into the kernels
 def pouliquen_forterre(P, r, c, h, speed, g, g_n):
     """Pouliquen-Forterre friction; P[0..3] = tan(delta_1), tan(delta_2), beta (-), L (m)."""
     t1 = P[0, r, c]
@@ -115,7 +115,7 @@ def pouliquen_forterre(P, r, c, h, speed, g, g_n):
 LAW_CODES = {"coulomb": 0, "voellmy": 1, "pouliquen_forterre": 2}
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")  # takes the coefficient array P: inlined into the kernels
 def basal_law(code, P, r, c, h, speed, g, g_n):
     """(c0, c2) of the law with this code (:data:`LAW_CODES`), at cell (r, c).
 
