@@ -315,7 +315,7 @@ def pressure_yield_criterion(
             _store_pressure(r, c, kx, ky, b_x, b_y, cos_beta, g, PXX, PYY)
 
 
-@njit(cache=True)
+@njit(cache=True, parallel=True)
 def pressure_savage_hutter(QX, QY, H, status, b_x, b_y, dx, dy, cos2_phi, mu, cos_beta, g, PXX, PYY, box):
     """Pressure coefficients with the Savage-Hutter active/passive K, cell by cell.
 
@@ -323,7 +323,7 @@ def pressure_savage_hutter(QX, QY, H, status, b_x, b_y, dx, dy, cos2_phi, mu, co
     deforming mass only; see ``pressure_yield_criterion``).
     """
     n_rows, n_cols = H.shape
-    for r in range(box[0], box[1]):
+    for r in prange(box[0], box[1]):
         for c in range(box[2], box[3]):
             if status[r, c] != CORE:
                 continue
