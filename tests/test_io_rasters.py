@@ -147,3 +147,20 @@ def test_peak_rasters_errors(tmp_path):
     with pytest.raises(ValueError, match="fmt"):
         write_peak_rasters(grid, tmp_path, fmt="png")
 
+
+
+def test_peak_rasters_write_closed_nodes_as_nodata(tmp_path):
+    from landlab import RasterModelGrid
+
+    from landlab_avalanche.io.dem import load_dem as _load
+    from landlab_avalanche.io.rasters import write_peak_rasters as _peaks
+
+    grid = RasterModelGrid((4, 5), xy_spacing=10.0)
+    grid.status_at_node[7] = grid.BC_NODE_IS_CLOSED
+    for name in ("avalanche__max_flow_depth", "avalanche__max_speed", "avalanche__max_pressure"):
+        grid.add_ones(name, at="node")
+    paths = _peaks(grid, tmp_path)
+    back = _load(paths[0], name="h")
+    h = back.at_node["h"]
+    assert np.isnan(h[7]) and back.status_at_node[7] == back.BC_NODE_IS_CLOSED
+    assert np.all(h[np.arange(20) != 7] == 1.0)

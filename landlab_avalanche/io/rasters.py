@@ -219,6 +219,8 @@ def write_peak_rasters(grid, directory, *, fmt="asc", prefix=""):
     * ``<prefix>arrival_time_s.<ext>``: ``avalanche__arrival_time``, s,
       only if the grid has that field (NaN, never reached, is nodata).
 
+    Closed nodes (walls, the DEM's nodata) are written as nodata.
+
     Parameters
     ----------
     grid : RasterModelGrid
@@ -274,5 +276,6 @@ def write_peak_rasters(grid, directory, *, fmt="asc", prefix=""):
         if field not in grid.at_node:
             continue
         path = directory / f"{prefix}{stem}.{kind}"
-        paths.append(write_raster(grid, field, path, fmt=kind, scale=scale))
+        values = np.where(grid.status_at_node == grid.BC_NODE_IS_CLOSED, np.nan, grid.at_node[field])
+        paths.append(write_raster(grid, values, path, fmt=kind, scale=scale))  # closed (nodata) nodes: nodata
     return paths
