@@ -302,23 +302,9 @@ def _plot(grid, path):
     import matplotlib
 
     matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-    from landlab.plot import imshow_grid
+    from .plot import plot_maps
 
-    fig = plt.figure(figsize=(10, 6))
-    try:
-        plt.subplot(2, 1, 1)
-        imshow_grid(grid, "avalanche__flow_depth", plot_name="Deposit (bed-normal thickness)",
-                    var_name="h", var_units="m", cmap="viridis", grid_units=("m", "m"),
-                    color_for_closed="0.6")
-        plt.subplot(2, 1, 2)
-        imshow_grid(grid, "avalanche__max_speed", plot_name="Peak speed",
-                    var_name="|u|", var_units="m/s", cmap="magma", grid_units=("m", "m"),
-                    color_for_closed="0.6")
-        fig.tight_layout()
-        fig.savefig(path, dpi=120)
-    finally:
-        plt.close(fig)
+    plot_maps(grid, fields=("avalanche__flow_depth", "avalanche__max_speed"), path=path)
 
 
 def _example(args):
