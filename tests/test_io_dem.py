@@ -363,3 +363,21 @@ def test_esri_ascii_with_dx_dy_headers_is_refused_clearly(tmp_path):
     path.write_text("NCOLS 3\nNROWS 2\nXLLCORNER 0\nYLLCORNER 0\nDX 10\nDY 5\n1 2 3\n4 5 6\n")
     with pytest.raises(ValueError, match="CELLSIZE"):
         _load(path)
+
+
+def test_a_projected_crs_in_feet_is_refused(tmp_path):
+    rasterio = pytest.importorskip("rasterio")
+    from rasterio.transform import from_origin
+
+    from landlab_avalanche.io.dem import load_dem as _load
+
+    for epsg, ok in ((2263, False), (32632, True)):
+        path = tmp_path / f"dem_{epsg}.tif"
+        with rasterio.open(path, "w", driver="GTiff", height=4, width=5, count=1, dtype="float64",
+                           crs=f"EPSG:{epsg}", transform=from_origin(1000.0, 2000.0, 10.0, 10.0)) as dst:
+            dst.write(np.arange(20.0).reshape(1, 4, 5))
+        if ok:
+            assert _load(path).shape == (4, 5)
+        else:
+            with pytest.raises(ValueError, match="foot"):
+                _load(path)

@@ -1,6 +1,8 @@
 """Loading terrain (ESRI ASCII, netCDF, GeoTIFF) into a RasterModelGrid with georeferencing kept."""
 import pathlib
 
+import re
+
 import numpy as np
 from landlab import RasterModelGrid
 
@@ -313,13 +315,26 @@ def _read_nc(path, band, variable):
 
 
 def _reject_geographic(wkt, path):
-    """Raise if a WKT describes a geographic (degree) CRS: node spacing must be in metres."""
+    """Raise if a WKT describes a geographic (degree) CRS, or a projected one not in metres.
+
+    Node spacing and elevations must be in metres.  The linear unit of a
+    projected CRS is its last ``UNIT`` (WKT1) or ``LENGTHUNIT`` (WKT2) entry.
+    """
     head = wkt.lstrip().upper()
     if head.startswith(("GEOGCS", "GEOGCRS", "GEODCRS", "GEOGRAPHICCRS")):
         raise ValueError(
             f"path: {str(path)!r} has a geographic coordinate system ({wkt[:40]}...); "
             "AvalancheFlow needs a projected grid in metres - reproject the DEM first"
         )
+    if head.startswith(("PROJCS", "PROJCRS", "PROJECTEDCRS")):
+        units = re.findall(r'(?:LENGTHUNIT|UNIT)\[\s*"([^"]*)"\s*,\s*([0-9.eE+-]+)', wkt, flags=re.IGNORECASE)
+        if units:
+            name, factor = units[-1]
+            if abs(float(factor) - 1.0) > 1e-9:
+                raise ValueError(
+                    f"path: {str(path)!r} has a projected coordinate system in {name!r} ({factor} m); "
+                    "AvalancheFlow needs metres - reproject the DEM to a metric CRS first"
+                )
 
 
 def _import_rasterio():
