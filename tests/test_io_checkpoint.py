@@ -76,6 +76,9 @@ def test_bad_checkpoint_inputs_are_named(tmp_path):
         write_checkpoint("not a flow", tmp_path / "x.nc")
     import xarray as xr
 
+    (tmp_path / "junk.nc").write_text("not a netCDF file")
+    with pytest.raises(ValueError, match="not a netCDF checkpoint"):
+        read_checkpoint(tmp_path / "junk.nc")
     xr.Dataset({"a": ("x", [1.0])}).to_netcdf(tmp_path / "other.nc")
     with pytest.raises(ValueError, match="not a landlab_avalanche checkpoint"):
         read_checkpoint(tmp_path / "other.nc")

@@ -87,7 +87,7 @@ def test_until_stopped_ends_with_a_record_of_the_deposit():
 @pytest.mark.parametrize(
     "kw, match",
     [({"interval": 0.0}, "interval"), ({"interval": "x"}, "interval"), ({"times": [1.0, 0.5]}, "times"),
-     ({"times": [1.0], "interval": 1.0}, "times, interval")],
+     ({"times": [1.0], "interval": 1.0}, "times, interval"), ({"times": ["a"]}, "times: must be numbers")],
 )
 def test_bad_recording_times_are_named(kw, match):
     _, flow = _flow()
@@ -124,3 +124,9 @@ def test_centre_of_mass_ignores_nodata_elevations_at_closed_nodes():
     recorder = Recorder(AvalancheFlow(grid, basal_friction_angle=25.0), interval=0.5)
     recorder.run(1.0)
     assert np.all(np.isfinite(recorder.to_dataset()["centre_of_mass_z"].values))
+
+
+def test_recorder_needs_the_component():
+    grid, _ = _flow()
+    with pytest.raises(ValueError, match="flow: must be an AvalancheFlow"):
+        Recorder(grid)

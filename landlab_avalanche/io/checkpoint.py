@@ -124,8 +124,11 @@ def read_checkpoint(path):
     """
     if not os.path.exists(path):
         raise FileNotFoundError(f"path: no checkpoint file at {path!r}")
-    with xr.open_dataset(path, engine="netcdf4") as ds:
-        ds.load()
+    try:
+        with xr.open_dataset(path, engine="netcdf4") as ds:
+            ds.load()
+    except (OSError, ValueError) as exc:
+        raise ValueError(f"path: {str(path)!r} is not a netCDF checkpoint ({exc})") from None
     if ds.attrs.get("format") != _FORMAT:
         raise ValueError(f"path: {path!r} is not a landlab_avalanche checkpoint (format {ds.attrs.get('format')!r})")
     shape = tuple(json.loads(ds.attrs["shape"]))

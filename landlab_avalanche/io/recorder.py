@@ -79,6 +79,10 @@ class Recorder:
     """
 
     def __init__(self, flow, times=None, interval=None):
+        from ..component import AvalancheFlow
+
+        if not isinstance(flow, AvalancheFlow):
+            raise ValueError(f"flow: must be an AvalancheFlow component (got {type(flow).__name__})")
         self._flow = flow
         grid = flow.grid
         self._shape = grid.shape
@@ -88,7 +92,10 @@ class Recorder:
             interval = finite_positive("interval", interval, "s")
         self._interval = interval
         if times is not None:
-            times = np.asarray(times, dtype=float).ravel()
+            try:
+                times = np.asarray(times, dtype=float).ravel()
+            except (TypeError, ValueError):
+                raise ValueError(f"times: must be numbers of seconds (got {times!r})") from None
             if not np.all(np.isfinite(times)) or np.any(np.diff(times) <= 0.0):
                 raise ValueError(f"times: must be finite and strictly increasing (s) (got {times})")
             if times.size and times[0] < flow.elapsed_time:
