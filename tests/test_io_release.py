@@ -181,9 +181,10 @@ def test_raster_array_and_negative():
 @pytest.mark.parametrize(
     ("shape", "spacing", "origin", "match"),
     [
-        ((5, 7), 10.0, (0.0, 0.0), "shape"),
+        ((3, 3), 10.0, (5.0, 0.0), "window"),  # cell centres between the grid's nodes
         ((6, 7), 5.0, (0.0, 0.0), "cell size"),
-        ((6, 7), 10.0, (10.0, 0.0), "lower-left"),
+        ((6, 7), 10.0, (10.0, 0.0), "lower-left"),  # reaches beyond the grid
+        ((7, 7), 10.0, (0.0, 0.0), "window"),
     ],
 )
 def test_raster_file_must_match_grid(tmp_path, shape, spacing, origin, match):
@@ -319,3 +320,12 @@ def test_polygon_reaching_boundary(tmp_path):
         release_from_polygons(grid, tmp_path / "e.shp")
     h = release_from_polygons(grid, tmp_path / "e.shp", clip_to_core=True, measured="bed_normal")
     assert (h == 1.0).sum() == 4 and np.all(h[grid.boundary_nodes] == 0.0)
+
+
+def test_raster_window_of_the_grid_releases_only_inside_it(tmp_path):
+    grid = plane_grid(shape=(8, 9))
+    window = RasterModelGrid((3, 4), xy_spacing=10.0, xy_of_lower_left=(20.0, 30.0))
+    path = write_raster(window, np.full(window.number_of_nodes, 2.0), tmp_path / "w.asc")
+    h = release_from_raster(grid, path, measured="bed_normal")
+    inside = (grid.x_of_node >= 20.0) & (grid.x_of_node <= 50.0) & (grid.y_of_node >= 30.0) & (grid.y_of_node <= 50.0)
+    assert np.all(h[inside] == 2.0) and np.all(h[~inside] == 0.0)

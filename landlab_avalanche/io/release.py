@@ -264,7 +264,9 @@ def release_from_raster(
     path_or_array : str, path-like or array_like
         A thickness raster (m) in any format
         :func:`~landlab_avalanche.io.dem.load_dem` reads, with the same
-        shape, spacing and lower-left node as the grid; or a node array of
+        shape, spacing and lower-left node as the grid (or a window of the
+        grid: same spacing, cell centres on its nodes; nodes outside it
+        release nothing); or a node array of
         shape ``(n_nodes,)`` or ``grid.shape`` (rows from south to north).
     measured : {'vertical', 'bed_normal'}, optional
         How the thickness is measured.
@@ -314,8 +316,7 @@ def release_from_raster(
     """
     if isinstance(path_or_array, (str, os.PathLike)):
         info = read_raster_values(path_or_array, fmt=fmt, nodata=nodata, variable=variable, band=band)
-        _check_same_raster(grid, info, path_or_array)
-        depth = info["values"]
+        depth = _onto_grid(grid, info, path_or_array)
     else:
         depth = _as_node_array(grid, path_or_array, "path_or_array").copy()
     released = ~np.isnan(depth) & (depth != 0.0)
@@ -332,23 +333,35 @@ def release_from_raster(
     )
 
 
-def _check_same_raster(grid, info, path):
+def _onto_grid(grid, info, path):
+    """The raster's values at the grid's nodes: the raster is the grid's own, or a window of it.
+
+    A window has the grid's cell size and its cell centres on grid nodes;
+    nodes outside it release nothing (NaN).
+    """
     shape = tuple(int(n) for n in info["shape"])
-    spacing = tuple(float(s) for s in info["xy_spacing"])
+    spacing = tuple(float(v) for v in info["xy_spacing"])
     origin = tuple(float(c) for c in info["xy_of_lower_left"])
     grid_spacing = (float(grid.dx), float(grid.dy))
     grid_origin = tuple(float(c) for c in grid.xy_of_lower_left)
     where = f"path_or_array: raster {str(path)!r}"
-    if shape != tuple(grid.shape):
-        raise ValueError(f"{where} has shape {shape} (rows, cols), the grid {tuple(grid.shape)}; they must match")
     if not np.allclose(spacing, grid_spacing, rtol=1e-9, atol=0.0):
         raise ValueError(f"{where} has cell size (dx, dy) = {spacing} m, the grid {grid_spacing} m; they must match")
-    tol = 1e-6 * min(grid_spacing)
-    if not np.allclose(origin, grid_origin, rtol=0.0, atol=tol):
+    offset = [(o - g) / d for o, g, d in zip(origin, grid_origin, grid_spacing)]
+    col0, row0 = (int(round(v)) for v in offset)
+    n_rows, n_cols = grid.shape
+    if (
+        max(abs(offset[0] - col0), abs(offset[1] - row0)) > 1e-6
+        or col0 < 0 or row0 < 0 or col0 + shape[1] > n_cols or row0 + shape[0] > n_rows
+    ):
         raise ValueError(
-            f"{where} has its lower-left cell centre at {origin}, the grid's lower-left node is at "
-            f"{grid_origin}; they must match"
+            f"{where} (lower-left cell centre {origin}, {shape[0]} x {shape[1]} cells) is not the grid "
+            f"(lower-left node {grid_origin}, {n_rows} x {n_cols}) nor a window of it with its cell "
+            "centres on the grid's nodes; resample it onto the DEM's grid"
         )
+    depth = np.full((n_rows, n_cols), np.nan)
+    depth[row0:row0 + shape[0], col0:col0 + shape[1]] = np.asarray(info["values"], dtype=float).reshape(shape)
+    return depth.ravel()
 
 
 def nodes_in_polygon(grid, rings):
