@@ -44,6 +44,17 @@ class AvalancheFlow(Component):
     boundary nodes (fixed value or fixed gradient) let mass leave, and the
     volume that leaves is counted in :attr:`volume_out`.
 
+    Besides the state, the component keeps peak fields (thickness, speed,
+    dynamic pressure rho |u|^2) and the first-arrival time
+    ``avalanche__arrival_time`` (s, NaN where the flow never came), all
+    counted where the flow is at least ``peak_threshold`` thick.  The
+    kernels work on the wet region plus a halo of three cells, so the cost
+    follows the area the flow covers; they run on numba's threads
+    (``NUMBA_NUM_THREADS``), with results independent of the thread count.
+    :mod:`landlab_avalanche.io` records runs and writes netCDF and GIS
+    rasters; :mod:`landlab_avalanche.coupling` puts avalanches into
+    landscape-evolution loops.
+
     Parameters
     ----------
     grid : RasterModelGrid
