@@ -96,3 +96,15 @@ def test_zero_dimensional_and_array_parameters_round_trip(tmp_path):
     again.run_one_step(0.5)
     np.testing.assert_array_equal(again.grid.at_node["avalanche__flow_depth"], grid.at_node["avalanche__flow_depth"])
     assert again.density == 1800.0
+
+
+def test_field_units_and_grid_values_come_back(tmp_path):
+    grid, flow = _build("hydrostatic", "coulomb")
+    grid.at_grid["uplift_rate"] = 0.001
+    grid.at_grid["site"] = "test slope"
+    write_checkpoint(flow, tmp_path / "c.nc")
+    again = read_checkpoint(tmp_path / "c.nc").grid
+    for name in grid.at_node.keys():
+        assert again.field_units(name, at="node") == grid.field_units(name, at="node"), name
+    assert again.field_units("avalanche__x_velocity", at="node") == "m/s"
+    assert float(again.at_grid["uplift_rate"]) == 0.001 and str(again.at_grid["site"]) == "test slope"

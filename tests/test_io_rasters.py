@@ -164,3 +164,20 @@ def test_peak_rasters_write_closed_nodes_as_nodata(tmp_path):
     h = back.at_node["h"]
     assert np.isnan(h[7]) and back.status_at_node[7] == back.BC_NODE_IS_CLOSED
     assert np.all(h[np.arange(20) != 7] == 1.0)
+
+
+def test_writer_and_reader_name_bad_numbers(tmp_path):
+    from landlab import RasterModelGrid
+
+    from landlab_avalanche.io.dem import load_dem as _load
+    from landlab_avalanche.io.rasters import write_raster as _write
+
+    grid = RasterModelGrid((3, 4), xy_spacing=5.0)
+    with pytest.raises(ValueError, match="^nodata: "):
+        _write(grid, np.zeros(12), tmp_path / "a.asc", nodata="x")
+    with pytest.raises(ValueError, match="^scale: "):
+        _write(grid, np.zeros(12), tmp_path / "a.asc", scale=None)
+    path = _write(grid, np.arange(12.0), tmp_path / "b.asc")
+    for bad in ("a", 0, 1.5):
+        with pytest.raises(ValueError, match="^band: "):
+            _load(path, band=bad)

@@ -73,7 +73,9 @@ def write_checkpoint(flow, path):
     parameters, arrays, scalars, in_sync = flow._state()
     data = {}
     for name in grid.at_node.keys():
-        data[f"at_node:{name}"] = (("y", "x"), np.asarray(grid.at_node[name]).reshape(shape))
+        data[f"at_node:{name}"] = (
+            ("y", "x"), np.asarray(grid.at_node[name]).reshape(shape), {"units": grid.field_units(name, at="node")}
+        )
     data["status_at_node"] = (("y", "x"), np.asarray(grid.status_at_node).reshape(shape).astype(np.int8))
     for name, values in arrays.items():
         if values.shape == shape:
@@ -105,6 +107,14 @@ def write_checkpoint(flow, path):
     }
     if get_crs_wkt(grid) is not None:
         attrs["crs__wkt"] = get_crs_wkt(grid)
+    for name in grid.at_grid.keys():  # other grid-wide values: numbers as variables, text as attributes
+        if name == "crs__wkt":
+            continue
+        value = np.asarray(grid.at_grid[name])
+        if value.dtype.kind in "fiub":
+            data[f"at_grid:{name}"] = (tuple(f"{name}_{i}" for i in range(value.ndim)), value)
+        else:
+            attrs[f"at_grid:{name}"] = str(value.reshape(-1)[0]) if value.size == 1 else json.dumps(value.tolist())
     xr.Dataset(data, attrs=attrs).to_netcdf(path, engine="netcdf4", format="NETCDF4")
     return path
 
@@ -142,9 +152,15 @@ def read_checkpoint(path):
         if name.startswith("at_node:"):
             fields[name[len("at_node:"):]] = ds[name].values.ravel().copy()
     for name, values in fields.items():
-        grid.add_field(name, values.copy(), at="node")
+        grid.add_field(name, values.copy(), at="node", units=ds[f"at_node:{name}"].attrs.get("units", "?"))
     if "crs__wkt" in ds.attrs:
         set_crs_wkt(grid, ds.attrs["crs__wkt"])
+    for name in ds.data_vars:
+        if name.startswith("at_grid:"):
+            grid.at_grid[name[len("at_grid:"):]] = ds[name].values.copy()
+    for key, value in ds.attrs.items():
+        if key.startswith("at_grid:"):
+            grid.at_grid[key[len("at_grid:"):]] = value
     parameters = json.loads(ds.attrs["parameters"])
     for name in ds.data_vars:
         if name.startswith("parameter:"):

@@ -454,6 +454,8 @@ def read_raster_values(path, *, fmt=None, nodata=None, variable=None, band=1):
     """
     path = _existing_file(path)
     kind = _resolve_format(path, fmt)
+    if isinstance(band, bool) or not isinstance(band, (int, np.integer)) or band < 1:
+        raise ValueError(f"band: must be a band number >= 1 (got {band!r})")
     band = int(band)
     info = _READERS[kind](path, band, variable)
     if info["crs"]:

@@ -4,6 +4,7 @@ import pathlib
 import numpy as np
 from landlab import RasterModelGrid
 
+from landlab_avalanche._validation import as_number
 from landlab_avalanche.io.dem import _import_rasterio, get_crs_wkt
 
 __all__ = ["PEAK_RASTERS", "write_peak_rasters", "write_raster"]
@@ -128,8 +129,8 @@ def write_raster(grid, values_or_field_name, path, *, fmt=None, nodata=-9999.0, 
         )
     path = pathlib.Path(path)
     kind = _write_format(path, fmt)
-    nodata = float(nodata)
-    scale = float(scale)
+    nodata = as_number("nodata", nodata, "the field's units")
+    scale = as_number("scale", scale, "(-)")
     if not np.isfinite(nodata):
         raise ValueError(f"nodata: must be a finite number (got {nodata})")
     if not np.isfinite(scale):
