@@ -277,7 +277,6 @@ def _pxy(PXX, PYY, b_x, b_y, cos_beta, r, c):
 @njit(cache=True)
 def pressure_constant(k, H, status, b_x, b_y, cos_beta, g, PXX, PYY, box):
     """Pressure coefficients with a constant K (hydrostatic: 1, none: 0)."""
-    n_rows, n_cols = H.shape
     for r in range(box[0], box[1]):
         for c in range(box[2], box[3]):
             if status[r, c] == CORE:
@@ -298,7 +297,6 @@ def pressure_yield_criterion(
     of a moving neighbour would let a resting deposit push a film sliding onto
     it back and forth for ever.
     """
-    n_rows, n_cols = H.shape
     for r in prange(box[0], box[1]):
         for c in range(box[2], box[3]):
             if status[r, c] != CORE:
@@ -322,7 +320,6 @@ def pressure_savage_hutter(QX, QY, H, status, b_x, b_y, dx, dy, cos2_phi, mu, co
     A cell at rest takes K = 1 (the active/passive switch is defined for a
     deforming mass only; see ``pressure_yield_criterion``).
     """
-    n_rows, n_cols = H.shape
     for r in prange(box[0], box[1]):
         for c in range(box[2], box[3]):
             if status[r, c] != CORE:
@@ -344,7 +341,6 @@ def cfl_rate(H, QX, QY, PXX, PYY, cos_beta, status, g, cfl, dx, dy, box):
     keeps a mass starting from rest (or without pressure waves) from crossing
     more than a fraction ``cfl`` of a cell in one step.
     """
-    n_rows, n_cols = H.shape
     rate = 0.0
     for r in range(box[0], box[1]):
         for c in range(box[2], box[3]):
@@ -637,7 +633,6 @@ def classify_motion(H, QX, QY, PXX, PYY, status, b_x, b_y, cos_beta, law, P, g, 
     that reach it), and 0 for a cell at rest among cells at rest, whose
     momentum stays exactly zero.
     """
-    n_rows, n_cols = H.shape
     for r in prange(box[0], box[1]):
         for c in range(box[2], box[3]):
             if status[r, c] != CORE:
@@ -664,7 +659,6 @@ def classify_motion(H, QX, QY, PXX, PYY, status, b_x, b_y, cos_beta, law, P, g, 
 @njit(cache=True, parallel=True)
 def advect_momentum(H, QX, QY, PXX, PYY, cos_beta, FX, FY, status, b_x, b_y, dt, dx, dy, moving, rest, box):
     """Momentum after the fluxes and the pressure force; cells at rest among cells at rest keep zero."""
-    n_rows, n_cols = H.shape
     for r in prange(box[0], box[1]):
         for c in range(box[2], box[3]):
             if status[r, c] != CORE or moving[r, c] == 0:
@@ -698,7 +692,6 @@ def apply_sources_and_friction(
     centrifugal ``kappa |u|^2 = cos(beta) b_ij u^i u^j`` (never below zero).
     Below the thin-layer thickness (m) the momentum stays zero.
     """
-    n_rows, n_cols = H.shape
     for r in prange(box[0], box[1]):
         for c in range(box[2], box[3]):
             if status[r, c] != CORE:
@@ -766,7 +759,6 @@ def limit_outflow(H, FX, FY, status, dt, dx, dy, factor, box):
     unscaled fluxes first, then each row scales its own faces (X faces of the
     row and Y faces to the next row), so rows run in parallel.
     """
-    n_rows, n_cols = H.shape
     for r in prange(box[0], box[1]):
         for c in range(box[2], box[3]):
             f = _outflow_factor(H, FX, FY, status, dt, dx, dy, r, c)
@@ -825,7 +817,6 @@ def rest_state(H, QX, QY, status, rest, box):
 @njit(cache=True)
 def heun_average(H, QX, QY, H0, QX0, QY0, status, box):
     """Second-order SSP Runge-Kutta combination U = (U0 + U) / 2 on core cells."""
-    n_rows, n_cols = H.shape
     for r in range(box[0], box[1]):
         for c in range(box[2], box[3]):
             if status[r, c] == CORE:
@@ -843,7 +834,6 @@ def update_peaks(
     Speed and pressure count only where the thickness is at least ``threshold`` (m);
     so does the first arrival: ``arrival`` (s) takes ``time`` where it is still NaN.
     """
-    n_rows, n_cols = H.shape
     for r in range(box[0], box[1]):
         for c in range(box[2], box[3]):
             if status[r, c] != CORE or H[r, c] <= 0.0:
@@ -868,7 +858,6 @@ def update_peaks(
 @njit(cache=True)
 def momentum_energy(H, QX, QY, b_x, b_y, status, box):
     """Sum over wet core cells of H |u|^2 (m3/s2 per unit area), |u| the bed-parallel speed."""
-    n_rows, n_cols = H.shape
     total = 0.0
     for r in range(box[0], box[1]):
         for c in range(box[2], box[3]):
@@ -885,7 +874,6 @@ def entrain(H, QX, QY, erodible, coefficient, status, cos_beta, b_x, b_y, thin_l
     the flow at rest, so the momentum Q is unchanged and the flow slows.
     Returns the entrained volume per unit horizontal cell area, summed (m).
     """
-    n_rows, n_cols = H.shape
     total = 0.0
     for r in range(box[0], box[1]):
         for c in range(box[2], box[3]):
