@@ -11,6 +11,18 @@ MAP_FIELDS = {
 }
 
 
+def _show_or_save(fig, path):
+    """Lay out ``fig``; save it to ``path`` and close it (returns None), or return it."""
+    import matplotlib.pyplot as plt
+
+    fig.tight_layout()
+    if path is None:
+        return fig
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+    return None
+
+
 def plot_maps(grid, fields=("avalanche__flow_depth", "avalanche__max_speed", "avalanche__max_pressure"),
               path=None, threshold=0.01, contour_interval=None):
     """Maps of node fields over contour lines of the terrain, one panel per field.
@@ -89,12 +101,7 @@ def plot_maps(grid, fields=("avalanche__flow_depth", "avalanche__max_speed", "av
         ax.set_xlabel("x (m)")
         ax.set_ylabel("y (m)")
         ax.set_aspect("equal")
-    fig.tight_layout()
-    if path is None:
-        return fig
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
-    return None
+    return _show_or_save(fig, path)
 
 
 def plot_mass_log(dataset, path=None):
@@ -126,9 +133,4 @@ def plot_mass_log(dataset, path=None):
     bottom.plot(t, dataset["kinetic_energy"].values / 1e6)
     bottom.set_ylabel("kinetic energy (MJ)")
     bottom.set_xlabel("time (s)")
-    fig.tight_layout()
-    if path is None:
-        return fig
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
-    return None
+    return _show_or_save(fig, path)
