@@ -314,7 +314,7 @@ def _read_nc(path, band, variable):
     return _read_landlab_nc(path, variable)
 
 
-def _reject_geographic(wkt, path):
+def _check_crs_units(wkt, path):
     """Raise if a WKT describes a geographic (degree) CRS, or a projected one not in metres.
 
     Node spacing and elevations must be in metres.  The linear unit of a
@@ -459,7 +459,7 @@ def read_raster_values(path, *, fmt=None, nodata=None, variable=None, band=1):
     band = int(band)
     info = _READERS[kind](path, band, variable)
     if info["crs"]:
-        _reject_geographic(info["crs"], path)
+        _check_crs_units(info["crs"], path)
     values = info["values"]
     missing = ~np.isfinite(values)
     for value in list(info.pop("nodata")) + ([] if nodata is None else [nodata]):
