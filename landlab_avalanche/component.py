@@ -877,17 +877,20 @@ class AvalancheFlow(Component):
         fraction = _finite_positive("kinetic_energy_fraction", kinetic_energy_fraction, "(-)", allow_zero=True)
         self._read_fields()
         run = 0.0
-        peak = self.kinetic_energy
+        peak = self._kinetic_energy() if fraction > 0.0 else 0.0
         bar = _Progress(max_time) if progress else None
         while run < max_time:
             taken = self._substep(max_time - run)
             run = run + taken if taken < max_time - run else max_time
-            ke = self._kinetic_energy()
-            peak = max(peak, ke)
             if bar is not None:
                 bar.update(run)
-            if not stepping.any_momentum(self._QX, self._QY, self._box) or (fraction > 0.0 and ke < fraction * peak):
+            if not stepping.any_momentum(self._QX, self._QY, self._box):
                 break
+            if fraction > 0.0:  # the energy test costs a pass over the wet region: only when asked for
+                ke = self._kinetic_energy()
+                peak = max(peak, ke)
+                if ke < fraction * peak:
+                    break
         if bar is not None:
             bar.close()
         self._elapsed += run
