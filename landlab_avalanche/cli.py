@@ -6,6 +6,7 @@ import time
 
 import numpy as np
 
+from ._validation import angle, finite_positive
 from .physics import EARTH_PRESSURE_MODELS
 
 #: Default kinetic-energy fraction of the stop test: the flow counts as
@@ -18,30 +19,24 @@ STOP_FRACTION = 1e-6
 RUNOUT_THRESHOLD = 0.01
 
 
-def _number(kind, allow_zero=False):
-    """An argparse type: a finite number > 0 (or >= 0), with an error naming the units."""
+def _argument(check):
+    """An argparse type from a check of ``_validation`` (its ValueError becomes argparse's error)."""
 
     def convert(text):
         try:
-            value = float(text)
-        except ValueError:
-            raise argparse.ArgumentTypeError(f"not a number: {text!r}") from None
-        if not math.isfinite(value) or value < 0.0 or (value == 0.0 and not allow_zero):
-            bound = ">= 0" if allow_zero else "> 0"
-            raise argparse.ArgumentTypeError(f"must be finite and {bound} {kind} (got {text})")
-        return value
+            return check("value", text)
+        except ValueError as error:
+            raise argparse.ArgumentTypeError(str(error).removeprefix("value: ")) from None
 
     return convert
 
 
-def _angle(text):
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"not a number: {text!r}") from None
-    if not (math.isfinite(value) and 0.0 < value < 90.0):
-        raise argparse.ArgumentTypeError(f"must lie strictly between 0 and 90 deg (got {text})")
-    return value
+def _number(kind, allow_zero=False):
+    """An argparse type: a finite number > 0 (or >= 0), with an error naming the units."""
+    return _argument(lambda name, text: finite_positive(name, text, kind, allow_zero=allow_zero))
+
+
+_angle = _argument(angle)
 
 
 def build_parser():
