@@ -390,23 +390,34 @@ def face_fluxes(H, QX, QY, PXX, PYY, b_x, b_y, status, moving, FX, FY, box):
                 )
 
 
-@njit(cache=True, inline="always")  # array arguments: see _face_value
-def _tangential(Q, H, status, r0, c0, r1, c1, r, c, d):
-    """Derivative (1/s) of the velocity Q / H at wet cell (r, c) along the axis to (r0, c0) and (r1, c1).
+@njit(cache=True)
+def _tangential(qn_0, qt_0, h_0, wet_0, qn, qt, h, qn_1, qt_1, h_1, wet_1, d):
+    """Derivatives (1/s) of the two velocity components of a wet cell (``qn``, ``qt``, ``h``) along a face.
 
-    Centred between wet core neighbours, one-sided where only one of them is
-    wet, 0 where neither is: a dry cell or a wall is no part of the deforming
-    mass, and its zero velocity beside a flow is no shear.
+    ``*_0`` and ``*_1`` are its neighbours behind and ahead along the face
+    (``wet_*``: a wet core cell), ``d`` their spacing.  Centred between wet
+    neighbours, one-sided where only one of them is wet, 0 where neither is: a
+    dry cell or a wall is no part of the deforming mass, and its zero velocity
+    beside a flow is no shear.
     """
-    wet_0 = status[r0, c0] == CORE and H[r0, c0] > 0.0
-    wet_1 = status[r1, c1] == CORE and H[r1, c1] > 0.0
     if wet_0 and wet_1:
-        return (_u(Q, H, r1, c1) - _u(Q, H, r0, c0)) / (2.0 * d)
+        return (qn_1 / h_1 - qn_0 / h_0) / (2.0 * d), (qt_1 / h_1 - qt_0 / h_0) / (2.0 * d)
     if wet_1:
-        return (_u(Q, H, r1, c1) - _u(Q, H, r, c)) / d
+        return (qn_1 / h_1 - qn / h) / d, (qt_1 / h_1 - qt / h) / d
     if wet_0:
-        return (_u(Q, H, r, c) - _u(Q, H, r0, c0)) / d
-    return 0.0
+        return (qn / h - qn_0 / h_0) / d, (qt / h - qt_0 / h_0) / d
+    return 0.0, 0.0
+
+
+@njit(cache=True, inline="always")  # array arguments: see _face_value
+def _along_face(QN, QT, H, status, r, c, tangent_r, tangent_c, d):
+    """``_tangential`` of cell (r, c), its neighbours read from the arrays."""
+    r0, c0, r1, c1 = r - tangent_r, c - tangent_c, r + tangent_r, c + tangent_c
+    return _tangential(
+        QN[r0, c0], QT[r0, c0], H[r0, c0], status[r0, c0] == CORE and H[r0, c0] > 0.0,
+        QN[r, c], QT[r, c], H[r, c],
+        QN[r1, c1], QT[r1, c1], H[r1, c1], status[r1, c1] == CORE and H[r1, c1] > 0.0, d,
+    )
 
 
 @njit(cache=True, inline="always")  # array arguments: see _face_value
@@ -443,14 +454,10 @@ def _face_impulse(
     du = _u(QN, H, rb, cb) - _u(QN, H, ra, ca)
     if du == 0.0:
         return 0.0
-    dvt = 0.5 * (
-        _tangential(QT, H, status, ra - tangent_r, ca - tangent_c, ra + tangent_r, ca + tangent_c, ra, ca, dt_len)
-        + _tangential(QT, H, status, rb - tangent_r, cb - tangent_c, rb + tangent_r, cb + tangent_c, rb, cb, dt_len)
-    )
-    dun_t = 0.5 * (
-        _tangential(QN, H, status, ra - tangent_r, ca - tangent_c, ra + tangent_r, ca + tangent_c, ra, ca, dt_len)
-        + _tangential(QN, H, status, rb - tangent_r, cb - tangent_c, rb + tangent_r, cb + tangent_c, rb, cb, dt_len)
-    )
+    dun_a, dvt_a = _along_face(QN, QT, H, status, ra, ca, tangent_r, tangent_c, dt_len)
+    dun_b, dvt_b = _along_face(QN, QT, H, status, rb, cb, tangent_r, tangent_c, dt_len)
+    dvt = 0.5 * (dvt_a + dvt_b)
+    dun_t = 0.5 * (dun_a + dun_b)
     du_t = _u(QT, H, rb, cb) - _u(QT, H, ra, ca)
     bn = 0.5 * (b_n[ra, ca] + b_n[rb, cb])
     bt = 0.5 * (b_t[ra, ca] + b_t[rb, cb])
