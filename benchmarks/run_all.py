@@ -4,9 +4,11 @@ Usage: python benchmarks/run_all.py [--quick]   (--quick: smaller grids, for a s
 """
 import sys
 
+import compile_cost
 import memory
 import reference_case
 import scaling
+import scheme_floor
 import throughput
 
 
@@ -16,6 +18,8 @@ def main():
     reference_case.main(["--cells", "10", "--duration", "5"] if quick else [])
     scaling.main(["--cell", "10", "--duration", "5"] if quick else [])
     memory.main(["--size", "100"] if quick else [])
+    compile_cost.main(["--cells", "10", "--duration", "5"] if quick else [])
+    scheme_floor.main(["--sizes", "100", "200", "--steps", "2"] if quick else [])
 
 
 if __name__ == "__main__":

@@ -1,0 +1,174 @@
+"""Benchmark 6: the cost floor of the numerical scheme the model asks for, beside Landlab's OverlandFlow.
+
+The least a solver meeting the model's numerical requirements (limited MUSCL
+reconstruction, an HLL flux, two-stage SSP Runge-Kutta) must do per cell:
+shallow water on a flat bed, every cell wet, no friction, no earth-pressure
+law, no boundaries, rest test or wet-region tracking; numba, parallel rows,
+``fastmath``, each limited slope computed once along x. Neither the package
+nor its tests use it: it bounds what any implementation of the model in this
+language on this machine can reach, so the throughput figures of
+``throughput.py`` can be read against it.
+
+It prints cell-updates per second (one full two-stage step of one cell) on
+fully wet grids beside OverlandFlow on the same grid in the same process, and
+the whole time of a cold process (empty numba cache) that imports numba and
+Landlab, compiles the two floor kernels and takes one step. Usage:
+    python benchmarks/scheme_floor.py [--sizes 250 1000 2000] [--steps 10] [--threads 1 2]
+"""
+import argparse
+import os
+import subprocess
+import sys
+import tempfile
+import time
+
+import numba
+import numpy as np
+from numba import njit, prange
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+G = 9.81
+
+
+@njit(inline="always", fastmath=True)
+def _minmod(a, b, c):
+    """Minmod-limited slope of b between a and c."""
+    left = b - a
+    right = c - b
+    if left * right <= 0.0:
+        return 0.0
+    return left if abs(left) < abs(right) else right
+
+
+@njit(inline="always", fastmath=True)
+def _hll(h_l, u_l, v_l, h_r, u_r, v_r):
+    """HLL flux of (h, h u, h v) across a face with normal velocity u and tangential v."""
+    c_l = np.sqrt(G * h_l)
+    c_r = np.sqrt(G * h_r)
+    s_l = min(u_l - c_l, u_r - c_r, 0.0)
+    s_r = max(u_l + c_l, u_r + c_r, 0.0)
+    inv = 1.0 / (s_r - s_l)
+    f_l = (h_l * u_l, h_l * u_l * u_l + 0.5 * G * h_l * h_l, h_l * u_l * v_l)
+    f_r = (h_r * u_r, h_r * u_r * u_r + 0.5 * G * h_r * h_r, h_r * u_r * v_r)
+    jump = (h_r - h_l, h_r * u_r - h_l * u_l, h_r * v_r - h_l * v_l)
+    return (
+        (s_r * f_l[0] - s_l * f_r[0] + s_l * s_r * jump[0]) * inv,
+        (s_r * f_l[1] - s_l * f_r[1] + s_l * s_r * jump[1]) * inv,
+        (s_r * f_l[2] - s_l * f_r[2] + s_l * s_r * jump[2]) * inv,
+    )
+
+
+@njit(parallel=True, fastmath=True)
+def floor_fluxes(H, U, V, FX, FY):
+    """HLL fluxes on the x and y faces of the interior, from minmod-limited face values."""
+    n_rows, n_cols = H.shape
+    for r in prange(2, n_rows - 2):
+        s_h = _minmod(H[r, 0], H[r, 1], H[r, 2])
+        s_u = _minmod(U[r, 0], U[r, 1], U[r, 2])
+        s_v = _minmod(V[r, 0], V[r, 1], V[r, 2])
+        for c in range(1, n_cols - 2):  # the face between columns c and c + 1
+            t_h = _minmod(H[r, c], H[r, c + 1], H[r, c + 2])
+            t_u = _minmod(U[r, c], U[r, c + 1], U[r, c + 2])
+            t_v = _minmod(V[r, c], V[r, c + 1], V[r, c + 2])
+            FX[0, r, c], FX[1, r, c], FX[2, r, c] = _hll(
+                H[r, c] + 0.5 * s_h, U[r, c] + 0.5 * s_u, V[r, c] + 0.5 * s_v,
+                H[r, c + 1] - 0.5 * t_h, U[r, c + 1] - 0.5 * t_u, V[r, c + 1] - 0.5 * t_v,
+            )
+            s_h, s_u, s_v = t_h, t_u, t_v
+        for c in range(2, n_cols - 2):  # the face between rows r and r + 1
+            f_h, f_v, f_u = _hll(
+                H[r, c] + 0.5 * _minmod(H[r - 1, c], H[r, c], H[r + 1, c]),
+                V[r, c] + 0.5 * _minmod(V[r - 1, c], V[r, c], V[r + 1, c]),
+                U[r, c] + 0.5 * _minmod(U[r - 1, c], U[r, c], U[r + 1, c]),
+                H[r + 1, c] - 0.5 * _minmod(H[r, c], H[r + 1, c], H[r + 2, c]),
+                V[r + 1, c] - 0.5 * _minmod(V[r, c], V[r + 1, c], V[r + 2, c]),
+                U[r + 1, c] - 0.5 * _minmod(U[r, c], U[r + 1, c], U[r + 2, c]),
+            )
+            FY[0, r, c], FY[1, r, c], FY[2, r, c] = f_h, f_u, f_v
+
+
+@njit(parallel=True, fastmath=True)
+def floor_update(H, U, V, H0, U0, V0, FX, FY, dt_dx, weight):
+    """Forward-Euler update of the interior, blended with the step's start state by ``weight`` (Heun)."""
+    n_rows, n_cols = H.shape
+    keep = 1.0 - weight
+    for r in prange(3, n_rows - 3):
+        for c in range(3, n_cols - 3):
+            h = H[r, c] - dt_dx * (FX[0, r, c] - FX[0, r, c - 1] + FY[0, r, c] - FY[0, r - 1, c])
+            qx = H[r, c] * U[r, c] - dt_dx * (FX[1, r, c] - FX[1, r, c - 1] + FY[1, r, c] - FY[1, r - 1, c])
+            qy = H[r, c] * V[r, c] - dt_dx * (FX[2, r, c] - FX[2, r, c - 1] + FY[2, r, c] - FY[2, r - 1, c])
+            h_new = weight * H0[r, c] + keep * h
+            U[r, c] = (weight * H0[r, c] * U0[r, c] + keep * qx) / h_new
+            V[r, c] = (weight * H0[r, c] * V0[r, c] + keep * qy) / h_new
+            H[r, c] = h_new
+
+
+def floor_state(n, seed=0):
+    """A fully wet n x n state (1 m to 1.1 m deep, up to 0.1 m/s) and its work arrays."""
+    rng = np.random.default_rng(seed)
+    h = 1.0 + 0.1 * rng.random((n, n))
+    u = 0.1 * rng.random((n, n))
+    v = 0.1 * rng.random((n, n))
+    return h, u, v, h.copy(), u.copy(), v.copy(), np.zeros((3, n, n)), np.zeros((3, n, n))
+
+
+def floor_step(state, dt_dx=0.02):
+    """One two-stage SSP Runge-Kutta step."""
+    h, u, v, h0, u0, v0, fx, fy = state
+    h0[:], u0[:], v0[:] = h, u, v
+    floor_fluxes(h, u, v, fx, fy)
+    floor_update(h, u, v, h0, u0, v0, fx, fy, dt_dx, 0.0)
+    floor_fluxes(h, u, v, fx, fy)
+    floor_update(h, u, v, h0, u0, v0, fx, fy, dt_dx, 0.5)
+
+
+def floor_rate(n, steps):
+    """(cell-updates per second, seconds per step) of the floor scheme on an n x n grid."""
+    state = floor_state(n)
+    floor_step(state)  # compile and warm up
+    start = time.perf_counter()
+    for _ in range(steps):
+        floor_step(state)
+    wall = time.perf_counter() - start
+    if not np.isfinite(state[0]).all():
+        raise RuntimeError("the floor scheme blew up: its figures would mean nothing")
+    return n * n * steps / wall, wall / steps
+
+
+def cold_process():
+    """Seconds of a process with an empty numba cache: imports, compiling the floor kernels, one step on 200^2."""
+    code = (
+        f"import sys; sys.path.insert(0, {HERE!r})\n"
+        "import landlab, scheme_floor\n"
+        "scheme_floor.floor_step(scheme_floor.floor_state(200))\n"
+    )
+    with tempfile.TemporaryDirectory() as cache:
+        start = time.perf_counter()
+        subprocess.run([sys.executable, "-c", code], env=dict(os.environ, NUMBA_CACHE_DIR=cache), check=True)
+        return time.perf_counter() - start
+
+
+def main(argv=None):
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--sizes", type=int, nargs="+", default=[250, 1000, 2000])
+    parser.add_argument("--steps", type=int, default=10)
+    parser.add_argument("--threads", type=int, nargs="+", default=[1, 2])
+    args = parser.parse_args(argv)
+    from _common import machine, table
+    from throughput import overland_rate
+
+    print(f"machine: {machine()}")
+    rows = []
+    for n in args.sizes:
+        of_rate, _ = overland_rate(n, min(args.steps, 5))
+        for threads in args.threads:
+            numba.set_num_threads(min(threads, numba.config.NUMBA_NUM_THREADS))
+            rate, step = floor_rate(n, args.steps)
+            rows.append((f"{n}^2", threads, rate, step, of_rate, rate / of_rate))
+    table("Floor of the scheme (MUSCL + HLL + SSP-RK2, flat bed, all wet, no physics), cell-updates per second",
+          ["grid", "threads", "cell-updates/s", "s per step", "OverlandFlow cell-updates/s", "ratio"], rows)
+    print(f"\ncold process (empty cache), imports + compiling the two floor kernels + one step: {cold_process():.2f} s")
+
+
+if __name__ == "__main__":
+    main()
