@@ -10,7 +10,8 @@ language on this machine can reach, so the throughput figures of
 ``throughput.py`` can be read against it.
 
 It prints cell-updates per second (one full two-stage step of one cell) on
-fully wet grids beside OverlandFlow on the same grid in the same process, and
+fully wet grids, for a smooth and a noisy state, beside OverlandFlow on the
+same grid in the same process, and
 the whole time of a cold process (empty numba cache) that imports numba and
 Landlab, compiles the two floor kernels and takes one step. Usage:
     python benchmarks/scheme_floor.py [--sizes 250 1000 2000] [--steps 10] [--threads 1 2]
@@ -103,12 +104,24 @@ def floor_update(H, U, V, H0, U0, V0, FX, FY, dt_dx, weight):
             H[r, c] = h_new
 
 
-def floor_state(n, seed=0):
-    """A fully wet n x n state (1 m to 1.1 m deep, up to 0.1 m/s) and its work arrays."""
-    rng = np.random.default_rng(seed)
-    h = 1.0 + 0.1 * rng.random((n, n))
-    u = 0.1 * rng.random((n, n))
-    v = 0.1 * rng.random((n, n))
+def floor_state(n, noisy=False, seed=0):
+    """A fully wet n x n state and its work arrays.
+
+    Smooth: a 1 m layer with a 0.3 m mound and velocities of up to 0.5 m/s
+    varying over the grid, like the fully wet planes of ``throughput.py``.
+    Noisy: 1 m to 1.1 m deep and up to 0.1 m/s at random, so that the limiter's
+    branches cannot be predicted (the worst case for the processor).
+    """
+    if noisy:
+        rng = np.random.default_rng(seed)
+        h = 1.0 + 0.1 * rng.random((n, n))
+        u = 0.1 * rng.random((n, n))
+        v = 0.1 * rng.random((n, n))
+    else:
+        y, x = np.mgrid[0:n, 0:n] / n
+        h = 1.0 + 0.3 * np.exp(-((x - 0.5) ** 2 + (y - 0.5) ** 2) / 0.05)
+        u = 0.5 * np.sin(3.0 * x)
+        v = 0.2 * np.cos(2.0 * y)
     return h, u, v, h.copy(), u.copy(), v.copy(), np.zeros((3, n, n)), np.zeros((3, n, n))
 
 
@@ -122,9 +135,9 @@ def floor_step(state, dt_dx=0.02):
     floor_update(h, u, v, h0, u0, v0, fx, fy, dt_dx, 0.5)
 
 
-def floor_rate(n, steps):
+def floor_rate(n, steps, noisy=False):
     """(cell-updates per second, seconds per step) of the floor scheme on an n x n grid."""
-    state = floor_state(n)
+    state = floor_state(n, noisy)
     floor_step(state)  # compile and warm up
     start = time.perf_counter()
     for _ in range(steps):
@@ -164,9 +177,10 @@ def main(argv=None):
         for threads in args.threads:
             numba.set_num_threads(min(threads, numba.config.NUMBA_NUM_THREADS))
             rate, step = floor_rate(n, args.steps)
-            rows.append((f"{n}^2", threads, rate, step, of_rate, rate / of_rate))
+            noisy, _ = floor_rate(n, args.steps, noisy=True)
+            rows.append((f"{n}^2", threads, rate, step, noisy, of_rate, rate / of_rate))
     table("Floor of the scheme (MUSCL + HLL + SSP-RK2, flat bed, all wet, no physics), cell-updates per second",
-          ["grid", "threads", "cell-updates/s", "s per step", "OverlandFlow cell-updates/s", "ratio"], rows)
+          ["grid", "threads", "smooth state", "s per step", "noisy state", "OverlandFlow", "ratio (smooth)"], rows)
     print(f"\ncold process (empty cache), imports + compiling the two floor kernels + one step: {cold_process():.2f} s")
 
 
