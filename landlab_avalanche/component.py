@@ -742,16 +742,21 @@ class AvalancheFlow(Component):
 
     # ------------------------------------------------------------- numerics
     def _zero_thin_layers(self):
-        stepping.zero_thin_layers(
+        """The thin-layer rule; True if it zeroed any momentum."""
+        return stepping.zero_thin_layers(
             self._H, self._QX, self._QY, self._cos_beta, self._status, self._thin_layer, self._box
         )
 
-    def _stable_step(self):
-        """CFL step of the current state; it needs the velocities, not the pressure (K is bounded by k_sup)."""
-        rate = stepping.cfl_rate(
-            self._H, self._QX, self._QY, self._PXX, self._PYY, self._cos_beta,
-            self._status, self._g, self._k_sup, self._cfl, self._dx, self._dy, self._box,
-        )
+    def _stable_step(self, rate=None):
+        """CFL step of the current state; it needs the velocities, not the pressure (K is bounded by k_sup).
+
+        ``rate`` is ``cfl_rate`` if known (``_track`` gives it), else it is computed.
+        """
+        if rate is None:
+            rate = stepping.cfl_rate(
+                self._H, self._QX, self._QY, self._PXX, self._PYY, self._cos_beta,
+                self._status, self._g, self._k_sup, self._cfl, self._dx, self._dy, self._box,
+            )
         return math.inf if rate <= 0.0 else self._cfl / rate
 
     def calc_time_step(self):
@@ -773,10 +778,10 @@ class AvalancheFlow(Component):
         0.079819
         """
         self._read_fields()
-        if not self._track():
+        rate = self._track()
+        if rate is None:
             return math.inf
-        self._zero_thin_layers()
-        return self._stable_step()
+        return self._stable_step(None if self._zero_thin_layers() else rate)
 
     def _stage(self, dt):
         """One forward-Euler stage of the fluxes and pressure, in place; returns the outflow rate (m3/s)."""
@@ -807,21 +812,26 @@ class AvalancheFlow(Component):
         )
 
     def _track(self):
-        return stepping.track_wet_region(
-            self._H, self._status, self._box, self._moving, self._FX, self._FY
+        """Refit the wet box; the CFL rate of the state (1/s), or None if nothing is wet."""
+        wet, rate = stepping.track_wet_region(
+            self._H, self._QX, self._QY, self._PXX, self._PYY, self._cos_beta, self._status, self._g,
+            self._k_sup, self._cfl, self._dx, self._dy, self._box, self._moving, self._FX, self._FY,
         )
+        return rate if wet else None
 
     def _substep(self, max_dt):
         """One sub-step of at most ``max_dt`` seconds (half sources, Heun fluxes, half sources)."""
-        if not self._track():  # nothing to move: time passes
+        rate = self._track()
+        if rate is None:  # nothing to move: time passes
             self._clock += max_dt
             return max_dt
         if self._unzeroed:
-            self._zero_thin_layers()
+            if self._zero_thin_layers():
+                rate = None  # the zeroed momenta change it
             self._unzeroed = False
         # rest and motion at the start of the sub-step, before gravity acts (see stepping._difference)
         stepping.rest_state(self._H, self._QX, self._QY, self._status, self._rest, self._box)
-        dt = min(self._stable_step(), max_dt)
+        dt = min(self._stable_step(rate), max_dt)
         self._sources(0.5 * dt)
         # the state of motion is fixed for the whole step: a resting cell that
         # takes up momentum in the first stage must not start giving mass in the

@@ -377,6 +377,32 @@ def test_time_step_takes_the_largest_k_of_the_law_not_the_k_at_rest(earth_pressu
     assert flow.calc_time_step() == pytest.approx(0.3 / (c / dx + c / dy), rel=1e-12)
 
 
+@pytest.mark.parametrize(("earth_pressure", "speed"), [("yield_criterion", 3.0), ("none", 3.0), ("none", 0.0)])
+def test_time_step_from_the_wet_box_pass_is_the_cfl_rate_to_the_last_bit(earth_pressure, speed):
+    # the sub-step takes its CFL rate from the pass that refits the wet box (the largest
+    # acceleration term from the steepest wet cell); on rough terrain with moving, resting
+    # and thin cells it must be exactly what stepping.cfl_rate gives (with speed 0 and no
+    # pressure only the acceleration term is left)
+    from landlab_avalanche.numerics import stepping
+
+    rng = np.random.default_rng(3)
+    grid = RasterModelGrid((30, 40), xy_spacing=(2.0, 3.0))
+    n = grid.number_of_nodes
+    grid.add_field("topographic__elevation", 0.5 * grid.x_of_node + 3.0 * rng.random(n), at="node")
+    h = grid.add_zeros("avalanche__flow_depth", at="node")
+    wet = (rng.random(n) < 0.4) & (grid.status_at_node == grid.BC_NODE_IS_CORE)
+    h[wet] = rng.uniform(0.0, 2.0, wet.sum())
+    flow = AvalancheFlow(grid, earth_pressure=earth_pressure, cfl=0.4)
+    grid.at_node["avalanche__x_velocity"][wet] = speed * rng.standard_normal(wet.sum())
+    grid.at_node["avalanche__y_velocity"][wet] = speed * rng.standard_normal(wet.sum())
+    dt = flow.calc_time_step()
+    rate = stepping.cfl_rate(
+        flow._H, flow._QX, flow._QY, flow._PXX, flow._PYY, flow._cos_beta, flow._status, G, flow._k_sup,
+        0.4, grid.dx, grid.dy, np.array([0, grid.shape[0], 0, grid.shape[1]]),
+    )
+    assert 0.0 < dt == 0.4 / rate
+
+
 def test_substeps_counted_after_a_wet_step(sliding):
     grid, flow = sliding
     flow.run_one_step(0.3)

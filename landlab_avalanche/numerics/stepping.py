@@ -100,17 +100,21 @@ EXCHANGE_MODELS = {"yield_criterion": 1, "savage_hutter": 2}
 
 
 @njit(cache=True)
-def track_wet_region(H, status, box, moving, FX, FY):
-    """Fit ``box`` = [r0, r1, c0, c1) to the wet core cells plus ``WET_HALO`` cells; False if all is dry.
+def track_wet_region(H, QX, QY, PXX, PYY, cos_beta, status, g, k_sup, cfl, dx, dy, box, moving, FX, FY):
+    """Fit ``box`` = [r0, r1, c0, c1) to the wet core cells plus ``WET_HALO`` cells; (any wet, CFL rate).
 
     The kernels loop over the box only, so their cost follows the area the
     flow covers, not the grid.  Only the current box is scanned: within a
     step no mass leaves it.  Cells that drop out of the box are dry; their
     state of motion and face fluxes are cleared so that nothing
-    stale is read from outside the box later.
+    stale is read from outside the box later.  The same pass over the wet
+    cells gives ``cfl_rate`` of the state (arguments as there), which the
+    sub-step needs next.
     """
     n_rows, n_cols = H.shape
     r_lo, r_hi, c_lo, c_hi = n_rows, -1, n_cols, -1
+    rate = 0.0
+    cos_min = 1.0
     for r in range(box[0], box[1]):
         for c in range(box[2], box[3]):
             if H[r, c] > 0.0 and status[r, c] == CORE:
@@ -118,6 +122,10 @@ def track_wet_region(H, status, box, moving, FX, FY):
                 r_hi = max(r_hi, r)
                 c_lo = min(c_lo, c)
                 c_hi = max(c_hi, c)
+                rate = max(rate, _wave_rate(H[r, c], QX[r, c], QY[r, c], PXX[r, c], PYY[r, c], k_sup, dx, dy))
+                cos_min = min(cos_min, cos_beta[r, c])
+    if r_hi >= 0:
+        rate = max(rate, _acceleration_rate(cos_min, g, cfl, dx, dy))
     if r_hi < 0:
         n0, n1, n2, n3 = 0, 0, 0, 0
     else:
@@ -138,7 +146,7 @@ def track_wet_region(H, status, box, moving, FX, FY):
                 if r > 0:
                     FY[k, r - 1, c] = 0.0
     box[0], box[1], box[2], box[3] = n0, n1, n2, n3
-    return r_hi >= 0
+    return r_hi >= 0, rate
 
 
 @njit(cache=True)
@@ -206,12 +214,19 @@ def _u(Q, H, r, c):
 
 @njit(cache=True)
 def zero_thin_layers(H, QX, QY, cos_beta, status, thin_layer, box):
-    """Below the thin-layer depth (and outside the core) the momentum, hence the velocity, is zero."""
+    """Below the thin-layer depth (and outside the core) the momentum, hence the velocity, is zero.
+
+    Returns True if it zeroed any momentum (the CFL rate may then have changed).
+    """
+    changed = False
     for r in range(box[0], box[1]):
         for c in range(box[2], box[3]):
             if status[r, c] != CORE or H[r, c] * cos_beta[r, c] < thin_layer or H[r, c] <= 0.0:
+                if QX[r, c] != 0.0 or QY[r, c] != 0.0:
+                    changed = True
                 QX[r, c] = 0.0
                 QY[r, c] = 0.0
+    return changed
 
 
 @njit(cache=True, inline="always")  # array arguments: see _face_value
@@ -241,15 +256,34 @@ def cfl_rate(H, QX, QY, PXX, PYY, cos_beta, status, g, k_sup, cfl, dx, dy, box):
     no evaluation of the law, only the velocities.
     """
     rate = 0.0
+    cos_min = 1.0
+    wet = False
     for r in range(box[0], box[1]):
         for c in range(box[2], box[3]):
-            h = H[r, c]
-            if status[r, c] == CORE and h > 0.0:
-                ax = abs(QX[r, c] / h) + np.sqrt(2.0 * k_sup * PXX[r, c] * h)
-                ay = abs(QY[r, c] / h) + np.sqrt(2.0 * k_sup * PYY[r, c] * h)
-                sin_beta = np.sqrt(max(1.0 - cos_beta[r, c] * cos_beta[r, c], 0.0))
-                rate = max(rate, ax / dx + ay / dy, np.sqrt(cfl * g * sin_beta / min(dx, dy)))
-    return rate
+            if status[r, c] == CORE and H[r, c] > 0.0:
+                rate = max(rate, _wave_rate(H[r, c], QX[r, c], QY[r, c], PXX[r, c], PYY[r, c], k_sup, dx, dy))
+                cos_min = min(cos_min, cos_beta[r, c])
+                wet = True
+    return max(rate, _acceleration_rate(cos_min, g, cfl, dx, dy)) if wet else rate
+
+
+@njit(cache=True)
+def _wave_rate(h, qx, qy, pxx, pyy, k_sup, dx, dy):
+    """Wave-speed rate ``(|u^X| + c_X) / dX + (|u^Y| + c_Y) / dY`` of one wet cell (1/s)."""
+    ax = abs(qx / h) + np.sqrt(2.0 * k_sup * pxx * h)
+    ay = abs(qy / h) + np.sqrt(2.0 * k_sup * pyy * h)
+    return ax / dx + ay / dy
+
+
+@njit(cache=True)
+def _acceleration_rate(cos_beta, g, cfl, dx, dy):
+    """Acceleration rate ``sqrt(cfl * g sin(beta) / min(dX, dY))`` (1/s).
+
+    It grows with the slope, so the steepest wet cell (smallest cos(beta))
+    gives the largest over the wet cells, to the last bit.
+    """
+    sin_beta = np.sqrt(max(1.0 - cos_beta * cos_beta, 0.0))
+    return np.sqrt(cfl * g * sin_beta / min(dx, dy))
 
 
 @njit(cache=True)
