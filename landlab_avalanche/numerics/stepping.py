@@ -698,7 +698,7 @@ def _onto_bed(qx, qy, qz, b_x, b_y):
     return tx * scale, ty * scale
 
 
-@njit(cache=True, parallel=True)
+@njit(cache=True, error_model="numpy")  # serial: in parallel it gains nothing at 5 m and costs 2 s of compilation
 def classify_motion(H, QX, QY, PXX, PYY, status, b_x, b_y, cos_beta, law, P, g, dx, dy, moving, box):
     """The state of motion of every cell at the start of a stage.
 
@@ -708,7 +708,7 @@ def classify_motion(H, QX, QY, PXX, PYY, status, b_x, b_y, cos_beta, law, P, g, 
     that reach it), and 0 for a cell at rest among cells at rest, whose
     momentum stays exactly zero.
     """
-    for r in prange(box[0], box[1]):
+    for r in range(box[0], box[1]):
         for c in range(box[2], box[3]):
             if status[r, c] != CORE:
                 moving[r, c] = 0
@@ -722,7 +722,7 @@ def classify_motion(H, QX, QY, PXX, PYY, status, b_x, b_y, cos_beta, law, P, g, 
                 drive = _resting_drive(H, PXX, PYY, status, b_x, b_y, cos_beta, g, r, c, dx, dy)
                 c0 = basal_law(law, P, r, c, h * cos_beta[r, c], 0.0, g, g * cos_beta[r, c])[0]
                 moving[r, c] = MOVING if drive > c0 * h else 0
-    for r in prange(box[0], box[1]):
+    for r in range(box[0], box[1]):
         for c in range(box[2], box[3]):
             if status[r, c] == CORE and moving[r, c] == 0 and (
                 moving[r, c + 1] == MOVING or moving[r, c - 1] == MOVING
