@@ -1,19 +1,20 @@
 """Benchmark 6: the cost floor of the numerical scheme the model asks for, beside Landlab's OverlandFlow.
 
-The least a solver meeting the model's numerical requirements (limited MUSCL
-reconstruction, an HLL flux, two-stage SSP Runge-Kutta) must do per cell:
-shallow water on a flat bed, every cell wet, no friction, no earth-pressure
-law, no boundaries, rest test or wet-region tracking; numba, parallel rows,
-``fastmath``, each limited slope computed once along x. Neither the package
-nor its tests use it: it bounds what any implementation of the model in this
-language on this machine can reach, so the throughput figures of
-``throughput.py`` can be read against it.
+What the model's numerical requirements alone cost (limited MUSCL
+reconstruction, an HLL flux, two-stage SSP Runge-Kutta), written bare:
+shallow water, every cell wet, no earth-pressure law, boundaries, rest test or
+wet-region tracking; numba, parallel rows, ``fastmath``, each limited slope
+computed once along x. Then the same with the two sources every avalanche
+model has, gravity along a 30 deg bed and Coulomb friction, folded into the
+update. Neither the package nor its tests use it: it shows what an
+implementation of the model in this language on this machine can reach, so
+the figures of ``throughput.py`` can be read against it.
 
 It prints cell-updates per second (one full two-stage step of one cell) on
-fully wet grids, for a smooth and a noisy state, beside OverlandFlow on the
-same grid in the same process, and
-the whole time of a cold process (empty numba cache) that imports numba and
-Landlab, compiles the two floor kernels and takes one step. Usage:
+fully wet grids, for a smooth and a noisy state and with the sources, beside
+OverlandFlow on the same grid in the same process, and the whole time of a
+cold process (empty numba cache) that imports numba and Landlab, compiles the
+two floor kernels and takes one step. Usage:
     python benchmarks/scheme_floor.py [--sizes 250 1000 2000] [--steps 10] [--threads 1 2]
 """
 import argparse
@@ -89,8 +90,13 @@ def floor_fluxes(H, U, V, FX, FY):
 
 
 @njit(parallel=True, fastmath=True)
-def floor_update(H, U, V, H0, U0, V0, FX, FY, dt_dx, weight):
-    """Forward-Euler update of the interior, blended with the step's start state by ``weight`` (Heun)."""
+def floor_update(H, U, V, H0, U0, V0, FX, FY, dt_dx, weight, BX, BY, COS, g_dt, tan_delta, sources):
+    """Forward-Euler update of the interior, blended with the step's start state by ``weight`` (Heun).
+
+    With ``sources``, also gravity along a bed of gradient (BX, BY) and
+    Coulomb friction ``tan_delta`` (the speed reduced, never reversed), ``g_dt``
+    being g times the step (m/s).
+    """
     n_rows, n_cols = H.shape
     keep = 1.0 - weight
     for r in prange(3, n_rows - 3):
@@ -99,8 +105,18 @@ def floor_update(H, U, V, H0, U0, V0, FX, FY, dt_dx, weight):
             qx = H[r, c] * U[r, c] - dt_dx * (FX[1, r, c] - FX[1, r, c - 1] + FY[1, r, c] - FY[1, r - 1, c])
             qy = H[r, c] * V[r, c] - dt_dx * (FX[2, r, c] - FX[2, r, c - 1] + FY[2, r, c] - FY[2, r - 1, c])
             h_new = weight * H0[r, c] + keep * h
-            U[r, c] = (weight * H0[r, c] * U0[r, c] + keep * qx) / h_new
-            V[r, c] = (weight * H0[r, c] * V0[r, c] + keep * qy) / h_new
+            u = (weight * H0[r, c] * U0[r, c] + keep * qx) / h_new
+            v = (weight * H0[r, c] * V0[r, c] + keep * qy) / h_new
+            if sources:
+                cos_b = COS[r, c]
+                u -= g_dt * cos_b * cos_b * BX[r, c]
+                v -= g_dt * cos_b * cos_b * BY[r, c]
+                speed = np.sqrt(u * u + v * v)
+                factor = max(speed - g_dt * tan_delta * cos_b, 0.0) / speed if speed > 0.0 else 0.0
+                u *= factor
+                v *= factor
+            U[r, c] = u
+            V[r, c] = v
             H[r, c] = h_new
 
 
@@ -122,26 +138,29 @@ def floor_state(n, noisy=False, seed=0):
         h = 1.0 + 0.3 * np.exp(-((x - 0.5) ** 2 + (y - 0.5) ** 2) / 0.05)
         u = 0.5 * np.sin(3.0 * x)
         v = 0.2 * np.cos(2.0 * y)
-    return h, u, v, h.copy(), u.copy(), v.copy(), np.zeros((3, n, n)), np.zeros((3, n, n))
+    slope = np.full((n, n), -np.tan(np.radians(30.0)))  # a 30 deg plane descending toward +x
+    terrain = (slope, np.zeros((n, n)), 1.0 / np.sqrt(1.0 + slope * slope))
+    return (h, u, v, h.copy(), u.copy(), v.copy(), np.zeros((3, n, n)), np.zeros((3, n, n)), *terrain)
 
 
-def floor_step(state, dt_dx=0.02):
-    """One two-stage SSP Runge-Kutta step."""
-    h, u, v, h0, u0, v0, fx, fy = state
+def floor_step(state, sources=False, dt_dx=0.02):
+    """One two-stage SSP Runge-Kutta step (1 m cells), with gravity and Coulomb friction (delta = 25 deg) if asked."""
+    h, u, v, h0, u0, v0, fx, fy, bx, by, cos_b = state
     h0[:], u0[:], v0[:] = h, u, v
+    extra = (bx, by, cos_b, G * dt_dx, np.tan(np.radians(25.0)), sources)
     floor_fluxes(h, u, v, fx, fy)
-    floor_update(h, u, v, h0, u0, v0, fx, fy, dt_dx, 0.0)
+    floor_update(h, u, v, h0, u0, v0, fx, fy, dt_dx, 0.0, *extra)
     floor_fluxes(h, u, v, fx, fy)
-    floor_update(h, u, v, h0, u0, v0, fx, fy, dt_dx, 0.5)
+    floor_update(h, u, v, h0, u0, v0, fx, fy, dt_dx, 0.5, *extra)
 
 
-def floor_rate(n, steps, noisy=False):
+def floor_rate(n, steps, noisy=False, sources=False):
     """(cell-updates per second, seconds per step) of the floor scheme on an n x n grid."""
     state = floor_state(n, noisy)
-    floor_step(state)  # compile and warm up
+    floor_step(state, sources)  # compile and warm up
     start = time.perf_counter()
     for _ in range(steps):
-        floor_step(state)
+        floor_step(state, sources)
     wall = time.perf_counter() - start
     if not np.isfinite(state[0]).all():
         raise RuntimeError("the floor scheme blew up: its figures would mean nothing")
@@ -178,9 +197,11 @@ def main(argv=None):
             numba.set_num_threads(min(threads, numba.config.NUMBA_NUM_THREADS))
             rate, step = floor_rate(n, args.steps)
             noisy, _ = floor_rate(n, args.steps, noisy=True)
-            rows.append((f"{n}^2", threads, rate, step, noisy, of_rate, rate / of_rate))
-    table("Floor of the scheme (MUSCL + HLL + SSP-RK2, flat bed, all wet, no physics), cell-updates per second",
-          ["grid", "threads", "smooth state", "s per step", "noisy state", "OverlandFlow", "ratio (smooth)"], rows)
+            sourced, _ = floor_rate(n, args.steps, sources=True)
+            rows.append((f"{n}^2", threads, rate, step, noisy, sourced, of_rate, rate / of_rate, sourced / of_rate))
+    table("Floor of the scheme (MUSCL + HLL + SSP-RK2, all wet), cell-updates per second",
+          ["grid", "threads", "smooth state", "s per step", "noisy state", "+ gravity and Coulomb friction",
+           "OverlandFlow", "ratio (smooth)", "ratio (+ sources)"], rows)
     print(f"\ncold process (empty cache), imports + compiling the two floor kernels + one step: {cold_process():.2f} s")
 
 
