@@ -2,7 +2,8 @@
 
 Runs the 5 m reference case in a child process with an empty numba cache and
 numba's compile-event recorder on. Each function's time is exclusive (the
-functions it compiled on the way are counted as theirs). Usage:
+functions it compiled on the way are counted as theirs); the recorder's
+stamps are numba's (wall clock). Usage:
     python benchmarks/compile_cost.py [--cells 5] [--duration 20] [--top 12]
 """
 import argparse
@@ -27,6 +28,8 @@ def _exclusive_times(buffer):
         spent = stamp - start
         func = event.data["dispatcher"].py_func
         name = f"{func.__module__.rsplit('.', 1)[-1]}.{func.__name__}"
+        if not func.__module__.startswith("landlab_avalanche"):
+            name = f"(numba's own) {name}"  # an overload numba compiles for our code, e.g. builtins.impl
         exclusive[name] = exclusive.get(name, 0.0) + spent - children
         if stack:
             stack[-1][1] += spent
@@ -37,17 +40,23 @@ def _exclusive_times(buffer):
 
 def _child(cell_size, duration):
     t0 = time.perf_counter()
+    from landlab_avalanche import AvalancheFlow
     from numba.core.event import install_recorder
-    from reference_case import simulate
 
-    import landlab_avalanche  # noqa: F401
+    from reference_case import REFERENCE_FRICTION, reference_case
 
     imported = time.perf_counter() - t0
     with install_recorder("numba:compile") as recorder:
-        wall, steps, _, _ = simulate(cell_size, duration)
+        start = time.perf_counter()
+        grid = reference_case(cell_size)
+        flow = AvalancheFlow(grid, basal_friction_angle=REFERENCE_FRICTION)
+        built = time.perf_counter() - start
+        start = time.perf_counter()
+        flow.run_one_step(duration)
+        wall = time.perf_counter() - start
     exclusive, compiling = _exclusive_times(recorder.buffer)
-    print(json.dumps({"imports": imported, "compile": compiling, "simulation": wall, "steps": steps,
-                      "functions": exclusive}))
+    print(json.dumps({"imports": imported, "compile": compiling, "construction": built, "simulation": wall,
+                      "steps": flow.number_of_substeps, "functions": exclusive}))
 
 
 def main(argv=None):
@@ -80,9 +89,10 @@ def main(argv=None):
     table(f"Compilation in a cold process, reference case at {args.cells:g} m (exclusive seconds per function)",
           ["function", "compile (s)", "share (%)"], rows)
     table("Cold process",
-          ["imports (s)", "compilation (s)", f"run_one_step({args.duration:g} s), compiling (s)", "sub-steps",
-           "whole process (s)"],
-          [(figures["imports"], figures["compile"], figures["simulation"], figures["steps"], whole)])
+          ["imports (s)", "grid and component, compiling (s)", f"run_one_step({args.duration:g} s), compiling (s)",
+           "compilation in those two (s)", "sub-steps", "whole process (s)"],
+          [(figures["imports"], figures["construction"], figures["simulation"], figures["compile"], figures["steps"],
+            whole)])
 
 
 if __name__ == "__main__":

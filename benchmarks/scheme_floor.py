@@ -1,20 +1,22 @@
-"""Benchmark 6: the cost floor of the numerical scheme the model asks for, beside Landlab's OverlandFlow.
+"""Benchmark 6: a bare implementation of the numerical scheme the model asks for, beside Landlab's OverlandFlow.
 
-What the model's numerical requirements alone cost (limited MUSCL
-reconstruction, an HLL flux, two-stage SSP Runge-Kutta), written bare:
-shallow water, every cell wet, no earth-pressure law, boundaries, rest test or
-wet-region tracking; numba, parallel rows, ``fastmath``, each limited slope
-computed once along x. Then the same with the two sources every avalanche
+The model's numerical requirements (limited MUSCL reconstruction, an HLL
+flux, two-stage SSP Runge-Kutta) written bare: shallow water, every cell
+wet, no earth-pressure law, boundaries, rest test, CFL reduction or
+wet-region tracking; numba, parallel rows, ``fastmath`` (which the package
+does not use), each limited slope computed once (carried along a row in x,
+a pass of its own in y). Then the same with the two sources every avalanche
 model has, gravity along a 30 deg bed and Coulomb friction, folded into the
-update. Neither the package nor its tests use it: it shows what an
-implementation of the model in this language on this machine can reach, so
-the figures of ``throughput.py`` can be read against it.
+update. It is one implementation, not a proven lower bound; neither the
+package nor its tests use it. It shows what the scheme alone costs in this
+language on this machine, so that the figures of ``throughput.py`` can be
+read against it.
 
-It prints cell-updates per second (one full two-stage step of one cell) on
-fully wet grids, for a smooth and a noisy state and with the sources, beside
-OverlandFlow on the same grid in the same process, and the whole time of a
-cold process (empty numba cache) that imports numba and Landlab, compiles the
-two floor kernels and takes one step. Usage:
+It prints cell-updates per second (one full two-stage step of one updated
+cell) on fully wet grids, for a smooth and a noisy state and with the
+sources, beside OverlandFlow on the same grid in the same process, and the
+whole time of a cold process (empty numba cache) that imports numba and
+Landlab, compiles the floor kernels and takes one step. Usage:
     python benchmarks/scheme_floor.py [--sizes 250 1000 2000] [--steps 10] [--threads 1 2]
 """
 import argparse
@@ -32,7 +34,7 @@ HERE = os.path.dirname(os.path.abspath(__file__))
 G = 9.81
 
 
-@njit(inline="always", fastmath=True)
+@njit(fastmath=True)
 def _minmod(a, b, c):
     """Minmod-limited slope of b between a and c."""
     left = b - a
@@ -42,7 +44,7 @@ def _minmod(a, b, c):
     return left if abs(left) < abs(right) else right
 
 
-@njit(inline="always", fastmath=True)
+@njit(fastmath=True)
 def _hll(h_l, u_l, v_l, h_r, u_r, v_r):
     """HLL flux of (h, h u, h v) across a face with normal velocity u and tangential v."""
     c_l = np.sqrt(G * h_l)
@@ -61,14 +63,25 @@ def _hll(h_l, u_l, v_l, h_r, u_r, v_r):
 
 
 @njit(parallel=True, fastmath=True)
-def floor_fluxes(H, U, V, FX, FY):
-    """HLL fluxes on the x and y faces of the interior, from minmod-limited face values."""
+def floor_slopes_y(H, U, V, S):
+    """Minmod-limited slopes of H, U, V along y of every interior cell, once (each serves two y faces)."""
+    n_rows, n_cols = H.shape
+    for r in prange(2, n_rows - 1):
+        for c in range(2, n_cols - 2):
+            S[0, r, c] = _minmod(H[r - 1, c], H[r, c], H[r + 1, c])
+            S[1, r, c] = _minmod(U[r - 1, c], U[r, c], U[r + 1, c])
+            S[2, r, c] = _minmod(V[r - 1, c], V[r, c], V[r + 1, c])
+
+
+@njit(parallel=True, fastmath=True)
+def floor_fluxes(H, U, V, S, FX, FY):
+    """HLL fluxes on the x and y faces of the interior, from minmod-limited face values (y slopes in S)."""
     n_rows, n_cols = H.shape
     for r in prange(2, n_rows - 2):
         s_h = _minmod(H[r, 0], H[r, 1], H[r, 2])
         s_u = _minmod(U[r, 0], U[r, 1], U[r, 2])
         s_v = _minmod(V[r, 0], V[r, 1], V[r, 2])
-        for c in range(1, n_cols - 2):  # the face between columns c and c + 1
+        for c in range(1, n_cols - 2):  # the face between columns c and c + 1; slopes carried along the row
             t_h = _minmod(H[r, c], H[r, c + 1], H[r, c + 2])
             t_u = _minmod(U[r, c], U[r, c + 1], U[r, c + 2])
             t_v = _minmod(V[r, c], V[r, c + 1], V[r, c + 2])
@@ -79,12 +92,9 @@ def floor_fluxes(H, U, V, FX, FY):
             s_h, s_u, s_v = t_h, t_u, t_v
         for c in range(2, n_cols - 2):  # the face between rows r and r + 1
             f_h, f_v, f_u = _hll(
-                H[r, c] + 0.5 * _minmod(H[r - 1, c], H[r, c], H[r + 1, c]),
-                V[r, c] + 0.5 * _minmod(V[r - 1, c], V[r, c], V[r + 1, c]),
-                U[r, c] + 0.5 * _minmod(U[r - 1, c], U[r, c], U[r + 1, c]),
-                H[r + 1, c] - 0.5 * _minmod(H[r, c], H[r + 1, c], H[r + 2, c]),
-                V[r + 1, c] - 0.5 * _minmod(V[r, c], V[r + 1, c], V[r + 2, c]),
-                U[r + 1, c] - 0.5 * _minmod(U[r, c], U[r + 1, c], U[r + 2, c]),
+                H[r, c] + 0.5 * S[0, r, c], V[r, c] + 0.5 * S[2, r, c], U[r, c] + 0.5 * S[1, r, c],
+                H[r + 1, c] - 0.5 * S[0, r + 1, c], V[r + 1, c] - 0.5 * S[2, r + 1, c],
+                U[r + 1, c] - 0.5 * S[1, r + 1, c],
             )
             FY[0, r, c], FY[1, r, c], FY[2, r, c] = f_h, f_u, f_v
 
@@ -107,12 +117,12 @@ def floor_update(H, U, V, H0, U0, V0, FX, FY, dt_dx, weight, BX, BY, COS, g_dt, 
             h_new = weight * H0[r, c] + keep * h
             u = (weight * H0[r, c] * U0[r, c] + keep * qx) / h_new
             v = (weight * H0[r, c] * V0[r, c] + keep * qy) / h_new
-            if sources:
+            if sources:  # the stage's share (keep) of the step's gravity and friction
                 cos_b = COS[r, c]
-                u -= g_dt * cos_b * cos_b * BX[r, c]
-                v -= g_dt * cos_b * cos_b * BY[r, c]
+                u -= keep * g_dt * cos_b * cos_b * BX[r, c]
+                v -= keep * g_dt * cos_b * cos_b * BY[r, c]
                 speed = np.sqrt(u * u + v * v)
-                factor = max(speed - g_dt * tan_delta * cos_b, 0.0) / speed if speed > 0.0 else 0.0
+                factor = max(speed - keep * g_dt * tan_delta * cos_b, 0.0) / speed if speed > 0.0 else 0.0
                 u *= factor
                 v *= factor
             U[r, c] = u
@@ -140,18 +150,19 @@ def floor_state(n, noisy=False, seed=0):
         v = 0.2 * np.cos(2.0 * y)
     slope = np.full((n, n), -np.tan(np.radians(30.0)))  # a 30 deg plane descending toward +x
     terrain = (slope, np.zeros((n, n)), 1.0 / np.sqrt(1.0 + slope * slope))
-    return (h, u, v, h.copy(), u.copy(), v.copy(), np.zeros((3, n, n)), np.zeros((3, n, n)), *terrain)
+    work = (np.zeros((3, n, n)), np.zeros((3, n, n)), np.zeros((3, n, n)))  # y slopes, x and y face fluxes
+    return (h, u, v, h.copy(), u.copy(), v.copy(), *work, *terrain)
 
 
 def floor_step(state, sources=False, dt_dx=0.02):
     """One two-stage SSP Runge-Kutta step (1 m cells), with gravity and Coulomb friction (delta = 25 deg) if asked."""
-    h, u, v, h0, u0, v0, fx, fy, bx, by, cos_b = state
+    h, u, v, h0, u0, v0, sy, fx, fy, bx, by, cos_b = state
     h0[:], u0[:], v0[:] = h, u, v
     extra = (bx, by, cos_b, G * dt_dx, np.tan(np.radians(25.0)), sources)
-    floor_fluxes(h, u, v, fx, fy)
-    floor_update(h, u, v, h0, u0, v0, fx, fy, dt_dx, 0.0, *extra)
-    floor_fluxes(h, u, v, fx, fy)
-    floor_update(h, u, v, h0, u0, v0, fx, fy, dt_dx, 0.5, *extra)
+    for weight in (0.0, 0.5):
+        floor_slopes_y(h, u, v, sy)
+        floor_fluxes(h, u, v, sy, fx, fy)
+        floor_update(h, u, v, h0, u0, v0, fx, fy, dt_dx, weight, *extra)
 
 
 def floor_rate(n, steps, noisy=False, sources=False):
@@ -164,7 +175,7 @@ def floor_rate(n, steps, noisy=False, sources=False):
     wall = time.perf_counter() - start
     if not np.isfinite(state[0]).all():
         raise RuntimeError("the floor scheme blew up: its figures would mean nothing")
-    return n * n * steps / wall, wall / steps
+    return (n - 6) ** 2 * steps / wall, wall / steps  # the cells floor_update updates
 
 
 def cold_process():
@@ -199,10 +210,10 @@ def main(argv=None):
             noisy, _ = floor_rate(n, args.steps, noisy=True)
             sourced, _ = floor_rate(n, args.steps, sources=True)
             rows.append((f"{n}^2", threads, rate, step, noisy, sourced, of_rate, rate / of_rate, sourced / of_rate))
-    table("Floor of the scheme (MUSCL + HLL + SSP-RK2, all wet), cell-updates per second",
+    table("Bare scheme (MUSCL + HLL + SSP-RK2, all wet), cell-updates per second",
           ["grid", "threads", "smooth state", "s per step", "noisy state", "+ gravity and Coulomb friction",
            "OverlandFlow", "ratio (smooth)", "ratio (+ sources)"], rows)
-    print(f"\ncold process (empty cache), imports + compiling the two floor kernels + one step: {cold_process():.2f} s")
+    print(f"\ncold process (empty cache), imports + compiling the floor kernels + one step: {cold_process():.2f} s")
 
 
 if __name__ == "__main__":
