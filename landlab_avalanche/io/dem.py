@@ -1,6 +1,5 @@
 """Loading terrain (ESRI ASCII, netCDF, GeoTIFF) into a RasterModelGrid with georeferencing kept."""
 import pathlib
-
 import re
 
 import numpy as np

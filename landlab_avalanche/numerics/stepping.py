@@ -124,11 +124,10 @@ def track_wet_region(H, QX, QY, PXX, PYY, cos_beta, status, g, k_sup, cfl, dx, d
                 c_hi = max(c_hi, c)
                 rate = max(rate, _wave_rate(H[r, c], QX[r, c], QY[r, c], PXX[r, c], PYY[r, c], k_sup, dx, dy))
                 cos_min = min(cos_min, cos_beta[r, c])
-    if r_hi >= 0:
-        rate = max(rate, _acceleration_rate(cos_min, g, cfl, dx, dy))
     if r_hi < 0:
         n0, n1, n2, n3 = 0, 0, 0, 0
     else:
+        rate = max(rate, _acceleration_rate(cos_min, g, cfl, dx, dy))
         n0, n1 = max(r_lo - WET_HALO, 0), min(r_hi + 1 + WET_HALO, n_rows)
         n2, n3 = max(c_lo - WET_HALO, 0), min(c_hi + 1 + WET_HALO, n_cols)
     for r in range(box[0], box[1]):
