@@ -34,6 +34,14 @@ _V = "avalanche__y_velocity"
 _ERODIBLE = "avalanche__erodible_depth"
 
 
+#: Widest factor K_r by which a law whose K varies may depart from K = 1 to hold a cell at rest
+#: (``stepping.classify_motion``).  At rest a Coulomb material can take any lateral stress between its
+#: active and passive values; the full range (K_p about 4.6 at phi = 35 deg) lets the deposit that a
+#: stopping shock leaves freeze in steps (10 % of its height in the bend case of the tests), 1.5 keeps it
+#: smooth (0.8 %) and still lets a wedge against a wall come to rest.
+REST_K_RANGE = 1.5
+
+
 def core_mask(grid):
     """Boolean node array: True at the grid's core nodes (the cells that carry mass)."""
     return grid.status_at_node == grid.BC_NODE_IS_CORE
@@ -573,6 +581,9 @@ class AvalancheFlow(Component):
             self._P[0] = self._mu
         if self._earth_pressure == "savage_hutter" or not hasattr(self, "_k_sup"):  # only S-H's depends on delta
             self._k_sup = self._largest_k()
+            # at rest a law whose K varies may hold the mass with K in [1 / K_r, K_r] (stepping.classify_motion)
+            k_rest = min(self._k_sup, REST_K_RANGE) if self._exchange_model else 1.0
+            self._k_rest_lo, self._k_rest_hi = (1.0 / k_rest, k_rest) if self._k_sup > 0.0 else (0.0, 0.0)
 
     def _largest_k(self):
         """Largest K the earth-pressure law can reach (-): it sets the pressure wave speed of the time step."""
@@ -808,7 +819,8 @@ class AvalancheFlow(Component):
         """Gravity and friction over ``dt`` with the mass held fixed."""
         stepping.apply_sources_and_friction(
             self._H, self._QX, self._QY, self._status, self._b_x, self._b_y, self._b_xx, self._b_xy,
-            self._b_yy, self._cos_beta, self._law, self._P, self._g, self._curvature, self._thin_layer, dt, self._box,
+            self._b_yy, self._cos_beta, self._law, self._P, self._g, self._curvature, self._thin_layer, dt,
+            self._moving, self._box,
         )
 
     def _track(self):
@@ -828,18 +840,23 @@ class AvalancheFlow(Component):
         if self._unzeroed:
             if self._zero_thin_layers():
                 rate = None  # the zeroed momenta change it
+            self._QX0.fill(0.0)  # no previous velocity known (see stepping.classify_motion)
+            self._QY0.fill(0.0)
             self._unzeroed = False
         # rest and motion at the start of the sub-step, before gravity acts (see stepping._difference)
         stepping.rest_state(self._H, self._QX, self._QY, self._status, self._rest, self._box)
         dt = min(self._stable_step(rate), max_dt)
-        self._sources(0.5 * dt)
-        # the state of motion is fixed for the whole step: a resting cell that
-        # takes up momentum in the first stage must not start giving mass in the
-        # second before friction (in the closing half step) has had its say
+        # the state of motion is fixed for the whole step, from the state at its
+        # start: a cell at rest that gravity, pressure and the walls cannot move
+        # keeps exactly zero momentum (the sources skip it), and a resting cell
+        # that takes up momentum in the first stage must not start giving mass
+        # in the second before friction (in the closing half step) has had its say
         stepping.classify_motion(
-            self._H, self._QX, self._QY, self._PXX, self._PYY, self._status, self._b_x, self._b_y,
-            self._cos_beta, self._law, self._P, self._g, self._dx, self._dy, self._moving, self._box,
+            self._H, self._QX, self._QY, self._QX0, self._QY0, self._PXX, self._PYY, self._status, self._b_x, self._b_y,
+            self._cos_beta, self._law, self._P, self._g, self._k_rest_lo, self._k_rest_hi, self._thin_layer, dt, self._dx, self._dy, self._moving,
+            self._box,
         )
+        self._sources(0.5 * dt)
         stepping.save_state(self._H, self._QX, self._QY, self._H0, self._QX0, self._QY0, self._box)
         out1 = self._stage(dt)
         self._zero_thin_layers()

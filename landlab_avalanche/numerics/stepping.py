@@ -600,6 +600,12 @@ def _difference(A, status, rest, r, c, rm, cm, rp, cp, d):
     leaves one-cell notches in the deposit.
     """
     own = A[r, c]
+    closed_m = status[rm, cm] == CLOSED
+    closed_p = status[rp, cp] == CLOSED
+    if closed_m != closed_p:  # one-sided from the inside at a wall
+        return (A[rp, cp] - own) / d if closed_m and status[rp, cp] == CORE else (
+            (own - A[rm, cm]) / d if closed_p and status[rm, cm] == CORE else 0.0
+        )
     a_m = _neighbour(A, status, rm, cm, own)
     a_p = _neighbour(A, status, rp, cp, own)
     s_m = rest[rm, cm] if status[rm, cm] == CORE else 0
@@ -650,14 +656,26 @@ def pressure_force(H, PXX, PYY, b_x, b_y, cos_beta, status, rest, r, c, dx, dy):
 
 
 @njit(cache=True, inline="always")  # array arguments, called from parallel loops: see _face_value
-def _resting_drive(H, PXX, PYY, status, b_x, b_y, cos_beta, g, r, c, dx, dy):
+def _resting_drive(H, PXX, PYY, status, b_x, b_y, cos_beta, g, k_lo, k_hi, r, c, dx, dy):
     """Largest driving force (per unit horizontal area, m2/s2) on a cell at rest, pressure and gravity.
 
-    The pressure pushes the cell toward each lower neighbour with its surface
-    slope toward it, ``2 p H (H - H_neighbour) / dx``; the drive is the largest
-    of the four pushes, each with gravity.  A hair-thin margin cell then feels
-    only its own slope and the tip of a heap none (a heap below repose stays
-    at rest), while a spike of deposited mass collapses.
+    The pressure pushes a cell along an axis with its surface slope there:
+    the centred difference, ``p H (H_west - H_east) / dx`` (as the flux
+    stages apply it; one-sided from the inside at a wall), except at a crest
+    along that axis (the cell higher than both neighbours), where the
+    centred difference vanishes and the mass is pushed down either side with
+    its one-sided slope, ``2 p H (H - H_neighbour) / dx``.  The drive is the
+    largest, over the choices of one push per axis (at a peak, a crest along
+    both axes, one push at a time), of the force that remains after the
+    walls beside the cell have taken what leans on them
+    (``_wall_reaction``) and after the material has taken the lateral
+    stress that suits it best: at rest the earth-pressure coefficient may lie
+    anywhere between ``k_lo`` (active) and ``k_hi`` (passive), 1 for the
+    hydrostatic law (``_least_drive``).  So a hair-thin margin cell feels
+    the slope of the heap it lies against, the tip of a heap its surface
+    slope, a spike of deposited mass collapses unless its active push is
+    held, and a wedge on a bed steeper than delta that thickens toward a
+    wall or a deposit below it is held.
     """
     h = H[r, c]
     bx = b_x[r, c]
@@ -666,16 +684,88 @@ def _resting_drive(H, PXX, PYY, status, b_x, b_y, cos_beta, g, r, c, dx, dy):
     gx = pull * bx
     gy = pull * by
     two_h = 2.0 * h
-    east = two_h * PXX[r, c] * max(h - _neighbour(H, status, r, c + 1, h), 0.0) / dx
-    west = two_h * PXX[r, c] * max(h - _neighbour(H, status, r, c - 1, h), 0.0) / dx
-    north = two_h * PYY[r, c] * max(h - _neighbour(H, status, r + 1, c, h), 0.0) / dy
-    south = two_h * PYY[r, c] * max(h - _neighbour(H, status, r - 1, c, h), 0.0) / dy
+    east = two_h * PXX[r, c] * (h - _neighbour(H, status, r, c + 1, h)) / dx  # pushes toward each neighbour
+    west = two_h * PXX[r, c] * (h - _neighbour(H, status, r, c - 1, h)) / dx
+    north = two_h * PYY[r, c] * (h - _neighbour(H, status, r + 1, c, h)) / dy
+    south = two_h * PYY[r, c] * (h - _neighbour(H, status, r - 1, c, h)) / dy
+    # at a wall the surface continues its slope from the inside (as in ``_difference``)
+    if status[r, c + 1] == CLOSED and status[r, c - 1] != CLOSED:
+        east = -west
+    elif status[r, c - 1] == CLOSED and status[r, c + 1] != CLOSED:
+        west = -east
+    if status[r + 1, c] == CLOSED and status[r - 1, c] != CLOSED:
+        north = -south
+    elif status[r - 1, c] == CLOSED and status[r + 1, c] != CLOSED:
+        south = -north
+    crest_x = east > 0.0 and west > 0.0
+    crest_y = north > 0.0 and south > 0.0
+    if crest_x and crest_y:
+        return max(
+            max(_least_drive(gx, gy, east, 0.0, k_lo, k_hi, bx, by, status, r, c),
+                _least_drive(gx, gy, -west, 0.0, k_lo, k_hi, bx, by, status, r, c)),
+            max(_least_drive(gx, gy, 0.0, north, k_lo, k_hi, bx, by, status, r, c),
+                _least_drive(gx, gy, 0.0, -south, k_lo, k_hi, bx, by, status, r, c)),
+        )
+    fx0 = fx1 = 0.5 * (east - west)
+    fy0 = fy1 = 0.5 * (north - south)
+    if crest_x:
+        fx0, fx1 = east, -west
+    if crest_y:
+        fy0, fy1 = north, -south
     return max(
-        _bed_norm(gx + east, gy, bx, by),
-        _bed_norm(gx - west, gy, bx, by),
-        _bed_norm(gx, gy + north, bx, by),
-        _bed_norm(gx, gy - south, bx, by),
+        _least_drive(gx, gy, fx0, fy0, k_lo, k_hi, bx, by, status, r, c),
+        _least_drive(gx, gy, fx1, fy1, k_lo, k_hi, bx, by, status, r, c),
     )
+
+
+@njit(cache=True, inline="always")  # array arguments: see _face_value
+def _least_drive(gx, gy, fx, fy, k_lo, k_hi, bx, by, status, r, c):
+    """Least bed-metric magnitude of gravity (gx, gy) plus K times the push (fx, fy) at K = 1, K in [k_lo, k_hi].
+
+    Each candidate force is taken after the walls beside the cell
+    (``_wall_reaction``).  The candidates are the two bounds, K = 1 if it
+    lies between them, and the K that minimises the magnitude without the
+    walls.
+    """
+    fz = bx * fx + by * fy
+    gz = bx * gx + by * gy
+    ff = fx * fx + fy * fy + fz * fz
+    best = _held_norm(gx + k_lo * fx, gy + k_lo * fy, bx, by, status, r, c)
+    best = min(best, _held_norm(gx + k_hi * fx, gy + k_hi * fy, bx, by, status, r, c))
+    if k_lo < 1.0 < k_hi:
+        best = min(best, _held_norm(gx + fx, gy + fy, bx, by, status, r, c))
+    if ff > 0.0:
+        k = min(max(-(gx * fx + gy * fy + gz * fz) / ff, k_lo), k_hi)
+        best = min(best, _held_norm(gx + k * fx, gy + k * fy, bx, by, status, r, c))
+    return best
+
+
+@njit(cache=True, inline="always")  # array arguments: see _face_value
+def _held_norm(fx, fy, bx, by, status, r, c):
+    """Bed-metric magnitude of a force on a cell at rest once the walls beside it have taken their part."""
+    fx, fy = _wall_reaction(fx, fy, status, r, c)
+    return _bed_norm(fx, fy, bx, by)
+
+
+@njit(cache=True, inline="always")  # array arguments: see _face_value
+def _wall_reaction(qx, qy, status, r, c):
+    """A horizontal vector (momentum or force) of a cell less its components into closed faces.
+
+    A wall (closed neighbour) takes up whatever a cell pushes or moves into
+    it: it can push back with any force but never pull, so the component
+    toward it is removed and the component away from it kept.  A deposit
+    leaning on a wall is therefore held by it, and no velocity into a closed
+    face survives a stage.
+    """
+    if qx > 0.0 and status[r, c + 1] == CLOSED:
+        qx = 0.0
+    elif qx < 0.0 and status[r, c - 1] == CLOSED:
+        qx = 0.0
+    if qy > 0.0 and status[r + 1, c] == CLOSED:
+        qy = 0.0
+    elif qy < 0.0 and status[r - 1, c] == CLOSED:
+        qy = 0.0
+    return qx, qy
 
 
 @njit(cache=True)
@@ -698,29 +788,62 @@ def _onto_bed(qx, qy, qz, b_x, b_y):
 
 
 @njit(cache=True, error_model="numpy")  # serial: in parallel it gains nothing at 5 m and costs 2 s of compilation
-def classify_motion(H, QX, QY, PXX, PYY, status, b_x, b_y, cos_beta, law, P, g, dx, dy, moving, box):
-    """The state of motion of every cell at the start of a stage.
+def classify_motion(
+    H, QX, QY, QX0, QY0, PXX, PYY, status, b_x, b_y, cos_beta, law, P, g, k_lo, k_hi, thin_layer, dt, dx, dy,
+    moving, box,
+):
+    """The state of motion of every cell at the start of a sub-step of ``dt`` seconds.
 
     ``moving`` is MOVING for a wet cell that has momentum or whose driving force
-    at rest (pressure and gravity) exceeds what friction can hold, PUSHED for a
-    resting or dry cell next to a moving one (it takes up the mass and momentum
-    that reach it), and 0 for a cell at rest among cells at rest, whose
-    momentum stays exactly zero.
+    at rest (gravity, pressure and the walls' reaction, ``_resting_drive``)
+    exceeds what friction can hold, PUSHED for a resting or dry cell next to a
+    moving one (it takes up the mass and momentum that reach it), and 0 for a
+    cell at rest among cells at rest, whose momentum stays exactly zero.
+
+    Two rules end motion.  A film thinner than ``thin_layer`` (m) is
+    deposited: its momentum is zeroed and it gives no mass (it still takes
+    up what flows into it).  A moving cell that friction could hold at rest
+    stops (its momentum is zeroed) if its speed is what friction less the
+    drive takes away within ``dt``, or if its velocity has turned against
+    the one it had at the start of the previous sub-step (``QX0``, ``QY0``;
+    zeros where unknown): it has passed through zero speed, where friction
+    holds it.  (The sub-step applies friction with gravity alone, split from
+    the pressure of the flux stages; on a bed steeper than delta a cell held
+    by the pressure of the deposit below it would otherwise never reach
+    exactly zero speed, but swing about it.)
     """
     for r in range(box[0], box[1]):
         for c in range(box[2], box[3]):
             if status[r, c] != CORE:
                 moving[r, c] = 0
                 continue
-            h = H[r, c]
-            if h <= 0.0:
+            big_h = H[r, c]
+            h = big_h * cos_beta[r, c]
+            if big_h <= 0.0 or h < thin_layer:
+                QX[r, c] = 0.0
+                QY[r, c] = 0.0
                 moving[r, c] = 0
-            elif QX[r, c] != 0.0 or QY[r, c] != 0.0:
+                continue
+            hold = basal_law(law, P, r, c, h, 0.0, g, g * cos_beta[r, c])[0] * big_h  # per horizontal area, as the drive
+            momentum = _bed_norm(QX[r, c], QY[r, c], b_x[r, c], b_y[r, c])
+            if momentum > dt * hold:  # too fast for friction to stop within the step
+                moving[r, c] = MOVING
+                continue
+            drive = _resting_drive(H, PXX, PYY, status, b_x, b_y, cos_beta, g, k_lo, k_hi, r, c, dx, dy)
+            bx = b_x[r, c]
+            by = b_y[r, c]
+            turned = (
+                QX[r, c] * QX0[r, c] + QY[r, c] * QY0[r, c]
+                + (bx * QX[r, c] + by * QY[r, c]) * (bx * QX0[r, c] + by * QY0[r, c])
+            ) < 0.0
+            if drive > hold:
+                moving[r, c] = MOVING
+            elif momentum > dt * (hold - drive) and not turned:
                 moving[r, c] = MOVING
             else:
-                drive = _resting_drive(H, PXX, PYY, status, b_x, b_y, cos_beta, g, r, c, dx, dy)
-                c0 = basal_law(law, P, r, c, h * cos_beta[r, c], 0.0, g, g * cos_beta[r, c])[0]
-                moving[r, c] = MOVING if drive > c0 * h else 0
+                QX[r, c] = 0.0
+                QY[r, c] = 0.0
+                moving[r, c] = 0
     for r in range(box[0], box[1]):
         for c in range(box[2], box[3]):
             if status[r, c] == CORE and moving[r, c] == 0 and (
@@ -749,12 +872,13 @@ def advect_momentum(H, QX, QY, PXX, PYY, cos_beta, FX, FY, status, b_x, b_y, dt,
             qz = bx * QX[r, c] + by * QY[r, c] + dt * (
                 bx * fx + by * fy - (FX[3, r, c] - FX[3, r, c - 1]) / dx - (FY[3, r, c] - FY[3, r - 1, c]) / dy
             )
-            QX[r, c], QY[r, c] = _onto_bed(qx, qy, qz, bx, by)
+            qx, qy = _onto_bed(qx, qy, qz, bx, by)
+            QX[r, c], QY[r, c] = _wall_reaction(qx, qy, status, r, c)
 
 
 @njit(cache=True, parallel=True)
 def apply_sources_and_friction(
-    H, QX, QY, status, b_x, b_y, b_xx, b_xy, b_yy, cos_beta, law, P, g, curvature, thin_layer, dt, box
+    H, QX, QY, status, b_x, b_y, b_xx, b_xy, b_yy, cos_beta, law, P, g, curvature, thin_layer, dt, moving, box
 ):
     """Gravity and basal friction over ``dt``, the mass held fixed.
 
@@ -764,11 +888,14 @@ def apply_sources_and_friction(
     metric) without ever reversing it, so a mass it can hold ends exactly at
     rest.  The bed-normal load is ``g cos(beta)``, plus ``curvature`` times the
     centrifugal ``kappa |u|^2 = cos(beta) b_ij u^i u^j`` (never below zero).
-    Below the thin-layer thickness (m) the momentum stays zero.
+    Below the thin-layer thickness (m) the momentum stays zero.  A cell that
+    ``classify_motion`` found held at rest and that has taken up no momentum
+    since is left exactly at rest: gravity, the pressure and the walls on it
+    are within what friction holds.
     """
     for r in prange(box[0], box[1]):
         for c in range(box[2], box[3]):
-            if status[r, c] != CORE:
+            if status[r, c] != CORE or (moving[r, c] != MOVING and QX[r, c] == 0.0 and QY[r, c] == 0.0):
                 continue
             big_h = H[r, c]
             cos_b = cos_beta[r, c]
@@ -778,8 +905,7 @@ def apply_sources_and_friction(
                 QY[r, c] = 0.0
                 continue
             pull = dt * _bed_pull(big_h, g, cos_b)
-            qx = QX[r, c] + pull * b_x[r, c]
-            qy = QY[r, c] + pull * b_y[r, c]
+            qx, qy = _wall_reaction(QX[r, c] + pull * b_x[r, c], QY[r, c] + pull * b_y[r, c], status, r, c)
             q = _bed_norm(qx, qy, b_x[r, c], b_y[r, c])
             ux = qx / big_h
             uy = qy / big_h
