@@ -77,11 +77,16 @@ def _dam_break_errors(ds, rows=3, theta=22.0, delta=21.0, h0=1.0, t=5.0):
 
 @pytest.mark.parametrize("rows", [3, 7], ids=["1d-channel", "2d-strip"])
 def test_v2_dam_break_on_incline(rows):
-    """Mangeney et al. (2000) dam break, 1 m / 22 deg / 21 deg at 5 s: L1 errors and convergence."""
+    """Mangeney et al. (2000) dam break, 1 m / 22 deg / 21 deg at 5 s: L1 errors and convergence.
+
+    The bounds are about 1.5 times the errors the scheme reaches (h, hu: 1.66 %, 3.13 % on 1 m cells,
+    0.78 %, 1.34 % on 0.5 m cells); a first-order reconstruction (3.56 %, 5.27 % and 2.33 %, 3.58 %)
+    fails them, not only the convergence ratio.
+    """
     e1 = _dam_break_errors(1.0, rows)
     e05 = _dam_break_errors(0.5, rows)
-    assert e1[0] <= 0.05 and e1[1] <= 0.09
-    assert e05[0] <= 0.025 and e05[1] <= 0.05
+    assert e1[0] <= 0.025 and e1[1] <= 0.047
+    assert e05[0] <= 0.012 and e05[1] <= 0.02
     assert e1[0] / e05[0] >= 1.6 and e1[1] / e05[1] >= 1.6
 
 
