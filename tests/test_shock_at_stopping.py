@@ -27,19 +27,21 @@ def _total_variation(profile):
     return float(np.sum(np.abs(np.diff(profile))))
 
 
-HYDROSTATIC_BEND_HUMP = pytest.mark.xfail(
-    strict=True,
-    reason="known failure of the criterion, not of the scheme: with K = 1 the deposit is a single hump "
-    "and the flow stops at 35 s, but at t = 17 s, as the front decelerates in the bend while the tail still "
-    "accelerates on the slope, the sheet carries a smooth second hump (40 cells wide, far from any resting "
-    "cell) of 1.70 % of the deposit height; the same hump, to 0.01 m, forms on 1 m cells "
-    "(test_the_bend_hump_with_k_1_is_converged_structure), so the exact solution has it too",
-)
+# The energy line bounds the centre of mass from both sides.  Basal Coulomb friction takes
+# g tan(delta) per metre of horizontal travel, and lateral pressure only stores and gives back the
+# small energy 0.5 K g h (for K = 1 here 0.33 g cos(beta) h0 per unit mass, 2.8 m of runout), so the
+# centre cannot travel beyond the line; what it loses besides, in the deposit's shock and with a
+# varying K in internal friction, makes it stop short, but by little: 1.5 % of the line's travel
+# (K = 1) and 3.6 % (yield criterion) on 2 m cells.  A centre that travels less than 93 % of the
+# line's distance (twice the largest shortfall) has stopped far too early.
+SHORTEST_TRAVEL = 0.93
 
 
 def _run_cap(earth_pressure, ds, delta=30.0):
-    """Run the cap to rest; returns the largest extra bump of the centre-line profile over the run and
-    in the deposit, as fractions of the deposit height, and the largest extra bump in metres up to t = 20 s."""
+    """Run the cap to rest; returns a dict with the largest extra bump of the centre-line profile
+    (``worst``) over the run, the time it has it (``t_worst``, s) and the extra bump of the deposit
+    (``final``), as fractions of the deposit height; the largest extra bump in metres up to t = 20 s
+    (``early``), the bumps of every sample (``series``, fractions, by ``times``)."""
     grid = _terrain(ds)
     x, y, z = grid.x_of_node, grid.y_of_node, grid.at_node["topographic__elevation"]
     r2 = ((x - 60.0) / np.cos(np.radians(SLOPE))) ** 2 + y**2
@@ -49,14 +51,13 @@ def _run_cap(earth_pressure, ds, delta=30.0):
     x0, z0 = np.sum(weight() * x) / np.sum(weight()), np.sum(weight() * z) / np.sum(weight())
     centre_row = grid.nodes[grid.shape[0] // 2]
     assert np.all(y[centre_row] == 0.0)
-    extra, early = [], 0.0
+    extra, times = [], []
     while flow.elapsed_time < 120.0:
         flow.run_one_step(0.5)  # sample often: a transient bump must not slip between samples
         profile = h[centre_row]
         # one hump: the profile goes up once and down once; any extra bump adds twice its height
         extra.append(0.5 * (_total_variation(profile) - 2.0 * profile.max()))
-        if flow.elapsed_time <= 20.0:
-            early = max(early, extra[-1])
+        times.append(flow.elapsed_time)
         if not np.any(grid.at_node["avalanche__speed"]):
             break
     assert not np.any(grid.at_node["avalanche__speed"])  # a true stop
@@ -66,37 +67,60 @@ def _run_cap(earth_pressure, ds, delta=30.0):
     assert flow.volume == pytest.approx(flow.initial_volume, rel=1e-12)
     w = weight()
     x1, z1 = np.sum(w * x) / np.sum(w), np.sum(w * z) / np.sum(w)
-    assert analytic.travel_angle(z0, z1, x1 - x0) >= delta - 0.1
-    return max(extra) / deposit_height, extra[-1] / deposit_height, early
+    assert analytic.travel_angle(z0, z1, x1 - x0) >= delta - 0.1  # not beyond the energy line
+    line_travel = analytic.energy_line_stop_distance(z0 - z1, delta)
+    assert x1 - x0 >= SHORTEST_TRAVEL * line_travel  # nor far short of it
+    series = np.array(extra) / deposit_height
+    worst = int(np.argmax(series))
+    early = max(e for e, t in zip(extra, times) if t <= 20.0)
+    return {"worst": series[worst], "t_worst": times[worst], "final": series[-1], "early": early,
+            "series": series, "times": np.array(times)}
 
 
-@pytest.mark.parametrize("earth_pressure", ["yield_criterion", pytest.param("hydrostatic", marks=HYDROSTATIC_BEND_HUMP)])
-def test_cap_through_a_bend_deposits_without_oscillation(earth_pressure):
-    worst, final, _ = _run_cap(earth_pressure, 2.0)
-    assert worst <= 0.01
+def test_cap_through_a_bend_deposits_without_oscillation():
+    # the default law, 2 m cells: every centre-line profile of the run has a single hump (to 1 %)
+    assert _run_cap("yield_criterion", 2.0)["worst"] <= 0.01
+
+
+def test_the_bend_hump_with_k_1_is_the_converged_one():
+    """K = 1 at delta = 30 deg on 2 m cells: a single-humped deposit, and on the way one smooth
+    second hump of the known size at the known time.
+
+    At t = 17 s, as the front decelerates in the bend while the tail still accelerates on the
+    slope, the sheet carries a smooth second hump (40 cells wide, far from any resting cell).  It is
+    part of the solution, not an oscillation: on 1 m cells it is 1.66 % of the deposit height
+    (0.060 m) at 17.0 s too (test_the_bend_hump_with_k_1_is_converged_structure).  So on 2 m cells it
+    must be that hump to 10 % (1.50 to 1.83 %), at 17 +- 0.5 s, and gone again by 18.5 s; the 1 %
+    criterion of the test above does not hold for K = 1 during the run, only in the deposit.
+    """
+    run = _run_cap("hydrostatic", 2.0)
+    assert 0.0150 <= run["worst"] <= 0.0183
+    assert 16.5 <= run["t_worst"] <= 17.5
+    assert np.all(run["series"][run["times"] >= 18.5] <= 0.005)  # transient: it runs out
+    assert np.all(run["series"][run["times"] <= 15.0] <= 0.005)  # and had not formed before
+    assert run["final"] <= 0.001
 
 
 @pytest.mark.slow
 def test_cap_through_a_bend_stops_on_fine_cells():
     # the default law on 1 m cells: a true stop and a single-humped deposit.  During the run the
-    # smooth bend hump (see HYDROSTATIC_BEND_HUMP) reaches 1.12 % of the deposit height here, so the
-    # 1 % criterion on every profile is asserted on fine cells at delta = 28 deg, where it does not form
-    _, final, _ = _run_cap("yield_criterion", 1.0)
-    assert final <= 0.01
+    # smooth bend hump (see test_the_bend_hump_with_k_1_is_the_converged_one) reaches 1.12 % of the
+    # deposit height here, so the 1 % criterion on every profile is asserted on fine cells at
+    # delta = 28 deg, where it does not form
+    assert _run_cap("yield_criterion", 1.0)["final"] <= 0.01
 
 
 @pytest.mark.slow
 @pytest.mark.parametrize("earth_pressure", ["yield_criterion", "hydrostatic"])
 def test_cap_through_a_bend_on_fine_cells_without_oscillation(earth_pressure):
     # K = 1 left a one-cell notch of 2 % in its 1 m deposit while the shock face was one-sided
-    worst, _, _ = _run_cap(earth_pressure, 1.0, delta=28.0)
-    assert worst <= 0.01
+    assert _run_cap(earth_pressure, 1.0, delta=28.0)["worst"] <= 0.01
 
 
 @pytest.mark.slow
 def test_the_bend_hump_with_k_1_is_converged_structure():
     # an oscillation would change with the cell size; this hump is the same on 2 m and 1 m cells
-    _, _, coarse = _run_cap("hydrostatic", 2.0)
-    _, _, fine = _run_cap("hydrostatic", 1.0)
+    coarse = _run_cap("hydrostatic", 2.0)["early"]
+    fine = _run_cap("hydrostatic", 1.0)["early"]
     assert coarse > 0.03  # metres: it is there (1.7 % of a 3.5 m deposit)
     assert abs(fine - coarse) <= 0.1 * coarse
