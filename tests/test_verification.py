@@ -181,6 +181,14 @@ def test_v5_energy_line_without_pressure():
 
 @pytest.mark.parametrize("earth_pressure", ["hydrostatic", "yield_criterion"])
 def test_v5_pressure_never_carries_the_centre_beyond_the_energy_line(earth_pressure):
+    """With lateral pressure the centre stops on the energy line too, from both sides, to 0.1 deg (2.2 m).
+
+    Pressure only stores and gives back the energy 0.5 K g h per unit mass: on this 1 m thin
+    release at most 1.4 m of runout (0.5 h / tan(delta), K = 1; the yield criterion's deviatoric
+    part only dissipates), and the smooth run forms no strong shock.  The centre ends 0.29 m
+    (K = 1) and 0.07 m (yield criterion) beyond the line; one that stops 2.2 m short of it, or
+    more, fails.
+    """
     friction = 20.0
     x0, z0, x1, z1 = _energy_line_run(earth_pressure, friction)
-    assert analytic.travel_angle(z0, z1, x1 - x0) >= friction - 0.1
+    assert analytic.travel_angle(z0, z1, x1 - x0) == pytest.approx(friction, abs=0.1)
