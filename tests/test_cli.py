@@ -67,8 +67,10 @@ def test_example_run_is_physical(capsys, earth_pressure):
                                                         t["centre of mass z, end"], travel), abs=0.02)
     assert alpha >= delta - 0.5
     assert travel <= analytic.energy_line_stop_distance(drop, delta - 0.5)
-    # ... and spreading, the bend and numerical dissipation do not stop it much short of it
-    assert alpha <= delta + 2.0
+    # ... and spreading, the bend and numerical dissipation do not stop it much short of it: on
+    # these 20 m cells the centre ends 0.15 deg (no pressure) to 0.42 deg (yield criterion) above
+    # delta; 1 deg, about 27 m or 4 % of its travel short of the line, is twice the most of that
+    assert alpha <= delta + 1.0
 
     # the front reaches the flat ground (which starts 657 m from the west edge,
     # the top of the release is 20 m from it) and the deposit lies within the
@@ -106,7 +108,7 @@ def test_lower_friction_runs_farther(capsys):
     assert low["runout (peak depth > 0.01 m)"] >= high["runout (peak depth > 0.01 m)"]
     for t, delta in ((high, 32.0), (low, 28.0)):
         assert abs(t["volume balance error (relative)"]) < 1e-10
-        assert t["centre-of-mass travel angle"] >= delta - 0.5
+        assert delta - 0.5 <= t["centre-of-mass travel angle"] <= delta + 1.0  # as in the example run
 
 
 def test_mass_running_off_is_counted(capsys):
