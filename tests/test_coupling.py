@@ -370,6 +370,17 @@ def _grow(grid, fa, sp, ld):
     grid.at_node["soil__depth"][core] += SOIL_PRODUCTION * DT
 
 
+def _grow_copy(grid, z, soil):
+    """One landscape step (``_grow``) on a fresh grid holding ``z`` and ``soil``: an independent reference."""
+    fresh = RasterModelGrid(grid.shape, xy_spacing=DX)
+    fresh.set_closed_boundaries_at_grid_edges(True, True, True, False)
+    fresh.add_field("topographic__elevation", z.copy(), at="node")
+    fresh.add_field("soil__depth", soil.copy(), at="node")
+    fa, sp = _erosion(fresh)
+    _grow(fresh, fa, sp, LinearDiffuser(fresh, linear_diffusivity=0.01))
+    return fresh.at_node["topographic__elevation"]
+
+
 def _erode_copy(grid, z):
     """Routing and one FastscapeEroder step on a fresh grid holding ``z``: an independent reference."""
     fresh = RasterModelGrid(grid.shape, xy_spacing=DX)
@@ -395,9 +406,9 @@ def landscape_run():
     area = grid.dx * grid.dy
     records = []
     for _ in range(5):
-        z_grown = z.copy()
+        z_start, soil_start = z.copy(), soil.copy()
         _grow(grid, fa, sp, ld)
-        rec = {"z_start": z_grown, "z_before": z.copy(), "soil_before": soil.copy()}
+        rec = {"z_start": z_start, "soil_start": soil_start, "z_before": z.copy(), "soil_before": soil.copy()}
         out0, entrained0 = flow.volume_out, flow.volume_entrained
         release.run_one_step(DT)
         deposition.make_soil_erodible()
@@ -414,6 +425,7 @@ def landscape_run():
             dz=float(np.sum(z - rec["z_before"])) * area,
             dsoil=float(np.sum(soil - rec["soil_before"])) * area,
             z_after=z.copy(),
+            soil_after=soil.copy(),
         )
         records.append(rec)
     # the next eroder step, on the terrain the last deposit left
@@ -470,9 +482,19 @@ def test_eroder_works_on_the_terrain_the_deposit_left(landscape_run):
     z_pre, area_pre = _erode_copy(grid, last["z_before"])
     assert not np.array_equal(area_next, area_pre)
     assert not np.allclose(z_next, z_pre)
-    # every step of the coupled run started from the terrain the previous deposit left
+    # every landscape step of the coupled run worked on the terrain the previous deposit left: what
+    # it made is what the same step makes on a fresh grid holding that terrain (the first one: the
+    # initial landscape) ...
+    start = _landscape()
+    np.testing.assert_array_equal(records[0]["z_start"], start.at_node["topographic__elevation"])
+    ends = [(start.at_node["topographic__elevation"], start.at_node["soil__depth"])]
+    ends += [(r["z_after"], r["soil_after"]) for r in records[:-1]]
+    for (z_end, soil_end), rec in zip(ends, records):
+        np.testing.assert_array_equal(rec["z_before"], _grow_copy(grid, z_end, soil_end))
+    # ... and not the terrain before that avalanche: the deposits made a difference
     for prev, rec in itertools.pairwise(records):
-        np.testing.assert_array_equal(rec["z_start"], prev["z_after"])
+        if prev["deposited"] > 0.0:
+            assert not np.array_equal(rec["z_before"], _grow_copy(grid, prev["z_before"], prev["soil_before"]))
 
 
 def test_avalanches_change_the_landscape_against_a_run_without_them(landscape_run):
