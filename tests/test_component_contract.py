@@ -82,7 +82,42 @@ def test_info_entries_have_exactly_the_six_keys(cls):
         assert info["mapping"] in RasterModelGrid.VALID_LOCATIONS, name
         assert isinstance(info["units"], str) and info["units"], name
         assert isinstance(info["doc"], str) and info["doc"].strip(), name
-        assert np.dtype(info["dtype"]) is not None
+        # a numeric field type, as every field of Landlab's own components has
+        assert np.dtype(info["dtype"]).kind in "biuf", name
+
+
+@pytest.mark.parametrize("cls", COMPONENTS, ids=_ids)
+def test_info_dtypes_are_landlabs_for_shared_fields(cls):
+    """A field that Landlab's components also use has the dtype they give it (so they can share it)."""
+    import landlab.components
+
+    for name, info in cls._info.items():
+        theirs = {
+            np.dtype(other._info[name]["dtype"])
+            for other in landlab.components.COMPONENTS
+            if name in getattr(other, "_info", {})
+        }
+        if theirs:
+            assert np.dtype(info["dtype"]) in theirs, (name, info["dtype"], theirs)
+
+
+@pytest.mark.parametrize("cls", COMPONENTS, ids=_ids)
+def test_fields_the_component_creates_have_the_documented_dtype(cls):
+    """Every field the component adds to the grid when it is built has the dtype of its _info entry."""
+    grid = RasterModelGrid((10, 10))
+    for name, at in _required_inputs(cls):
+        grid.add_zeros(name, at=at, dtype=np.float64)
+    before = {(at, name) for at in RasterModelGrid.VALID_LOCATIONS for name in grid[at]}
+    cls(grid)
+    created = 0
+    for name, info in cls._info.items():
+        if (info["mapping"], name) in before:
+            continue
+        field = grid[info["mapping"]]
+        if name in field:
+            created += 1
+            assert field[name].dtype == np.dtype(info["dtype"]), name
+    assert created > 0 or all(not info["optional"] and "in" in info["intent"] for info in cls._info.values())
 
 
 @pytest.mark.parametrize("cls", COMPONENTS, ids=_ids)
