@@ -77,11 +77,16 @@ def _dam_break_errors(ds, rows=3, theta=22.0, delta=21.0, h0=1.0, t=5.0):
 
 @pytest.mark.parametrize("rows", [3, 7], ids=["1d-channel", "2d-strip"])
 def test_v2_dam_break_on_incline(rows):
-    """Mangeney et al. (2000) dam break, 1 m / 22 deg / 21 deg at 5 s: L1 errors and convergence."""
+    """Mangeney et al. (2000) dam break, 1 m / 22 deg / 21 deg at 5 s: L1 errors and convergence.
+
+    The bounds are about 1.5 times the errors the scheme reaches (h, hu: 1.66 %, 3.13 % on 1 m cells,
+    0.78 %, 1.34 % on 0.5 m cells); a first-order reconstruction (3.56 %, 5.27 % and 2.33 %, 3.58 %)
+    fails them, not only the convergence ratio.
+    """
     e1 = _dam_break_errors(1.0, rows)
     e05 = _dam_break_errors(0.5, rows)
-    assert e1[0] <= 0.05 and e1[1] <= 0.09
-    assert e05[0] <= 0.025 and e05[1] <= 0.05
+    assert e1[0] <= 0.025 and e1[1] <= 0.047
+    assert e05[0] <= 0.012 and e05[1] <= 0.02
     assert e1[0] / e05[0] >= 1.6 and e1[1] / e05[1] >= 1.6
 
 
@@ -176,6 +181,14 @@ def test_v5_energy_line_without_pressure():
 
 @pytest.mark.parametrize("earth_pressure", ["hydrostatic", "yield_criterion"])
 def test_v5_pressure_never_carries_the_centre_beyond_the_energy_line(earth_pressure):
+    """With lateral pressure the centre stops on the energy line too, from both sides, to 0.1 deg (2.2 m).
+
+    Pressure only stores and gives back the energy 0.5 K g h per unit mass: on this 1 m thin
+    release at most 1.4 m of runout (0.5 h / tan(delta), K = 1; the yield criterion's deviatoric
+    part only dissipates), and the smooth run forms no strong shock.  The centre ends 0.29 m
+    (K = 1) and 0.07 m (yield criterion) beyond the line; one that stops 2.2 m short of it, or
+    more, fails.
+    """
     friction = 20.0
     x0, z0, x1, z1 = _energy_line_run(earth_pressure, friction)
-    assert analytic.travel_angle(z0, z1, x1 - x0) >= friction - 0.1
+    assert analytic.travel_angle(z0, z1, x1 - x0) == pytest.approx(friction, abs=0.1)
