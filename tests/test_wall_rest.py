@@ -1,0 +1,108 @@
+"""Deposits held by walls on beds steeper than delta come to a true stop (every speed exactly 0)."""
+import numpy as np
+import pytest
+from builders import set_release
+from landlab import RasterModelGrid
+
+from landlab_avalanche import AvalancheFlow
+
+FRICTION = {
+    "coulomb": {"basal_friction_angle": 22.0},
+    "voellmy": {"voellmy_mu": float(np.tan(np.radians(22.0))), "voellmy_xi": 1000.0, "density": 300.0},
+    "pouliquen_forterre": {"pouliquen_delta1": 22.0, "pouliquen_delta2": 32.0, "pouliquen_length": 0.01},
+}
+
+
+def _strip(slope, ds, length=100.0):
+    """A 3-row strip of cells ``ds`` wide falling toward +x at ``slope`` (deg), closed all round."""
+    grid = RasterModelGrid((3, int(round(length / ds)) + 2), xy_spacing=ds)
+    grid.set_closed_boundaries_at_grid_edges(True, True, True, True)
+    grid.add_field("topographic__elevation", -np.tan(np.radians(slope)) * grid.x_of_node, at="node")
+    grid.add_zeros("avalanche__flow_depth", at="node")
+    return grid
+
+
+def _stops(grid, max_time, **kwargs):
+    flow = AvalancheFlow(grid, **kwargs)
+    ran = flow.run_until_stopped(max_time)
+    return flow, ran
+
+
+NOT_YET = pytest.mark.xfail(
+    strict=True,
+    raises=AssertionError,
+    reason="measured: the wedge's thin upslope tail (films of 0.1-10 mm) keeps creeping at 0.01-0.5 m/s "
+    "after max_time; with thin_layer=0.01 m these cases stop (issue 11 open)",
+)
+
+
+@pytest.mark.parametrize(
+    "earth_pressure, ds",
+    [
+        pytest.param("yield_criterion", 1.0, marks=NOT_YET),
+        pytest.param("yield_criterion", 0.5, marks=NOT_YET),
+        ("savage_hutter", 1.0),
+        pytest.param("savage_hutter", 0.5, marks=NOT_YET),
+        ("hydrostatic", 1.0),
+        ("hydrostatic", 0.5),
+        ("none", 1.0),
+        ("none", 0.5),
+    ],
+)
+def test_wedge_against_the_lower_wall_stops(earth_pressure, ds):
+    """A 20 m block of 2 m on a 28 deg bed, delta = 22 deg, slides against the wall and rests there."""
+    grid = _strip(28.0, ds)
+    x = grid.x_of_node
+    set_release(grid, np.where(x > x.max() - 20.0, 2.0, 0.0))
+    flow, ran = _stops(grid, 300.0, earth_pressure=earth_pressure, basal_friction_angle=22.0)
+    assert ran < 100.0  # a true stop well before max_time
+    assert not np.any(grid.at_node["avalanche__speed"])
+    assert flow.volume == pytest.approx(flow.initial_volume, rel=1e-12)
+    h = grid.at_node["avalanche__flow_depth"].reshape(grid.shape)[1]
+    assert h[-2] == h.max()  # the deposit leans on the wall
+
+
+@pytest.mark.parametrize(
+    "law", ["coulomb", pytest.param("voellmy", marks=NOT_YET), pytest.param("pouliquen_forterre", marks=NOT_YET)]
+)
+def test_every_friction_law_rests_against_a_wall(law):
+    """Released mid-slope, the block slides down onto the wall; at rest only the dry friction acts."""
+    grid = _strip(30.0, 1.0)
+    x = grid.x_of_node
+    set_release(grid, np.where((x > 40.0) & (x < 60.0), 2.0, 0.0))
+    flow, ran = _stops(grid, 300.0, earth_pressure="hydrostatic", basal_friction=law, **FRICTION[law])
+    assert ran < 150.0
+    assert not np.any(grid.at_node["avalanche__speed"])
+    assert flow.volume == pytest.approx(flow.initial_volume, rel=1e-12)
+
+
+@pytest.mark.parametrize("earth_pressure", ["yield_criterion", "hydrostatic"])
+def test_mass_in_a_closed_tilted_box_stops_in_its_corner(earth_pressure):
+    """A cap on a 30 deg plane falling obliquely to both grid axes into the corner of a walled box."""
+    grid = RasterModelGrid((40, 40), xy_spacing=1.0)
+    grid.set_closed_boundaries_at_grid_edges(True, True, True, True)
+    s = np.tan(np.radians(30.0))
+    grid.add_field(
+        "topographic__elevation", -s * (grid.x_of_node * np.cos(0.5) + grid.y_of_node * np.sin(0.5)), at="node"
+    )
+    grid.add_zeros("avalanche__flow_depth", at="node")
+    r = np.hypot(grid.x_of_node - 12.0, grid.y_of_node - 12.0)
+    set_release(grid, np.where(r < 8.0, 1.0, 0.0))
+    flow, ran = _stops(grid, 400.0, earth_pressure=earth_pressure, basal_friction_angle=22.0, thin_layer=0.01)
+    assert ran < 300.0
+    assert not np.any(grid.at_node["avalanche__speed"])
+    assert flow.volume == pytest.approx(flow.initial_volume, rel=1e-12)
+
+
+def test_basin_with_walls_steeper_than_delta_holds_its_deposit():
+    """A bowl whose sides (35 deg) are steeper than delta (25 deg): a release on one side ends in the bottom."""
+    grid = RasterModelGrid((41, 41), xy_spacing=1.0)
+    grid.set_closed_boundaries_at_grid_edges(True, True, True, True)
+    r = np.hypot(grid.x_of_node - 20.0, grid.y_of_node - 20.0)
+    grid.add_field("topographic__elevation", np.tan(np.radians(35.0)) * np.maximum(r - 4.0, 0.0), at="node")
+    grid.add_zeros("avalanche__flow_depth", at="node")
+    set_release(grid, np.where(np.hypot(grid.x_of_node - 30.0, grid.y_of_node - 20.0) < 4.0, 1.0, 0.0))
+    flow, ran = _stops(grid, 300.0, earth_pressure="yield_criterion", basal_friction_angle=25.0, thin_layer=0.01)
+    assert ran < 200.0
+    assert not np.any(grid.at_node["avalanche__speed"])
+    assert flow.volume == pytest.approx(flow.initial_volume, rel=1e-12)
