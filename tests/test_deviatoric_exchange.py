@@ -52,8 +52,11 @@ def _exchange(seed, model, dt, shape=(9, 11), dx=2.0, dy=1.5, slope=(0.3, -0.2))
     dQX = np.zeros(shape)
     dQY = np.zeros(shape)
     dQZ = np.zeros(shape)  # vertical momentum (advect_momentum carries it)
+    # normal (component 1) and tangential (component 2, the shear of the tensor law) momentum fluxes
     dQX[:, 1:-1] = -dt * (FX[1, :, 1:] - FX[1, :, :-1]) / dx
     dQY[1:-1, :] = -dt * (FY[1, 1:, :] - FY[1, :-1, :]) / dy
+    dQY[:, 1:-1] -= dt * (FX[2, :, 1:] - FX[2, :, :-1]) / dx
+    dQX[1:-1, :] -= dt * (FY[2, 1:, :] - FY[2, :-1, :]) / dy
     dQZ[:, 1:-1] -= dt * (FX[3, :, 1:] - FX[3, :, :-1]) / dx
     dQZ[1:-1, :] -= dt * (FY[3, 1:, :] - FY[3, :-1, :]) / dy
     assert np.all(FX[0] == 0.0) and np.all(FY[0] == 0.0)  # no mass moves
@@ -196,12 +199,13 @@ def test_on_a_plane_tilted_to_both_axes_the_work_is_measured_on_the_bed(model):
         1e-3, 0.05, 20.0, 0.0, 0.95, math.cos(math.radians(35.0)) ** 2, _p(b, cos_beta), _p(b, cos_beta), dt,
         FX, FY, np.array([1, 2, 1, 3], dtype=np.int64),
     )
-    j = FX[1, 1, 1] * dt  # impulse on cell b (dx = 1)
+    j = FX[1, 1, 1] * dt  # impulse on cell b (dx = 1), normal and tangential
+    j_t = FX[2, 1, 1] * dt
 
     def energy(qx, qy):
         return np.sum(qx**2 + qy**2 + (0.8 * qx + 0.8 * qy) ** 2)
 
-    after = energy(QX[1, 1:3] + np.array([-j, j]), QY[1, 1:3])
+    after = energy(QX[1, 1:3] + np.array([-j, j]), QY[1, 1:3] + np.array([-j_t, j_t]))
     assert after <= energy(QX[1, 1:3], QY[1, 1:3]) * (1.0 + 1e-14)
 
 

@@ -78,7 +78,7 @@ One flux stage (forward Euler):
 import numpy as np
 from numba import njit, prange
 
-from ..physics.earth_pressure import savage_hutter_k, yield_criterion_k
+from ..physics.earth_pressure import savage_hutter_k, yield_criterion_tensor
 from ..physics.friction import basal_law, reduced_speed
 from .fluxes import central_upwind_flux
 from .reconstruct import limited_slope
@@ -453,65 +453,153 @@ def _along_face(QN, QT, H, status, r, c, tangent_r, tangent_c, d):
     )
 
 
+@njit(cache=True)
+def _bed_frame(b_x, b_y, downslope):
+    """Horizontal components (e1_X, e1_Y, e2_X, e2_Y) of an orthonormal frame of the bed's tangent plane.
+
+    A bed-parallel vector with horizontal components (w^X, w^Y) is the 3D
+    vector (w^X, w^Y, b_X w^X + b_Y w^Y); lengths and angles are those of
+    the 3D vectors (bed metric ``G_ij = delta_ij + b_i b_j``).  With
+    ``downslope`` e1 points down the fall line and e2 across it (horizontal);
+    on flat ground, or without ``downslope``, e1 is the bed direction over
+    the grid's X axis and e2 the one orthogonal to it on the bed.
+    """
+    slope2 = b_x * b_x + b_y * b_y
+    if downslope and slope2 > 1e-24:
+        norm = np.sqrt(slope2)
+        scale = 1.0 / (norm * np.sqrt(1.0 + slope2))
+        return -b_x * scale, -b_y * scale, -b_y / norm, b_x / norm
+    g_xx = 1.0 + b_x * b_x
+    f = np.sqrt(g_xx / (g_xx + b_y * b_y))
+    return 1.0 / np.sqrt(g_xx), 0.0, -b_x * b_y / g_xx * f, f
+
+
+@njit(cache=True, inline="always")  # takes the upsilon table: see _face_value
+def _deviatoric_tensor(
+    d_xx, d_xy, d_yx, d_yy, b_x, b_y, model, table, gamma0, k_min, k_max, cohesion_ratio, upsilon_max,
+    cos2_phi, tan_delta,
+):
+    """Horizontal components (T^XX, T^YY, T^XY) of the law's K - I as a bed tensor.
+
+    ``d_jk = d u^j / d X^k`` are the horizontal derivatives of the velocity
+    components (1/s), ``b_x``, ``b_y`` the bed gradient.  In an orthonormal
+    bed frame E (``_bed_frame``; rows e_a) the velocity gradient on bed
+    lengths is ``L = E G D E^T`` (G the bed metric, D = d_jk), its strain
+    rate ``gd_ab = L_ab + L_ba``; the law gives the tensor K_ab there
+    (yield criterion: ``yield_criterion_tensor``, shear included, any frame;
+    Savage-Hutter: diagonal in the downslope/cross-slope frame, K_x from
+    L_11, K_y from L_22), and ``T = E^T (K - I) E`` carries it back: the
+    deviatoric part of the depth-integrated pressure tensor is
+    ``P_dev^ij = 0.5 g cos^2(beta) H^2 T^ij`` (at K = I, ``E^T E`` is the
+    inverse metric g^ij of ``pressure_force``).
+    """
+    e1x, e1y, e2x, e2y = _bed_frame(b_x, b_y, model == 2)
+    g_xx = 1.0 + b_x * b_x
+    g_xy = b_x * b_y
+    g_yy = 1.0 + b_y * b_y
+    a_xx = g_xx * d_xx + g_xy * d_yx  # A = G D
+    a_xy = g_xx * d_xy + g_xy * d_yy
+    a_yx = g_xy * d_xx + g_yy * d_yx
+    a_yy = g_xy * d_xy + g_yy * d_yy
+    l11 = e1x * (a_xx * e1x + a_xy * e1y) + e1y * (a_yx * e1x + a_yy * e1y)  # L = E A E^T
+    l12 = e1x * (a_xx * e2x + a_xy * e2y) + e1y * (a_yx * e2x + a_yy * e2y)
+    l21 = e2x * (a_xx * e1x + a_xy * e1y) + e2y * (a_yx * e1x + a_yy * e1y)
+    l22 = e2x * (a_xx * e2x + a_xy * e2y) + e2y * (a_yx * e2x + a_yy * e2y)
+    if model == 1:
+        k11, k22, k12 = yield_criterion_tensor(
+            2.0 * l11, 2.0 * l22, l12 + l21, table, gamma0, k_min, k_max, cohesion_ratio, upsilon_max
+        )
+    else:
+        k11, k22 = savage_hutter_k(l11, l22, cos2_phi, tan_delta)
+        k12 = 0.0
+    k11 -= 1.0
+    k22 -= 1.0
+    t_xx = e1x * e1x * k11 + 2.0 * e1x * e2x * k12 + e2x * e2x * k22
+    t_yy = e1y * e1y * k11 + 2.0 * e1y * e2y * k12 + e2y * e2y * k22
+    t_xy = e1x * e1y * k11 + (e1x * e2y + e2x * e1y) * k12 + e2x * e2y * k22
+    return t_xx, t_yy, t_xy
+
+
 @njit(cache=True, inline="always")  # array arguments: see _face_value
 def _face_impulse(
     QN, QT, H, P_n, b_n, b_t, status, cos_beta, mu, ra, ca, rb, cb, dn, dt_len, tangent_r, tangent_c,
     model, table, gamma0, k_min, k_max, cohesion_length, upsilon_max, cos2_phi, dt,
 ):
-    """Deviatoric normal-stress impulse (m2/s) across the face from cell a to cell b (b = a + 1 along the axis).
+    """Deviatoric stress impulse (j_n, j_t) (m2/s) across the face from cell a to cell b (b = a + 1 along the axis).
 
     ``QN``, ``QT`` are the momentum components normal and tangential to the
-    face, ``b_n``, ``b_t`` the bed gradients along those axes.  The face's
-    strain rate is that of the bed-parallel velocity: its normal part from the
-    two cells' velocities across the face, its tangential parts from their
-    derivatives along the face (``_tangential``), the cross derivatives turned
-    to bed lengths by ``stretch = sqrt((1 + b_n^2) / (1 + b_t^2))``.  The law
-    gives K_n there (Savage-Hutter: K_x on X faces, K_y on Y faces), and
-    ``S = p_n (K_n - 1) H_a H_b`` is the depth-integrated deviatoric stress,
-    ``p_n`` (``P_n``, p_XX or p_YY at K = 1) averaged over the two cells.
+    face, ``b_n``, ``b_t`` the bed gradients along those axes; (j_n, j_t) are
+    the horizontal components of the impulse along them.  The face's
+    velocity gradient is that of the bed-parallel velocity: its derivatives
+    across the face from the two cells' velocities, those along the face
+    from their centred derivatives along it (``_tangential``), averaged.  The
+    law is evaluated as a tensor on the bed (``_deviatoric_tensor``) and its
+    traction on the face, ``S n`` with
+    ``S = 0.5 g cos^2(beta) (K - I) H_a H_b``, is exchanged: its normal and its
+    tangential (shear) part.
 
     It acts as internal friction between the two cells.  Its work on the
-    pair is the impulse times their relative velocity along the face normal
-    measured on the bed, ``du_bed = (1 + b_n^2) du_n + b_n b_t du_t``; the face
-    exchanges only while that work is negative (where the law's stress would
-    drive the face's relative motion, e.g. lateral pressure at a front that
-    spreads sideways while it compresses downslope, it exchanges nothing: a
-    departure from the law, which is dissipative in total but not face by
-    face), and at most half of what would cancel ``du_bed``.  So each face can
-    stop its cells' relative motion but never drive or reverse it, and the
-    exchange of all faces together never adds kinetic energy.  Cell b gains
-    the impulse, cell a loses it.
+    pair is ``W = J . G . du``, the impulse J times their relative velocity
+    du = u_b - u_a on the bed (G the bed metric); the face exchanges only while
+    W < 0 (where the law's traction would drive the face's relative motion,
+    e.g. lateral pressure at a front that spreads sideways while it
+    compresses downslope, it exchanges nothing: a departure from the law,
+    which is dissipative in total but not face by face), and J is scaled to at
+    most ``0.5 |W| / (|J|_G^2 (1/H_a + 1/H_b))`` of itself, half of what
+    would cancel the relative velocity along J.  So each face can stop its
+    cells' relative motion but never drive or reverse it, and the exchange
+    of all faces together never adds kinetic energy (each cell has four
+    faces: by Cauchy-Schwarz the quadratic term of all of them is at most
+    ``2 |J|_G^2 (1/H_a + 1/H_b)`` per face, which the half keeps below |W|).
+    Cell b gains the impulse, cell a loses it.
     """
     h_a = H[ra, ca]
     h_b = H[rb, cb]
     du = _u(QN, H, rb, cb) - _u(QN, H, ra, ca)
-    if du == 0.0:
-        return 0.0
+    du_t = _u(QT, H, rb, cb) - _u(QT, H, ra, ca)
+    if du == 0.0 and du_t == 0.0:
+        return 0.0, 0.0
     dun_a, dvt_a = _along_face(QN, QT, H, status, ra, ca, tangent_r, tangent_c, dt_len)
     dun_b, dvt_b = _along_face(QN, QT, H, status, rb, cb, tangent_r, tangent_c, dt_len)
-    dvt = 0.5 * (dvt_a + dvt_b)
-    dun_t = 0.5 * (dun_a + dun_b)
-    du_t = _u(QT, H, rb, cb) - _u(QT, H, ra, ca)
+    d_nn = du / dn  # d u^n / d n
+    d_tn = du_t / dn  # d u^t / d n
+    d_nt = 0.5 * (dun_a + dun_b)  # d u^n / d t
+    d_tt = 0.5 * (dvt_a + dvt_b)  # d u^t / d t
     bn = 0.5 * (b_n[ra, ca] + b_n[rb, cb])
     bt = 0.5 * (b_t[ra, ca] + b_t[rb, cb])
-    stretch = np.sqrt((1.0 + bn * bn) / (1.0 + bt * bt))
-    gd_nt = dun_t * stretch + du_t / dn / stretch
-    if model == 1:
-        cos2 = 0.5 * (cos_beta[ra, ca] ** 2 + cos_beta[rb, cb] ** 2)
-        ratio = cohesion_length / (np.sqrt(h_a * h_b) * cos2)
-        k, _ = yield_criterion_k(2.0 * du / dn, 2.0 * dvt, gd_nt, table, gamma0, k_min, k_max, ratio, upsilon_max)
-    elif tangent_r == 1:  # an X face: K_x of Savage-Hutter from du/dx
-        k, _ = savage_hutter_k(du / dn, dvt, cos2_phi, 0.5 * (mu[ra, ca] + mu[rb, cb]))
-    else:  # a Y face: K_y, which depends on du/dx (the tangential derivative here) through K_x
-        _, k = savage_hutter_k(dvt, du / dn, cos2_phi, 0.5 * (mu[ra, ca] + mu[rb, cb]))
-    stress = 0.5 * (P_n[ra, ca] + P_n[rb, cb]) * (k - 1.0) * (h_a * h_b)  # grouped: the same bits from either side (mirror symmetry)
-    g_nn = 1.0 + bn * bn
-    du_bed = g_nn * du + bn * bt * du_t
-    if stress * du_bed >= 0.0:  # it would drive the relative motion
-        return 0.0
-    limit = 0.5 * abs(du_bed) / (g_nn * (1.0 / h_a + 1.0 / h_b))
-    impulse = min(dt * abs(stress) / dn, limit)
-    return impulse if stress > 0.0 else -impulse
+    cos2 = 0.5 * (cos_beta[ra, ca] ** 2 + cos_beta[rb, cb] ** 2)
+    ratio = cohesion_length / (np.sqrt(h_a * h_b) * cos2) if model == 1 else 0.0
+    tan_delta = 0.5 * (mu[ra, ca] + mu[rb, cb])
+    if tangent_r == 1:  # an X face: (n, t) = (X, Y)
+        t_xx, t_yy, t_xy = _deviatoric_tensor(
+            d_nn, d_nt, d_tn, d_tt, bn, bt, model, table, gamma0, k_min, k_max, ratio, upsilon_max,
+            cos2_phi, tan_delta,
+        )
+        t_nn, t_tn = t_xx, t_xy
+    else:  # a Y face: (n, t) = (Y, X)
+        t_xx, t_yy, t_xy = _deviatoric_tensor(
+            d_tt, d_tn, d_nt, d_nn, bt, bn, model, table, gamma0, k_min, k_max, ratio, upsilon_max,
+            cos2_phi, tan_delta,
+        )
+        t_nn, t_tn = t_yy, t_xy
+    # 0.5 g cos^2(beta) of the two cells, from their p_nn = 0.5 g cos^2 g^nn (g^nn = 1 - b_n^2 cos^2 > 0)
+    half_g_cos2 = 0.5 * (
+        P_n[ra, ca] / (1.0 - b_n[ra, ca] ** 2 * cos_beta[ra, ca] ** 2)
+        + P_n[rb, cb] / (1.0 - b_n[rb, cb] ** 2 * cos_beta[rb, cb] ** 2)
+    )
+    scale = dt * half_g_cos2 * (h_a * h_b) / dn  # grouped: the same bits from either side (mirror symmetry)
+    j_n = scale * t_nn
+    j_t = scale * t_tn
+    bj = bn * j_n + bt * j_t
+    work = j_n * du + j_t * du_t + bj * (bn * du + bt * du_t)
+    if not work < 0.0:  # it would drive the relative motion (or does nothing)
+        return 0.0, 0.0
+    norm2 = j_n * j_n + j_t * j_t + bj * bj
+    alpha = 0.5 * (-work) / (norm2 * (1.0 / h_a + 1.0 / h_b))
+    if alpha < 1.0:
+        j_n *= alpha
+        j_t *= alpha
+    return j_n, j_t
 
 
 @njit(cache=True, parallel=True)
@@ -519,25 +607,27 @@ def deviatoric_exchange(
     H, QX, QY, status, moving, b_x, b_y, cos_beta, mu, dx, dy, model, table, gamma0, k_min, k_max,
     cohesion_length, upsilon_max, cos2_phi, PXX, PYY, dt, FX, FY, box,
 ):
-    """Add the deviatoric normal stress of the earth-pressure law to the face momentum fluxes.
+    """Add the deviatoric stress of the earth-pressure law to the face momentum fluxes.
 
     ``model`` is the law's code in ``EXCHANGE_MODELS``.  The lateral
-    pressure ``0.5 K g_z h^2`` is split into its hydrostatic part (K = 1, in
-    ``pressure_force``) and the deviatoric part ``0.5 (K - 1) g_z h^2``, which
-    is evaluated on each face between two wet cells with the face's strain
-    rate (``_face_impulse``) and exchanged between them as a flux of normal
-    momentum: momentum is conserved, and every face only dissipates (the law
-    is dissipative in the continuum; the grid keeps that face by face, see
-    ``_face_impulse`` for what this drops).  (Cell-centred K with centred
-    differences is not: a velocity zig-zag between cells leaves the centred
-    strain rates at zero, and K switching between its active and passive
-    values could then feed a deposit's creep for ever.)  The vertical momentum
-    flux takes the face's mean bed gradient.  Run after ``limit_outflow``.
+    pressure tensor ``0.5 K g_z h^2`` is split into its hydrostatic part
+    (K = I, in ``pressure_force``) and the deviatoric part
+    ``0.5 (K - I) g_z h^2``, a tensor in the bed's frame (``_deviatoric_tensor``),
+    which is evaluated on each face between two wet cells with the face's
+    velocity gradient and exchanged between them as a flux of momentum, its
+    normal and tangential components (``_face_impulse``): momentum is
+    conserved, and every face only dissipates (the law is dissipative in the
+    continuum; the grid keeps that face by face, see ``_face_impulse`` for
+    what this drops).  (Cell-centred K with centred differences is not: a
+    velocity zig-zag between cells leaves the centred strain rates at zero,
+    and K switching between its active and passive values could then feed a
+    deposit's creep for ever.)  The vertical momentum flux takes the face's
+    mean bed gradient, so the exchanged momentum stays in the bed's plane.
+    Run after ``limit_outflow``.
 
-    ``PXX``, ``PYY`` are the cells' pressure coefficients at K = 1.  This is
-    the one place where the law's K enters the scheme (the time step takes its
-    largest value); on a bed tilted to both grid axes the cross term p_XY of
-    the pressure tensor keeps K = 1.
+    ``PXX``, ``PYY`` are the cells' pressure coefficients at K = 1 (they give
+    0.5 g cos^2(beta)).  This is the one place where the law's K enters the
+    scheme (the time step takes its largest value).
     """
     n_rows, n_cols = H.shape
     for r in prange(box[0], box[1]):
@@ -556,14 +646,16 @@ def deviatoric_exchange(
                     and moving[r, c] != 0 and moving[rb, cb] != 0
                 ):
                     continue
-                j = _face_impulse(
+                j_n, j_t = _face_impulse(
                     QN, QT, H, P_n, b_n, b_t, status, cos_beta, mu, r, c, rb, cb, dn, dt_len, dc, dr,
                     model, table, gamma0, k_min, k_max, cohesion_length, upsilon_max, cos2_phi, dt,
                 )
-                if j != 0.0:
-                    flux = j * dn / dt
-                    F[1, r, c] += flux
-                    F[3, r, c] += 0.5 * (b_n[r, c] + b_n[rb, cb]) * flux
+                if j_n != 0.0 or j_t != 0.0:
+                    flux_n = j_n * dn / dt
+                    flux_t = j_t * dn / dt
+                    F[1, r, c] += flux_n
+                    F[2, r, c] += flux_t
+                    F[3, r, c] += 0.5 * (b_n[r, c] + b_n[rb, cb]) * flux_n + 0.5 * (b_t[r, c] + b_t[rb, cb]) * flux_t
 
 
 @njit(cache=True)

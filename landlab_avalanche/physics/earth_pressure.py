@@ -99,6 +99,55 @@ def yield_criterion_k(gd_xx, gd_yy, gd_xy, table, gamma0, k_min, k_max, cohesion
     return kx, ky
 
 
+@njit(cache=True, inline="always")  # takes the upsilon table: inlined into the parallel kernel
+def yield_criterion_tensor(gd_xx, gd_yy, gd_xy, table, gamma0, k_min, k_max, cohesion_ratio=0.0, upsilon_max=1.0):
+    """The yield-criterion law as a tensor: (K_xx, K_yy, K_xy) in the frame of the strain rates (1/s).
+
+    ``K_ij = (delta_ij - upsilon gh_ij) / (1 - upsilon gh_zz)`` in any
+    orthonormal bed frame (x, y), shear included,
+    ``K_xy = -upsilon gh_xy / (1 - upsilon gh_zz)``: the law is isotropic, so
+    the tensor turns with the frame and its principal values do not depend
+    on it.  The clipping to ``[k_min, k_max]`` acts on the principal values
+    (a non-positive principal numerator gives k_min, a non-positive
+    denominator k_max for both), so it is frame-indifferent too; without
+    shear these are the clipped K_x, K_y of ``yield_criterion_k``.
+    """
+    gd_zz = -(gd_xx + gd_yy)
+    norm2 = 0.5 * (gd_xx * gd_xx + gd_yy * gd_yy + gd_zz * gd_zz + 2.0 * gd_xy * gd_xy)
+    if norm2 <= 1e-12 * gamma0 * gamma0:
+        return 1.0, 1.0, 0.0  # at rest to within the regularisation
+    det = gd_zz * (gd_xx * gd_yy - gd_xy * gd_xy)
+    e3 = det / (norm2 * np.sqrt(norm2))
+    n = table.shape[0]
+    lode = np.arcsin(min(max(e3 / E3_TRIAXIAL_EXTENSION, -1.0), 1.0)) / 3.0
+    pos = (lode / (np.pi / 6.0) + 1.0) * 0.5 * (n - 1)
+    i = min(int(pos), n - 2)
+    w = pos - i
+    upsilon = (1.0 - w) * table[i] + w * table[i + 1]
+    if cohesion_ratio > 0.0:
+        upsilon = cohesive_upsilon(upsilon, cohesion_ratio, upsilon_max)
+    scale = upsilon / np.sqrt(norm2 + gamma0 * gamma0)
+    den = 1.0 - scale * gd_zz
+    if den <= 0.0:
+        return k_max, k_max, 0.0
+    a = 1.0 - scale * gd_xx  # the numerator tensor I - upsilon gh, in-plane
+    d = 1.0 - scale * gd_yy
+    c = -scale * gd_xy
+    mean = 0.5 * (a + d)
+    radius = np.sqrt(0.25 * (a - d) * (a - d) + c * c)
+    lo = mean - radius
+    hi = mean + radius
+    if lo > 0.0 and lo >= k_min * den and hi <= k_max * den:  # no clipping
+        return a / den, d / den, c / den
+    k_hi = _ratio(hi, den, k_min, k_max)
+    k_lo = _ratio(lo, den, k_min, k_max)
+    k_mean = 0.5 * (k_hi + k_lo)
+    if radius <= 0.0:
+        return k_mean, k_mean, 0.0
+    k_slope = (k_hi - k_lo) / (2.0 * radius)  # f(N) = k_mean I + k_slope (N - mean I) on the eigenvectors of N
+    return k_mean + k_slope * (a - mean), k_mean + k_slope * (d - mean), k_slope * c
+
+
 @njit(cache=True)
 def savage_hutter_k(dudx, dvdy, cos2_phi, tan_delta):
     """Savage-Hutter K_x, K_y for one cell (active where the flow extends)."""
