@@ -66,9 +66,10 @@ One flux stage (forward Euler):
    stays exactly at rest; walls reflect, open boundaries only let mass out.
 5. ``limit_outflow``: a cell's outgoing fluxes are scaled so that it can
    never empty below zero; then, for laws whose K varies,
-   ``deviatoric_exchange`` adds the deviatoric part of the normal stress,
-   ``0.5 (K - 1) g_z h^2`` with K from each face's strain rate, as a face flux
-   of momentum that acts as internal friction between the two cells (it can
+   ``deviatoric_exchange`` adds the deviatoric stress ``0.5 (K - I) g_z h^2``,
+   K the law's tensor in the bed's frame from each face's velocity gradient
+   (``_deviatoric_tensor``), its traction on the face as a face flux of
+   momentum that acts as internal friction between the two cells (it can
    stop their relative motion, never drive it or reverse it across that face).
 6. ``advect_momentum``: flux divergence and pressure force
    (``pressure_force``), the 3D momentum turned into the bed's tangent plane.
@@ -97,6 +98,16 @@ WET_HALO = 3
 
 #: ``model`` codes of ``deviatoric_exchange``: the earth-pressure laws whose K varies.
 EXCHANGE_MODELS = {"yield_criterion": 1, "savage_hutter": 2}
+
+#: Whether the faces exchange the tangential (shear) part of the deviatoric
+#: traction as well as its normal part.  The law is evaluated as a tensor in
+#: the bed's frame either way (``_deviatoric_tensor``).  Off: with the
+#: face-by-face safeguard of ``_face_impulse`` the shear traction made the
+#: result depend more on the grid's orientation, not less (a cap on a 35 deg
+#: plane, fall line at 30/45/60 deg to the grid, 2 m cells: the across-slope
+#: spread differs from the aligned run by up to 3.7 % with it, 3.5 % without;
+#: benchmarks/frame_indifference.py).  A compile-time constant.
+EXCHANGE_SHEAR = False
 
 
 @njit(cache=True)
@@ -535,8 +546,8 @@ def _face_impulse(
     from their centred derivatives along it (``_tangential``), averaged.  The
     law is evaluated as a tensor on the bed (``_deviatoric_tensor``) and its
     traction on the face, ``S n`` with
-    ``S = 0.5 g cos^2(beta) (K - I) H_a H_b``, is exchanged: its normal and its
-    tangential (shear) part.
+    ``S = 0.5 g cos^2(beta) (K - I) H_a H_b``, is exchanged: its normal part,
+    and its tangential (shear) part if ``EXCHANGE_SHEAR``.
 
     It acts as internal friction between the two cells.  Its work on the
     pair is ``W = J . G . du``, the impulse J times their relative velocity
@@ -589,7 +600,7 @@ def _face_impulse(
     )
     scale = dt * half_g_cos2 * (h_a * h_b) / dn  # grouped: the same bits from either side (mirror symmetry)
     j_n = scale * t_nn
-    j_t = scale * t_tn
+    j_t = scale * t_tn if EXCHANGE_SHEAR else 0.0
     bj = bn * j_n + bt * j_t
     work = j_n * du + j_t * du_t + bj * (bn * du + bt * du_t)
     if not work < 0.0:  # it would drive the relative motion (or does nothing)
@@ -615,7 +626,8 @@ def deviatoric_exchange(
     ``0.5 (K - I) g_z h^2``, a tensor in the bed's frame (``_deviatoric_tensor``),
     which is evaluated on each face between two wet cells with the face's
     velocity gradient and exchanged between them as a flux of momentum, its
-    normal and tangential components (``_face_impulse``): momentum is
+    normal component (and its tangential one if ``EXCHANGE_SHEAR``,
+    ``_face_impulse``): momentum is
     conserved, and every face only dissipates (the law is dissipative in the
     continuum; the grid keeps that face by face, see ``_face_impulse`` for
     what this drops).  (Cell-centred K with centred differences is not: a

@@ -1,0 +1,150 @@
+"""Frame indifference of the earth-pressure laws: the law is a tensor law in the bed's frame.
+
+Independent references: the yield-criterion law is isotropic, so its K tensor
+turns with the frame (K(R g R^T) = R K(g) R^T, clipping included); the
+Savage-Hutter coefficients belong to the local downslope and cross-slope
+axes; and a flow on a plane does not care how the grid is laid over it: a
+fall line at 90 deg to the grid's x axis is the aligned run with x and y
+swapped, and 30 deg is the mirror image of 60 deg.  The rotation difference
+of the hydrostatic solver (K = 1) is the yardstick of the grid's own
+dependence.
+"""
+import math
+import os
+import sys
+
+import numpy as np
+import pytest
+
+from landlab_avalanche.numerics import stepping
+from landlab_avalanche.physics.earth_pressure import (
+    savage_hutter_k,
+    yield_criterion_k,
+    yield_criterion_tensor,
+)
+from landlab_avalanche.physics.yield_criteria import upsilon_table
+
+sys.path.insert(0, os.path.join(os.path.dirname(__file__), "..", "benchmarks"))
+from frame_indifference import cap_run  # noqa: E402
+
+PHI, DELTA = 35.0, 25.0
+TABLE = upsilon_table(PHI, "matsuoka_nakai")
+COS2_PHI = math.cos(math.radians(PHI)) ** 2
+TAN_DELTA = math.tan(math.radians(DELTA))
+
+
+def _rotation(angle):
+    c, s = math.cos(angle), math.sin(angle)
+    return np.array([[c, -s], [s, c]])
+
+
+def _k_tensor(g, k_min=0.05, k_max=20.0):
+    kxx, kyy, kxy = yield_criterion_tensor(g[0, 0], g[1, 1], g[0, 1], TABLE, 1e-3, k_min, k_max, 0.0, 1.0)
+    return np.array([[kxx, kxy], [kxy, kyy]])
+
+
+@pytest.mark.parametrize("k_min, k_max", [(0.05, 20.0), (0.5, 1.5)], ids=["wide-bounds", "clipping"])
+def test_yield_criterion_tensor_turns_with_the_frame(k_min, k_max):
+    rng = np.random.default_rng(11)
+    for _ in range(200):
+        a = rng.normal(size=(2, 2))
+        g = a + a.T  # a strain rate (1/s)
+        k = _k_tensor(g, k_min, k_max)
+        for angle in (0.3, math.pi / 6, math.pi / 4, 1.2):
+            r = _rotation(angle)
+            np.testing.assert_allclose(_k_tensor(r @ g @ r.T, k_min, k_max), r @ k @ r.T, atol=1e-12)
+        # principal values within the bounds
+        assert np.all(np.linalg.eigvalsh(k) >= k_min - 1e-12) and np.all(np.linalg.eigvalsh(k) <= k_max + 1e-12)
+
+
+def test_without_shear_the_tensor_is_the_cell_law():
+    rng = np.random.default_rng(5)
+    for gxx, gyy in rng.normal(size=(100, 2)):
+        kxx, kyy, kxy = yield_criterion_tensor(gxx, gyy, 0.0, TABLE, 1e-3, 0.05, 20.0, 0.0, 1.0)
+        kx, ky = yield_criterion_k(gxx, gyy, 0.0, TABLE, 1e-3, 0.05, 20.0, 0.0, 1.0)
+        assert kxy == 0.0
+        assert kxx == pytest.approx(kx, rel=1e-12) and kyy == pytest.approx(ky, rel=1e-12)
+
+
+def _bed_tensor_of_plane(theta, slope, grad, model):
+    """(K - I) in the (downslope, cross-slope) frame from a plane whose fall line is at theta to the grid.
+
+    ``grad`` is the velocity gradient on the bed, d u_a / d s_b in that frame;
+    it is turned into horizontal components on the grid, the kernel's
+    ``_deviatoric_tensor`` evaluates the law, and its horizontal tensor T is
+    read back on the bed, ``(e_a G) T (G e_b)``.
+    """
+    t = math.tan(math.radians(slope))
+    cb = math.cos(math.radians(slope))
+    b = -t * np.array([math.cos(theta), math.sin(theta)])
+    e = np.array([[math.cos(theta) * cb, math.sin(theta) * cb], [-math.sin(theta), math.cos(theta)]])  # rows: d, c
+    ds_dx = np.array([[math.cos(theta) / cb, math.sin(theta) / cb], [-math.sin(theta), math.cos(theta)]])
+    d = e.T @ grad @ ds_dx  # d u^j / d X^k
+    t_xx, t_yy, t_xy = stepping._deviatoric_tensor(
+        d[0, 0], d[0, 1], d[1, 0], d[1, 1], b[0], b[1], model, TABLE, 1e-3, 0.05, 20.0, 0.0, 1.0, COS2_PHI, TAN_DELTA,
+    )
+    g = np.eye(2) + np.outer(b, b)
+    tensor = np.array([[t_xx, t_xy], [t_xy, t_yy]])
+    return (e @ g) @ tensor @ (g @ e.T)
+
+
+@pytest.mark.parametrize("model", [1, 2], ids=["yield_criterion", "savage_hutter"])
+def test_the_law_on_a_plane_does_not_depend_on_the_grid(model):
+    rng = np.random.default_rng(3)
+    for _ in range(50):
+        grad = rng.normal(scale=0.5, size=(2, 2))
+        ref = _bed_tensor_of_plane(0.0, 35.0, grad, model)
+        if model == 1:
+            k = _k_tensor(np.array([[2 * grad[0, 0], grad[0, 1] + grad[1, 0]], [grad[0, 1] + grad[1, 0], 2 * grad[1, 1]]]))
+        else:  # Savage-Hutter: K_x down the fall line from d u / d x there, K_y across it
+            kx, ky = savage_hutter_k(grad[0, 0], grad[1, 1], COS2_PHI, TAN_DELTA)
+            k = np.diag([kx, ky])
+        np.testing.assert_allclose(ref, k - np.eye(2), atol=1e-12)
+        for degrees in (30.0, 45.0, 60.0, 90.0, 160.0):
+            np.testing.assert_allclose(_bed_tensor_of_plane(math.radians(degrees), 35.0, grad, model), ref, atol=1e-12)
+
+
+# ------------------------------------------------------------------ the cap on a plane at angles to the grid
+_RUNS = {}
+
+
+def _spread(law, theta, ds=2.0):
+    key = (law, theta, ds)
+    if key not in _RUNS:
+        _RUNS[key] = cap_run(theta, ds, law)[:2]
+    return _RUNS[key]
+
+
+def _difference(law, theta, ds=2.0):
+    """Largest relative difference (-) of the along- and across-slope spreads to the aligned run."""
+    a, b = np.array(_spread(law, 0.0, ds)), np.array(_spread(law, theta, ds))
+    return float(np.max(np.abs(b / a - 1.0)))
+
+
+@pytest.mark.parametrize("law", ["hydrostatic", "yield_criterion", "savage_hutter"])
+def test_a_fall_line_along_y_is_the_aligned_run(law):
+    # 90 deg swaps the grid's x and y: the same flow; Savage-Hutter's K_x belongs to the fall line,
+    # not to the grid's x axis (the law taken on grid axes differs by 5.7 % here)
+    assert _difference(law, 90.0) < 1e-4
+
+
+@pytest.mark.parametrize("law", ["hydrostatic", "yield_criterion", "savage_hutter"])
+def test_thirty_and_sixty_degrees_are_mirror_images(law):
+    s30, s60 = np.array(_spread(law, 30.0)), np.array(_spread(law, 60.0))
+    np.testing.assert_allclose(s30, s60, rtol=1e-4)
+
+
+@pytest.mark.parametrize("law, bound", [("yield_criterion", 0.036), ("savage_hutter", 0.036)])
+def test_rotation_difference_reached(law, bound):
+    # what the scheme reaches at 2 m cells (a regression bound, not the target; see the next test):
+    # yield criterion 3.5 %, Savage-Hutter 3.4 %, against 0.19 % at K = 1
+    for theta in (30.0, 45.0, 60.0):
+        assert _difference(law, theta) <= bound
+    assert _difference("hydrostatic", 45.0) < 0.003
+
+
+@pytest.mark.xfail(strict=True, reason="issue 11 target not reached: the face-wise safeguard binds (see README)")
+@pytest.mark.parametrize("law", ["yield_criterion", "savage_hutter"])
+def test_rotation_difference_within_twice_that_of_k_equal_one(law):
+    yardstick = max(_difference("hydrostatic", theta) for theta in (30.0, 45.0, 60.0))
+    assert max(_difference(law, theta) for theta in (30.0, 45.0, 60.0)) <= 2.0 * yardstick
