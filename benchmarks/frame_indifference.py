@@ -9,6 +9,14 @@ difference of a law at ``theta`` is the relative difference of its spread to
 the spread at theta = 0 on the same cell size.
 
     NUMBA_NUM_THREADS=1 python benchmarks/frame_indifference.py [--cells 2 1] [--angles 0 30 45]
+    NUMBA_NUM_THREADS=1 python benchmarks/frame_indifference.py --convergence
+
+``--convergence``: the self-convergence of the aligned cap at 4, 2, 1 and
+0.5 m cells (spreads, their changes per halving and the observed order
+``log2(change / next change)``), and the one-dimensional parabolic cap of V3
+under the yield-criterion law, whose exact solution is V3's with the
+law's active K_a = (1 - upsilon) / (1 + upsilon) (plane-strain extension,
+Matsuoka-Nakai, phi = 35 deg) once the strain rate is well above gd_0.
 """
 import argparse
 import time
@@ -44,7 +52,6 @@ def cap_run(theta, ds, earth_pressure, t=4.0, R=20.0, h0=4.0, half_width=80.0, *
     )
     flow.run_one_step(t)
     w = depth  # constant slope: volume is proportional to h
-    assert np.all(depth[~core] == 0.0) or True
     edge = np.zeros(grid.shape, bool)
     edge[[1, -2], :] = True
     edge[:, [1, -2]] = True
@@ -57,13 +64,62 @@ def cap_run(theta, ds, earth_pressure, t=4.0, R=20.0, h0=4.0, half_width=80.0, *
     return sx, sy, cx, cy
 
 
+def cap_1d_half_length(ds, earth_pressure="yield_criterion", t=5.0, a0=80.0, h0=4.0):
+    """Half-length (m) at ``t`` of V3's cap (35 deg, delta = 25 deg) on a strip of ``ds`` cells."""
+    import sys
+    import os
+
+    sys.path.insert(0, os.path.join(os.path.dirname(__file__), "..", "tests"))
+    from builders import inclined_strip, set_release
+
+    from landlab_avalanche import analytic
+
+    grid, s = inclined_strip(ds, SLOPE, -110.0, 140.0, rows=3)
+    h = set_release(grid, analytic.parabolic_cap_1d(s, 0.0, a0, h0, SLOPE, DELTA)[0])
+    flow = AvalancheFlow(grid, basal_friction_angle=DELTA, internal_friction_angle=PHI, earth_pressure=earth_pressure)
+    flow.run_one_step(t)
+    centre = np.sum(h * s) / h.sum()
+    return float(np.sqrt(5.0 * np.sum(h * (s - centre) ** 2) / h.sum()))
+
+
+def convergence(cells=(4.0, 2.0, 1.0, 0.5)):
+    from landlab_avalanche import analytic
+
+    print("\n### Self-convergence of the aligned cap (R = 20 m, h0 = 4 m, 35 deg, t = 4 s)\n")
+    for law in ("hydrostatic", "yield_criterion"):
+        runs = [cap_run(0.0, ds, law)[:2] for ds in cells]
+        print(f"| {law} | " + " | ".join(f"{ds:g} m" for ds in cells) + " | changes per halving | observed order |")
+        for i, name in enumerate(("along", "across")):
+            values = [r[i] for r in runs]
+            changes = np.diff(values)
+            orders = [np.log2(abs(a / b)) for a, b in zip(changes[:-1], changes[1:])]
+            print(
+                f"| {name} spread (m) | " + " | ".join(f"{v:.4f}" for v in values) + " | "
+                + ", ".join(f"{c:+.4f}" for c in changes) + " | " + ", ".join(f"{p:.2f}" for p in orders) + " |"
+            )
+    upsilon = 2.0 * np.sin(np.radians(PHI)) / np.sqrt(3.0 + np.sin(np.radians(PHI)) ** 2)
+    k_a = (1.0 - upsilon) / (1.0 + upsilon)
+    exact = analytic.parabolic_cap_1d_half_length(5.0, 80.0, 4.0, SLOPE, K=k_a)
+    at_one = analytic.parabolic_cap_1d_half_length(5.0, 80.0, 4.0, SLOPE)
+    print(f"\n### V3 cap under the yield criterion: a(5 s), exact {exact:.3f} m (K_a = {k_a:.4f}); K = 1: {at_one:.3f} m\n")
+    print("| cell (m) | a(5 s) (m) | error vs K_a solution |")
+    print("|---|---|---|")
+    for ds in cells:
+        a = cap_1d_half_length(ds)
+        print(f"| {ds:g} | {a:.3f} | {100 * (a / exact - 1):+.2f} % |")
+
+
 def main():
     parser = argparse.ArgumentParser()
     parser.add_argument("--cells", type=float, nargs="+", default=[2.0, 1.0])
     parser.add_argument("--angles", type=float, nargs="+", default=[0.0, 30.0, 45.0])
     parser.add_argument("--laws", nargs="+", default=["hydrostatic", "yield_criterion", "savage_hutter"])
     parser.add_argument("--t", type=float, default=4.0)
+    parser.add_argument("--convergence", action="store_true")
     args = parser.parse_args()
+    if args.convergence:
+        convergence()
+        return
     results = {}
     for law in args.laws:
         for ds in args.cells:
