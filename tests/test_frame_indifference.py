@@ -148,3 +148,37 @@ def test_rotation_difference_reached(law, bound):
 def test_rotation_difference_within_twice_that_of_k_equal_one(law):
     yardstick = max(_difference("hydrostatic", theta) for theta in (30.0, 45.0, 60.0))
     assert max(_difference(law, theta) for theta in (30.0, 45.0, 60.0)) <= 2.0 * yardstick
+
+
+# ------------------------------------------------------------------ convergence with the cell size
+def _observed_orders(values):
+    changes = np.diff(values)
+    return [math.log2(abs(a / b)) for a, b in zip(changes[:-1], changes[1:])]
+
+
+@pytest.mark.slow
+def test_self_convergence_of_the_cap_at_k_equal_one():
+    # the yardstick: the hydrostatic cap converges at about first order or better (4, 2, 1, 0.5 m)
+    along = [cap_run(0.0, ds, "hydrostatic")[0] for ds in (4.0, 2.0, 1.0, 0.5)]
+    assert min(_observed_orders(along)) > 1.0
+
+
+@pytest.mark.slow
+@pytest.mark.xfail(strict=True, reason="issue 11 target not reached: the yield-criterion cap converges at order < 1")
+def test_self_convergence_of_the_cap_under_the_yield_criterion():
+    along = [cap_run(0.0, ds, "yield_criterion")[0] for ds in (4.0, 2.0, 1.0, 0.5)]
+    assert min(_observed_orders(along)) > 1.0
+
+
+@pytest.mark.xfail(strict=True, reason="the face-wise safeguard turns the law into a grid viscosity: it tends to K = 1")
+def test_v3_cap_under_the_yield_criterion_follows_its_k_a_solution():
+    # plane-strain extension everywhere: K = K_a = (1 - upsilon) / (1 + upsilon) exactly (Matsuoka-Nakai,
+    # phi = 35 deg, upsilon = 2 sin(phi) / sqrt(3 + sin^2(phi))), so V3 with that K is exact
+    from frame_indifference import cap_1d_half_length
+
+    from landlab_avalanche import analytic
+
+    upsilon = 2.0 * math.sin(math.radians(PHI)) / math.sqrt(3.0 + math.sin(math.radians(PHI)) ** 2)
+    k_a = (1.0 - upsilon) / (1.0 + upsilon)
+    exact = analytic.parabolic_cap_1d_half_length(5.0, 80.0, 4.0, 35.0, K=k_a)
+    assert cap_1d_half_length(2.0) == pytest.approx(exact, rel=1e-2)
