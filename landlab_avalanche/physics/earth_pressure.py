@@ -25,10 +25,18 @@ Savage-Hutter (``earth_pressure="savage_hutter"``, valid for delta <= phi)::
 with the upper sign (active) where du/dx >= 0 (resp. dv/dy >= 0) and the lower
 (passive) otherwise.
 
+As a tensor law (``yield_criterion_tensor``) the yield criterion gives, in
+any orthonormal bed frame, ``K_ij = (delta_ij - upsilon gh_ij) / (1 - upsilon gh_zz)``
+with the shear ``K_xy = -upsilon gh_xy / (1 - upsilon gh_zz)``, clipped on
+its principal values: it turns with the frame.  Savage-Hutter's K_x, K_y
+belong to the local downslope and cross-slope axes (the component builds
+the tensor in that frame from the bed gradient).
+
 In the component the lateral pressure is split.  Its part at K = 1 acts as
-a cell force; the deviatoric part ``0.5 (K - 1) rho g_z h**2`` is evaluated
-on each face between two cells with that face's strain rate (normal part
-from the two cells' velocities across it) and applied as internal friction
+a cell force; the deviatoric part ``0.5 (K - I) rho g_z h**2`` is evaluated
+as a bed tensor on each face between two cells with that face's velocity
+gradient (across it from the two cells' velocities, along it from their
+centred derivatives) and its normal traction is applied as internal friction
 between them: it opposes their relative velocity across the face and can
 stop it but never drive or reverse it.  The law dissipates in total, not
 face by face, so where its stress would drive a face's motion (lateral
