@@ -35,12 +35,31 @@ mass on a curved bed (the geodesic terms of the equations in (X, Y)).
 
 One sub-step
 ------------
-Sources and friction are split from the fluxes (Strang): half a step of
-gravity and friction (``apply_sources_and_friction``), the flux
-update over the whole step by two-stage SSP Runge-Kutta (Heun), then the other
-half step of sources and friction.  Applying the sources with the mass held
-fixed makes the velocity change of every cell exactly that of the law, also
-where the fluxes are filling or draining a cell.
+The state of motion of every cell is decided first, from the state at the
+start of the step (``classify_motion``, the rest rules below).  Sources and
+friction are then split from the fluxes (Strang): half a step of gravity and
+friction (``apply_sources_and_friction``), the flux update over the whole
+step by two-stage SSP Runge-Kutta (Heun), then the other half step of
+sources and friction.  Applying the sources with the mass held fixed makes
+the velocity change of every cell exactly that of the law, also where the
+fluxes are filling or draining a cell.
+
+Rest and walls
+--------------
+A wall (closed node) takes up whatever a cell pushes or moves into it
+(``_wall_reaction``): after each stage, with gravity in the sources, and in
+the rest test.  A cell at rest stays at rest, its momentum exactly zero and
+skipped by the sources, while the largest force on it
+(``_resting_drive``: gravity, the pressure from its surface slopes, one-sided
+only at a crest, what the walls beside it do not take) is within what
+friction holds; a law whose K varies may hold it with any K in
+[1 / 1.5, 1.5].  A moving cell that friction could hold stops when its speed
+is what friction less that force removes in one step, or when its velocity
+has turned since the last step.  A film thinner than ``thin_layer`` is
+deposited (no velocity, gives no mass).  Without these rules friction,
+applied against gravity alone in the split half steps, cannot hold a cell
+that only the pressure of the deposit below keeps from sliding: on a bed
+steeper than delta a deposit against a wall would never reach zero speed.
 
 The heaviest kernels (pressure, fluxes, momentum, sources) run their rows
 in parallel on numba's threads (``prange``; ``numba.set_num_threads`` or
@@ -58,9 +77,9 @@ One flux stage (forward Euler):
 2. (once per terrain) the pressure-tensor coefficients ``p_ij = P^ij / H^2``
    of every cell at K = 1 (0 without lateral pressure): p_XX and p_YY are
    stored, p_XY follows from them.
-3. ``classify_motion``: a cell is MOVING if it has momentum or its driving
-   force at rest exceeds friction, PUSHED if it rests next to a moving cell,
-   and at rest otherwise.
+3. ``classify_motion`` (once per sub-step, before the sources): a cell is
+   MOVING if it has momentum or its driving force at rest exceeds friction,
+   PUSHED if it rests next to a moving cell, and at rest otherwise.
 4. ``face_fluxes``: limited reconstruction and the central-upwind advective
    flux between moving cells; a resting cell gives no mass, so a mass at rest
    stays exactly at rest; walls reflect, open boundaries only let mass out.
