@@ -77,7 +77,7 @@ def test_asc_center_header_and_prj(tmp_path):
 def test_asc_nodata_closed_and_nan(tmp_path):
     values = ROWS_NORTH_FIRST.copy()
     values[0, 3] = -9999.0  # north-east cell
-    grid = load_dem(write_asc(tmp_path / "dem.asc", values))
+    grid = load_dem(write_asc(tmp_path / "dem.asc", values), nodata_boundaries="closed")
     node = grid.number_of_nodes - 1  # north-east node
     assert np.isnan(grid.at_node["topographic__elevation"][node])
     assert grid.status_at_node[node] == grid.BC_NODE_IS_CLOSED
@@ -85,6 +85,17 @@ def test_asc_nodata_closed_and_nan(tmp_path):
     others = [n for n in grid.perimeter_nodes if n != node]
     assert np.all(grid.status_at_node[others] == grid.BC_NODE_IS_FIXED_VALUE)
     assert np.all(np.isfinite(grid.at_node["topographic__elevation"][grid.core_nodes]))
+
+
+def test_asc_nodata_margin_open_by_default(tmp_path):
+    """The data end at the north-east cell: it becomes an outlet with the plane's own value (34)."""
+    values = ROWS_NORTH_FIRST.copy()
+    values[0, 3] = -9999.0  # north-east cell; the values are a plane, 34 there
+    grid = load_dem(write_asc(tmp_path / "dem.asc", values))
+    node = grid.number_of_nodes - 1
+    assert grid.status_at_node[node] == grid.BC_NODE_IS_FIXED_VALUE
+    assert grid.at_node["topographic__elevation"][node] == pytest.approx(34.0, rel=1e-15)
+    np.testing.assert_array_equal(grid.at_node["topographic__elevation"].reshape(grid.shape), ROWS_NORTH_FIRST[::-1])
 
 
 def test_extra_nodata_value(tmp_path):
@@ -169,7 +180,7 @@ def test_cf_netcdf_fill_value_and_transposed_dims(tmp_path):
     ds = xr.Dataset({"z": (("x", "y"), values)}, coords={"x": x, "y": y})
     ds["z"].encoding["_FillValue"] = -1.0
     ds.to_netcdf(tmp_path / "t.nc")
-    grid = load_dem(tmp_path / "t.nc")
+    grid = load_dem(tmp_path / "t.nc", nodata_boundaries="closed")
     assert grid.shape == (4, 3)
     assert value_at(grid, 5.0, 10.0) == values[1, 2]
     assert np.isnan(value_at(grid, 10.0, 15.0))
@@ -224,7 +235,7 @@ def test_geotiff_orientation_nodata_crs_non_square(tmp_path):
     data[2, 1] = -32768
     # west edge 500, north edge 1060, 10 m wide and 20 m tall pixels
     path = _write_tif(tmp_path / "dem.tif", data, Affine(10.0, 0, 500.0, 0, -20.0, 1060.0), nodata=-32768, crs="EPSG:32632", dtype="int16")
-    grid = load_dem(path)
+    grid = load_dem(path, nodata_boundaries="closed")
     assert (grid.dx, grid.dy) == (10.0, 20.0)
     assert tuple(grid.xy_of_lower_left) == (505.0, 1010.0)
     z = grid.at_node["topographic__elevation"]
@@ -283,6 +294,9 @@ def test_bad_keywords_and_bad_asc(tmp_path):
     path = write_asc(tmp_path / "dem.asc", ROWS_NORTH_FIRST)
     with pytest.raises(ValueError, match="boundaries"):
         load_dem(path, boundaries="walls")
+    for bad in ("walls", None, 0.0):
+        with pytest.raises(ValueError, match=f"^nodata_boundaries: must be 'open' or 'closed' \\(got {bad!r}\\)"):
+            load_dem(path, nodata_boundaries=bad)
     bad = tmp_path / "bad.asc"
     bad.write_text("NCOLS 2\nNROWS 2\nCELLSIZE 1\n1 2\n3 4\n")
     with pytest.raises(ValueError, match="ESRI ASCII"):

@@ -23,7 +23,7 @@ def test_round_trip_through_load_dem(tmp_path, ext):
         pytest.importorskip("rasterio")
     grid = field_grid()
     path = write_raster(grid, "topographic__elevation", tmp_path / f"dem.{ext}")
-    back = load_dem(path)
+    back = load_dem(path, nodata_boundaries="closed")  # the values as written, NaN kept
     assert back.shape == grid.shape
     assert (back.dx, back.dy) == (grid.dx, grid.dy)
     assert tuple(back.xy_of_lower_left) == tuple(grid.xy_of_lower_left)
@@ -68,7 +68,7 @@ def test_nan_written_as_nodata_and_scale(tmp_path):
     assert "NODATA_VALUE -1.0" in text
     south_row = text.strip().splitlines()[-1].split()
     assert [float(v) for v in south_row] == [1.0, 2.0, -1.0]
-    back = load_dem(path).at_node["topographic__elevation"]
+    back = load_dem(path, nodata_boundaries="closed").at_node["topographic__elevation"]
     np.testing.assert_allclose(back, values * 1e-3, rtol=1e-15)
 
 
@@ -134,7 +134,7 @@ def test_peak_rasters_arrival_time_when_present(tmp_path):
     add_peaks(grid, with_arrival=True)
     paths = write_peak_rasters(grid, tmp_path)
     assert paths[-1].name == "arrival_time_s.asc"
-    t = load_dem(paths[-1])
+    t = load_dem(paths[-1], nodata_boundaries="closed")
     assert np.isnan(t.at_node["topographic__elevation"][0])
     np.testing.assert_array_equal(t.at_node["topographic__elevation"][1:], grid.at_node["avalanche__arrival_time"][1:])
 

@@ -5,7 +5,7 @@ import re
 import numpy as np
 from landlab import RasterModelGrid
 
-__all__ = ["get_crs_wkt", "load_dem", "read_raster_values", "set_crs_wkt"]
+__all__ = ["get_crs_wkt", "load_dem", "nodata_margin", "read_raster_values", "set_crs_wkt"]
 
 #: Name of the grid-scalar field that holds the coordinate reference system as WKT.
 CRS_FIELD = "crs__wkt"
@@ -26,6 +26,10 @@ _FMT_ALIASES = {
     "geotiff": "tif",
 }
 _BOUNDARIES = (None, "open", "closed")
+_NODATA_BOUNDARIES = ("open", "closed")
+
+#: (row, column) steps to the four neighbours that share a cell face with a node
+_FACE_STEPS = ((0, 1), (0, -1), (1, 0), (-1, 0))
 
 
 def get_crs_wkt(grid):
@@ -396,6 +400,92 @@ def _read_tif(path, band, variable):
     }
 
 
+def _outer_nodata(missing):
+    """Nodata nodes joined to the raster's perimeter through nodata nodes (4-connected): outside the data."""
+    from scipy import ndimage
+
+    labels, _ = ndimage.label(missing)
+    rim = np.concatenate((labels[0], labels[-1], labels[:, 0], labels[:, -1]))
+    outside = np.unique(rim[rim > 0])
+    return np.isin(labels, outside) & missing
+
+
+def nodata_margin(values, missing=None):
+    """The nodata nodes where the DEM ends, and elevations for them that continue the terrain.
+
+    The margin is the set of nodata nodes that share a cell face with a
+    node holding data (one of its four neighbours is valid) and lie outside
+    the data: joined to the raster's perimeter through nodata nodes.  Holes
+    enclosed by data are not part of it.  Each margin node takes the mean,
+    over its valid neighbours n, of the linear continuation of the terrain
+    across the face, ``2 z(n) - z(n')`` with n' the next node beyond n on the
+    same line; where no neighbour has such an n' holding data, the mean of
+    the neighbours' own elevations ``z(n)``.  The slope into the margin is
+    then the slope just inside it (on a plane, the margin continues the
+    plane exactly), so the margin is neither a wall nor a pit, and the
+    one-sided slope AvalancheFlow uses at n is unchanged.
+
+    Parameters
+    ----------
+    values : ndarray of shape (n_rows, n_cols)
+        Elevations (m), NaN where data are missing.
+    missing : ndarray of bool, optional
+        Where data are missing; default ``~np.isfinite(values)``.
+
+    Returns
+    -------
+    margin : ndarray of bool, shape (n_rows, n_cols)
+        The margin nodes.
+    elevation : ndarray of shape (n_rows, n_cols)
+        `values` with the margin filled in (NaN stays elsewhere).
+
+    Examples
+    --------
+    A plane falling 2 m per node toward the east, whose data end on an
+    irregular line; the margin continues the plane, and the hole enclosed by
+    data (row 1, column 1) stays a hole:
+
+    >>> import numpy as np
+    >>> from landlab_avalanche.io.dem import nodata_margin
+    >>> z = 10.0 - 2.0 * np.arange(6.0) * np.ones((4, 1))
+    >>> z[0, 4:] = z[1, 5] = z[2, 3:] = z[3, 4:] = np.nan  # the data end
+    >>> z[1, 2] = np.nan  # a hole
+    >>> margin, filled = nodata_margin(z)
+    >>> margin.astype(int)
+    array([[0, 0, 0, 0, 1, 0],
+           [0, 0, 0, 0, 0, 1],
+           [0, 0, 0, 1, 1, 0],
+           [0, 0, 0, 0, 1, 0]])
+    >>> filled[margin]  # the plane's own values there
+    array([2., 0., 4., 2., 2.])
+    >>> bool(np.isnan(filled[1, 2]))
+    True
+    """
+    z = np.asarray(values, dtype=np.float64)
+    missing = ~np.isfinite(z) if missing is None else np.asarray(missing, dtype=bool)
+    padded = np.pad(np.where(missing, np.nan, z), 2, constant_values=np.nan)
+    n_rows, n_cols = z.shape
+    # sums and counts of the linear continuations (0) and of the neighbours' own values (1)
+    total = np.zeros((2,) + z.shape)
+    count = np.zeros((2,) + z.shape, dtype=np.int64)
+    for dr, dc in _FACE_STEPS:
+        near = padded[2 + dr:2 + dr + n_rows, 2 + dc:2 + dc + n_cols]
+        far = padded[2 + 2 * dr:2 + 2 * dr + n_rows, 2 + 2 * dc:2 + 2 * dc + n_cols]
+        line = np.isfinite(near) & np.isfinite(far)
+        flat = np.isfinite(near) & ~line
+        total[0] += np.where(line, 2.0 * near - far, 0.0)
+        count[0] += line
+        total[1] += np.where(flat, near, 0.0)
+        count[1] += flat
+    margin = missing & (count.sum(axis=0) > 0) & _outer_nodata(missing)
+    use = np.where(count[0] > 0, 0, 1)  # a continued line where there is one
+    filled = z.copy()
+    filled[missing] = np.nan
+    pick = lambda a: np.take_along_axis(a, use[np.newaxis], axis=0)[0]  # noqa: E731
+    filled[margin] = (pick(total) / np.maximum(pick(count), 1))[margin]
+    return margin, filled
+
+
 _READERS = {"asc": _read_asc, "nc": _read_nc, "tif": _read_tif}
 
 
@@ -479,6 +569,7 @@ def load_dem(
     variable=None,
     band=1,
     boundaries=None,
+    nodata_boundaries="open",
 ):
     """Load a digital elevation model into a new RasterModelGrid.
 
@@ -516,7 +607,20 @@ def load_dem(
         domain; ``'closed'`` makes the perimeter a wall. ``None`` (default)
         keeps the node status stored in a Landlab netCDF file and is
         ``'open'`` for every other file. Either way the interior status
-        stored in a Landlab netCDF file is kept.
+        stored in a Landlab netCDF file is kept. Nodes without data follow
+        `nodata_boundaries` instead.
+    nodata_boundaries : {'open', 'closed'}, optional
+        What the edge of the data is when nodata surrounds it. ``'open'``
+        (default): the DEM ends there as it does at its outer edge, and an
+        avalanche that reaches it leaves the domain (counted in
+        ``AvalancheFlow.volume_out``). The nodata nodes of the margin
+        (those that share a cell face with a node holding data and are
+        joined to the raster's perimeter through nodata) become fixed-value
+        boundary nodes, with elevations that continue the slope of the
+        terrain just inside (:func:`nodata_margin`: neither a wall nor a
+        pit). ``'closed'``: the margin is a wall, as it was before version
+        0.x, and the mass stays in the domain. Every other nodata node
+        (outside the margin, and holes enclosed by data) is closed.
 
     Returns
     -------
@@ -526,9 +630,11 @@ def load_dem(
         south-west cell centre, the float64 field `name` and, if the file
         has one, the CRS as WKT in ``grid.at_grid["crs__wkt"]``. Nodes with
         missing data (nodata value, NaN or infinity) are closed
-        (``BC_NODE_IS_CLOSED``: walls for the flow, so an irregular DEM
-        outline is a wall, not an outflow) and hold NaN, which AvalancheFlow
-        accepts at closed nodes.
+        (``BC_NODE_IS_CLOSED``) and hold NaN, which AvalancheFlow accepts at
+        closed nodes, except the margin with ``nodata_boundaries='open'``:
+        fixed-value nodes with the continued elevations. To read a raster's
+        values as they are, NaN where they are missing, use
+        :func:`read_raster_values` or ``nodata_boundaries='closed'``.
 
     Raises
     ------
@@ -538,8 +644,8 @@ def load_dem(
         If the extension or `fmt` is unknown, the raster is rotated or not
         georeferenced, its CRS is geographic (degrees: reproject to metres
         first), its netCDF coordinates are not uniformly spaced, the chosen
-        variable is missing, `boundaries` is not allowed, or every node is
-        nodata.
+        variable is missing, `boundaries` or `nodata_boundaries` is not
+        allowed, or every node is nodata.
     ImportError
         If a GeoTIFF is read without rasterio installed.
 
@@ -559,13 +665,29 @@ def load_dem(
     >>> [float(c) for c in grid.xy_of_lower_left], float(grid.dx), float(grid.dy)
     ([1005.0, 2005.0], 10.0, 10.0)
     >>> grid.at_node["topographic__elevation"].reshape(grid.shape)
-    array([[10., 20., nan],
+    array([[10., 20., 30.],
            [40., 50., 60.]])
-    >>> int(grid.status_at_node[2]) == grid.BC_NODE_IS_CLOSED
+    >>> int(grid.status_at_node[2]) == grid.BC_NODE_IS_FIXED_VALUE
     True
+
+    The nodata node is where the DEM ends: it is open, with the terrain
+    continued from the west (10, 20, then 30). With
+    ``nodata_boundaries="closed"`` it is a wall:
+
+    >>> with tempfile.TemporaryDirectory() as tmp:
+    ...     path = pathlib.Path(tmp) / "dem.asc"
+    ...     _ = path.write_text(
+    ...         "NCOLS 3\\nNROWS 2\\nXLLCORNER 1000\\nYLLCORNER 2000\\nCELLSIZE 10\\n"
+    ...         "NODATA_VALUE -9999\\n40 50 60\\n10 20 -9999\\n"
+    ...     )
+    ...     walled = load_dem(path, nodata_boundaries="closed")
+    >>> walled.at_node["topographic__elevation"][2], int(walled.status_at_node[2]) == walled.BC_NODE_IS_CLOSED
+    (np.float64(nan), True)
     """
     if boundaries not in _BOUNDARIES:
         raise ValueError(f"boundaries: must be None, 'open' or 'closed' (got {boundaries!r})")
+    if not isinstance(nodata_boundaries, str) or nodata_boundaries not in _NODATA_BOUNDARIES:
+        raise ValueError(f"nodata_boundaries: must be 'open' or 'closed' (got {nodata_boundaries!r})")
     if not isinstance(name, str) or not name:
         raise ValueError(f"name: must be a non-empty field name (got {name!r})")
     info = read_raster_values(path, fmt=fmt, nodata=nodata, variable=variable, band=band)
@@ -589,6 +711,11 @@ def load_dem(
         grid.status_at_node[perimeter] = grid.BC_NODE_IS_FIXED_VALUE
     if missing.any():
         grid.status_at_node[np.flatnonzero(missing)] = grid.BC_NODE_IS_CLOSED
+        if nodata_boundaries == "open":
+            margin, filled = nodata_margin(values.reshape(grid.shape), missing.reshape(grid.shape))
+            margin = margin.ravel()
+            values = filled.ravel()
+            grid.status_at_node[np.flatnonzero(margin)] = grid.BC_NODE_IS_FIXED_VALUE
     grid.add_field(name, values, at="node", clobber=True)
     if info["crs"]:
         set_crs_wkt(grid, info["crs"])
