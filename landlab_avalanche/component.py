@@ -880,15 +880,18 @@ class AvalancheFlow(Component):
 
         The flow has stopped when every velocity is exactly zero, or when the
         kinetic energy has fallen below ``kinetic_energy_fraction`` times its
-        peak during this call (checked after every sub-step).
+        peak during this call (checked after every sub-step;
+        :class:`~landlab_avalanche.stop_rule.StopRule`). Which of them ended
+        the run, or that ``max_time`` did, is kept in :attr:`stop_reason`.
 
         Parameters
         ----------
         max_time : float
             Longest duration to run (s), finite and > 0.
         kinetic_energy_fraction : float, optional
-            Fraction (-) of the peak kinetic energy below which the flow counts
-            as stopped; 0 (default) waits for a true stop.
+            Fraction (-) in [0, 1) of the peak kinetic energy below which the
+            flow counts as stopped; 0 (default) waits for a true stop.
+            AvaFrame's default is 0.01.
         progress : bool, optional
             Print a progress bar to standard error.
 
@@ -908,33 +911,56 @@ class AvalancheFlow(Component):
         >>> h[12] = 0.5  # a column on flat ground collapses and stops
         >>> flow = AvalancheFlow(grid, basal_friction_angle=30.0)
         >>> t = flow.run_until_stopped(60.0)
-        >>> 0.0 < t < 60.0, float(np.abs(grid.at_node["avalanche__speed"]).max())
-        (True, 0.0)
+        >>> 0.0 < t < 60.0, float(np.abs(grid.at_node["avalanche__speed"]).max()), flow.stop_reason
+        (True, 0.0, 'stopped')
         """
+        from .stop_rule import StopRule
+
         max_time = _finite_positive("max_time", max_time, "s")
-        fraction = _finite_positive("kinetic_energy_fraction", kinetic_energy_fraction, "(-)", allow_zero=True)
+        rule = StopRule(kinetic_energy_fraction)
+        return self._run_until(max_time, rule, progress)
+
+    def _run_until(self, max_time, rule, progress=False):
+        """Run for at most ``max_time`` s until ``rule`` (a StopRule) ends the run; sets :attr:`stop_reason`.
+
+        The rule's peak kinetic energy lasts across calls: a recording runs
+        one rule through several calls.
+        """
         self._read_fields()
+        if not rule.begun:
+            rule.begin(self._kinetic_energy)
         run = 0.0
-        peak = self._kinetic_energy() if fraction > 0.0 else 0.0
+        reason = "max_time"
         bar = _Progress(max_time) if progress else None
         while run < max_time:
             taken = self._substep(max_time - run)
             run = run + taken if taken < max_time - run else max_time
             if bar is not None:
                 bar.update(run)
-            if not stepping.any_momentum(self._QX, self._QY, self._box):
+            # the energy test costs a pass over the wet region: the rule asks for it only when needed
+            ended = rule.reason(stepping.any_momentum(self._QX, self._QY, self._box), self._kinetic_energy)
+            if ended is not None:
+                reason = ended
                 break
-            if fraction > 0.0:  # the energy test costs a pass over the wet region: only when asked for
-                ke = self._kinetic_energy()
-                peak = max(peak, ke)
-                if ke < fraction * peak:
-                    break
         if bar is not None:
             bar.close()
         self._elapsed += run
         self._clock = self._elapsed
+        self._stop_reason = reason
         self._write_fields()
         return run
+
+    _stop_reason = None
+
+    @property
+    def stop_reason(self):
+        """Why the last :meth:`run_until_stopped` ended (None before the first).
+
+        ``"stopped"``: every velocity was exactly zero; ``"kinetic_energy"``:
+        the kinetic energy fell below ``kinetic_energy_fraction`` times its
+        peak; ``"max_time"``: ``max_time`` was reached first.
+        """
+        return self._stop_reason
 
     # ------------------------------------------------------------- diagnostics
     @property

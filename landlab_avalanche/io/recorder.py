@@ -183,7 +183,7 @@ class Recorder:
         later = self._times[self._times > now + tol]
         return float(later[0]) if later.size else math.inf
 
-    def run(self, duration, until_stopped=False, progress=False):
+    def run(self, duration, until_stopped=False, progress=False, kinetic_energy_fraction=0.0):
         """Run the flow for ``duration`` seconds, recording at the chosen times and at the end.
 
         Parameters
@@ -191,20 +191,58 @@ class Recorder:
         duration : float
             Time to run (s), finite and > 0.
         until_stopped : bool, optional
-            End early, with a record at the stopping time, once every velocity is zero.
+            End early, with a record at the stopping time, once the flow has
+            stopped by the rule of :meth:`AvalancheFlow.run_until_stopped
+            <landlab_avalanche.AvalancheFlow.run_until_stopped>`
+            (:class:`~landlab_avalanche.stop_rule.StopRule`): every velocity
+            is zero, or the kinetic energy is below
+            ``kinetic_energy_fraction`` times its peak during this call.
         progress : bool, optional
             Print a progress bar to standard error.
+        kinetic_energy_fraction : float, optional
+            Fraction (-) in [0, 1) of the peak kinetic energy below which the
+            flow counts as stopped (``until_stopped`` only); 0 (default) waits
+            for every velocity to be zero.
 
         Returns
         -------
         float
-            The time run (s).
+            The time run (s). Why the run ended is kept in
+            :attr:`stop_reason` and in the dataset's attributes.
+
+        Examples
+        --------
+        A column collapsing on flat ground, in a walled box, comes to a
+        true stop:
+
+        >>> import numpy as np
+        >>> from landlab import RasterModelGrid
+        >>> from landlab_avalanche import AvalancheFlow
+        >>> from landlab_avalanche.io import Recorder
+        >>> grid = RasterModelGrid((7, 7), xy_spacing=1.0)
+        >>> grid.set_closed_boundaries_at_grid_edges(True, True, True, True)
+        >>> _ = grid.add_zeros("topographic__elevation", at="node")
+        >>> h = grid.add_zeros("avalanche__flow_depth", at="node")
+        >>> h[24] = 0.5
+        >>> recorder = Recorder(AvalancheFlow(grid, basal_friction_angle=30.0), interval=1.0)
+        >>> t = recorder.run(60.0, until_stopped=True, kinetic_energy_fraction=1e-3)
+        >>> t < 60.0, recorder.stop_reason, recorder.to_dataset().attrs["stop_reason"]
+        (True, 'stopped', 'stopped')
         """
+        from ..stop_rule import StopRule, check_fraction
+
         flow = self._flow
         duration = finite_positive("duration", duration, "s")
+        fraction = check_fraction(kinetic_energy_fraction)
+        if fraction > 0.0 and not until_stopped:
+            raise ValueError(
+                f"kinetic_energy_fraction: a stop criterion ({fraction}) needs until_stopped=True"
+            )
+        rule = StopRule(fraction)  # one rule, one peak, for the whole run
         start = flow.elapsed_time
         end = start + duration
         tol = self._tolerance()
+        reason = "max_time"
         bar = _progress(duration) if progress else None
         while flow.elapsed_time < end - tol:
             now = flow.elapsed_time
@@ -212,21 +250,38 @@ class Recorder:
             label = target
             if target >= end - tol:  # the end of the run (an output time if within round-off of one)
                 target, label = end, (target if abs(target - end) <= tol else None)
+            stopped = False
             if until_stopped:
-                stopped = flow.run_until_stopped(target - now) < target - now - tol
+                flow._run_until(target - now, rule)
+                stopped = flow.stop_reason != "max_time"
             else:
                 flow.run_one_step(target - now)
-                stopped = False
             if bar is not None:
                 bar.update(flow.elapsed_time - start)
             if stopped:
+                reason = flow.stop_reason
                 break
             if label is not None:
                 self.record(label)
         self.record()
         if bar is not None:
             bar.close()
+        self._stop_reason = reason
+        self._stop_fraction = fraction if until_stopped else None
         return flow.elapsed_time - start
+
+    _stop_reason = None
+    _stop_fraction = None
+
+    @property
+    def stop_reason(self):
+        """Why the last :meth:`run` ended (None before the first).
+
+        ``"stopped"`` (every velocity zero) or ``"kinetic_energy"`` (below the
+        fraction of its peak) with ``until_stopped``; ``"max_time"`` when the
+        run lasted its whole duration.
+        """
+        return self._stop_reason
 
     def to_dataset(self):
         """The recording as an :class:`xarray.Dataset` with dimensions (time, y, x) and CF attributes."""
@@ -278,6 +333,10 @@ class Recorder:
             "dx": float(grid.dx),
             "dy": float(grid.dy),
         }
+        if self._stop_reason is not None:
+            attrs["stop_reason"] = self._stop_reason  # why the last run() ended (stop_rule.STOP_REASONS)
+            if self._stop_fraction is not None:
+                attrs["stop_kinetic_energy_fraction"] = self._stop_fraction
         return xr.Dataset(data, coords=coords, attrs=attrs)
 
     def to_netcdf(self, path):

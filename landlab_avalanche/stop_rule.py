@@ -1,0 +1,99 @@
+"""When a run ends: the one stop rule of ``run_until_stopped``, ``Recorder.run`` and the command line."""
+import math
+
+from ._validation import as_number
+
+#: Why a run ended: every speed is exactly zero; the kinetic energy fell below
+#: the chosen fraction of its peak; the longest duration was reached.
+STOP_REASONS = ("stopped", "kinetic_energy", "max_time")
+
+
+def check_fraction(value, name="kinetic_energy_fraction"):
+    """A kinetic-energy fraction in [0, 1) (-), else a ValueError naming the parameter."""
+    value = as_number(name, value, "(-)")
+    if not (math.isfinite(value) and 0.0 <= value < 1.0):
+        raise ValueError(
+            f"{name}: must lie in [0, 1) (-), the fraction of the peak kinetic energy below which "
+            f"the flow counts as stopped, 0 for a true stop (got {value})"
+        )
+    return value
+
+
+class StopRule:
+    """The criteria that end a run before its longest duration.
+
+    A run ends with reason ``"stopped"`` once every velocity is exactly zero,
+    with ``"kinetic_energy"`` once the kinetic energy has fallen below
+    ``kinetic_energy_fraction`` times its peak (the largest value seen since
+    the rule began, the start of the run included; AvaFrame's ``stopCrit``),
+    and with ``"max_time"`` if neither happened in time.  The rule is tested
+    after every sub-step; its peak lasts as long as the rule, so a run made of
+    several calls (a recording) keeps one peak.
+
+    Parameters
+    ----------
+    kinetic_energy_fraction : float, optional
+        Fraction (-) in [0, 1) of the peak kinetic energy; 0 (default) waits
+        for a true stop.
+
+    Examples
+    --------
+    >>> from landlab_avalanche.stop_rule import StopRule
+    >>> rule = StopRule(kinetic_energy_fraction=0.01)
+    >>> rule.begin(0.0)  # released at rest
+    >>> [rule.reason(True, lambda: ke) for ke in (50.0, 200.0, 30.0, 1.9)]
+    [None, None, None, 'kinetic_energy']
+    >>> rule.peak_kinetic_energy
+    200.0
+    >>> StopRule().reason(False, None)  # no velocity left anywhere
+    'stopped'
+    """
+
+    def __init__(self, kinetic_energy_fraction=0.0):
+        self._fraction = check_fraction(kinetic_energy_fraction)
+        self._peak = None
+        self._begun = False
+
+    @property
+    def kinetic_energy_fraction(self):
+        """Fraction (-) of the peak kinetic energy below which the flow counts as stopped (0: true stop only)."""
+        return self._fraction
+
+    @property
+    def peak_kinetic_energy(self):
+        """The largest kinetic energy seen since :meth:`begin` (J); None before, or if the fraction is 0."""
+        return self._peak
+
+    @property
+    def begun(self):
+        """Whether :meth:`begin` has been called."""
+        return self._begun
+
+    def begin(self, kinetic_energy):
+        """Start the rule with the kinetic energy at the start of the run (J; a callable or a number)."""
+        self._begun = True
+        if self._fraction > 0.0:
+            self._peak = float(kinetic_energy() if callable(kinetic_energy) else kinetic_energy)
+
+    def reason(self, moving, kinetic_energy):
+        """Why the run ends after this sub-step, or None if it goes on.
+
+        Parameters
+        ----------
+        moving : bool
+            Whether any velocity is nonzero.
+        kinetic_energy : callable
+            Returns the kinetic energy now (J); called only when the fraction is > 0.
+
+        Returns
+        -------
+        {"stopped", "kinetic_energy", None}
+        """
+        if not moving:
+            return "stopped"
+        if self._fraction > 0.0:
+            ke = float(kinetic_energy())
+            self._peak = ke if self._peak is None else max(self._peak, ke)
+            if ke < self._fraction * self._peak:
+                return "kinetic_energy"
+        return None
