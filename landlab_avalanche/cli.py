@@ -19,6 +19,34 @@ STOP_FRACTION = 1e-6
 RUNOUT_THRESHOLD = 0.01
 
 
+def describe_stop(reason, stop_fraction):
+    """The "flow stopped" line of a summary: yes or no, and why, from a ``stop_reason``.
+
+    Examples
+    --------
+    >>> from landlab_avalanche.cli import describe_stop
+    >>> describe_stop("kinetic_energy", 0.01)
+    'yes (kinetic energy below 0.01 of its peak)'
+    >>> describe_stop("max_time", 0.01)
+    'no (max time reached)'
+    """
+    if reason == "stopped":
+        return "yes (every velocity is zero)"
+    if reason == "kinetic_energy":
+        return f"yes (kinetic energy below {stop_fraction:g} of its peak)"
+    return "no (max time reached)"
+
+
+def _fraction(text):
+    """An argparse type: a kinetic-energy fraction in [0, 1)."""
+    from .stop_rule import check_fraction
+
+    try:
+        return check_fraction(text, name="value")
+    except ValueError as error:
+        raise argparse.ArgumentTypeError(str(error).removeprefix("value: ")) from None
+
+
 def _argument(check):
     """An argparse type from a check of ``_validation`` (its ValueError becomes argparse's error)."""
 
@@ -64,7 +92,7 @@ def build_parser():
                     help="earth-pressure law (default yield_criterion)")
     ex.add_argument("--max-time", type=_number("s"), default=120.0, metavar="S",
                     help="longest time to simulate (s, default 120)")
-    ex.add_argument("--stop-fraction", type=_number("(-)", allow_zero=True), default=STOP_FRACTION,
+    ex.add_argument("--stop-fraction", type=_fraction, default=STOP_FRACTION,
                     metavar="F",
                     help=f"the flow has stopped when its kinetic energy is below F times its peak "
                          f"(-, default {STOP_FRACTION:g}; 0 waits for every velocity to be zero)")
@@ -107,8 +135,14 @@ def build_parser():
                      help="earth-pressure law (default yield_criterion)")
     run.add_argument("--boundaries", choices=("open", "closed"), default="open",
                      help="DEM edges: open (mass leaves, counted) or closed walls (default open)")
+    run.add_argument("--nodata-boundaries", choices=("open", "closed"), default="open",
+                     help="where nodata surrounds the DEM's data: open (the DEM ends there, mass leaves, "
+                          "counted) or closed walls (default open)")
     run.add_argument("--max-time", type=_number("s"), default=300.0, metavar="S",
                      help="longest time to simulate (s, default 300)")
+    run.add_argument("--stop-fraction", type=_fraction, default=STOP_FRACTION, metavar="F",
+                     help=f"the flow has stopped when its kinetic energy is below F times its peak "
+                          f"(-, default {STOP_FRACTION:g}; 0 waits for every velocity to be zero)")
     run.add_argument("--output-interval", type=_number("s"), default=5.0, metavar="S",
                      help="time between snapshots in run.nc (s, default 5)")
     run.add_argument("--format", choices=("asc", "tif"), default=None,
@@ -194,13 +228,7 @@ def run_example(
     run = flow.run_until_stopped(max_time, kinetic_energy_fraction=stop_fraction, progress=progress)
     wall = time.perf_counter() - start
 
-    speed = grid.at_node["avalanche__speed"]
-    if not np.any(speed[core] > 0.0):
-        stop = "yes (every velocity is zero)"
-    elif run < max_time:
-        stop = f"yes (kinetic energy below {stop_fraction:g} of its peak)"
-    else:
-        stop = "no (max time reached)"
+    stop = describe_stop(flow.stop_reason, stop_fraction)
 
     x_com1, z_com1 = _centre_of_mass(x[core], z[core], (h * cell_area)[core])
     released_volume = flow.initial_volume
@@ -224,6 +252,7 @@ def run_example(
         "density": flow.density,
         "simulated_time": run,
         "stopped": stop,
+        "stop_reason": flow.stop_reason,
         "substeps": flow.number_of_substeps,
         "wall_time": wall,
         "released_volume": released_volume,
@@ -339,7 +368,8 @@ def _example(args):
 
 def run_files(
     dem, release, out="avalanche_out", release_thickness=None, thickness_measured="vertical",
-    boundaries="open", max_time=300.0, output_interval=5.0, raster_format=None, progress=False, **parameters,
+    boundaries="open", max_time=300.0, output_interval=5.0, raster_format=None, progress=False,
+    stop_fraction=STOP_FRACTION, nodata_boundaries="open", **parameters,
 ):
     """From a DEM file and a release file to a netCDF of the run and GIS rasters of the peak fields.
 
@@ -359,21 +389,33 @@ def run_files(
     boundaries : {"open", "closed"}
         DEM edges: open (mass leaves and is counted in ``volume_out``) or walls.
     max_time : float
-        Longest time simulated (s); the run ends earlier when every velocity is zero.
+        Longest time simulated (s); the run ends earlier when the flow has
+        stopped (see `stop_fraction`).
     output_interval : float
         Time between snapshots (s).
     raster_format : {"asc", "tif"}, optional
         Format of the peak rasters; default the DEM's own (asc for netCDF).
     progress : bool
         Show a progress bar on standard error.
+    stop_fraction : float
+        The run ends when every velocity is zero or the kinetic energy is
+        below this fraction (-) of its peak (``Recorder.run(...,
+        until_stopped=True, kinetic_energy_fraction=stop_fraction)``);
+        0 waits for a true stop.
+    nodata_boundaries : {"open", "closed"}
+        Where nodata surrounds the data: open (the DEM ends there; mass leaves
+        and is counted) or walls (:func:`~landlab_avalanche.io.load_dem`).
     **parameters
         Keywords of :class:`~landlab_avalanche.AvalancheFlow`.
 
     Returns
     -------
     dict
-        ``flow`` (the component), ``netcdf`` (path), ``rasters`` (paths) and
-        ``runout`` (:class:`~landlab_avalanche.runout.RunoutSummary`).
+        ``flow`` (the component), ``netcdf`` (path), ``rasters`` (paths),
+        ``runout`` (:class:`~landlab_avalanche.runout.RunoutSummary`) and
+        ``stop_reason`` (why the run ended: ``"stopped"``,
+        ``"kinetic_energy"`` or ``"max_time"``; also in the attributes of
+        ``run.nc``).
     """
     import os
 
@@ -381,7 +423,10 @@ def run_files(
     from .component import AvalancheFlow
     from .runout import runout
 
-    grid = io.load_dem(dem, boundaries=boundaries)
+    from .stop_rule import check_fraction
+
+    stop_fraction = check_fraction(stop_fraction, name="stop_fraction")
+    grid = io.load_dem(dem, boundaries=boundaries, nodata_boundaries=nodata_boundaries)
     if raster_format is None:  # the DEM's own format; ESRI ASCII holds square cells only
         tif = os.path.splitext(str(dem))[1].lower() in (".tif", ".tiff") or grid.dx != grid.dy
         raster_format = "tif" if tif else "asc"
@@ -398,12 +443,12 @@ def run_files(
     if flow.initial_volume <= 0.0:
         raise ValueError(f"release: {release!r} releases no mass on the DEM's core nodes")
     recorder = io.Recorder(flow, interval=output_interval)
-    recorder.run(max_time, until_stopped=True, progress=progress)
+    recorder.run(max_time, until_stopped=True, progress=progress, kinetic_energy_fraction=stop_fraction)
     os.makedirs(out, exist_ok=True)
     netcdf = recorder.to_netcdf(os.path.join(out, "run.nc"))
     rasters = io.write_peak_rasters(grid, out, fmt=raster_format)
     summary = runout(recorder.to_dataset(), thickness_threshold=RUNOUT_THRESHOLD, pressure_threshold=1.0)
-    return {"flow": flow, "netcdf": netcdf, "rasters": rasters, "runout": summary}
+    return {"flow": flow, "netcdf": netcdf, "rasters": rasters, "runout": summary, "stop_reason": recorder.stop_reason}
 
 
 def _run(args):
@@ -417,10 +462,11 @@ def _run(args):
     result = run_files(
         args.dem, args.release, out=args.out, release_thickness=args.release_thickness,
         thickness_measured=args.thickness_measured, boundaries=args.boundaries, max_time=args.max_time,
-        output_interval=args.output_interval, raster_format=args.format, progress=progress, **parameters,
+        output_interval=args.output_interval, raster_format=args.format, progress=progress,
+        stop_fraction=args.stop_fraction, nodata_boundaries=args.nodata_boundaries, **parameters,
     )
     flow, summary = result["flow"], result["runout"]
-    stopped = "yes" if not flow.grid.at_node["avalanche__speed"].any() else "no (max time reached)"
+    stopped = describe_stop(result["stop_reason"], args.stop_fraction)
     print(f"landlab-avalanche run: {args.dem} with release {args.release}")
     print(f"simulated {flow.elapsed_time:.2f} s in {flow.number_of_substeps} sub-steps "
           f"({time.perf_counter() - start:.2f} s wall); flow stopped: {stopped}")

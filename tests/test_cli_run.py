@@ -80,3 +80,96 @@ def test_rectangular_cells_get_geotiff_rasters(capsys, tmp_path):
                  "--no-progress"]) == 0
     assert (out / "max_pressure_kpa.tif").exists() and not (out / "max_pressure_kpa.asc").exists()
     capsys.readouterr()
+
+
+# --------------------------------------------------------------------------- the stop rule of ``run``
+def _slope_dem(tmp_path, angle):
+    """A plane falling toward +x at ``angle`` deg (0: flat), 40 x 12 nodes of 5 m, as ESRI ASCII."""
+    from landlab import RasterModelGrid
+
+    grid = RasterModelGrid((12, 40), xy_spacing=5.0)
+    grid.add_field("topographic__elevation", 300.0 - np.tan(np.radians(angle)) * grid.x_of_node, at="node")
+    return write_raster(grid, "topographic__elevation", tmp_path / "dem.asc")
+
+
+@pytest.mark.parametrize(
+    "angle, args, reason, line",
+    [
+        # Coulomb 30 deg on flat ground: the mass spreads and every velocity becomes zero
+        (0.0, ["--friction-angle", "30", "--stop-fraction", "1e-12"], "stopped", "yes (every velocity is zero)"),
+        # Voellmy on a 30 deg slope, 2 s: still speeding up
+        (30.0, ["--basal-friction", "voellmy", "--max-time", "2"], "max_time", "no (max time reached)"),
+        # the same flow runs off the open east edge and its energy falls below 1 % of the peak
+        (30.0, ["--basal-friction", "voellmy", "--stop-fraction", "0.01"], "kinetic_energy",
+         "yes (kinetic energy below 0.01 of its peak)"),
+    ],
+)
+def test_run_stops_for_the_stated_reason_and_records_it(capsys, tmp_path, angle, args, reason, line):
+    dem = _slope_dem(tmp_path, angle)
+    release = _polygon(tmp_path, 42.0, 68.0, 17.0, 38.0, 1.0)
+    out = tmp_path / "out"
+    assert main(["run", str(dem), str(release), "--out", str(out), "--output-interval", "1", "--no-progress",
+                 *args]) == 0
+    text = capsys.readouterr().out
+    assert f"flow stopped: {line}" in text
+    with xr.open_dataset(out / "run.nc") as ds:
+        assert ds.attrs["stop_reason"] == reason
+        ke = ds["kinetic_energy"].values
+        speed_max = float(np.abs(ds["avalanche__x_velocity"][-1]).max() + np.abs(ds["avalanche__y_velocity"][-1]).max())
+        t_end = float(ds["time"][-1])
+    # the record agrees with the reason
+    if reason == "stopped":
+        assert speed_max == 0.0 and t_end < 300.0
+    elif reason == "max_time":
+        assert t_end == pytest.approx(2.0) and ke[-1] == ke.max() > 0.0  # still at its peak
+    else:
+        assert speed_max > 0.0 and t_end < 300.0
+        assert ke[-1] < 0.01 * ke.max() and np.all(ke[:-1] >= 0.01 * np.maximum.accumulate(ke)[:-1])
+
+
+def test_run_stop_fraction_and_nodata_boundaries_are_checked(capsys, tmp_path):
+    dem = _slope_dem(tmp_path, 30.0)
+    release = _polygon(tmp_path, 42.0, 68.0, 17.0, 38.0, 1.0)
+    for option, bad in (("--stop-fraction", "1.5"), ("--stop-fraction", "-1"), ("--nodata-boundaries", "walls")):
+        with pytest.raises(SystemExit):
+            main(["run", str(dem), str(release), option, bad])
+        err = capsys.readouterr().err
+        assert option in err
+    from landlab_avalanche.cli import run_files
+
+    with pytest.raises(ValueError, match=r"^stop_fraction: must lie in \[0, 1\)"):
+        run_files(dem, release, out=tmp_path / "o", stop_fraction=2.0)
+    with pytest.raises(ValueError, match=r"^nodata_boundaries: "):
+        run_files(dem, release, out=tmp_path / "o", nodata_boundaries="walls")
+
+
+@pytest.mark.parametrize("choice", ["open", "closed"])
+def test_run_nodata_boundaries(capsys, tmp_path, choice):
+    """Nodata east of a ragged line: by default the DEM ends there and the flow leaves; 'closed' walls it in."""
+    from landlab import RasterModelGrid
+
+    grid = RasterModelGrid((12, 40), xy_spacing=5.0)
+    z = 300.0 - np.tan(np.radians(30.0)) * grid.x_of_node
+    rows, cols = np.divmod(np.arange(grid.number_of_nodes), 40)
+    z[cols > 28 + (rows % 3)] = np.nan  # a ragged end of the data, well inside the raster
+    grid.add_field("topographic__elevation", z, at="node")
+    dem = write_raster(grid, "topographic__elevation", tmp_path / "dem.asc")
+    release = _polygon(tmp_path, 42.0, 68.0, 17.0, 38.0, 1.0)
+    out = tmp_path / "out"
+    # walls at the raster's edges: the end of the data is the only way out
+    args = ["run", str(dem), str(release), "--out", str(out), "--max-time", "30", "--no-progress",
+            "--boundaries", "closed", "--friction-angle", "20"]
+    if choice == "closed":
+        args += ["--nodata-boundaries", "closed"]
+    assert main(args) == 0
+    capsys.readouterr()
+    with xr.open_dataset(out / "run.nc") as ds:
+        v0, volume, gone = float(ds["volume"][0]), float(ds["volume"][-1]), float(ds["volume_out"][-1])
+        status = ds["node_status"].values.ravel()
+    assert v0 == pytest.approx(20 * 1.0 * 25.0, rel=1e-12)  # 5 x 4 nodes of 1 m on 25 m2
+    assert abs(volume + gone - v0) <= 1e-12 * v0
+    if choice == "open":
+        assert np.count_nonzero(status[np.isnan(z)] == 1) >= 12  # the margin is fixed-value (open)
+        assert gone > 0.9 * v0
+    else:
+        assert np.all(status[np.isnan(z)] == 4) and gone == 0.0
