@@ -696,11 +696,21 @@ class AvalancheFlow(Component):
                 f"(node {bad} has u={u[bad]}, v={v[bad]} m/s but {_DEPTH} = 0)"
             )
         H = h.reshape(self._shape) / self._cos_beta
+        before = self._held_volume()
         self._box[:] = (0, self._shape[0], 0, self._shape[1])  # the whole grid until tracked
         self._unzeroed = True  # the thin-layer rule is still to be applied
         self._H[:] = H
         self._QX[:] = H * u.reshape(self._shape)
         self._QY[:] = H * v.reshape(self._shape)
+        self._credit_volume(before)
+
+    def _held_volume(self):
+        """Volume of the state (m3): sum of H x cell area (H is 0 off the core nodes)."""
+        return float(np.sum(self._H)) * self._dx * self._dy
+
+    def _credit_volume(self, before):
+        """Book the volume the fields brought in (or took out) since the last state, ``before`` (m3)."""
+        self._initial_volume = getattr(self, "_initial_volume", 0.0) + (self._held_volume() - before)
 
     def _write_fields(self, state=True):
         """Write h, u, v from the state (unless ``state`` is False) and the speed derived from them."""
@@ -980,7 +990,44 @@ class AvalancheFlow(Component):
 
     @property
     def initial_volume(self):
-        """Volume in the domain when the component was created (m3)."""
+        """Volume put into the domain (m3): at creation, and by every change made to the fields since.
+
+        When the component finds that ``avalanche__flow_depth`` (or the
+        velocities, or the terrain under standing mass) changed between two
+        calls, it takes the new state and adds the volume that came with it
+        (negative if mass was taken away): a second release, mass put in by
+        :class:`~landlab_avalanche.coupling.AvalancheRelease`, a deposit
+        turned into terrain by :class:`~landlab_avalanche.coupling.AvalancheDeposition`.
+        A terrain change keeps the bed-normal thickness, so the volume
+        ``h x bed area`` of standing mass follows its new slope, and that
+        change is booked here too. Hence at every moment
+
+            ``volume + volume_out == initial_volume + volume_entrained``
+
+        to round-off, across releases.
+
+        Examples
+        --------
+        A block at rest on flat ground between walls, then a second one put
+        next to it:
+
+        >>> import numpy as np
+        >>> from landlab import RasterModelGrid
+        >>> from landlab_avalanche import AvalancheFlow
+        >>> grid = RasterModelGrid((6, 6), xy_spacing=2.0)
+        >>> grid.set_closed_boundaries_at_grid_edges(True, True, True, True)
+        >>> _ = grid.add_zeros("topographic__elevation", at="node")
+        >>> h = grid.add_zeros("avalanche__flow_depth", at="node")
+        >>> h[14] = 0.5
+        >>> flow = AvalancheFlow(grid, basal_friction_angle=30.0)
+        >>> flow.initial_volume  # 0.5 m on 4 m2
+        2.0
+        >>> _ = flow.run_until_stopped(30.0)
+        >>> h[21] += 1.0  # the second release
+        >>> flow.run_one_step(1.0)
+        >>> flow.initial_volume, round(flow.volume, 12)
+        (6.0, 6.0)
+        """
         return self._initial_volume
 
     @property
