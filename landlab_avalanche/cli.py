@@ -9,10 +9,12 @@ import numpy as np
 from ._validation import angle, finite_positive
 from .physics import EARTH_PRESSURE_MODELS
 
-#: Default kinetic-energy fraction of the stop test: the flow counts as
-#: stopped when its kinetic energy is below 1e-6 of its peak, i.e. its rms
-#: speed is below 0.1 % of the peak rms speed (a true stop ends the run too).
-STOP_FRACTION = 1e-6
+#: Default kinetic-energy fraction of the stop test of both commands: the
+#: flow counts as stopped when its kinetic energy is below 1 % of its peak
+#: (AvaFrame's default), i.e. its rms speed is below 10 % of the peak rms
+#: speed; a true stop ends the run too. On real DEMs a film creeps on for
+#: minutes after the deposit has formed: a true stop (0) may never come.
+STOP_FRACTION = 0.01
 
 #: Default thickness (m) above which a node counts as reached by the flow
 #: (peak thickness) or as part of the deposit (final thickness).
@@ -422,7 +424,6 @@ def run_files(
     from . import io
     from .component import AvalancheFlow
     from .runout import runout
-
     from .stop_rule import check_fraction
 
     stop_fraction = check_fraction(stop_fraction, name="stop_fraction")
