@@ -618,9 +618,10 @@ def load_dem(
         joined to the raster's perimeter through nodata) become fixed-value
         boundary nodes, with elevations that continue the slope of the
         terrain just inside (:func:`nodata_margin`: neither a wall nor a
-        pit). ``'closed'``: the margin is a wall, as it was before version
-        0.x, and the mass stays in the domain. Every other nodata node
-        (outside the margin, and holes enclosed by data) is closed.
+        pit). ``'closed'``: the margin is a wall (the behaviour before this
+        option existed), and the mass stays in the domain. Every other
+        nodata node (outside the margin, and holes enclosed by data) is
+        closed.
 
     Returns
     -------
