@@ -245,3 +245,17 @@ def test_release_must_fit_on_the_plane():
         inclined_plane_to_flat(release_size=(100.0, 400.0))
     with pytest.raises(ValueError, match="cell_size"):
         inclined_plane_to_flat(cell_size=-1.0)
+
+
+def test_example_records_why_it_ended():
+    from landlab_avalanche.cli import STOP_FRACTION, run_example
+
+    assert STOP_FRACTION == 0.01  # AvaFrame's default, the same for example and run
+    results, grid = run_example(cell_size=20.0, max_time=5.0)
+    assert results["stop_reason"] == "max_time" and results["stopped"] == "no (max time reached)"
+    # still speeding up on the plane: a block would be at g (sin 35 - tan 30 cos 35) x 5 s = 4.9 m/s
+    a = analytic.sliding_mass_acceleration(SLOPE, 30.0)
+    assert results["simulated_time"] == 5.0 and grid.at_node["avalanche__speed"].max() > 0.8 * a * 5.0
+    results, _ = run_example(cell_size=20.0)
+    assert results["stop_reason"] == "kinetic_energy" and results["simulated_time"] < 120.0
+    assert results["stopped"] == "yes (kinetic energy below 0.01 of its peak)"
