@@ -707,11 +707,21 @@ class AvalancheFlow(Component):
                 f"(node {bad} has u={u[bad]}, v={v[bad]} m/s but {_DEPTH} = 0)"
             )
         H = h.reshape(self._shape) / self._cos_beta
+        before = self._held_volume()
         self._box[:] = (0, self._shape[0], 0, self._shape[1])  # the whole grid until tracked
         self._unzeroed = True  # the thin-layer rule is still to be applied
         self._H[:] = H
         self._QX[:] = H * u.reshape(self._shape)
         self._QY[:] = H * v.reshape(self._shape)
+        self._credit_volume(before)
+
+    def _held_volume(self):
+        """Volume of the state (m3): sum of H x cell area (H is 0 off the core nodes)."""
+        return float(np.sum(self._H)) * self._dx * self._dy
+
+    def _credit_volume(self, before):
+        """Book the volume the fields brought in (or took out) since the last state, ``before`` (m3)."""
+        self._initial_volume = getattr(self, "_initial_volume", 0.0) + (self._held_volume() - before)
 
     def _write_fields(self, state=True):
         """Write h, u, v from the state (unless ``state`` is False) and the speed derived from them."""
@@ -897,15 +907,18 @@ class AvalancheFlow(Component):
 
         The flow has stopped when every velocity is exactly zero, or when the
         kinetic energy has fallen below ``kinetic_energy_fraction`` times its
-        peak during this call (checked after every sub-step).
+        peak during this call (checked after every sub-step;
+        :class:`~landlab_avalanche.stop_rule.StopRule`). Which of them ended
+        the run, or that ``max_time`` did, is kept in :attr:`stop_reason`.
 
         Parameters
         ----------
         max_time : float
             Longest duration to run (s), finite and > 0.
         kinetic_energy_fraction : float, optional
-            Fraction (-) of the peak kinetic energy below which the flow counts
-            as stopped; 0 (default) waits for a true stop.
+            Fraction (-) in [0, 1) of the peak kinetic energy below which the
+            flow counts as stopped; 0 (default) waits for a true stop.
+            AvaFrame's default is 0.01.
         progress : bool, optional
             Print a progress bar to standard error.
 
@@ -925,33 +938,56 @@ class AvalancheFlow(Component):
         >>> h[12] = 0.5  # a column on flat ground collapses and stops
         >>> flow = AvalancheFlow(grid, basal_friction_angle=30.0)
         >>> t = flow.run_until_stopped(60.0)
-        >>> 0.0 < t < 60.0, float(np.abs(grid.at_node["avalanche__speed"]).max())
-        (True, 0.0)
+        >>> 0.0 < t < 60.0, float(np.abs(grid.at_node["avalanche__speed"]).max()), flow.stop_reason
+        (True, 0.0, 'stopped')
         """
+        from .stop_rule import StopRule
+
         max_time = _finite_positive("max_time", max_time, "s")
-        fraction = _finite_positive("kinetic_energy_fraction", kinetic_energy_fraction, "(-)", allow_zero=True)
+        rule = StopRule(kinetic_energy_fraction)
+        return self._run_until(max_time, rule, progress)
+
+    def _run_until(self, max_time, rule, progress=False):
+        """Run for at most ``max_time`` s until ``rule`` (a StopRule) ends the run; sets :attr:`stop_reason`.
+
+        The rule's peak kinetic energy lasts across calls: a recording runs
+        one rule through several calls.
+        """
         self._read_fields()
+        if not rule.begun:
+            rule.begin(self._kinetic_energy)
         run = 0.0
-        peak = self._kinetic_energy() if fraction > 0.0 else 0.0
+        reason = "max_time"
         bar = _Progress(max_time) if progress else None
         while run < max_time:
             taken = self._substep(max_time - run)
             run = run + taken if taken < max_time - run else max_time
             if bar is not None:
                 bar.update(run)
-            if not stepping.any_momentum(self._QX, self._QY, self._box):
+            # the energy test costs a pass over the wet region: the rule asks for it only when needed
+            ended = rule.reason(stepping.any_momentum(self._QX, self._QY, self._box), self._kinetic_energy)
+            if ended is not None:
+                reason = ended
                 break
-            if fraction > 0.0:  # the energy test costs a pass over the wet region: only when asked for
-                ke = self._kinetic_energy()
-                peak = max(peak, ke)
-                if ke < fraction * peak:
-                    break
         if bar is not None:
             bar.close()
         self._elapsed += run
         self._clock = self._elapsed
+        self._stop_reason = reason
         self._write_fields()
         return run
+
+    _stop_reason = None
+
+    @property
+    def stop_reason(self):
+        """Why the last :meth:`run_until_stopped` ended (None before the first).
+
+        ``"stopped"``: every velocity was exactly zero; ``"kinetic_energy"``:
+        the kinetic energy fell below ``kinetic_energy_fraction`` times its
+        peak; ``"max_time"``: ``max_time`` was reached first.
+        """
+        return self._stop_reason
 
     # ------------------------------------------------------------- diagnostics
     @property
@@ -971,7 +1007,44 @@ class AvalancheFlow(Component):
 
     @property
     def initial_volume(self):
-        """Volume in the domain when the component was created (m3)."""
+        """Volume put into the domain (m3): at creation, and by every change made to the fields since.
+
+        When the component finds that ``avalanche__flow_depth`` (or the
+        velocities, or the terrain under standing mass) changed between two
+        calls, it takes the new state and adds the volume that came with it
+        (negative if mass was taken away): a second release, mass put in by
+        :class:`~landlab_avalanche.coupling.AvalancheRelease`, a deposit
+        turned into terrain by :class:`~landlab_avalanche.coupling.AvalancheDeposition`.
+        A terrain change keeps the bed-normal thickness, so the volume
+        ``h x bed area`` of standing mass follows its new slope, and that
+        change is booked here too. Hence at every moment
+
+            ``volume + volume_out == initial_volume + volume_entrained``
+
+        to round-off, across releases.
+
+        Examples
+        --------
+        A block at rest on flat ground between walls, then a second one put
+        next to it:
+
+        >>> import numpy as np
+        >>> from landlab import RasterModelGrid
+        >>> from landlab_avalanche import AvalancheFlow
+        >>> grid = RasterModelGrid((6, 6), xy_spacing=2.0)
+        >>> grid.set_closed_boundaries_at_grid_edges(True, True, True, True)
+        >>> _ = grid.add_zeros("topographic__elevation", at="node")
+        >>> h = grid.add_zeros("avalanche__flow_depth", at="node")
+        >>> h[14] = 0.5
+        >>> flow = AvalancheFlow(grid, basal_friction_angle=30.0)
+        >>> flow.initial_volume  # 0.5 m on 4 m2
+        2.0
+        >>> _ = flow.run_until_stopped(30.0)
+        >>> h[21] += 1.0  # the second release
+        >>> flow.run_one_step(1.0)
+        >>> flow.initial_volume, round(flow.volume, 12)
+        (6.0, 6.0)
+        """
         return self._initial_volume
 
     @property
