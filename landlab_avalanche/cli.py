@@ -16,6 +16,14 @@ from .physics import EARTH_PRESSURE_MODELS
 #: minutes after the deposit has formed: a true stop (0) may never come.
 STOP_FRACTION = 0.01
 
+#: Default minimum flowing thickness (m) of ``run`` (AvalancheFlow's ``thin_layer``): a layer
+#: thinner than this is deposited (no velocity, gives no mass, keeps its mass).  On a real 5 m
+#: DEM (avaKot, Voellmy mu 0.155, xi 4000, 1 m release on 9 712 nodes) thin_layer = 1e-6 left
+#: 43 700 films thinner than 1 cm moving (up to 9.9 m/s) when the kinetic energy fell to 1 % of
+#: its peak (at 90 s); with 0.01 m none (11 900 nodes still moving, at 82.6 s), and the area
+#: reached by 0.1 m of flow is the same to 0.2 %.
+RUN_THIN_LAYER = 0.01
+
 #: Default thickness (m) above which a node counts as reached by the flow
 #: (peak thickness) or as part of the deposit (final thickness).
 RUNOUT_THRESHOLD = 0.01
@@ -145,6 +153,9 @@ def build_parser():
     run.add_argument("--stop-fraction", type=_fraction, default=STOP_FRACTION, metavar="F",
                      help=f"the flow has stopped when its kinetic energy is below F times its peak "
                           f"(-, default {STOP_FRACTION:g}; 0 waits for every velocity to be zero)")
+    run.add_argument("--thin-layer", type=_number("m"), default=RUN_THIN_LAYER, metavar="M",
+                     help=f"minimum flowing thickness: a layer thinner than M is deposited, its mass kept "
+                          f"(m, default {RUN_THIN_LAYER:g}; AvalancheFlow's own default 1e-6 keeps films flowing)")
     run.add_argument("--output-interval", type=_number("s"), default=5.0, metavar="S",
                      help="time between snapshots in run.nc (s, default 5)")
     run.add_argument("--format", choices=("asc", "tif"), default=None,
@@ -454,7 +465,9 @@ def run_files(
 
 def _run(args):
     progress = sys.stderr.isatty() if args.progress is None else args.progress
-    parameters = {"basal_friction": args.basal_friction, "earth_pressure": args.earth_pressure}
+    parameters = {
+        "basal_friction": args.basal_friction, "earth_pressure": args.earth_pressure, "thin_layer": args.thin_layer,
+    }
     if args.basal_friction == "coulomb":
         parameters["basal_friction_angle"] = args.friction_angle
     else:

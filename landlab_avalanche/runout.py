@@ -38,7 +38,8 @@ class RunoutSummary:
     reached_area : float
         Horizontal area where the peak thickness reached ``thickness_threshold`` (m2).
     pressure_area : float
-        Horizontal area where the peak pressure reached ``pressure_threshold`` (m2); NaN if not asked.
+        Horizontal area where the peak pressure reached ``pressure_threshold``
+        within the reached area (m2), so never larger than ``reached_area``; NaN if not asked.
     released_volume, deposited_volume : float
         Volume in the domain at the start and at the end of the record (m3).
     volume_out : float
@@ -156,7 +157,9 @@ def runout(dataset, thickness_threshold=0.1, pressure_threshold=None):
         pressure_threshold = finite_positive("pressure_threshold", pressure_threshold, "kPa")
         if "avalanche__max_pressure" not in dataset:
             raise ValueError("dataset: has no variable 'avalanche__max_pressure' for pressure_threshold")
-        pressure_area = float(np.count_nonzero(dataset["avalanche__max_pressure"].values >= 1e3 * pressure_threshold)) * cell
+        # only where the flow was reached (peak thickness above thickness_threshold): a film's pressure is not the flow's
+        above = (dataset["avalanche__max_pressure"].values >= 1e3 * pressure_threshold) & reached
+        pressure_area = float(np.count_nonzero(above)) * cell
     volume = dataset["volume"].values
     volume_out = 0.0
     if "volume_out" in dataset:

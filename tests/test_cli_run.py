@@ -173,3 +173,21 @@ def test_run_nodata_boundaries(capsys, tmp_path, choice):
         assert gone > 0.9 * v0
     else:
         assert np.all(status[np.isnan(z)] == 4) and gone == 0.0
+
+
+def test_run_deposits_layers_thinner_than_the_thin_layer(capsys, tmp_path):
+    """--thin-layer is the minimum flowing thickness: no snapshot shows a thinner layer moving."""
+    _, dem = _dem(tmp_path)
+    release = _polygon(tmp_path, 45.0, 95.0, 75.0, 125.0, 2.0)
+    moving_films = {}
+    for thin in ("0.05", "1e-6"):
+        out = tmp_path / f"out{thin}"
+        assert main(["run", str(dem), str(release), "--out", str(out), "--max-time", "40",
+                     "--output-interval", "1", "--no-progress", "--thin-layer", thin]) == 0
+        with xr.open_dataset(out / "run.nc") as ds:
+            h = ds["avalanche__flow_depth"].values
+            moving = (ds["avalanche__x_velocity"].values != 0.0) | (ds["avalanche__y_velocity"].values != 0.0)
+        moving_films[thin] = np.count_nonzero(moving & (h > 0.0) & (h < 0.05))
+    capsys.readouterr()
+    assert moving_films["0.05"] == 0
+    assert moving_films["1e-6"] > 0  # without the rule such films flow (the test can fail)

@@ -134,16 +134,17 @@ def test_thirty_and_sixty_degrees_are_mirror_images(law):
     np.testing.assert_allclose(s30, s60, rtol=1e-4)
 
 
-@pytest.mark.parametrize("law, bound", [("yield_criterion", 0.036), ("savage_hutter", 0.036)])
+@pytest.mark.parametrize("law, bound", [("yield_criterion", 0.038), ("savage_hutter", 0.036)])
 def test_rotation_difference_reached(law, bound):
     # what the scheme reaches at 2 m cells (a regression bound, not the target; see the next test):
-    # yield criterion 3.5 %, Savage-Hutter 3.4 %, against 0.19 % at K = 1
+    # yield criterion 3.66 % (3.46 % before the rest rules at walls, whose held margins shift the
+    # spread a little), Savage-Hutter 3.4 %, against 0.19 % at K = 1
     for theta in (30.0, 45.0, 60.0):
         assert _difference(law, theta) <= bound
     assert _difference("hydrostatic", 45.0) < 0.003
 
 
-@pytest.mark.xfail(strict=True, reason="issue 11 target not reached: the face-wise safeguard binds (see README)")
+@pytest.mark.xfail(strict=True, raises=AssertionError, reason="issue 11 target not reached: the face-wise safeguard binds (see README)")
 @pytest.mark.parametrize("law", ["yield_criterion", "savage_hutter"])
 def test_rotation_difference_within_twice_that_of_k_equal_one(law):
     yardstick = max(_difference("hydrostatic", theta) for theta in (30.0, 45.0, 60.0))
@@ -164,13 +165,13 @@ def test_self_convergence_of_the_cap_at_k_equal_one():
 
 
 @pytest.mark.slow
-@pytest.mark.xfail(strict=True, reason="issue 11 target not reached: the yield-criterion cap converges at order < 1")
+@pytest.mark.xfail(strict=True, raises=AssertionError, reason="issue 11 target not reached: the yield-criterion cap converges at order < 1")
 def test_self_convergence_of_the_cap_under_the_yield_criterion():
     along = [cap_run(0.0, ds, "yield_criterion")[0] for ds in (4.0, 2.0, 1.0, 0.5)]
     assert min(_observed_orders(along)) > 1.0
 
 
-@pytest.mark.xfail(strict=True, reason="the face-wise safeguard turns the law into a grid viscosity: it tends to K = 1")
+@pytest.mark.xfail(strict=True, raises=AssertionError, reason="the face-wise safeguard turns the law into a grid viscosity: it tends to K = 1")
 def test_v3_cap_under_the_yield_criterion_follows_its_k_a_solution():
     # plane-strain extension everywhere: K = K_a = (1 - upsilon) / (1 + upsilon) exactly (Matsuoka-Nakai,
     # phi = 35 deg, upsilon = 2 sin(phi) / sqrt(3 + sin^2(phi))), so V3 with that K is exact

@@ -98,3 +98,22 @@ def test_mass_leaving_the_domain_is_reported_and_warned_about():
     assert summary.volume_out == pytest.approx(flow.volume_out, rel=1e-12)
     assert summary.volume_out + summary.deposited_volume == pytest.approx(summary.released_volume, rel=1e-12)
     assert summary.reached_open_boundary
+
+
+def test_pressure_area_lies_within_the_reached_area():
+    """A film (peak thickness below the threshold) with a high peak pressure does not count as pressure area."""
+    grid = _plane_bend_flat(ds=2.0)
+    x = grid.x_of_node
+    set_release(grid, np.clip(1.0 - ((x - 60.0) / 6.0) ** 2, 0.0, None))
+    flow = AvalancheFlow(grid, basal_friction_angle=20.0, earth_pressure="none")
+    recorder = Recorder(flow, interval=0.5)
+    recorder.run(200.0, until_stopped=True)
+    ds = recorder.to_dataset()
+    thin = 0.3  # m: above the thickness of much of the flow, so part of the pressure map lies outside
+    pressure = ds["avalanche__max_pressure"].values
+    reached = ds["avalanche__max_flow_depth"].values >= thin
+    assert np.count_nonzero((pressure >= 1e3) & ~reached) > 0  # the case has films above 1 kPa
+    summary = runout(ds, thickness_threshold=thin, pressure_threshold=1.0)
+    cell = grid.dx * grid.dy
+    assert summary.pressure_area == np.count_nonzero((pressure >= 1e3) & reached) * cell
+    assert summary.pressure_area <= summary.reached_area == np.count_nonzero(reached) * cell

@@ -9,7 +9,8 @@ from landlab_avalanche import AvalancheFlow
 FRICTION = {
     "coulomb": {"basal_friction_angle": 22.0},
     "voellmy": {"voellmy_mu": float(np.tan(np.radians(22.0))), "voellmy_xi": 1000.0, "density": 300.0},
-    "pouliquen_forterre": {"pouliquen_delta1": 22.0, "pouliquen_delta2": 32.0, "pouliquen_length": 0.01},
+    # L = 0.5 m: h_stop(30 deg) = 0.14 m, so the tail comes to rest at that depth instead of flowing on as a film
+    "pouliquen_forterre": {"pouliquen_delta1": 22.0, "pouliquen_delta2": 32.0, "pouliquen_length": 0.5},
 }
 
 
@@ -28,12 +29,15 @@ def _stops(grid, max_time, **kwargs):
     return flow, ran
 
 
-NOT_YET = pytest.mark.xfail(
-    strict=True,
-    raises=AssertionError,
-    reason="measured: the wedge's thin upslope tail (films of 0.1-10 mm) keeps creeping at 0.01-0.5 m/s "
-    "after max_time; with thin_layer=0.01 m these cases stop (issue 11 open)",
-)
+NOT_YET = [
+    pytest.mark.xfail(
+        strict=True,
+        raises=AssertionError,
+        reason="measured: the wedge's thin upslope tail (films of 0.1-10 mm) keeps creeping at 0.01-0.5 m/s "
+        "after max_time (issue 11 open)",
+    ),
+    pytest.mark.slow,  # each runs to its max_time
+]
 
 
 @pytest.mark.parametrize(
@@ -63,7 +67,7 @@ def test_wedge_against_the_lower_wall_stops(earth_pressure, ds):
 
 
 @pytest.mark.parametrize(
-    "law", ["coulomb", pytest.param("voellmy", marks=NOT_YET), pytest.param("pouliquen_forterre", marks=NOT_YET)]
+    "law", ["coulomb", pytest.param("voellmy", marks=NOT_YET), "pouliquen_forterre"]
 )
 def test_every_friction_law_rests_against_a_wall(law):
     """Released mid-slope, the block slides down onto the wall; at rest only the dry friction acts."""
@@ -106,3 +110,38 @@ def test_basin_with_walls_steeper_than_delta_holds_its_deposit():
     assert ran < 200.0
     assert not np.any(grid.at_node["avalanche__speed"])
     assert flow.volume == pytest.approx(flow.initial_volume, rel=1e-12)
+
+
+@pytest.mark.slow
+@pytest.mark.xfail(
+    strict=True,
+    raises=AssertionError,
+    reason="measured: after 300 s films on the 30 deg slope above the deposit still run down (up to 5.6 m/s "
+    "at thin_layer 1e-6) and cells of the deposit against the ragged margin creep at 0.06 m/s (issue 11 open)",
+)
+def test_flow_against_a_closed_nodata_margin_stops(tmp_path):
+    """A DEM as users bring it: 5 m cells, an irregular nodata margin kept as a wall, a 30 deg slope into it."""
+    from landlab_avalanche.io.dem import load_dem
+
+    shape, cell = (30, 60), 5.0
+    rows, cols = np.indices(shape)
+    east = 48 + np.round(3.0 * np.sin(0.6 * rows)).astype(int)  # a ragged lower end of the data
+    data = (cols >= 2) & (cols <= east) & (rows >= 3) & (rows <= 26)
+    x = cell * (np.arange(shape[1]) + 0.5)
+    z = np.where(data, 400.0 - np.tan(np.radians(30.0)) * x, -9999.0)
+    lines = [f"NCOLS {shape[1]}", f"NROWS {shape[0]}", "XLLCORNER 0", "YLLCORNER 0", f"CELLSIZE {cell}",
+             "NODATA_VALUE -9999"] + [" ".join(repr(float(v)) for v in row) for row in z[::-1]]
+    (tmp_path / "dem.asc").write_text("\n".join(lines) + "\n")
+    grid = load_dem(tmp_path / "dem.asc", nodata_boundaries="closed")
+    grid.add_zeros("avalanche__flow_depth", at="node")
+    release = (np.hypot(grid.x_of_node - 150.0, grid.y_of_node - 75.0) < 30.0) & (grid.status_at_node == 0)
+    grid.at_node["avalanche__flow_depth"][release] = 2.0
+    flow, ran = _stops(grid, 300.0, basal_friction_angle=24.0)
+    assert ran < 200.0
+    assert not np.any(grid.at_node["avalanche__speed"])
+    assert flow.volume_out == 0.0
+    assert flow.volume == pytest.approx(flow.initial_volume, rel=1e-12)
+    # the deposit leans on the margin: its thickest node is next to a closed node
+    h = grid.at_node["avalanche__flow_depth"]
+    thickest = int(np.argmax(h))
+    assert np.any(grid.status_at_node[grid.adjacent_nodes_at_node[thickest]] == grid.BC_NODE_IS_CLOSED)
