@@ -12,15 +12,21 @@ from landlab_avalanche.io import Recorder
 from landlab_avalanche.runout import runout
 
 
-def test_centre_of_mass_travel_angle_is_the_friction_angle_without_pressure():
-    """V5: with no internal pressure the centre of mass stops on the energy line, alpha_com = delta."""
+def _pressureless_run():
+    """A 1 m cap released on the plane-bend-flat path, delta = 20 deg, K = 0, recorded every 0.5 s to rest."""
     grid = _plane_bend_flat(ds=2.0)
     x = grid.x_of_node
     set_release(grid, np.clip(1.0 - ((x - 60.0) / 6.0) ** 2, 0.0, None))
     flow = AvalancheFlow(grid, basal_friction_angle=20.0, earth_pressure="none")
     recorder = Recorder(flow, interval=0.5)
     recorder.run(200.0, until_stopped=True)
-    summary = runout(recorder.to_dataset(), thickness_threshold=0.01, pressure_threshold=1.0)
+    return grid, recorder.to_dataset()
+
+
+def test_centre_of_mass_travel_angle_is_the_friction_angle_without_pressure():
+    """V5: with no internal pressure the centre of mass stops on the energy line, alpha_com = delta."""
+    _, ds = _pressureless_run()
+    summary = runout(ds, thickness_threshold=0.01, pressure_threshold=1.0)
     assert summary.com_travel_angle == pytest.approx(20.0, abs=0.15)
     # the farthest point lies beyond the centre of mass, so its alpha angle is smaller
     assert summary.travel_angle < summary.com_travel_angle
@@ -102,13 +108,7 @@ def test_mass_leaving_the_domain_is_reported_and_warned_about():
 
 def test_pressure_area_lies_within_the_reached_area():
     """A film (peak thickness below the threshold) with a high peak pressure does not count as pressure area."""
-    grid = _plane_bend_flat(ds=2.0)
-    x = grid.x_of_node
-    set_release(grid, np.clip(1.0 - ((x - 60.0) / 6.0) ** 2, 0.0, None))
-    flow = AvalancheFlow(grid, basal_friction_angle=20.0, earth_pressure="none")
-    recorder = Recorder(flow, interval=0.5)
-    recorder.run(200.0, until_stopped=True)
-    ds = recorder.to_dataset()
+    grid, ds = _pressureless_run()
     thin = 0.3  # m: above the thickness of much of the flow, so part of the pressure map lies outside
     pressure = ds["avalanche__max_pressure"].values
     reached = ds["avalanche__max_flow_depth"].values >= thin
