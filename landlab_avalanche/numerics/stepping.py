@@ -820,14 +820,16 @@ def _resting_drive(H, PXX, PYY, status, b_x, b_y, cos_beta, g, k_lo, k_hi, r, c,
         north = -south
     elif status[r - 1, c] == CLOSED and status[r + 1, c] != CLOSED:
         south = -north
+    walls = (status[r, c + 1] == CLOSED, status[r, c - 1] == CLOSED, status[r + 1, c] == CLOSED,
+             status[r - 1, c] == CLOSED)
     crest_x = east > 0.0 and west > 0.0
     crest_y = north > 0.0 and south > 0.0
     if crest_x and crest_y:
         return max(
-            max(_least_drive(gx, gy, east, 0.0, k_lo, k_hi, bx, by, status, r, c),
-                _least_drive(gx, gy, -west, 0.0, k_lo, k_hi, bx, by, status, r, c)),
-            max(_least_drive(gx, gy, 0.0, north, k_lo, k_hi, bx, by, status, r, c),
-                _least_drive(gx, gy, 0.0, -south, k_lo, k_hi, bx, by, status, r, c)),
+            max(_least_drive(gx, gy, east, 0.0, k_lo, k_hi, bx, by, walls),
+                _least_drive(gx, gy, -west, 0.0, k_lo, k_hi, bx, by, walls)),
+            max(_least_drive(gx, gy, 0.0, north, k_lo, k_hi, bx, by, walls),
+                _least_drive(gx, gy, 0.0, -south, k_lo, k_hi, bx, by, walls)),
         )
     fx0 = fx1 = 0.5 * (east - west)
     fy0 = fy1 = 0.5 * (north - south)
@@ -836,37 +838,41 @@ def _resting_drive(H, PXX, PYY, status, b_x, b_y, cos_beta, g, k_lo, k_hi, r, c,
     if crest_y:
         fy0, fy1 = north, -south
     return max(
-        _least_drive(gx, gy, fx0, fy0, k_lo, k_hi, bx, by, status, r, c),
-        _least_drive(gx, gy, fx1, fy1, k_lo, k_hi, bx, by, status, r, c),
+        _least_drive(gx, gy, fx0, fy0, k_lo, k_hi, bx, by, walls),
+        _least_drive(gx, gy, fx1, fy1, k_lo, k_hi, bx, by, walls),
     )
 
 
-@njit(cache=True, inline="always")  # array arguments: see _face_value
-def _least_drive(gx, gy, fx, fy, k_lo, k_hi, bx, by, status, r, c):
+@njit(cache=True)
+def _least_drive(gx, gy, fx, fy, k_lo, k_hi, bx, by, walls):
     """Least bed-metric magnitude of gravity (gx, gy) plus K times the push (fx, fy) at K = 1, K in [k_lo, k_hi].
 
     Each candidate force is taken after the walls beside the cell
-    (``_wall_reaction``).  The candidates are the two bounds, K = 1 if it
-    lies between them, and the K that minimises the magnitude without the
-    walls.
+    (``walls``: closed east, west, north, south; see ``_wall_reaction``).
+    The candidates are the two bounds, K = 1 if it lies between them, and
+    the K that minimises the magnitude without the walls.
     """
     fz = bx * fx + by * fy
     gz = bx * gx + by * gy
     ff = fx * fx + fy * fy + fz * fz
-    best = _held_norm(gx + k_lo * fx, gy + k_lo * fy, bx, by, status, r, c)
-    best = min(best, _held_norm(gx + k_hi * fx, gy + k_hi * fy, bx, by, status, r, c))
+    best = _held_norm(gx + k_lo * fx, gy + k_lo * fy, bx, by, walls)
+    best = min(best, _held_norm(gx + k_hi * fx, gy + k_hi * fy, bx, by, walls))
     if k_lo < 1.0 < k_hi:
-        best = min(best, _held_norm(gx + fx, gy + fy, bx, by, status, r, c))
+        best = min(best, _held_norm(gx + fx, gy + fy, bx, by, walls))
     if ff > 0.0:
         k = min(max(-(gx * fx + gy * fy + gz * fz) / ff, k_lo), k_hi)
-        best = min(best, _held_norm(gx + k * fx, gy + k * fy, bx, by, status, r, c))
+        best = min(best, _held_norm(gx + k * fx, gy + k * fy, bx, by, walls))
     return best
 
 
-@njit(cache=True, inline="always")  # array arguments: see _face_value
-def _held_norm(fx, fy, bx, by, status, r, c):
+@njit(cache=True)
+def _held_norm(fx, fy, bx, by, walls):
     """Bed-metric magnitude of a force on a cell at rest once the walls beside it have taken their part."""
-    fx, fy = _wall_reaction(fx, fy, status, r, c)
+    east, west, north, south = walls
+    if (fx > 0.0 and east) or (fx < 0.0 and west):
+        fx = 0.0
+    if (fy > 0.0 and north) or (fy < 0.0 and south):
+        fy = 0.0
     return _bed_norm(fx, fy, bx, by)
 
 
