@@ -33,32 +33,37 @@ NOT_YET = [
     pytest.mark.xfail(
         strict=True,
         raises=AssertionError,
-        reason="measured: the wedge's thin upslope tail (films of 0.1-10 mm) keeps creeping at 0.01-0.5 m/s "
-        "after max_time (issue 11 open)",
+        reason="measured: at thin_layer 1e-6 the wedge's upslope tail film (0.1-10 mm) is braked by the "
+        "passive stress of the resting deposit to a steady ~0.02 m/s and drains only exponentially "
+        "(time constant dx / u, about 50 s); the deviatoric exchange with resting cells, which keeps the "
+        "stopping shock smooth, holds it (issue 11 open). With the film rule at 0.01 m it stops.",
     ),
     pytest.mark.slow,  # each runs to its max_time
 ]
+#: thin_layer of real-terrain runs (landlab-avalanche run's default): layers below 1 cm are deposited
+FILM = 0.01
 
 
 @pytest.mark.parametrize(
-    "earth_pressure, ds",
+    "earth_pressure, ds, thin_layer",
     [
-        pytest.param("yield_criterion", 1.0, marks=NOT_YET),
-        pytest.param("yield_criterion", 0.5, marks=NOT_YET),
-        ("savage_hutter", 1.0),
-        pytest.param("savage_hutter", 0.5, marks=NOT_YET),
-        ("hydrostatic", 1.0),
-        ("hydrostatic", 0.5),
-        ("none", 1.0),
-        ("none", 0.5),
-    ],
+        pytest.param("yield_criterion", 1.0, 1e-6, marks=NOT_YET),
+        pytest.param("yield_criterion", 0.5, 1e-6, marks=NOT_YET),
+        ("savage_hutter", 1.0, 1e-6),
+        pytest.param("savage_hutter", 0.5, 1e-6, marks=NOT_YET),
+        ("hydrostatic", 1.0, 1e-6),
+        ("hydrostatic", 0.5, 1e-6),
+        ("none", 1.0, 1e-6),
+        ("none", 0.5, 1e-6),
+    ]
+    + [(law, ds, FILM) for law in ("yield_criterion", "savage_hutter", "hydrostatic", "none") for ds in (1.0, 0.5)],
 )
-def test_wedge_against_the_lower_wall_stops(earth_pressure, ds):
+def test_wedge_against_the_lower_wall_stops(earth_pressure, ds, thin_layer):
     """A 20 m block of 2 m on a 28 deg bed, delta = 22 deg, slides against the wall and rests there."""
     grid = _strip(28.0, ds)
     x = grid.x_of_node
     set_release(grid, np.where(x > x.max() - 20.0, 2.0, 0.0))
-    flow, ran = _stops(grid, 300.0, earth_pressure=earth_pressure, basal_friction_angle=22.0)
+    flow, ran = _stops(grid, 300.0, earth_pressure=earth_pressure, basal_friction_angle=22.0, thin_layer=thin_layer)
     assert ran < 100.0  # a true stop well before max_time
     assert not np.any(grid.at_node["avalanche__speed"])
     assert flow.volume == pytest.approx(flow.initial_volume, rel=1e-12)
@@ -67,14 +72,32 @@ def test_wedge_against_the_lower_wall_stops(earth_pressure, ds):
 
 
 @pytest.mark.parametrize(
-    "law", ["coulomb", pytest.param("voellmy", marks=NOT_YET), "pouliquen_forterre"]
+    "law, thin_layer",
+    [
+        ("coulomb", 1e-6),
+        pytest.param(
+            "voellmy", 1e-6,
+            marks=[
+                pytest.mark.xfail(
+                    strict=True, raises=AssertionError,
+                    reason="a Voellmy film without yield stress flows for ever at sqrt(xi h (sin b - mu cos b)) "
+                    "(measured: 0.1 mm films at 0.01-0.1 m/s after 300 s); the film rule stops it",
+                ),
+                pytest.mark.slow,
+            ],
+        ),
+        ("voellmy", FILM),
+        ("pouliquen_forterre", 1e-6),
+    ],
 )
-def test_every_friction_law_rests_against_a_wall(law):
+def test_every_friction_law_rests_against_a_wall(law, thin_layer):
     """Released mid-slope, the block slides down onto the wall; at rest only the dry friction acts."""
     grid = _strip(30.0, 1.0)
     x = grid.x_of_node
     set_release(grid, np.where((x > 40.0) & (x < 60.0), 2.0, 0.0))
-    flow, ran = _stops(grid, 300.0, earth_pressure="hydrostatic", basal_friction=law, **FRICTION[law])
+    flow, ran = _stops(
+        grid, 300.0, earth_pressure="hydrostatic", basal_friction=law, thin_layer=thin_layer, **FRICTION[law]
+    )
     assert ran < 150.0
     assert not np.any(grid.at_node["avalanche__speed"])
     assert flow.volume == pytest.approx(flow.initial_volume, rel=1e-12)
@@ -117,7 +140,8 @@ def test_basin_with_walls_steeper_than_delta_holds_its_deposit():
     strict=True,
     raises=AssertionError,
     reason="measured: after 300 s films on the 30 deg slope above the deposit still run down (up to 5.6 m/s "
-    "at thin_layer 1e-6) and cells of the deposit against the ragged margin creep at 0.06 m/s (issue 11 open)",
+    "at thin_layer 1e-6) and deposit cells in the pockets of the ragged margin (walls on two sides) creep "
+    "out along the wall at 0.06 m/s; with thin_layer 0.01 m it stops at 231 s (issue 11 open)",
 )
 def test_flow_against_a_closed_nodata_margin_stops(tmp_path):
     """A DEM as users bring it: 5 m cells, an irregular nodata margin kept as a wall, a 30 deg slope into it."""
