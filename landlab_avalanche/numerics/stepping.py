@@ -128,6 +128,15 @@ EXCHANGE_MODELS = {"yield_criterion": 1, "savage_hutter": 2}
 #: benchmarks/frame_indifference.py).  A compile-time constant.
 EXCHANGE_SHEAR = False
 
+#: Gauss-Seidel sweeps of ``deviatoric_exchange_solved`` (0: the face-by-face cap of
+#: ``deviatoric_exchange``) and whether its trial velocity includes the rest of the stage.
+EXCHANGE_SWEEPS = int(__import__("os").environ.get("LA_EXCHANGE_SWEEPS", "8"))
+EXCHANGE_TRIAL = __import__("os").environ.get("LA_EXCHANGE_TRIAL", "1") == "1"
+EXCHANGE_WARM = __import__("os").environ.get("LA_EXCHANGE_WARM", "1") == "1"
+RATE_FLOOR = float(__import__("os").environ.get("LA_RATE_FLOOR", "10"))
+EXCHANGE_SOLVE_SHEAR = __import__("os").environ.get("LA_SOLVE_SHEAR", "1") == "1"
+SOLVE_TOLERANCE = float(__import__("os").environ.get("LA_SOLVE_TOL", "1e-10"))
+
 
 @njit(cache=True)
 def track_wet_region(H, QX, QY, PXX, PYY, cos_beta, status, g, k_sup, cfl, dx, dy, box, moving, FX, FY):
@@ -553,7 +562,7 @@ def _deviatoric_tensor(
 @njit(cache=True, inline="always")  # array arguments: see _face_value
 def _face_impulse(
     QN, QT, H, P_n, b_n, b_t, status, cos_beta, mu, ra, ca, rb, cb, dn, dt_len, tangent_r, tangent_c,
-    model, table, gamma0, k_min, k_max, cohesion_length, upsilon_max, cos2_phi, dt,
+    model, table, gamma0, k_min, k_max, cohesion_length, upsilon_max, cos2_phi, dt, capped=True, normal_rate=np.nan,
 ):
     """Deviatoric stress impulse (j_n, j_t) (m2/s) across the face from cell a to cell b (b = a + 1 along the axis).
 
@@ -587,11 +596,11 @@ def _face_impulse(
     h_b = H[rb, cb]
     du = _u(QN, H, rb, cb) - _u(QN, H, ra, ca)
     du_t = _u(QT, H, rb, cb) - _u(QT, H, ra, ca)
-    if du == 0.0 and du_t == 0.0:
+    if capped and du == 0.0 and du_t == 0.0:
         return 0.0, 0.0
     dun_a, dvt_a = _along_face(QN, QT, H, status, ra, ca, tangent_r, tangent_c, dt_len)
     dun_b, dvt_b = _along_face(QN, QT, H, status, rb, cb, tangent_r, tangent_c, dt_len)
-    d_nn = du / dn  # d u^n / d n
+    d_nn = du / dn if capped else normal_rate  # d u^n / d n
     d_tn = du_t / dn  # d u^t / d n
     d_nt = 0.5 * (dun_a + dun_b)  # d u^n / d t
     d_tt = 0.5 * (dvt_a + dvt_b)  # d u^t / d t
@@ -619,7 +628,9 @@ def _face_impulse(
     )
     scale = dt * half_g_cos2 * (h_a * h_b) / dn  # grouped: the same bits from either side (mirror symmetry)
     j_n = scale * t_nn
-    j_t = scale * t_tn if EXCHANGE_SHEAR else 0.0
+    j_t = scale * t_tn if EXCHANGE_SHEAR or not capped else 0.0
+    if not capped:  # the law at the given normal strain rate, whatever its work
+        return j_n, j_t
     bj = bn * j_n + bt * j_t
     work = j_n * du + j_t * du_t + bj * (bn * du + bt * du_t)
     if not work < 0.0:  # it would drive the relative motion (or does nothing)
@@ -687,6 +698,201 @@ def deviatoric_exchange(
                     F[1, r, c] += flux_n
                     F[2, r, c] += flux_t
                     F[3, r, c] += 0.5 * (b_n[r, c] + b_n[rb, cb]) * flux_n + 0.5 * (b_t[r, c] + b_t[rb, cb]) * flux_t
+
+
+
+@njit(cache=True, inline="always")
+def _normal_gradient(UN, UT, b_n, b_t, r, c):
+    """Normal component (G u)_n of a cell's velocity under its bed metric G = I + b b^T."""
+    return UN[r, c] + b_n[r, c] * (b_n[r, c] * UN[r, c] + b_t[r, c] * UT[r, c])
+
+
+@njit(cache=True)
+def deviatoric_exchange_solved(
+    H, QX, QY, status, moving, b_x, b_y, cos_beta, mu, dx, dy, model, table, gamma0, k_min, k_max,
+    cohesion_length, upsilon_max, cos2_phi, PXX, PYY, dt, FX, FY, box, rest, trial, sweeps, warm, shear,
+    QSX, QSY, UX, UY, JX, JY, LX, LY, HX, HY,
+):
+    """``deviatoric_exchange`` with the face impulses solved together instead of capped face by face.
+
+    The trial velocity u* of each cell is the velocity of the stage without
+    the exchange (``trial``: after the advective fluxes ``FX``, ``FY`` and
+    the pressure force at K = 1; else the velocity at the start of the
+    stage).  Each face's impulse J = (j_n, j_t) lies in a box: its normal
+    part between the law's impulse at the normal strain rate +s (extension)
+    and at -s (compression), s = |d u*_n / d n| (at least ``RATE_FLOOR``
+    gamma0), the rest of the gradient from u*, and 0; its tangential part
+    (``shear``) between 0 and the law's shear traction at u* where that
+    opposes u*'s tangential relative velocity (else 0).  J minimises the
+    kinetic energy after the exchange in the box (projected Gauss-Seidel,
+    at most ``sweeps`` sweeps, from the last J if ``warm``): a face that
+    keeps extending takes the law's active stress, one that keeps being
+    compressed the passive one, and one whose relative velocity the law
+    would reverse sticks (its stress in between) - the implicit form of the
+    rigid-plastic law.  If the sweeps leave the energy above that of u*, all J
+    are scaled by the factor in [0, 1] that minimises it, so the exchange
+    never adds kinetic energy to u*.  Momentum: every J is a face flux.
+    Serial: the result does not depend on the number of threads.  ``QSX``
+    ... ``HY`` are scratch (``JX``, ``JY`` kept between calls).
+    Returns (scale factor, faces in the law, faces sticking).
+    """
+    n_rows, n_cols = H.shape
+    r0, r1, c0, c1 = box[0], box[1], box[2], box[3]
+    for r in range(max(r0 - 1, 0), min(r1 + 1, n_rows)):
+        for c in range(max(c0 - 1, 0), min(c1 + 1, n_cols)):
+            qx, qy = QX[r, c], QY[r, c]
+            if trial and r0 <= r < r1 and c0 <= c < c1 and status[r, c] == CORE and H[r, c] > 0.0 and moving[r, c] != 0:
+                fx, fy = pressure_force(H, PXX, PYY, b_x, b_y, cos_beta, status, rest, r, c, dx, dy)
+                qx += dt * (fx - (FX[1, r, c] - FX[1, r, c - 1]) / dx - (FY[2, r, c] - FY[2, r - 1, c]) / dy)
+                qy += dt * (fy - (FX[2, r, c] - FX[2, r, c - 1]) / dx - (FY[1, r, c] - FY[1, r - 1, c]) / dy)
+            QSX[r, c] = qx
+            QSY[r, c] = qy
+            h = H[r, c]
+            UX[r, c] = qx / h if h > 0.0 else 0.0
+            UY[r, c] = qy / h if h > 0.0 else 0.0
+    e0 = 0.0
+    for r in range(r0, r1):
+        for c in range(c0, c1):
+            if H[r, c] > 0.0:
+                e0 += H[r, c] * _bed_dot(UX[r, c], UY[r, c], UX[r, c], UY[r, c], b_x[r, c], b_y[r, c])
+    for axis in range(2):
+        if axis == 0:
+            QN, QT, UN, UT, P_n, b_n, b_t, J, L, U, dn, dt_len, dr, dc = (
+                QSX, QSY, UX, UY, PXX, b_x, b_y, JX, LX, HX, dx, dy, 0, 1
+            )
+        else:
+            QN, QT, UN, UT, P_n, b_n, b_t, J, L, U, dn, dt_len, dr, dc = (
+                QSY, QSX, UY, UX, PYY, b_y, b_x, JY, LY, HY, dy, dx, 1, 0
+            )
+        for r in range(r0 - dr if r0 > 0 else r0, min(r1, n_rows - dr)):
+            for c in range(c0 - dc if c0 > 0 else c0, min(c1, n_cols - dc)):
+                rb, cb = r + dr, c + dc
+                lo, hi, j, lo_t, hi_t, j_t = 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
+                if (
+                    status[r, c] == CORE and status[rb, cb] == CORE and H[r, c] > 0.0 and H[rb, cb] > 0.0
+                    and moving[r, c] != 0 and moving[rb, cb] != 0
+                ):
+                    du = UN[rb, cb] - UN[r, c]
+                    du_t = UT[rb, cb] - UT[r, c]
+                    rate = max(abs(du / dn), RATE_FLOOR * gamma0)
+                    j_ext, t_ext = _face_impulse(
+                        QN, QT, H, P_n, b_n, b_t, status, cos_beta, mu, r, c, rb, cb, dn, dt_len, dc, dr,
+                        model, table, gamma0, k_min, k_max, cohesion_length, upsilon_max, cos2_phi, dt, False, rate,
+                    )
+                    j_cmp, t_cmp = _face_impulse(
+                        QN, QT, H, P_n, b_n, b_t, status, cos_beta, mu, r, c, rb, cb, dn, dt_len, dc, dr,
+                        model, table, gamma0, k_min, k_max, cohesion_length, upsilon_max, cos2_phi, dt, False, -rate,
+                    )
+                    lo = min(j_ext, 0.0)  # extension: the law's stress unless it would drive the face apart
+                    hi = max(j_cmp, 0.0)
+                    j = J[0, r, c] if warm and J[0, r, c] != 0.0 else (lo if du > 0.0 else hi)
+                    j = min(max(j, lo), hi)
+                    if shear:
+                        law_t = t_ext if du > 0.0 else t_cmp
+                        bn = 0.5 * (b_n[r, c] + b_n[rb, cb])
+                        bt = 0.5 * (b_t[r, c] + b_t[rb, cb])
+                        if law_t * (du_t + bt * (bn * du + bt * du_t)) < 0.0:
+                            lo_t = min(law_t, 0.0)
+                            hi_t = max(law_t, 0.0)
+                        j_t = J[1, r, c] if warm and J[1, r, c] != 0.0 else law_t
+                        j_t = min(max(j_t, lo_t), hi_t)
+                L[0, r, c], U[0, r, c], J[0, r, c] = lo, hi, j
+                L[1, r, c], U[1, r, c], J[1, r, c] = lo_t, hi_t, j_t
+    for axis in range(2):
+        if axis == 0:
+            UN, UT, J, dr, dc = UX, UY, JX, 0, 1
+        else:
+            UN, UT, J, dr, dc = UY, UX, JY, 1, 0
+        for r in range(r0 - dr if r0 > 0 else r0, min(r1, n_rows - dr)):
+            for c in range(c0 - dc if c0 > 0 else c0, min(c1, n_cols - dc)):
+                rb, cb = r + dr, c + dc
+                if J[0, r, c] != 0.0:
+                    UN[rb, cb] += J[0, r, c] / H[rb, cb]
+                    UN[r, c] -= J[0, r, c] / H[r, c]
+                if J[1, r, c] != 0.0:
+                    UT[rb, cb] += J[1, r, c] / H[rb, cb]
+                    UT[r, c] -= J[1, r, c] / H[r, c]
+    # projected Gauss-Seidel on the kinetic energy, each component of each face in its box
+    for sweep in range(sweeps):
+        change = 0.0
+        for axis in range(2):
+            if axis == 0:
+                UN, UT, b_n, b_t, J, L, U, dr, dc = UX, UY, b_x, b_y, JX, LX, HX, 0, 1
+            else:
+                UN, UT, b_n, b_t, J, L, U, dr, dc = UY, UX, b_y, b_x, JY, LY, HY, 1, 0
+            for r in range(r0 - dr if r0 > 0 else r0, min(r1, n_rows - dr)):
+                for c in range(c0 - dc if c0 > 0 else c0, min(c1, n_cols - dc)):
+                    rb, cb = r + dr, c + dc
+                    for k in range(2):
+                        lo, hi = L[k, r, c], U[k, r, c]
+                        if lo == hi:
+                            continue
+                        if k == 0:
+                            grad = _normal_gradient(UN, UT, b_n, b_t, rb, cb) - _normal_gradient(UN, UT, b_n, b_t, r, c)
+                            curv = (1.0 + b_n[rb, cb] ** 2) / H[rb, cb] + (1.0 + b_n[r, c] ** 2) / H[r, c]
+                        else:
+                            grad = _normal_gradient(UT, UN, b_t, b_n, rb, cb) - _normal_gradient(UT, UN, b_t, b_n, r, c)
+                            curv = (1.0 + b_t[rb, cb] ** 2) / H[rb, cb] + (1.0 + b_t[r, c] ** 2) / H[r, c]
+                        j_old = J[k, r, c]
+                        j = min(max(j_old - grad / curv, lo), hi)
+                        if j != j_old:
+                            J[k, r, c] = j
+                            V = UN if k == 0 else UT
+                            V[rb, cb] += (j - j_old) / H[rb, cb]
+                            V[r, c] -= (j - j_old) / H[r, c]
+                            change = max(change, abs(j - j_old) / (hi - lo))
+        if change < SOLVE_TOLERANCE:
+            break
+    # the energy of the exchange from u*
+    e1 = 0.0
+    for r in range(r0, r1):
+        for c in range(c0, c1):
+            if H[r, c] > 0.0:
+                e1 += H[r, c] * _bed_dot(UX[r, c], UY[r, c], UX[r, c], UY[r, c], b_x[r, c], b_y[r, c])
+    alpha = 1.0
+    if e1 > e0:
+        lin = 0.0
+        quad = 0.0
+        for r in range(r0, r1):
+            for c in range(c0, c1):
+                h = H[r, c]
+                if h > 0.0:
+                    us, vs = QSX[r, c] / h, QSY[r, c] / h
+                    ddx, ddy = UX[r, c] - us, UY[r, c] - vs
+                    lin += h * _bed_dot(us, vs, ddx, ddy, b_x[r, c], b_y[r, c])
+                    quad += h * _bed_dot(ddx, ddy, ddx, ddy, b_x[r, c], b_y[r, c])
+        alpha = min(max(-lin / quad, 0.0), 1.0) if quad > 0.0 else 0.0
+    n_law = 0
+    n_stick = 0
+    for axis in range(2):
+        if axis == 0:
+            b_n, b_t, J, L, U, F, dn, dr, dc = b_x, b_y, JX, LX, HX, FX, dx, 0, 1
+        else:
+            b_n, b_t, J, L, U, F, dn, dr, dc = b_y, b_x, JY, LY, HY, FY, dy, 1, 0
+        for r in range(r0 - dr if r0 > 0 else r0, min(r1, n_rows - dr)):
+            for c in range(c0 - dc if c0 > 0 else c0, min(c1, n_cols - dc)):
+                if L[0, r, c] != U[0, r, c]:
+                    n_law += 1
+                    if L[0, r, c] < J[0, r, c] < U[0, r, c]:
+                        n_stick += 1
+                j = alpha * J[0, r, c]
+                j_t = alpha * J[1, r, c]
+                if j != 0.0 or j_t != 0.0:
+                    flux_n = j * dn / dt
+                    flux_t = j_t * dn / dt
+                    F[1, r, c] += flux_n
+                    F[2, r, c] += flux_t
+                    F[3, r, c] += (
+                        0.5 * (b_n[r, c] + b_n[r + dr, c + dc]) * flux_n
+                        + 0.5 * (b_t[r, c] + b_t[r + dr, c + dc]) * flux_t
+                    )
+    return alpha, n_law, n_stick
+
+
+@njit(cache=True)
+def _bed_dot(p_n, p_t, q_n, q_t, b_n, b_t):
+    """Scalar product on the bed (metric G = I + b b^T) of two bed vectors given by horizontal components."""
+    return p_n * q_n + p_t * q_t + (b_n * p_n + b_t * p_t) * (b_n * q_n + b_t * q_t)
 
 
 @njit(cache=True)
