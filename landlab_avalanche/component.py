@@ -818,7 +818,7 @@ class AvalancheFlow(Component):
                 n_rows, n_cols = H.shape
                 scratch = self._exchange_scratch = (
                     *(np.zeros(H.shape) for _ in range(4)),
-                    *(np.zeros((2, n_rows, n_cols - 1)) if k % 2 == 0 else np.zeros((2, n_rows - 1, n_cols)) for k in range(6)),
+                    *(np.zeros((2, n_rows, n_cols - 1)) if k % 2 == 0 else np.zeros((2, n_rows - 1, n_cols)) for k in range(8)),
                 )
             stepping.deviatoric_exchange_solved(
                 H, QX, QY, status, self._moving, self._b_x, self._b_y, self._cos_beta, self._mu,
@@ -826,7 +826,7 @@ class AvalancheFlow(Component):
                 self._gamma0, self._k_min, self._k_max, self._cohesion_length, self._upsilon_max,
                 self._cos2_phi, self._PXX, self._PYY, dt, self._FX, self._FY, self._box, self._rest,
                 stepping.EXCHANGE_TRIAL, stepping.EXCHANGE_SWEEPS, stepping.EXCHANGE_WARM,
-                stepping.EXCHANGE_SOLVE_SHEAR, *scratch,
+                stepping.EXCHANGE_SOLVE_SHEAR, stepping.EXCHANGE_DRIVE, *scratch,
             )
         elif self._exchange_model:
             stepping.deviatoric_exchange(

@@ -135,6 +135,8 @@ EXCHANGE_TRIAL = __import__("os").environ.get("LA_EXCHANGE_TRIAL", "1") == "1"
 EXCHANGE_WARM = __import__("os").environ.get("LA_EXCHANGE_WARM", "1") == "1"
 RATE_FLOOR = float(__import__("os").environ.get("LA_RATE_FLOOR", "10"))
 EXCHANGE_SOLVE_SHEAR = __import__("os").environ.get("LA_SOLVE_SHEAR", "1") == "1"
+JACOBI_DAMPING = float(__import__("os").environ.get("LA_DAMPING", "0.5"))
+EXCHANGE_DRIVE = __import__("os").environ.get("LA_DRIVE", "0") == "1"
 SOLVE_TOLERANCE = float(__import__("os").environ.get("LA_SOLVE_TOL", "1e-10"))
 
 
@@ -707,11 +709,31 @@ def _normal_gradient(UN, UT, b_n, b_t, r, c):
     return UN[r, c] + b_n[r, c] * (b_n[r, c] * UN[r, c] + b_t[r, c] * UT[r, c])
 
 
+
+@njit(cache=True)
+def _exchanged_velocity(H, QSX, QSY, JX, JY, UX, UY, box):
+    """Velocities (UX, UY) of the wet cells in ``box`` from their trial momentum and the face impulses.
+
+    Written as the differences of ``advect_momentum`` (after minus before
+    along each axis), so that a mirror image gives the mirror velocities
+    to the last bit.
+    """
+    for r in range(box[0], box[1]):
+        for c in range(box[2], box[3]):
+            h = H[r, c]
+            if h <= 0.0:
+                continue
+            dqx = (JX[0, r, c - 1] - JX[0, r, c]) + (JY[1, r - 1, c] - JY[1, r, c])
+            dqy = (JX[1, r, c - 1] - JX[1, r, c]) + (JY[0, r - 1, c] - JY[0, r, c])
+            UX[r, c] = (QSX[r, c] + dqx) / h
+            UY[r, c] = (QSY[r, c] + dqy) / h
+
+
 @njit(cache=True)
 def deviatoric_exchange_solved(
     H, QX, QY, status, moving, b_x, b_y, cos_beta, mu, dx, dy, model, table, gamma0, k_min, k_max,
-    cohesion_length, upsilon_max, cos2_phi, PXX, PYY, dt, FX, FY, box, rest, trial, sweeps, warm, shear,
-    QSX, QSY, UX, UY, JX, JY, LX, LY, HX, HY,
+    cohesion_length, upsilon_max, cos2_phi, PXX, PYY, dt, FX, FY, box, rest, trial, sweeps, warm, shear, drive,
+    QSX, QSY, UX, UY, JX, JY, LX, LY, HX, HY, DX, DY,
 ):
     """``deviatoric_exchange`` with the face impulses solved together instead of capped face by face.
 
@@ -785,6 +807,10 @@ def deviatoric_exchange_solved(
                     )
                     lo = min(j_ext, 0.0)  # extension: the law's stress unless it would drive the face apart
                     hi = max(j_cmp, 0.0)
+                    if drive and du > 0.0 and j_ext > 0.0:
+                        lo = hi = j_ext
+                    elif drive and du <= 0.0 and j_cmp < 0.0:
+                        lo = hi = j_cmp
                     j = J[0, r, c] if warm and J[0, r, c] != 0.0 else (lo if du > 0.0 else hi)
                     j = min(max(j, lo), hi)
                     if shear:
@@ -794,38 +820,28 @@ def deviatoric_exchange_solved(
                         if law_t * (du_t + bt * (bn * du + bt * du_t)) < 0.0:
                             lo_t = min(law_t, 0.0)
                             hi_t = max(law_t, 0.0)
+                        elif drive:
+                            lo_t = hi_t = law_t
                         j_t = J[1, r, c] if warm and J[1, r, c] != 0.0 else law_t
                         j_t = min(max(j_t, lo_t), hi_t)
                 L[0, r, c], U[0, r, c], J[0, r, c] = lo, hi, j
                 L[1, r, c], U[1, r, c], J[1, r, c] = lo_t, hi_t, j_t
-    for axis in range(2):
-        if axis == 0:
-            UN, UT, J, dr, dc = UX, UY, JX, 0, 1
-        else:
-            UN, UT, J, dr, dc = UY, UX, JY, 1, 0
-        for r in range(r0 - dr if r0 > 0 else r0, min(r1, n_rows - dr)):
-            for c in range(c0 - dc if c0 > 0 else c0, min(c1, n_cols - dc)):
-                rb, cb = r + dr, c + dc
-                if J[0, r, c] != 0.0:
-                    UN[rb, cb] += J[0, r, c] / H[rb, cb]
-                    UN[r, c] -= J[0, r, c] / H[r, c]
-                if J[1, r, c] != 0.0:
-                    UT[rb, cb] += J[1, r, c] / H[rb, cb]
-                    UT[r, c] -= J[1, r, c] / H[r, c]
-    # projected Gauss-Seidel on the kinetic energy, each component of each face in its box
+    _exchanged_velocity(H, QSX, QSY, JX, JY, UX, UY, box)
+    # projected Jacobi on the kinetic energy, each component of each face in its box, damped by the
+    # number of face components that share a cell's velocity (order-free: mirror images stay mirror images)
     for sweep in range(sweeps):
         change = 0.0
         for axis in range(2):
             if axis == 0:
-                UN, UT, b_n, b_t, J, L, U, dr, dc = UX, UY, b_x, b_y, JX, LX, HX, 0, 1
+                UN, UT, b_n, b_t, L, U, D, dr, dc = UX, UY, b_x, b_y, LX, HX, DX, 0, 1
             else:
-                UN, UT, b_n, b_t, J, L, U, dr, dc = UY, UX, b_y, b_x, JY, LY, HY, 1, 0
+                UN, UT, b_n, b_t, L, U, D, dr, dc = UY, UX, b_y, b_x, LY, HY, DY, 1, 0
             for r in range(r0 - dr if r0 > 0 else r0, min(r1, n_rows - dr)):
                 for c in range(c0 - dc if c0 > 0 else c0, min(c1, n_cols - dc)):
                     rb, cb = r + dr, c + dc
                     for k in range(2):
-                        lo, hi = L[k, r, c], U[k, r, c]
-                        if lo == hi:
+                        D[k, r, c] = 0.0
+                        if L[k, r, c] == U[k, r, c]:
                             continue
                         if k == 0:
                             grad = _normal_gradient(UN, UT, b_n, b_t, rb, cb) - _normal_gradient(UN, UT, b_n, b_t, r, c)
@@ -833,14 +849,23 @@ def deviatoric_exchange_solved(
                         else:
                             grad = _normal_gradient(UT, UN, b_t, b_n, rb, cb) - _normal_gradient(UT, UN, b_t, b_n, r, c)
                             curv = (1.0 + b_t[rb, cb] ** 2) / H[rb, cb] + (1.0 + b_t[r, c] ** 2) / H[r, c]
+                        D[k, r, c] = -grad / curv
+        for axis in range(2):
+            if axis == 0:
+                J, L, U, D, dr, dc = JX, LX, HX, DX, 0, 1
+            else:
+                J, L, U, D, dr, dc = JY, LY, HY, DY, 1, 0
+            for r in range(r0 - dr if r0 > 0 else r0, min(r1, n_rows - dr)):
+                for c in range(c0 - dc if c0 > 0 else c0, min(c1, n_cols - dc)):
+                    for k in range(2):
+                        lo, hi = L[k, r, c], U[k, r, c]
+                        if lo == hi:
+                            continue
                         j_old = J[k, r, c]
-                        j = min(max(j_old - grad / curv, lo), hi)
-                        if j != j_old:
-                            J[k, r, c] = j
-                            V = UN if k == 0 else UT
-                            V[rb, cb] += (j - j_old) / H[rb, cb]
-                            V[r, c] -= (j - j_old) / H[r, c]
-                            change = max(change, abs(j - j_old) / (hi - lo))
+                        j = min(max(j_old + JACOBI_DAMPING * D[k, r, c], lo), hi)
+                        J[k, r, c] = j
+                        change = max(change, abs(j - j_old) / (hi - lo))
+        _exchanged_velocity(H, QSX, QSY, JX, JY, UX, UY, box)
         if change < SOLVE_TOLERANCE:
             break
     # the energy of the exchange from u*
