@@ -232,3 +232,100 @@ def test_the_dry_margin_beside_a_flow_is_no_shear():
     assert np.all(interior > 0.0)
     for row in (2, 3, 5, 6):
         np.testing.assert_allclose(FX[1, row, 1:6], interior, rtol=1e-12)
+
+
+# ------------------------------------------------------------------ the face impulses solved together
+def _solved(seed, model, dt, drive, slope=(0.3, -0.2), shape=(9, 11), dx=2.0, dy=1.5, sweeps=8):
+    """One ``deviatoric_exchange_solved`` on a random wet state (trial velocity = the state's).
+
+    Returns (H, QX, QY, dQX, dQY, dQZ, scale factor, (JX, JY, LX, LY, HX, HY, UX, UY)).
+    """
+    rng = np.random.default_rng(seed)
+    n_rows, n_cols = shape
+    status = np.zeros(shape, dtype=np.int8)
+    status[[0, -1], :] = CLOSED
+    status[:, [0, -1]] = CLOSED
+    core = status == 0
+    H = np.where(core, rng.uniform(0.05, 3.0, shape), 0.0)
+    QX = np.where(core, H * rng.normal(0.0, 3.0, shape), 0.0)
+    QY = np.where(core, H * rng.normal(0.0, 3.0, shape), 0.0)
+    b_x = np.full(shape, slope[0])
+    b_y = np.full(shape, slope[1])
+    cos_beta = 1.0 / np.sqrt(1.0 + b_x**2 + b_y**2)
+    moving = np.where(core, stepping.MOVING, 0).astype(np.int8)
+    FX = np.zeros((4, n_rows, n_cols - 1))
+    FY = np.zeros((4, n_rows - 1, n_cols))
+    box = np.array([1, n_rows - 1, 1, n_cols - 1], dtype=np.int64)
+    scratch = [np.zeros(shape) for _ in range(4)] + [
+        np.zeros((2, n_rows, n_cols - 1)) if k % 2 == 0 else np.zeros((2, n_rows - 1, n_cols)) for k in range(8)
+    ]
+    alpha, _, _ = stepping.deviatoric_exchange_solved(
+        H, QX, QY, status, moving, b_x, b_y, cos_beta, np.full(shape, math.tan(math.radians(25.0))), dx, dy,
+        model, upsilon_table(35.0, "matsuoka_nakai"), 1e-3, 0.05, 20.0, 0.0, 0.95, math.cos(math.radians(35.0)) ** 2,
+        _p(b_x, cos_beta), _p(b_y, cos_beta), dt, FX, FY, box, np.zeros(shape, dtype=np.int8), False, sweeps, False,
+        True, drive, *scratch,
+    )
+    dQX = np.zeros(shape)
+    dQY = np.zeros(shape)
+    dQZ = np.zeros(shape)
+    dQX[:, 1:-1] = -dt * (FX[1, :, 1:] - FX[1, :, :-1]) / dx
+    dQY[1:-1, :] = -dt * (FY[1, 1:, :] - FY[1, :-1, :]) / dy
+    dQY[:, 1:-1] -= dt * (FX[2, :, 1:] - FX[2, :, :-1]) / dx
+    dQX[1:-1, :] -= dt * (FY[2, 1:, :] - FY[2, :-1, :]) / dy
+    dQZ[:, 1:-1] -= dt * (FX[3, :, 1:] - FX[3, :, :-1]) / dx
+    dQZ[1:-1, :] -= dt * (FY[3, 1:, :] - FY[3, :-1, :]) / dy
+    assert np.all(FX[0] == 0.0) and np.all(FY[0] == 0.0)
+    arrays = (scratch[4], scratch[5], scratch[6], scratch[7], scratch[8], scratch[9], scratch[2], scratch[3])
+    return H, QX, QY, *(np.where(core, d, 0.0) for d in (dQX, dQY, dQZ)), alpha, arrays
+
+
+@settings(max_examples=40, deadline=None, database=None)
+@given(
+    seed=st.integers(0, 2**32 - 1),
+    model=st.sampled_from([1, 2]),
+    dt=st.sampled_from([1e-3, 0.05, 10.0]),
+    slope=st.sampled_from([(0.0, 0.0), (0.3, -0.2), (0.8, 0.8), (-1.2, 0.5)]),
+    drive=st.booleans(),
+)
+def test_solved_exchange_conserves_momentum_and_only_dissipates(seed, model, dt, slope, drive):
+    H, QX, QY, dQX, dQY, dQZ, alpha, _ = _solved(seed, model, dt, drive, slope=slope)
+    wet = H > 0.0
+    assert np.any(dQX != 0.0) and np.any(dQY != 0.0)
+    scale = np.abs(QX).sum() + np.abs(QY).sum()
+    assert abs(dQX.sum()) <= 1e-12 * scale
+    assert abs(dQY.sum()) <= 1e-12 * scale
+    np.testing.assert_allclose(dQZ, slope[0] * dQX + slope[1] * dQY, atol=1e-12 * scale)
+
+    def energy(qx, qy):
+        qz = slope[0] * qx + slope[1] * qy
+        return np.sum((qx[wet] ** 2 + qy[wet] ** 2 + qz[wet] ** 2) / H[wet])
+
+    assert energy(QX + dQX, QY + dQY) <= energy(QX, QY) * (1.0 + 1e-14)
+
+
+@pytest.mark.parametrize("model", [1, 2], ids=["yield_criterion", "savage_hutter"])
+def test_solved_faces_take_the_law_while_they_move_and_stick_where_it_would_reverse_them(model):
+    # converged (many sweeps, flat ground): every face component either takes its bound with the
+    # relative velocity after the exchange keeping the sign that bound resists, or sticks (relative
+    # velocity 0); with the tiny step almost every face takes the law's full stress
+    H, QX, QY, dQX, dQY, dQZ, alpha, (JX, JY, LX, LY, HX, HY, UX, UY) = _solved(
+        7, model, 1e-3, False, slope=(0.0, 0.0), sweeps=4000
+    )
+    assert alpha == 1.0
+    at_bound = inside = 0
+    for J, L, U, axis in ((JX, LX, HX, 1), (JY, LY, HY, 0)):
+        for k in range(2):
+            V = (UX if axis == 1 else UY) if k == 0 else (UY if axis == 1 else UX)
+            dv = np.diff(V, axis=axis)
+            dv = dv[:, 1:-1] if axis == 1 else dv[1:-1, :]
+            j, lo, hi = (a[k][:, 1:-1] if axis == 1 else a[k][1:-1, :] for a in (J, L, U))
+            act = lo != hi
+            assert np.all(lo <= 0.0) and np.all(hi >= 0.0)  # a face never drives its relative motion
+            lower = act & (j == lo)
+            upper = act & (j == hi) & ~lower
+            mid = act & ~lower & ~upper
+            assert np.all(dv[lower] >= -1e-9) and np.all(dv[upper] <= 1e-9)
+            assert np.all(np.abs(dv[mid]) <= 1e-6)
+            at_bound += lower.sum() + upper.sum()
+            inside += mid.sum()
+    assert at_bound > 10 * max(inside, 1)

@@ -133,8 +133,9 @@ EXCHANGE_SHEAR = False
 EXCHANGE_SWEEPS = int(__import__("os").environ.get("LA_EXCHANGE_SWEEPS", "8"))
 EXCHANGE_TRIAL = __import__("os").environ.get("LA_EXCHANGE_TRIAL", "1") == "1"
 EXCHANGE_WARM = __import__("os").environ.get("LA_EXCHANGE_WARM", "1") == "1"
-RATE_FLOOR = float(__import__("os").environ.get("LA_RATE_FLOOR", "10"))
 EXCHANGE_SOLVE_SHEAR = __import__("os").environ.get("LA_SOLVE_SHEAR", "1") == "1"
+#: The extension bound of a face takes the law at a normal strain rate of at least this many gamma0.
+RATE_FLOOR = 10.0
 JACOBI_DAMPING = float(__import__("os").environ.get("LA_DAMPING", "0.5"))
 EXCHANGE_DRIVE = __import__("os").environ.get("LA_DRIVE", "0") == "1"
 SOLVE_TOLERANCE = float(__import__("os").environ.get("LA_SOLVE_TOL", "1e-10"))
@@ -796,10 +797,11 @@ def deviatoric_exchange_solved(
                 ):
                     du = UN[rb, cb] - UN[r, c]
                     du_t = UT[rb, cb] - UT[r, c]
-                    rate = max(abs(du / dn), RATE_FLOOR * gamma0)
+                    rate = abs(du / dn)
+                    rate_ext = max(rate, RATE_FLOOR * gamma0)
                     j_ext, t_ext = _face_impulse(
                         QN, QT, H, P_n, b_n, b_t, status, cos_beta, mu, r, c, rb, cb, dn, dt_len, dc, dr,
-                        model, table, gamma0, k_min, k_max, cohesion_length, upsilon_max, cos2_phi, dt, False, rate,
+                        model, table, gamma0, k_min, k_max, cohesion_length, upsilon_max, cos2_phi, dt, False, rate_ext,
                     )
                     j_cmp, t_cmp = _face_impulse(
                         QN, QT, H, P_n, b_n, b_t, status, cos_beta, mu, r, c, rb, cb, dn, dt_len, dc, dr,
