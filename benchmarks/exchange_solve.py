@@ -2,6 +2,7 @@
 
     NUMBA_NUM_THREADS=1 python benchmarks/exchange_solve.py --v3 4 2 1
     NUMBA_NUM_THREADS=1 python benchmarks/exchange_solve.py --rotation 2
+    ... --sweeps 0   (the face-by-face cap of before)    ... --drive 0 / 3   (other drive settings)
 
 V3: the one-dimensional parabolic cap under the yield criterion, a(5 s)
 against its exact K_a solution.  Rotation: the cap of
@@ -49,7 +50,18 @@ if __name__ == "__main__":
     p.add_argument("--v3", type=float, nargs="*")
     p.add_argument("--rotation", type=float, nargs="*")
     p.add_argument("--laws", nargs="+", default=["yield_criterion", "savage_hutter", "hydrostatic"])
+    p.add_argument("--sweeps", type=int, help="stepping.EXCHANGE_SWEEPS (0: the face-by-face cap, as before)")
+    p.add_argument("--drive", type=int, help="stepping.EXCHANGE_DRIVE (0: no part drives, 2: shear, 3: both)")
+    p.add_argument("--solve-sh", action="store_true", help="solve Savage-Hutter's faces too")
     a = p.parse_args()
+    from landlab_avalanche.numerics import stepping
+
+    if a.sweeps is not None:
+        stepping.EXCHANGE_SWEEPS = a.sweeps
+    if a.drive is not None:
+        stepping.EXCHANGE_DRIVE = a.drive
+    if getattr(a, "solve_sh", False):
+        stepping.EXCHANGE_SOLVED_MODELS = (1, 2)
     if a.v3:
         v3(a.v3)
     if a.rotation:

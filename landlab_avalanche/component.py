@@ -812,12 +812,12 @@ class AvalancheFlow(Component):
             self._moving, self._FX, self._FY, self._box,
         )
         stepping.limit_outflow(H, self._FX, self._FY, status, dt, self._dx, self._dy, self._factor, self._box)
-        if self._exchange_model and stepping.EXCHANGE_SWEEPS > 0:
+        if self._exchange_model in stepping.EXCHANGE_SOLVED_MODELS and stepping.EXCHANGE_SWEEPS > 0:
             scratch = getattr(self, "_exchange_scratch", None)
             if scratch is None or scratch[0].shape != H.shape:
                 n_rows, n_cols = H.shape
                 scratch = self._exchange_scratch = (
-                    *(np.zeros(H.shape) for _ in range(4)),
+                    *(np.zeros(H.shape) for _ in range(5)),
                     *(np.zeros((2, n_rows, n_cols - 1)) if k % 2 == 0 else np.zeros((2, n_rows - 1, n_cols)) for k in range(8)),
                 )
             stepping.deviatoric_exchange_solved(

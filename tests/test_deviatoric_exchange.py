@@ -256,7 +256,7 @@ def _solved(seed, model, dt, drive, slope=(0.3, -0.2), shape=(9, 11), dx=2.0, dy
     FX = np.zeros((4, n_rows, n_cols - 1))
     FY = np.zeros((4, n_rows - 1, n_cols))
     box = np.array([1, n_rows - 1, 1, n_cols - 1], dtype=np.int64)
-    scratch = [np.zeros(shape) for _ in range(4)] + [
+    scratch = [np.zeros(shape) for _ in range(5)] + [
         np.zeros((2, n_rows, n_cols - 1)) if k % 2 == 0 else np.zeros((2, n_rows - 1, n_cols)) for k in range(8)
     ]
     alpha, _, _ = stepping.deviatoric_exchange_solved(
@@ -275,7 +275,7 @@ def _solved(seed, model, dt, drive, slope=(0.3, -0.2), shape=(9, 11), dx=2.0, dy
     dQZ[:, 1:-1] -= dt * (FX[3, :, 1:] - FX[3, :, :-1]) / dx
     dQZ[1:-1, :] -= dt * (FY[3, 1:, :] - FY[3, :-1, :]) / dy
     assert np.all(FX[0] == 0.0) and np.all(FY[0] == 0.0)
-    arrays = (scratch[4], scratch[5], scratch[6], scratch[7], scratch[8], scratch[9], scratch[2], scratch[3])
+    arrays = (scratch[5], scratch[6], scratch[7], scratch[8], scratch[9], scratch[10], scratch[2], scratch[3])
     return H, QX, QY, *(np.where(core, d, 0.0) for d in (dQX, dQY, dQZ)), alpha, arrays
 
 

@@ -183,3 +183,18 @@ def test_v3_cap_under_the_yield_criterion_follows_its_k_a_solution():
     k_a = (1.0 - upsilon) / (1.0 + upsilon)
     exact = analytic.parabolic_cap_1d_half_length(5.0, 80.0, 4.0, 35.0, K=k_a)
     assert cap_1d_half_length(2.0) == pytest.approx(exact, rel=1e-2)
+
+
+@pytest.mark.parametrize("ds", [2.0, 1.0])
+def test_v3_cap_with_the_faces_solved_follows_its_k_a_solution(ds, monkeypatch):
+    # opt-in (stepping.EXCHANGE_SWEEPS > 0): the yield criterion's face impulses solved together in the
+    # law's active/passive box (stepping.deviatoric_exchange_solved) instead of capped face by face;
+    # reached +0.04 % at 2 m, +0.01 % at 1 m and 0.5 m (capped: +8.3 %, +8.8 %, drifting to K = 1)
+    from frame_indifference import cap_1d_half_length
+
+    from landlab_avalanche import analytic
+
+    monkeypatch.setattr(stepping, "EXCHANGE_SWEEPS", 8)
+    upsilon = 2.0 * math.sin(math.radians(PHI)) / math.sqrt(3.0 + math.sin(math.radians(PHI)) ** 2)
+    exact = analytic.parabolic_cap_1d_half_length(5.0, 80.0, 4.0, 35.0, K=(1.0 - upsilon) / (1.0 + upsilon))
+    assert cap_1d_half_length(ds) == pytest.approx(exact, rel=2e-3)

@@ -128,17 +128,24 @@ EXCHANGE_MODELS = {"yield_criterion": 1, "savage_hutter": 2}
 #: benchmarks/frame_indifference.py).  A compile-time constant.
 EXCHANGE_SHEAR = False
 
-#: Gauss-Seidel sweeps of ``deviatoric_exchange_solved`` (0: the face-by-face cap of
-#: ``deviatoric_exchange``) and whether its trial velocity includes the rest of the stage.
-EXCHANGE_SWEEPS = int(__import__("os").environ.get("LA_EXCHANGE_SWEEPS", "8"))
-EXCHANGE_TRIAL = __import__("os").environ.get("LA_EXCHANGE_TRIAL", "1") == "1"
-EXCHANGE_WARM = __import__("os").environ.get("LA_EXCHANGE_WARM", "1") == "1"
-EXCHANGE_SOLVE_SHEAR = __import__("os").environ.get("LA_SOLVE_SHEAR", "1") == "1"
-#: The extension bound of a face takes the law at a normal strain rate of at least this many gamma0.
+#: ``deviatoric_exchange_solved``: Jacobi sweeps of the face solve (0: the face-by-face cap of
+#: ``deviatoric_exchange`` instead); the trial velocity includes the rest of the stage; the solve starts
+#: from the last impulses; the shear traction is exchanged; which parts of the traction may drive
+#: their relative motion where the law says so (1: normal, 2: tangential; never reversed either way);
+#: the extension bound takes the law at a normal strain rate of at least RATE_FLOOR gamma0;
+#: Jacobi damping and the relative change that ends the sweeps.  (Shear driving, 2, gives the
+#: smallest rotation dependence but fails the shock and rest tests: see /work/notes/exchange-solve.md.)  Read at each call (Python level),
+#: except RATE_FLOOR, JACOBI_DAMPING and SOLVE_TOLERANCE (compile-time constants).
+EXCHANGE_SWEEPS = 0  # opt-in: 8 solves the yield criterion's faces (see /work/notes/exchange-solve.md)
+EXCHANGE_TRIAL = True
+EXCHANGE_WARM = True
+EXCHANGE_SOLVE_SHEAR = True
+EXCHANGE_DRIVE = 0
+#: The laws (``EXCHANGE_MODELS`` codes) whose faces are solved; the others keep the cap.
+EXCHANGE_SOLVED_MODELS = (1,)
 RATE_FLOOR = 10.0
-JACOBI_DAMPING = float(__import__("os").environ.get("LA_DAMPING", "0.5"))
-EXCHANGE_DRIVE = __import__("os").environ.get("LA_DRIVE", "0") == "1"
-SOLVE_TOLERANCE = float(__import__("os").environ.get("LA_SOLVE_TOL", "1e-10"))
+JACOBI_DAMPING = 0.5
+SOLVE_TOLERANCE = 1e-10
 
 
 @njit(cache=True)
@@ -712,8 +719,8 @@ def _normal_gradient(UN, UT, b_n, b_t, r, c):
 
 
 @njit(cache=True)
-def _exchanged_velocity(H, QSX, QSY, JX, JY, UX, UY, box):
-    """Velocities (UX, UY) of the wet cells in ``box`` from their trial momentum and the face impulses.
+def _exchanged_velocity(H, HS, QSX, QSY, JX, JY, UX, UY, box):
+    """Velocities (UX, UY) of the cells in ``box`` after the face impulses: trial velocity QS / H, mass HS.
 
     Written as the differences of ``advect_momentum`` (after minus before
     along each axis), so that a mirror image gives the mirror velocities
@@ -721,20 +728,20 @@ def _exchanged_velocity(H, QSX, QSY, JX, JY, UX, UY, box):
     """
     for r in range(box[0], box[1]):
         for c in range(box[2], box[3]):
-            h = H[r, c]
+            h = HS[r, c]
             if h <= 0.0:
                 continue
             dqx = (JX[0, r, c - 1] - JX[0, r, c]) + (JY[1, r - 1, c] - JY[1, r, c])
             dqy = (JX[1, r, c - 1] - JX[1, r, c]) + (JY[0, r - 1, c] - JY[0, r, c])
-            UX[r, c] = (QSX[r, c] + dqx) / h
-            UY[r, c] = (QSY[r, c] + dqy) / h
+            UX[r, c] = QSX[r, c] / H[r, c] + dqx / h
+            UY[r, c] = QSY[r, c] / H[r, c] + dqy / h
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")  # as the NumPy reference: a film's 0 / 0 is no exception
 def deviatoric_exchange_solved(
     H, QX, QY, status, moving, b_x, b_y, cos_beta, mu, dx, dy, model, table, gamma0, k_min, k_max,
     cohesion_length, upsilon_max, cos2_phi, PXX, PYY, dt, FX, FY, box, rest, trial, sweeps, warm, shear, drive,
-    QSX, QSY, UX, UY, JX, JY, LX, LY, HX, HY, DX, DY,
+    QSX, QSY, UX, UY, HS, JX, JY, LX, LY, HX, HY, DX, DY,
 ):
     """``deviatoric_exchange`` with the face impulses solved together instead of capped face by face.
 
@@ -763,21 +770,27 @@ def deviatoric_exchange_solved(
     r0, r1, c0, c1 = box[0], box[1], box[2], box[3]
     for r in range(max(r0 - 1, 0), min(r1 + 1, n_rows)):
         for c in range(max(c0 - 1, 0), min(c1 + 1, n_cols)):
-            qx, qy = QX[r, c], QY[r, c]
+            qx, qy, h = QX[r, c], QY[r, c], H[r, c]
             if trial and r0 <= r < r1 and c0 <= c < c1 and status[r, c] == CORE and H[r, c] > 0.0 and moving[r, c] != 0:
                 fx, fy = pressure_force(H, PXX, PYY, b_x, b_y, cos_beta, status, rest, r, c, dx, dy)
                 qx += dt * (fx - (FX[1, r, c] - FX[1, r, c - 1]) / dx - (FY[2, r, c] - FY[2, r - 1, c]) / dy)
                 qy += dt * (fy - (FX[2, r, c] - FX[2, r, c - 1]) / dx - (FY[1, r, c] - FY[1, r - 1, c]) / dy)
-            QSX[r, c] = qx
-            QSY[r, c] = qy
-            h = H[r, c]
+                # a cell that fills in the stage: its trial velocity over the new mass (a film would
+                # otherwise take the whole inflow's momentum on its own mass)
+                h = max(h, h - dt * ((FX[0, r, c] - FX[0, r, c - 1]) / dx + (FY[0, r, c] - FY[0, r - 1, c]) / dy))
+            if not h > 0.0:
+                h, qx, qy = 0.0, 0.0, 0.0
+            HS[r, c] = h
             UX[r, c] = qx / h if h > 0.0 else 0.0
             UY[r, c] = qy / h if h > 0.0 else 0.0
+            # the law reads velocities as Q / H of the stage's start: the trial velocity in those terms
+            QSX[r, c] = UX[r, c] * H[r, c]
+            QSY[r, c] = UY[r, c] * H[r, c]
     e0 = 0.0
     for r in range(r0, r1):
         for c in range(c0, c1):
-            if H[r, c] > 0.0:
-                e0 += H[r, c] * _bed_dot(UX[r, c], UY[r, c], UX[r, c], UY[r, c], b_x[r, c], b_y[r, c])
+            if HS[r, c] > 0.0:
+                e0 += HS[r, c] * _bed_dot(UX[r, c], UY[r, c], UX[r, c], UY[r, c], b_x[r, c], b_y[r, c])
     for axis in range(2):
         if axis == 0:
             QN, QT, UN, UT, P_n, b_n, b_t, J, L, U, dn, dt_len, dr, dc = (
@@ -792,12 +805,12 @@ def deviatoric_exchange_solved(
                 rb, cb = r + dr, c + dc
                 lo, hi, j, lo_t, hi_t, j_t = 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
                 if (
-                    status[r, c] == CORE and status[rb, cb] == CORE and H[r, c] > 0.0 and H[rb, cb] > 0.0
+                    status[r, c] == CORE and status[rb, cb] == CORE and HS[r, c] > 0.0 and HS[rb, cb] > 0.0
                     and moving[r, c] != 0 and moving[rb, cb] != 0
                 ):
                     du = UN[rb, cb] - UN[r, c]
                     du_t = UT[rb, cb] - UT[r, c]
-                    rate = abs(du / dn)
+                    rate = max(abs(du / dn), 1e-9 * gamma0)  # the law has no value at a zero gradient
                     rate_ext = max(rate, RATE_FLOOR * gamma0)
                     j_ext, t_ext = _face_impulse(
                         QN, QT, H, P_n, b_n, b_t, status, cos_beta, mu, r, c, rb, cb, dn, dt_len, dc, dr,
@@ -809,9 +822,9 @@ def deviatoric_exchange_solved(
                     )
                     lo = min(j_ext, 0.0)  # extension: the law's stress unless it would drive the face apart
                     hi = max(j_cmp, 0.0)
-                    if drive and du > 0.0 and j_ext > 0.0:
+                    if drive & 1 and du > 0.0 and j_ext > 0.0:
                         lo = hi = j_ext
-                    elif drive and du <= 0.0 and j_cmp < 0.0:
+                    elif drive & 1 and du <= 0.0 and j_cmp < 0.0:
                         lo = hi = j_cmp
                     j = J[0, r, c] if warm and J[0, r, c] != 0.0 else (lo if du > 0.0 else hi)
                     j = min(max(j, lo), hi)
@@ -822,13 +835,13 @@ def deviatoric_exchange_solved(
                         if law_t * (du_t + bt * (bn * du + bt * du_t)) < 0.0:
                             lo_t = min(law_t, 0.0)
                             hi_t = max(law_t, 0.0)
-                        elif drive:
+                        elif drive & 2:
                             lo_t = hi_t = law_t
                         j_t = J[1, r, c] if warm and J[1, r, c] != 0.0 else law_t
                         j_t = min(max(j_t, lo_t), hi_t)
                 L[0, r, c], U[0, r, c], J[0, r, c] = lo, hi, j
                 L[1, r, c], U[1, r, c], J[1, r, c] = lo_t, hi_t, j_t
-    _exchanged_velocity(H, QSX, QSY, JX, JY, UX, UY, box)
+    _exchanged_velocity(H, HS, QSX, QSY, JX, JY, UX, UY, box)
     # projected Jacobi on the kinetic energy, each component of each face in its box, damped by the
     # number of face components that share a cell's velocity (order-free: mirror images stay mirror images)
     for sweep in range(sweeps):
@@ -847,10 +860,10 @@ def deviatoric_exchange_solved(
                             continue
                         if k == 0:
                             grad = _normal_gradient(UN, UT, b_n, b_t, rb, cb) - _normal_gradient(UN, UT, b_n, b_t, r, c)
-                            curv = (1.0 + b_n[rb, cb] ** 2) / H[rb, cb] + (1.0 + b_n[r, c] ** 2) / H[r, c]
+                            curv = (1.0 + b_n[rb, cb] ** 2) / HS[rb, cb] + (1.0 + b_n[r, c] ** 2) / HS[r, c]
                         else:
                             grad = _normal_gradient(UT, UN, b_t, b_n, rb, cb) - _normal_gradient(UT, UN, b_t, b_n, r, c)
-                            curv = (1.0 + b_t[rb, cb] ** 2) / H[rb, cb] + (1.0 + b_t[r, c] ** 2) / H[r, c]
+                            curv = (1.0 + b_t[rb, cb] ** 2) / HS[rb, cb] + (1.0 + b_t[r, c] ** 2) / HS[r, c]
                         D[k, r, c] = -grad / curv
         for axis in range(2):
             if axis == 0:
@@ -867,24 +880,24 @@ def deviatoric_exchange_solved(
                         j = min(max(j_old + JACOBI_DAMPING * D[k, r, c], lo), hi)
                         J[k, r, c] = j
                         change = max(change, abs(j - j_old) / (hi - lo))
-        _exchanged_velocity(H, QSX, QSY, JX, JY, UX, UY, box)
+        _exchanged_velocity(H, HS, QSX, QSY, JX, JY, UX, UY, box)
         if change < SOLVE_TOLERANCE:
             break
     # the energy of the exchange from u*
     e1 = 0.0
     for r in range(r0, r1):
         for c in range(c0, c1):
-            if H[r, c] > 0.0:
-                e1 += H[r, c] * _bed_dot(UX[r, c], UY[r, c], UX[r, c], UY[r, c], b_x[r, c], b_y[r, c])
+            if HS[r, c] > 0.0:
+                e1 += HS[r, c] * _bed_dot(UX[r, c], UY[r, c], UX[r, c], UY[r, c], b_x[r, c], b_y[r, c])
     alpha = 1.0
     if e1 > e0:
         lin = 0.0
         quad = 0.0
         for r in range(r0, r1):
             for c in range(c0, c1):
-                h = H[r, c]
+                h = HS[r, c]
                 if h > 0.0:
-                    us, vs = QSX[r, c] / h, QSY[r, c] / h
+                    us, vs = QSX[r, c] / H[r, c], QSY[r, c] / H[r, c]
                     ddx, ddy = UX[r, c] - us, UY[r, c] - vs
                     lin += h * _bed_dot(us, vs, ddx, ddy, b_x[r, c], b_y[r, c])
                     quad += h * _bed_dot(ddx, ddy, ddx, ddy, b_x[r, c], b_y[r, c])
