@@ -134,9 +134,9 @@ EXCHANGE_SHEAR = False
 #: their relative motion where the law says so (1: normal, 2: tangential; never reversed either way);
 #: the extension bound takes the law at a normal strain rate of at least RATE_FLOOR gamma0;
 #: Jacobi damping and the relative change that ends the sweeps.  (Shear driving, 2, gives the
-#: smallest rotation dependence but fails the shock and rest tests: see /work/notes/exchange-solve.md.)  Read at each call (Python level),
+#: smallest rotation dependence but fails the shock and rest tests; README, verification.)  Read at each call (Python level),
 #: except RATE_FLOOR, JACOBI_DAMPING and SOLVE_TOLERANCE (compile-time constants).
-EXCHANGE_SWEEPS = 0  # opt-in: 8 solves the yield criterion's faces (see /work/notes/exchange-solve.md)
+EXCHANGE_SWEEPS = 0  # opt-in: 8 solves the yield criterion's faces (benchmarks/exchange_solve.py measures it)
 EXCHANGE_TRIAL = True
 EXCHANGE_WARM = True
 EXCHANGE_SOLVE_SHEAR = True
