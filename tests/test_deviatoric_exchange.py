@@ -24,10 +24,9 @@ def _p(b, cos_beta):
     return 0.5 * 9.81 * cos2 * (1.0 - b**2 * cos2)
 
 
-def _exchange(seed, model, dt, shape=(9, 11), dx=2.0, dy=1.5, slope=(0.3, -0.2)):
-    """Random wet state on a closed plane; returns (H, QX, QY, dQX, dQY, dQZ) of one exchange over ``dt``."""
+def _random_state(seed, shape, slope):
+    """A random wet state on a plane of gradient ``slope`` closed all round: (status, H, QX, QY, b_x, b_y, cos_beta)."""
     rng = np.random.default_rng(seed)
-    n_rows, n_cols = shape
     status = np.zeros(shape, dtype=np.int8)
     status[[0, -1], :] = CLOSED
     status[:, [0, -1]] = CLOSED
@@ -38,6 +37,31 @@ def _exchange(seed, model, dt, shape=(9, 11), dx=2.0, dy=1.5, slope=(0.3, -0.2))
     b_x = np.full(shape, slope[0])
     b_y = np.full(shape, slope[1])
     cos_beta = 1.0 / np.sqrt(1.0 + b_x**2 + b_y**2)
+    return status, H, QX, QY, b_x, b_y, cos_beta
+
+
+def _momentum_change(FX, FY, dt, dx, dy, shape):
+    """Momentum change of every cell over ``dt`` from the face fluxes: (dQX, dQY, dQZ).
+
+    Component 1 of the face fluxes is the normal momentum, 2 the tangential
+    (the shear of the tensor law), 3 the vertical (advect_momentum carries it).
+    """
+    dQX = np.zeros(shape)
+    dQY = np.zeros(shape)
+    dQZ = np.zeros(shape)
+    dQX[:, 1:-1] = -dt * (FX[1, :, 1:] - FX[1, :, :-1]) / dx
+    dQY[1:-1, :] = -dt * (FY[1, 1:, :] - FY[1, :-1, :]) / dy
+    dQY[:, 1:-1] -= dt * (FX[2, :, 1:] - FX[2, :, :-1]) / dx
+    dQX[1:-1, :] -= dt * (FY[2, 1:, :] - FY[2, :-1, :]) / dy
+    dQZ[:, 1:-1] -= dt * (FX[3, :, 1:] - FX[3, :, :-1]) / dx
+    return dQX, dQY, dQZ
+
+
+def _exchange(seed, model, dt, shape=(9, 11), dx=2.0, dy=1.5, slope=(0.3, -0.2)):
+    """Random wet state on a closed plane; returns (H, QX, QY, dQX, dQY, dQZ) of one exchange over ``dt``."""
+    n_rows, n_cols = shape
+    status, H, QX, QY, b_x, b_y, cos_beta = _random_state(seed, shape, slope)
+    core = status == 0
     mu = np.full(shape, math.tan(math.radians(25.0)))
     moving = np.where(core, stepping.MOVING, 0).astype(np.int8)
     FX = np.zeros((4, n_rows, n_cols - 1))
@@ -49,15 +73,7 @@ def _exchange(seed, model, dt, shape=(9, 11), dx=2.0, dy=1.5, slope=(0.3, -0.2))
         H, QX, QY, status, moving, b_x, b_y, cos_beta, mu, dx, dy, model, table, 1e-3, 0.05, 20.0,
         0.0, 0.95, cos2_phi, _p(b_x, cos_beta), _p(b_y, cos_beta), dt, FX, FY, box,
     )
-    dQX = np.zeros(shape)
-    dQY = np.zeros(shape)
-    dQZ = np.zeros(shape)  # vertical momentum (advect_momentum carries it)
-    # normal (component 1) and tangential (component 2, the shear of the tensor law) momentum fluxes
-    dQX[:, 1:-1] = -dt * (FX[1, :, 1:] - FX[1, :, :-1]) / dx
-    dQY[1:-1, :] = -dt * (FY[1, 1:, :] - FY[1, :-1, :]) / dy
-    dQY[:, 1:-1] -= dt * (FX[2, :, 1:] - FX[2, :, :-1]) / dx
-    dQX[1:-1, :] -= dt * (FY[2, 1:, :] - FY[2, :-1, :]) / dy
-    dQZ[:, 1:-1] -= dt * (FX[3, :, 1:] - FX[3, :, :-1]) / dx
+    dQX, dQY, dQZ = _momentum_change(FX, FY, dt, dx, dy, shape)
     dQZ[1:-1, :] -= dt * (FY[3, 1:, :] - FY[3, :-1, :]) / dy
     assert np.all(FX[0] == 0.0) and np.all(FY[0] == 0.0)  # no mass moves
     return H, QX, QY, *(np.where(core, d, 0.0) for d in (dQX, dQY, dQZ))
@@ -240,18 +256,9 @@ def _solved(seed, model, dt, drive, slope=(0.3, -0.2), shape=(9, 11), dx=2.0, dy
 
     Returns (H, QX, QY, dQX, dQY, dQZ, scale factor, (JX, JY, LX, LY, HX, HY, UX, UY)).
     """
-    rng = np.random.default_rng(seed)
     n_rows, n_cols = shape
-    status = np.zeros(shape, dtype=np.int8)
-    status[[0, -1], :] = CLOSED
-    status[:, [0, -1]] = CLOSED
+    status, H, QX, QY, b_x, b_y, cos_beta = _random_state(seed, shape, slope)
     core = status == 0
-    H = np.where(core, rng.uniform(0.05, 3.0, shape), 0.0)
-    QX = np.where(core, H * rng.normal(0.0, 3.0, shape), 0.0)
-    QY = np.where(core, H * rng.normal(0.0, 3.0, shape), 0.0)
-    b_x = np.full(shape, slope[0])
-    b_y = np.full(shape, slope[1])
-    cos_beta = 1.0 / np.sqrt(1.0 + b_x**2 + b_y**2)
     moving = np.where(core, stepping.MOVING, 0).astype(np.int8)
     FX = np.zeros((4, n_rows, n_cols - 1))
     FY = np.zeros((4, n_rows - 1, n_cols))
@@ -265,14 +272,7 @@ def _solved(seed, model, dt, drive, slope=(0.3, -0.2), shape=(9, 11), dx=2.0, dy
         _p(b_x, cos_beta), _p(b_y, cos_beta), dt, FX, FY, box, np.zeros(shape, dtype=np.int8), False, sweeps, False,
         True, drive, *scratch,
     )
-    dQX = np.zeros(shape)
-    dQY = np.zeros(shape)
-    dQZ = np.zeros(shape)
-    dQX[:, 1:-1] = -dt * (FX[1, :, 1:] - FX[1, :, :-1]) / dx
-    dQY[1:-1, :] = -dt * (FY[1, 1:, :] - FY[1, :-1, :]) / dy
-    dQY[:, 1:-1] -= dt * (FX[2, :, 1:] - FX[2, :, :-1]) / dx
-    dQX[1:-1, :] -= dt * (FY[2, 1:, :] - FY[2, :-1, :]) / dy
-    dQZ[:, 1:-1] -= dt * (FX[3, :, 1:] - FX[3, :, :-1]) / dx
+    dQX, dQY, dQZ = _momentum_change(FX, FY, dt, dx, dy, shape)
     dQZ[1:-1, :] -= dt * (FY[3, 1:, :] - FY[3, :-1, :]) / dy
     assert np.all(FX[0] == 0.0) and np.all(FY[0] == 0.0)
     arrays = (scratch[5], scratch[6], scratch[7], scratch[8], scratch[9], scratch[10], scratch[2], scratch[3])

@@ -1057,17 +1057,16 @@ def _resting_drive(H, PXX, PYY, status, b_x, b_y, cos_beta, g, k_lo, k_hi, r, c,
     west = two_h * PXX[r, c] * (h - _neighbour(H, status, r, c - 1, h)) / dx
     north = two_h * PYY[r, c] * (h - _neighbour(H, status, r + 1, c, h)) / dy
     south = two_h * PYY[r, c] * (h - _neighbour(H, status, r - 1, c, h)) / dy
+    walls = _walls(status, r, c)
     # at a wall the surface continues its slope from the inside (as in ``_difference``)
-    if status[r, c + 1] == CLOSED and status[r, c - 1] != CLOSED:
+    if walls[0] and not walls[1]:
         east = -west
-    elif status[r, c - 1] == CLOSED and status[r, c + 1] != CLOSED:
+    elif walls[1] and not walls[0]:
         west = -east
-    if status[r + 1, c] == CLOSED and status[r - 1, c] != CLOSED:
+    if walls[2] and not walls[3]:
         north = -south
-    elif status[r - 1, c] == CLOSED and status[r + 1, c] != CLOSED:
+    elif walls[3] and not walls[2]:
         south = -north
-    walls = (status[r, c + 1] == CLOSED, status[r, c - 1] == CLOSED, status[r + 1, c] == CLOSED,
-             status[r - 1, c] == CLOSED)
     crest_x = east > 0.0 and west > 0.0
     crest_y = north > 0.0 and south > 0.0
     if crest_x and crest_y:
@@ -1114,11 +1113,7 @@ def _least_drive(gx, gy, fx, fy, k_lo, k_hi, bx, by, walls):
 @njit(cache=True)
 def _held_norm(fx, fy, bx, by, walls):
     """Bed-metric magnitude of a force on a cell at rest once the walls beside it have taken their part."""
-    east, west, north, south = walls
-    if (fx > 0.0 and east) or (fx < 0.0 and west):
-        fx = 0.0
-    if (fy > 0.0 and north) or (fy < 0.0 and south):
-        fy = 0.0
+    fx, fy = _into_walls_removed(fx, fy, walls)
     return _bed_norm(fx, fy, bx, by)
 
 
@@ -1132,13 +1127,23 @@ def _wall_reaction(qx, qy, status, r, c):
     leaning on a wall is therefore held by it, and no velocity into a closed
     face survives a stage.
     """
-    if qx > 0.0 and status[r, c + 1] == CLOSED:
+    return _into_walls_removed(qx, qy, _walls(status, r, c))
+
+
+@njit(cache=True, inline="always")  # array arguments: see _face_value
+def _walls(status, r, c):
+    """Whether the cell's east, west, north and south neighbours are closed."""
+    return (status[r, c + 1] == CLOSED, status[r, c - 1] == CLOSED, status[r + 1, c] == CLOSED,
+            status[r - 1, c] == CLOSED)
+
+
+@njit(cache=True)
+def _into_walls_removed(qx, qy, walls):
+    """(qx, qy) less its components toward the closed sides ``walls`` (east, west, north, south)."""
+    east, west, north, south = walls
+    if (qx > 0.0 and east) or (qx < 0.0 and west):
         qx = 0.0
-    elif qx < 0.0 and status[r, c - 1] == CLOSED:
-        qx = 0.0
-    if qy > 0.0 and status[r + 1, c] == CLOSED:
-        qy = 0.0
-    elif qy < 0.0 and status[r - 1, c] == CLOSED:
+    if (qy > 0.0 and north) or (qy < 0.0 and south):
         qy = 0.0
     return qx, qy
 
@@ -1207,10 +1212,7 @@ def classify_motion(
             drive = _resting_drive(H, PXX, PYY, status, b_x, b_y, cos_beta, g, k_lo, k_hi, r, c, dx, dy)
             bx = b_x[r, c]
             by = b_y[r, c]
-            turned = (
-                QX[r, c] * QX0[r, c] + QY[r, c] * QY0[r, c]
-                + (bx * QX[r, c] + by * QY[r, c]) * (bx * QX0[r, c] + by * QY0[r, c])
-            ) < 0.0
+            turned = _bed_dot(QX[r, c], QY[r, c], QX0[r, c], QY0[r, c], bx, by) < 0.0
             if drive > hold:
                 moving[r, c] = MOVING
             elif momentum > dt * (hold - drive) and not turned:

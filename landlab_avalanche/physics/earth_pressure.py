@@ -80,6 +80,22 @@ def _ratio(num, den, k_min, k_max):
 
 
 @njit(cache=True, inline="always")  # takes the upsilon table: inlined into the parallel kernel
+def _upsilon_of_shape(gd_xx, gd_yy, gd_xy, gd_zz, norm2, table, cohesion_ratio, upsilon_max):
+    """upsilon at the Lode angle of the strain-rate shape (``table`` uniform in it), with cohesion if any."""
+    det = gd_zz * (gd_xx * gd_yy - gd_xy * gd_xy)
+    e3 = det / (norm2 * np.sqrt(norm2))
+    n = table.shape[0]
+    lode = np.arcsin(min(max(e3 / E3_TRIAXIAL_EXTENSION, -1.0), 1.0)) / 3.0
+    pos = (lode / (np.pi / 6.0) + 1.0) * 0.5 * (n - 1)
+    i = min(int(pos), n - 2)
+    w = pos - i
+    upsilon = (1.0 - w) * table[i] + w * table[i + 1]
+    if cohesion_ratio > 0.0:
+        upsilon = cohesive_upsilon(upsilon, cohesion_ratio, upsilon_max)
+    return upsilon
+
+
+@njit(cache=True, inline="always")  # takes the upsilon table: inlined into the parallel kernel
 def yield_criterion_k(gd_xx, gd_yy, gd_xy, table, gamma0, k_min, k_max, cohesion_ratio=0.0, upsilon_max=1.0):
     """K_x, K_y of the yield-criterion law for one cell (strain rates in 1/s).
 
@@ -90,16 +106,7 @@ def yield_criterion_k(gd_xx, gd_yy, gd_xy, table, gamma0, k_min, k_max, cohesion
     if norm2 <= 1e-12 * gamma0 * gamma0:
         return 1.0, 1.0  # at rest to within the regularisation: gh_ij ~ 0
     # strain-rate shape e3 from the unregularised normalised tensor
-    det = gd_zz * (gd_xx * gd_yy - gd_xy * gd_xy)
-    e3 = det / (norm2 * np.sqrt(norm2))
-    n = table.shape[0]
-    lode = np.arcsin(min(max(e3 / E3_TRIAXIAL_EXTENSION, -1.0), 1.0)) / 3.0  # table is uniform in it
-    pos = (lode / (np.pi / 6.0) + 1.0) * 0.5 * (n - 1)
-    i = min(int(pos), n - 2)
-    w = pos - i
-    upsilon = (1.0 - w) * table[i] + w * table[i + 1]
-    if cohesion_ratio > 0.0:
-        upsilon = cohesive_upsilon(upsilon, cohesion_ratio, upsilon_max)
+    upsilon = _upsilon_of_shape(gd_xx, gd_yy, gd_xy, gd_zz, norm2, table, cohesion_ratio, upsilon_max)
     scale = upsilon / np.sqrt(norm2 + gamma0 * gamma0)
     den = 1.0 - scale * gd_zz
     kx = _ratio(1.0 - scale * gd_xx, den, k_min, k_max)
@@ -124,16 +131,7 @@ def yield_criterion_tensor(gd_xx, gd_yy, gd_xy, table, gamma0, k_min, k_max, coh
     norm2 = 0.5 * (gd_xx * gd_xx + gd_yy * gd_yy + gd_zz * gd_zz + 2.0 * gd_xy * gd_xy)
     if norm2 <= 1e-12 * gamma0 * gamma0:
         return 1.0, 1.0, 0.0  # at rest to within the regularisation
-    det = gd_zz * (gd_xx * gd_yy - gd_xy * gd_xy)
-    e3 = det / (norm2 * np.sqrt(norm2))
-    n = table.shape[0]
-    lode = np.arcsin(min(max(e3 / E3_TRIAXIAL_EXTENSION, -1.0), 1.0)) / 3.0
-    pos = (lode / (np.pi / 6.0) + 1.0) * 0.5 * (n - 1)
-    i = min(int(pos), n - 2)
-    w = pos - i
-    upsilon = (1.0 - w) * table[i] + w * table[i + 1]
-    if cohesion_ratio > 0.0:
-        upsilon = cohesive_upsilon(upsilon, cohesion_ratio, upsilon_max)
+    upsilon = _upsilon_of_shape(gd_xx, gd_yy, gd_xy, gd_zz, norm2, table, cohesion_ratio, upsilon_max)
     scale = upsilon / np.sqrt(norm2 + gamma0 * gamma0)
     den = 1.0 - scale * gd_zz
     if den <= 0.0:
