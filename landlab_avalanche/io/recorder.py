@@ -332,6 +332,8 @@ class Recorder:
             "source": "landlab_avalanche AvalancheFlow",
             "dx": float(grid.dx),
             "dy": float(grid.dy),
+            "density": float(self._flow.density),  # kg/m3: turns kinetic energy into the energy head
+            "g": float(self._flow._g),
         }
         if self._stop_reason is not None:
             attrs["stop_reason"] = self._stop_reason  # why the last run() ended (stop_rule.STOP_REASONS)
