@@ -101,7 +101,7 @@ def _terrain_background(ax, grid, extent, contour_interval=None):
 
     x, y, z, closed = _grid_arrays(grid)
     shade = hillshade(z, grid.dx, grid.dy, closed)
-    ax.imshow(np.ma.masked_invalid(shade), origin="lower", extent=extent, cmap="gray", vmin=-0.3, vmax=1.1,
+    ax.imshow(np.ma.masked_invalid(shade), origin="lower", extent=extent, cmap="gray", vmin=-0.6, vmax=1.2,
               interpolation="nearest")
     if closed.any():
         ax.imshow(np.ma.masked_array(np.ones(closed.shape), mask=~closed), origin="lower", extent=extent,
@@ -121,7 +121,7 @@ def _columns(n, aspect):
     def misfit(c):  # a panel: 4.5 in wide, its map 3.1 in, titles and labels 0.9 in high
         rows = -(-n // c)
         page = rows * (3.1 * min(max(aspect, 0.2), 3.0) + 0.9) / (c * 4.5)
-        return abs(np.log(page / 0.65)) + 0.6 * (rows * c - n)  # empty slots count against
+        return abs(np.log(page / 0.65)) + 1.2 * (rows * c - n)  # empty slots count against
 
     return min(range(1, n + 1), key=misfit)
 
@@ -225,8 +225,8 @@ def plot_maps(grid, fields=("avalanche__max_flow_depth", "avalanche__max_speed",
             blank |= ~reached
         shown = np.ma.masked_array(values, mask=blank)
         cmap = "viridis" if "depth" in name else ("cividis" if "time" in name else "inferno")
-        # the colour scale ends at the 99.5th percentile (an arrow marks the few larger values)
-        top = float(np.percentile(shown.compressed(), 99.5)) if shown.count() else 1.0
+        # the colour scale of a peak ends at its 99.5th percentile (an arrow marks the few larger values)
+        top = float(np.percentile(shown.compressed(), 99.5 if "time" not in name else 100.0)) if shown.count() else 1.0
         largest = float(shown.max()) if shown.count() else 1.0
         image = ax.imshow(shown, origin="lower", extent=extent, cmap=cmap, alpha=0.9, interpolation="nearest",
                           vmax=top if top > 0.0 else None)
@@ -238,6 +238,7 @@ def plot_maps(grid, fields=("avalanche__max_flow_depth", "avalanche__max_speed",
         ax.set_ylabel("y (m)")
         ax.xaxis.set_major_locator(MaxNLocator(4))
         ax.yaxis.set_major_locator(MaxNLocator(5))
+        ax.ticklabel_format(useOffset=False, style="plain")  # map coordinates in full
         ax.set_aspect("equal")
         ax.set_xlim(extent[:2])
         ax.set_ylim(extent[2:])
@@ -549,7 +550,7 @@ def animate(dataset, path, field="avalanche__flow_depth", fps=8, threshold=0.01,
     shade = hillshade(dataset["topographic__elevation"].values, dx, dy, closed)
     aspect = (extent[3] - extent[2]) / (extent[1] - extent[0])
     fig, ax = plt.subplots(figsize=(7.0, 7.0 * min(max(aspect, 0.3), 2.5) * 0.85 + 0.6), constrained_layout=True)
-    ax.imshow(np.ma.masked_invalid(shade), origin="lower", extent=extent, cmap="gray", vmin=-0.3, vmax=1.1)
+    ax.imshow(np.ma.masked_invalid(shade), origin="lower", extent=extent, cmap="gray", vmin=-0.6, vmax=1.2)
     if closed is not None and closed.any():
         from matplotlib.colors import ListedColormap
 
@@ -565,6 +566,7 @@ def animate(dataset, path, field="avalanche__flow_depth", fps=8, threshold=0.01,
     ax.set_xlabel("x (m)")
     ax.set_ylabel("y (m)")
     ax.xaxis.set_major_locator(MaxNLocator(4))
+    ax.ticklabel_format(useOffset=False, style="plain")
     times = dataset["time"].values
     heading = ax.set_title(f"{title}, t = {times[0]:.1f} s")
 
