@@ -10,6 +10,15 @@ TUTORIALS = pathlib.Path(__file__).resolve().parent.parent / "tutorials"
 NOTEBOOKS = sorted(TUTORIALS.glob("*.ipynb"))
 
 
+def test_the_six_teaching_notebooks_are_there_and_in_the_readme():
+    names = [p.name for p in NOTEBOOKS]
+    assert len(names) == 6, names
+    readme = (TUTORIALS.parent / "README.md").read_text(encoding="utf-8")
+    index = (TUTORIALS / "README.md").read_text(encoding="utf-8")
+    for name in names:
+        assert f"(tutorials/{name})" in readme and f"({name})" in index, name
+
+
 @pytest.mark.parametrize("path", NOTEBOOKS, ids=[p.stem for p in NOTEBOOKS])
 def test_notebook_runs_end_to_end(path, tmp_path, monkeypatch):
     notebook = nbformat.read(path, as_version=4)
