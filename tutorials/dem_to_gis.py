@@ -23,7 +23,8 @@ from landlab_avalanche.runout import runout
 # %% [markdown]
 # ## 1. Inputs
 # A 35° slope that bends onto flat ground, with a shallow gully along its
-# centre line, 10 m cells; and an 80 m x 80 m release, 1.5 m thick
+# centre line, 10 m cells; and an 80 m x 90 m release (node centres 50-120 m by
+# 160-240 m, symmetric about the gully), 1.5 m thick
 # (measured vertically, as field surveys do).
 
 # %%
@@ -35,9 +36,13 @@ gully = 8.0 * np.exp(-(((y - 200.0) / 60.0) ** 2))  # 8 m deep at the centre lin
 terrain.add_field("topographic__elevation", plane_to_flat_profile(x, 35.0, 500.0, 150.0) - gully, at="node")
 write_raster(terrain, "topographic__elevation", "dem.asc")
 
+import pathlib
+
+for ext in ("shp", "shx", "dbf"):  # pyshp 3 appends to a shapefile that exists: start afresh
+    pathlib.Path(f"release.{ext}").unlink(missing_ok=True)
 with shapefile.Writer("release", shapeType=shapefile.POLYGON) as shp:
     shp.field("thickness", "N", decimal=2)
-    shp.poly([[(45.0, 160.0), (45.0, 240.0), (125.0, 240.0), (125.0, 160.0), (45.0, 160.0)]])
+    shp.poly([[(45.0, 155.0), (45.0, 245.0), (125.0, 245.0), (125.0, 155.0), (45.0, 155.0)]])
     shp.record(1.5)
 
 # %% [markdown]
