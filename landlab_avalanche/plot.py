@@ -95,17 +95,22 @@ def _release_mask(grid, release):
     return release.reshape(grid.shape)
 
 
-def _terrain_background(ax, grid, extent, contour_interval=None):
-    """Hillshade of the terrain, nodata in :data:`NODATA_COLOUR` and contour lines; returns the closed mask."""
+def _shade_and_nodata(ax, z, closed, dx, dy, extent):
+    """Draw the hillshade of ``z`` and the nodes without data (``closed``, or None) in :data:`NODATA_COLOUR`."""
     from matplotlib.colors import ListedColormap
 
-    x, y, z, closed = _grid_arrays(grid)
-    shade = hillshade(z, grid.dx, grid.dy, closed)
+    shade = hillshade(z, dx, dy, closed)
     ax.imshow(np.ma.masked_invalid(shade), origin="lower", extent=extent, cmap="gray", vmin=-0.6, vmax=1.2,
               interpolation="nearest")
-    if closed.any():
+    if closed is not None and closed.any():
         ax.imshow(np.ma.masked_array(np.ones(closed.shape), mask=~closed), origin="lower", extent=extent,
                   cmap=ListedColormap([NODATA_COLOUR]), vmin=0, vmax=1, interpolation="nearest")
+
+
+def _terrain_background(ax, grid, extent, contour_interval=None):
+    """Hillshade of the terrain, nodata in :data:`NODATA_COLOUR` and contour lines; returns the closed mask."""
+    x, y, z, closed = _grid_arrays(grid)
+    _shade_and_nodata(ax, z, closed, grid.dx, grid.dy, extent)
     z_open = np.where(closed, np.nan, z)
     finite = z_open[np.isfinite(z_open)]
     if finite.size and finite.max() > finite.min():
@@ -547,15 +552,9 @@ def animate(dataset, path, field="avalanche__flow_depth", fps=8, threshold=0.01,
     dx, dy = float(xs[1] - xs[0]), float(ys[1] - ys[0])
     extent = (xs[0] - dx / 2, xs[-1] + dx / 2, ys[0] - dy / 2, ys[-1] + dy / 2)
     closed = dataset["node_status"].values == 4 if "node_status" in dataset else None
-    shade = hillshade(dataset["topographic__elevation"].values, dx, dy, closed)
     aspect = (extent[3] - extent[2]) / (extent[1] - extent[0])
     fig, ax = plt.subplots(figsize=(7.0, 7.0 * min(max(aspect, 0.3), 2.5) * 0.85 + 0.6), constrained_layout=True)
-    ax.imshow(np.ma.masked_invalid(shade), origin="lower", extent=extent, cmap="gray", vmin=-0.6, vmax=1.2)
-    if closed is not None and closed.any():
-        from matplotlib.colors import ListedColormap
-
-        ax.imshow(np.ma.masked_array(np.ones(closed.shape), mask=~closed), origin="lower", extent=extent,
-                  cmap=ListedColormap([NODATA_COLOUR]), vmin=0, vmax=1)
+    _shade_and_nodata(ax, dataset["topographic__elevation"].values, closed, dx, dy, extent)
     flowing = frames[depth >= threshold]
     top = float(vmax if vmax is not None else (np.percentile(flowing, 99.5) if flowing.size else 1.0))
     image = ax.imshow(np.ma.masked_array(frames[0], mask=depth[0] < threshold), origin="lower", extent=extent,
