@@ -50,18 +50,18 @@ if __name__ == "__main__":
     p.add_argument("--v3", type=float, nargs="*")
     p.add_argument("--rotation", type=float, nargs="*")
     p.add_argument("--laws", nargs="+", default=["yield_criterion", "savage_hutter", "hydrostatic"])
-    p.add_argument("--sweeps", type=int, help="stepping.EXCHANGE_SWEEPS (0: the face-by-face cap, as before)")
-    p.add_argument("--drive", type=int, help="stepping.EXCHANGE_DRIVE (0: no part drives, 2: shear, 3: both)")
+    p.add_argument("--sweeps", type=int, help="exchange.EXCHANGE_SWEEPS (0: the face-by-face cap, as before)")
+    p.add_argument("--drive", type=int, help="exchange.EXCHANGE_DRIVE (0: no part drives, 2: shear, 3: both)")
     p.add_argument("--solve-sh", action="store_true", help="solve Savage-Hutter's faces too")
     a = p.parse_args()
-    from landlab_avalanche.numerics import stepping
+    from landlab_avalanche.numerics import exchange
 
     if a.sweeps is not None:
-        stepping.EXCHANGE_SWEEPS = a.sweeps
+        exchange.EXCHANGE_SWEEPS = a.sweeps
     if a.drive is not None:
-        stepping.EXCHANGE_DRIVE = a.drive
+        exchange.EXCHANGE_DRIVE = a.drive
     if getattr(a, "solve_sh", False):
-        stepping.EXCHANGE_SOLVED_MODELS = (1, 2)
+        exchange.EXCHANGE_SOLVED_MODELS = (1, 2)
     if a.v3:
         v3(a.v3)
     if a.rotation:

@@ -7,7 +7,9 @@ from landlab import Component, RasterModelGrid
 
 from ._validation import angle as _angle
 from ._validation import as_number, finite_positive as _finite_positive
-from .numerics import stepping
+from .numerics.exchange import EXCHANGE_MODELS
+from .numerics.solver import FlowSolver
+from .numerics.state import any_momentum, checksum, fields_in_sync, momentum_energy, update_peaks
 from .numerics.terrain import bed_geometry
 from .physics.earth_pressure import (
     EARTH_PRESSURE_MODELS,
@@ -15,7 +17,7 @@ from .physics.earth_pressure import (
     largest_savage_hutter_k,
     largest_yield_criterion_k,
 )
-from .physics.friction import FRICTION_LAWS, LAW_CODES
+from .physics.friction import FRICTION_LAWS
 from .physics.yield_criteria import YIELD_CRITERIA, upsilon_table
 
 _CITE_AS = """@article{fei2016yield,
@@ -35,7 +37,7 @@ _ERODIBLE = "avalanche__erodible_depth"
 
 
 #: Widest factor K_r by which a law whose K varies may depart from K = 1 to hold a cell at rest
-#: (``stepping.classify_motion``).  At rest a Coulomb material can take any lateral stress between its
+#: (``numerics.rest.classify_motion``).  At rest a Coulomb material can take any lateral stress between its
 #: active and passive values; the full range (K_p about 4.6 at phi = 35 deg) lets the deposit that a
 #: stopping shock leaves freeze in steps (10 % of its height in the bend case of the tests), 1.5 keeps it
 #: smooth (0.8 %) and still lets a wedge against a wall come to rest.
@@ -188,7 +190,7 @@ class AvalancheFlow(Component):
     :mod:`landlab_avalanche.physics.yield_criteria`, and the discretisation
     (horizontal-projection finite volumes carrying the bed metric, limited
     MUSCL reconstruction, central-upwind fluxes, SSP-RK2 with adaptive CFL
-    sub-steps) in :mod:`landlab_avalanche.numerics.stepping`.
+    sub-steps) in :mod:`landlab_avalanche.numerics.solver` and the kernels beside it.
 
     The velocity fields hold the components of the bed-parallel velocity
     vector along the grid's x and y axes; its vertical component follows from
@@ -377,8 +379,8 @@ class AvalancheFlow(Component):
         self._phi = _angle("internal_friction_angle", internal_friction_angle)
         self._earth_pressure = self._choice("earth_pressure", earth_pressure, EARTH_PRESSURE_MODELS)
         self._cos2_phi = math.cos(math.radians(self._phi)) ** 2
-        # laws whose K varies act through stepping.deviatoric_exchange (0: constant K, no exchange)
-        self._exchange_model = stepping.EXCHANGE_MODELS.get(self._earth_pressure, 0)
+        # laws whose K varies act through numerics.exchange.deviatoric_exchange (0: constant K, no exchange)
+        self._exchange_model = EXCHANGE_MODELS.get(self._earth_pressure, 0)
         self._criterion = self._choice("yield_criterion", yield_criterion, YIELD_CRITERIA)
         self._density = _finite_positive("density", density, "kg/m3")
         self._g = _finite_positive("g", g, "m/s2")
@@ -427,6 +429,7 @@ class AvalancheFlow(Component):
         if not self._entrains:
             self._entrainment = np.zeros((1, 1))  # not used: keep no array of it
         self._volume_entrained = 0.0
+        self._configure_solver()
         self._read_fields(check=True)
         self._initial_volume = self.volume
         self._update_outputs()
@@ -439,21 +442,20 @@ class AvalancheFlow(Component):
         return value
 
     def _allocate(self):
-        shape = self._shape
-        n_rows, n_cols = shape
-        z = lambda: np.zeros(shape)  # noqa: E731
-        self._H, self._QX, self._QY = z(), z(), z()
-        self._H0, self._QX0, self._QY0 = z(), z(), z()
-        self._PXX, self._PYY = z(), z()  # p_XY follows from them (stepping._pxy)
-        self._FX = np.zeros((4, n_rows, n_cols - 1))
-        self._FY = np.zeros((4, n_rows - 1, n_cols))
-        self._moving = np.zeros(shape, dtype=np.int8)
-        self._rest = np.zeros(shape, dtype=np.int8)  # rest (1) or motion (2) at the start of a sub-step
-        self._factor = np.zeros(shape, dtype=np.float32)  # outflow factors (stepping.limit_outflow)
-        self._mu = z()
+        self._solver = FlowSolver(self._shape, self._dx, self._dy, self._g)
+        self._mu = np.zeros(self._shape)
         self._stale = True  # the fields may differ from the state: read them at the next call
-        # the wet region [r0, r1, c0, c1) the kernels work on (numerics.stepping.track_wet_region)
-        self._box = np.array([0, n_rows, 0, n_cols], dtype=np.int64)
+
+    def _configure_solver(self):
+        """Hand the solver the parameters it steps with (at creation, and whenever one of them changes)."""
+        s = self._solver
+        s.cfl, s.thin_layer, s.curvature = self._cfl, self._thin_layer, self._curvature
+        s.k_sup, s.k_rest = self._k_sup, (self._k_rest_lo, self._k_rest_hi)
+        s.entrainment = self._entrainment if self._entrains else np.zeros((1, 1))
+        s.exchange_model, s.upsilon, s.cos2_phi = self._exchange_model, self._upsilon, self._cos2_phi
+        s.gamma0, s.k_min, s.k_max = self._gamma0, self._k_min, self._k_max
+        s.cohesion_length, s.upsilon_max = self._cohesion_length, self._upsilon_max
+        s.set_friction(self._law, self._P, self._mu)
 
     def _node2d(self, name):
         return self._grid.at_node[name].reshape(self._shape)
@@ -470,6 +472,7 @@ class AvalancheFlow(Component):
                 "use closed (walls) or fixed-value/fixed-gradient (open) boundaries"
             )
         self._status = np.ascontiguousarray(status.reshape(self._shape), dtype=np.int8)
+        self._solver.status = self._status
         self._bc_code = code
         return True
 
@@ -480,7 +483,7 @@ class AvalancheFlow(Component):
             raise ValueError(
                 f"topographic__elevation: must be float64 (got {z.dtype}); convert it with .astype(float)"
             )
-        z_sum = stepping.checksum(z)
+        z_sum = checksum(z)
         if not force and self._z_sum is not None and z_sum == self._z_sum:
             return
         active = self._grid.status_at_node != self._grid.BC_NODE_IS_CLOSED
@@ -493,30 +496,16 @@ class AvalancheFlow(Component):
         geo = bed_geometry(z.reshape(self._shape), self._status, self._dx, self._dy)
         self._z_sum = z_sum
         c = np.ascontiguousarray
-        self._b_x, self._b_y = c(geo["b_x"]), c(geo["b_y"])
-        if self._curvature:
-            self._b_xx, self._b_xy, self._b_yy = c(geo["b_xx"]), c(geo["b_xy"]), c(geo["b_yy"])
-        else:  # the kernels read them only with curvature on
-            self._b_xx = self._b_xy = self._b_yy = np.zeros((1, 1))
-        cos_b = c(geo["cos_beta"])
-        self._cos_beta = cos_b
-        self._fill_pressure()
+        curved = (c(geo["b_xx"]), c(geo["b_xy"]), c(geo["b_yy"])) if self._curvature else (None, None, None)
+        # K = 1 in the pressure force (K = 0 without lateral pressure); a law whose K varies adds its
+        # deviatoric part on the faces (numerics.exchange)
+        self._solver.set_terrain(
+            self._status, c(geo["b_x"]), c(geo["b_y"]), c(geo["cos_beta"]), *curved,
+            pressure=0.0 if self._earth_pressure == "none" else 1.0,
+        )
         self._grid.at_node["topographic__slope_angle"][:] = geo["beta"].ravel()
         # the state is kept as volume per horizontal area: re-derive it from h
         self._stale = True
-
-    def _fill_pressure(self):
-        """Pressure coefficients p_ij = P^ij / H^2 at K = 1 (K = 0 without lateral pressure), from the terrain.
-
-        ``p_XX = 0.5 g cos^2(beta) g^XX`` with ``g^XX = 1 - b_X^2 cos^2(beta)``
-        (and likewise p_YY); p_XY follows from them (``stepping._pxy``).  They
-        depend on the terrain only: the earth-pressure law's deviatoric part
-        acts on the faces (``stepping.deviatoric_exchange``).
-        """
-        k = 0.0 if self._earth_pressure == "none" else 1.0
-        cos2 = self._cos_beta * self._cos_beta
-        self._PXX[:] = k * 0.5 * self._g * cos2 * (1.0 - self._b_x * self._b_x * cos2)
-        self._PYY[:] = k * 0.5 * self._g * cos2 * (1.0 - self._b_y * self._b_y * cos2)
 
     # ------------------------------------------------------------- parameters
     @property
@@ -560,6 +549,8 @@ class AvalancheFlow(Component):
         if not (math.isfinite(value) and 0.0 < value <= 0.5):
             raise ValueError(f"cfl: must lie in (0, 0.5] (got {value})")
         self._cfl = value
+        if hasattr(self, "_solver"):
+            self._solver.cfl = value
 
     @property
     def basal_friction_angle(self):
@@ -581,9 +572,11 @@ class AvalancheFlow(Component):
             self._P[0] = self._mu
         if self._earth_pressure == "savage_hutter" or not hasattr(self, "_k_sup"):  # only S-H's depends on delta
             self._k_sup = self._largest_k()
-            # at rest a law whose K varies may hold the mass with K in [1 / K_r, K_r] (stepping.classify_motion)
+            # at rest a law whose K varies may hold the mass with K in [1 / K_r, K_r] (numerics.rest.classify_motion)
             k_rest = min(self._k_sup, REST_K_RANGE) if self._exchange_model else 1.0
             self._k_rest_lo, self._k_rest_hi = (1.0 / k_rest, k_rest) if self._k_sup > 0.0 else (0.0, 0.0)
+        if hasattr(self, "_law"):
+            self._configure_solver()
 
     def _largest_k(self):
         """Largest K the earth-pressure law can reach (-): it sets the pressure wave speed of the time step."""
@@ -633,8 +626,7 @@ class AvalancheFlow(Component):
 
     def _set_friction_law(self, values):
         """Compile-time law and the stack of its coefficients at nodes (see physics.friction)."""
-        _, coefficients = FRICTION_LAWS[self._friction_name]
-        self._law = LAW_CODES[self._friction_name]
+        self._law, _, coefficients = FRICTION_LAWS[self._friction_name]
         if self._friction_name == "coulomb":  # its one coefficient is tan(delta) itself: share the array
             self._P = self._mu[np.newaxis]
             return
@@ -677,9 +669,9 @@ class AvalancheFlow(Component):
         if (
             not check
             and not self._stale
-            and stepping.fields_in_sync(
+            and fields_in_sync(
                 h.reshape(self._shape), u.reshape(self._shape), v.reshape(self._shape),
-                self._H, self._QX, self._QY, self._cos_beta,
+                self._solver.H, self._solver.QX, self._solver.QY, self._solver.cos_beta,
             )
         ):
             return
@@ -706,18 +698,14 @@ class AvalancheFlow(Component):
                 f"{_U}, {_V}: velocity given where there is no mass "
                 f"(node {bad} has u={u[bad]}, v={v[bad]} m/s but {_DEPTH} = 0)"
             )
-        H = h.reshape(self._shape) / self._cos_beta
+        H = h.reshape(self._shape) / self._solver.cos_beta
         before = self._held_volume()
-        self._box[:] = (0, self._shape[0], 0, self._shape[1])  # the whole grid until tracked
-        self._unzeroed = True  # the thin-layer rule is still to be applied
-        self._H[:] = H
-        self._QX[:] = H * u.reshape(self._shape)
-        self._QY[:] = H * v.reshape(self._shape)
+        self._solver.load(H, H * u.reshape(self._shape), H * v.reshape(self._shape))
         self._credit_volume(before)
 
     def _held_volume(self):
         """Volume of the state (m3): sum of H x cell area (H is 0 off the core nodes)."""
-        return float(np.sum(self._H)) * self._dx * self._dy
+        return float(np.sum(self._solver.H)) * self._dx * self._dy
 
     def _credit_volume(self, before):
         """Book the volume the fields brought in (or took out) since the last state, ``before`` (m3)."""
@@ -729,14 +717,14 @@ class AvalancheFlow(Component):
         u = self._node2d(_U)
         v = self._node2d(_V)
         if state:
-            H = self._H
-            h[:] = H * self._cos_beta
+            H = self._solver.H
+            h[:] = H * self._solver.cos_beta
             wet = H > 0.0
-            np.divide(self._QX, H, out=u, where=wet)
-            np.divide(self._QY, H, out=v, where=wet)
+            np.divide(self._solver.QX, H, out=u, where=wet)
+            np.divide(self._solver.QY, H, out=v, where=wet)
             u[~wet] = 0.0
             v[~wet] = 0.0
-        uz = self._b_x * u + self._b_y * v
+        uz = self._solver.b_x * u + self._solver.b_y * v
         self._node2d("avalanche__speed")[:] = np.sqrt(u * u + v * v + uz * uz)
         self._stale = False
 
@@ -746,13 +734,13 @@ class AvalancheFlow(Component):
         self._update_peaks()
 
     def _update_peaks(self):
-        stepping.update_peaks(
-            self._H, self._QX, self._QY, self._cos_beta, self._b_x, self._b_y, self._status,
+        update_peaks(
+            self._solver.H, self._solver.QX, self._solver.QY, self._solver.cos_beta, self._solver.b_x, self._solver.b_y, self._status,
             self._density, self._peak_threshold, self._clock,
             self._node2d("avalanche__max_flow_depth"),
             self._node2d("avalanche__max_speed"),
             self._node2d("avalanche__max_pressure"),
-            self._node2d("avalanche__arrival_time"), self._box,
+            self._node2d("avalanche__arrival_time"), self._solver.box,
         )
 
     def reset_peaks(self):
@@ -762,24 +750,6 @@ class AvalancheFlow(Component):
         self._grid.at_node["avalanche__arrival_time"].fill(np.nan)
 
     # ------------------------------------------------------------- numerics
-    def _zero_thin_layers(self):
-        """The thin-layer rule; True if it zeroed any momentum."""
-        return stepping.zero_thin_layers(
-            self._H, self._QX, self._QY, self._cos_beta, self._status, self._thin_layer, self._box
-        )
-
-    def _stable_step(self, rate=None):
-        """CFL step of the current state; it needs the velocities, not the pressure (K is bounded by k_sup).
-
-        ``rate`` is ``cfl_rate`` if known (``_track`` gives it), else it is computed.
-        """
-        if rate is None:
-            rate = stepping.cfl_rate(
-                self._H, self._QX, self._QY, self._PXX, self._PYY, self._cos_beta,
-                self._status, self._g, self._k_sup, self._cfl, self._dx, self._dy, self._box,
-            )
-        return math.inf if rate <= 0.0 else self._cfl / rate
-
     def calc_time_step(self):
         """Largest stable time step (s) of the current state from the CFL condition.
 
@@ -799,102 +769,17 @@ class AvalancheFlow(Component):
         0.079819
         """
         self._read_fields()
-        rate = self._track()
-        if rate is None:
-            return math.inf
-        return self._stable_step(None if self._zero_thin_layers() else rate)
-
-    def _stage(self, dt):
-        """One forward-Euler stage of the fluxes and pressure, in place; returns the outflow rate (m3/s)."""
-        H, QX, QY, status = self._H, self._QX, self._QY, self._status
-        stepping.face_fluxes(
-            H, self._QX, self._QY, self._PXX, self._PYY, self._b_x, self._b_y, status,
-            self._moving, self._FX, self._FY, self._box,
-        )
-        stepping.limit_outflow(H, self._FX, self._FY, status, dt, self._dx, self._dy, self._factor, self._box)
-        if self._exchange_model in stepping.EXCHANGE_SOLVED_MODELS and stepping.EXCHANGE_SWEEPS > 0:
-            scratch = getattr(self, "_exchange_scratch", None)
-            if scratch is None or scratch[0].shape != H.shape:
-                n_rows, n_cols = H.shape
-                scratch = self._exchange_scratch = (
-                    *(np.zeros(H.shape) for _ in range(5)),
-                    *(np.zeros((2, n_rows, n_cols - 1)) if k % 2 == 0 else np.zeros((2, n_rows - 1, n_cols)) for k in range(8)),
-                )
-            stepping.deviatoric_exchange_solved(
-                H, QX, QY, status, self._moving, self._b_x, self._b_y, self._cos_beta, self._mu,
-                self._dx, self._dy, self._exchange_model, self._upsilon,
-                self._gamma0, self._k_min, self._k_max, self._cohesion_length, self._upsilon_max,
-                self._cos2_phi, self._PXX, self._PYY, dt, self._FX, self._FY, self._box, self._rest,
-                stepping.EXCHANGE_TRIAL, stepping.EXCHANGE_SWEEPS, stepping.EXCHANGE_WARM,
-                stepping.EXCHANGE_SOLVE_SHEAR, stepping.EXCHANGE_DRIVE, *scratch,
-            )
-        elif self._exchange_model:
-            stepping.deviatoric_exchange(
-                H, QX, QY, status, self._moving, self._b_x, self._b_y, self._cos_beta, self._mu,
-                self._dx, self._dy, self._exchange_model, self._upsilon,
-                self._gamma0, self._k_min, self._k_max, self._cohesion_length, self._upsilon_max,
-                self._cos2_phi, self._PXX, self._PYY, dt, self._FX, self._FY, self._box,
-            )
-        stepping.advect_momentum(
-            H, QX, QY, self._PXX, self._PYY, self._cos_beta, self._FX, self._FY, status,
-            self._b_x, self._b_y, dt, self._dx, self._dy, self._moving, self._rest, self._box,
-        )
-        return stepping.update_mass(H, self._FX, self._FY, status, dt, self._dx, self._dy, self._box)
-
-    def _sources(self, dt):
-        """Gravity and friction over ``dt`` with the mass held fixed."""
-        stepping.apply_sources_and_friction(
-            self._H, self._QX, self._QY, self._status, self._b_x, self._b_y, self._b_xx, self._b_xy,
-            self._b_yy, self._cos_beta, self._law, self._P, self._g, self._curvature, self._thin_layer, dt,
-            self._moving, self._box,
-        )
-
-    def _track(self):
-        """Refit the wet box; the CFL rate of the state (1/s), or None if nothing is wet."""
-        wet, rate = stepping.track_wet_region(
-            self._H, self._QX, self._QY, self._PXX, self._PYY, self._cos_beta, self._status, self._g,
-            self._k_sup, self._cfl, self._dx, self._dy, self._box, self._moving, self._FX, self._FY,
-        )
-        return rate if wet else None
+        return self._solver.calc_time_step()
 
     def _substep(self, max_dt):
-        """One sub-step of at most ``max_dt`` seconds (half sources, Heun fluxes, half sources)."""
-        rate = self._track()
-        if rate is None:  # nothing to move: time passes
+        """One sub-step of the solver, at most ``max_dt`` seconds, and its bookkeeping; returns the step taken (s)."""
+        erodible = self._node2d(_ERODIBLE) if self._entrains else None
+        dt, out, taken = self._solver.substep(max_dt, erodible)
+        if out is None:  # nothing to move: time passes
             self._clock += max_dt
             return max_dt
-        if self._unzeroed:
-            if self._zero_thin_layers():
-                rate = None  # the zeroed momenta change it
-            self._QX0.fill(0.0)  # no previous velocity known (see stepping.classify_motion)
-            self._QY0.fill(0.0)
-            self._unzeroed = False
-        # rest and motion at the start of the sub-step, before gravity acts (see stepping._difference)
-        stepping.rest_state(self._H, self._QX, self._QY, self._status, self._rest, self._box)
-        dt = min(self._stable_step(rate), max_dt)
-        # the state of motion is fixed for the whole step, from the state at its
-        # start: a cell at rest that gravity, pressure and the walls cannot move
-        # keeps exactly zero momentum (the sources skip it), and a resting cell
-        # that takes up momentum in the first stage must not start giving mass
-        # in the second before friction (in the closing half step) has had its say
-        stepping.classify_motion(
-            self._H, self._QX, self._QY, self._QX0, self._QY0, self._PXX, self._PYY, self._status, self._b_x, self._b_y,
-            self._cos_beta, self._law, self._P, self._g, self._k_rest_lo, self._k_rest_hi, self._thin_layer, dt, self._dx, self._dy, self._moving,
-            self._box,
-        )
-        self._sources(0.5 * dt)
-        stepping.save_state(self._H, self._QX, self._QY, self._H0, self._QX0, self._QY0, self._box)
-        out1 = self._stage(dt)
-        self._zero_thin_layers()
-        out2 = self._stage(dt)
-        stepping.heun_average(self._H, self._QX, self._QY, self._H0, self._QX0, self._QY0, self._status, self._box)
-        self._sources(0.5 * dt)  # applies the thin-layer rule
-        if self._entrains:
-            self._volume_entrained += self._dx * self._dy * stepping.entrain(
-                self._H, self._QX, self._QY, self._node2d(_ERODIBLE), self._entrainment, self._status,
-                self._cos_beta, self._b_x, self._b_y, self._thin_layer, dt, self._box,
-            )
-        self._volume_out += 0.5 * dt * (out1 + out2)
+        self._volume_entrained += taken
+        self._volume_out += out
         self._n_substeps += 1
         self._clock += dt
         self._update_peaks()
@@ -981,7 +866,7 @@ class AvalancheFlow(Component):
             if bar is not None:
                 bar.update(run)
             # the energy test costs a pass over the wet region: the rule asks for it only when needed
-            ended = rule.reason(stepping.any_momentum(self._QX, self._QY, self._box), self._kinetic_energy)
+            ended = rule.reason(any_momentum(self._solver.QX, self._solver.QY, self._solver.box), self._kinetic_energy)
             if ended is not None:
                 reason = ended
                 break
@@ -1019,7 +904,7 @@ class AvalancheFlow(Component):
     @property
     def volume(self):
         """Volume of flowing and deposited mass in the domain, sum of h x bed area (m3)."""
-        return float(np.sum(self._H[self._status == 0])) * self._dx * self._dy
+        return float(np.sum(self._solver.H[self._status == 0])) * self._dx * self._dy
 
     @property
     def initial_volume(self):
@@ -1079,11 +964,17 @@ class AvalancheFlow(Component):
     @property
     def flowing_volume(self):
         """Volume of the mass that is moving, in cells with a nonzero velocity (m3)."""
-        moving = (self._status == 0) & ((self._QX != 0.0) | (self._QY != 0.0))
-        return float(np.sum(self._H[moving])) * self._dx * self._dy
+        moving = (self._status == 0) & ((self._solver.QX != 0.0) | (self._solver.QY != 0.0))
+        return float(np.sum(self._solver.H[moving])) * self._dx * self._dy
 
     # ------------------------------------------------------------- checkpoints
     _STATE_ARRAYS = ("_H", "_QX", "_QY", "_P", "_mu", "_entrainment")
+
+    def _state_arrays(self):
+        """The arrays of :attr:`_STATE_ARRAYS` (the state is the solver's), by name."""
+        s = self._solver
+        own = {"_H": s.H, "_QX": s.QX, "_QY": s.QY}
+        return {name: own[name] if name in own else getattr(self, name) for name in self._STATE_ARRAYS}
     _STATE_SCALARS = (
         "_elapsed", "_clock", "_n_substeps", "_volume_out", "_volume_entrained", "_initial_volume", "_cfl",
     )
@@ -1091,30 +982,31 @@ class AvalancheFlow(Component):
     def _state(self):
         """Everything a restart needs beyond the grid's fields: (keywords, arrays, scalars, fields in sync)."""
         fields = self._grid.at_node
-        in_sync = not self._stale and stepping.fields_in_sync(
-            *(fields[name].reshape(self._shape) for name in (_DEPTH, _U, _V)), self._H, self._QX, self._QY,
-            self._cos_beta,
+        in_sync = not self._stale and fields_in_sync(
+            *(fields[name].reshape(self._shape) for name in (_DEPTH, _U, _V)), self._solver.H, self._solver.QX, self._solver.QY,
+            self._solver.cos_beta,
         )
-        arrays = {name: getattr(self, name).copy() for name in self._STATE_ARRAYS}
+        arrays = {name: array.copy() for name, array in self._state_arrays().items()}
         scalars = {name: getattr(self, name) for name in self._STATE_SCALARS}
         return dict(self._parameters), arrays, scalars, in_sync
 
     def _restore_state(self, arrays, scalars, in_sync):
         """Put back what :meth:`_state` returned, on a component built with the same keywords and fields."""
+        targets = self._state_arrays()
         for name, values in arrays.items():
-            target = getattr(self, name)
+            target = targets[name]
             if target.shape != values.shape:
                 raise ValueError(f"checkpoint: {name.lstrip('_')} has shape {values.shape}, expected {target.shape}")
             target[...] = values
         for name, value in scalars.items():
             setattr(self, name, type(getattr(self, name))(value))
         self._entrains = bool(np.any(self._entrainment > 0.0))
-        self._box[:] = (0, self._shape[0], 0, self._shape[1])
-        self._unzeroed = True
+        self._configure_solver()
+        self._solver.load(self._solver.H.copy(), self._solver.QX.copy(), self._solver.QY.copy())
         self._stale = not in_sync
 
     def _kinetic_energy(self):
-        energy = stepping.momentum_energy(self._H, self._QX, self._QY, self._b_x, self._b_y, self._status, self._box)
+        energy = momentum_energy(self._solver.H, self._solver.QX, self._solver.QY, self._solver.b_x, self._solver.b_y, self._status, self._solver.box)
         return 0.5 * self._density * energy * self._dx * self._dy
 
     @property
@@ -1125,12 +1017,12 @@ class AvalancheFlow(Component):
     @property
     def slope_angle_x(self):
         """Angle zeta of the bed-parallel x axis to the horizontal at nodes (rad), positive downhill."""
-        return np.arcsin(-self._b_x / np.sqrt(1.0 + self._b_x**2)).ravel()
+        return np.arcsin(-self._solver.b_x / np.sqrt(1.0 + self._solver.b_x**2)).ravel()
 
     @property
     def slope_angle_y(self):
         """Angle theta of the bed-parallel y axis to the horizontal at nodes (rad), positive downhill."""
-        return np.arcsin(-self._b_y * self._cos_beta / np.sqrt(1.0 + self._b_x**2)).ravel()
+        return np.arcsin(-self._solver.b_y * self._solver.cos_beta / np.sqrt(1.0 + self._solver.b_x**2)).ravel()
 
 
 class _Progress:

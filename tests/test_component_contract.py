@@ -416,9 +416,9 @@ def test_time_step_takes_the_largest_k_of_the_law_not_the_k_at_rest(earth_pressu
 def test_time_step_from_the_wet_box_pass_is_the_cfl_rate_to_the_last_bit(earth_pressure, speed):
     # the sub-step takes its CFL rate from the pass that refits the wet box (the largest
     # acceleration term from the steepest wet cell); on rough terrain with moving, resting
-    # and thin cells it must be exactly what stepping.cfl_rate gives (with speed 0 and no
+    # and thin cells it must be exactly what wet_region.cfl_rate gives (with speed 0 and no
     # pressure only the acceleration term is left)
-    from landlab_avalanche.numerics import stepping
+    from landlab_avalanche.numerics import wet_region
 
     rng = np.random.default_rng(3)
     grid = RasterModelGrid((30, 40), xy_spacing=(2.0, 3.0))
@@ -431,8 +431,9 @@ def test_time_step_from_the_wet_box_pass_is_the_cfl_rate_to_the_last_bit(earth_p
     grid.at_node["avalanche__x_velocity"][wet] = speed * rng.standard_normal(wet.sum())
     grid.at_node["avalanche__y_velocity"][wet] = speed * rng.standard_normal(wet.sum())
     dt = flow.calc_time_step()
-    rate = stepping.cfl_rate(
-        flow._H, flow._QX, flow._QY, flow._PXX, flow._PYY, flow._cos_beta, flow._status, G, flow._k_sup,
+    s = flow._solver
+    rate = wet_region.cfl_rate(
+        s.H, s.QX, s.QY, s.PXX, s.PYY, s.cos_beta, s.status, G, s.k_sup,
         0.4, grid.dx, grid.dy, np.array([0, grid.shape[0], 0, grid.shape[1]]),
     )
     assert 0.0 < dt == 0.4 / rate

@@ -12,7 +12,8 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from landlab_avalanche.numerics import stepping
+from landlab_avalanche.numerics import exchange
+from landlab_avalanche.numerics.codes import MOVING
 from landlab_avalanche.physics.yield_criteria import upsilon_table
 
 CLOSED = 4
@@ -63,13 +64,13 @@ def _exchange(seed, model, dt, shape=(9, 11), dx=2.0, dy=1.5, slope=(0.3, -0.2))
     status, H, QX, QY, b_x, b_y, cos_beta = _random_state(seed, shape, slope)
     core = status == 0
     mu = np.full(shape, math.tan(math.radians(25.0)))
-    moving = np.where(core, stepping.MOVING, 0).astype(np.int8)
+    moving = np.where(core, MOVING, 0).astype(np.int8)
     FX = np.zeros((4, n_rows, n_cols - 1))
     FY = np.zeros((4, n_rows - 1, n_cols))
     box = np.array([1, n_rows - 1, 1, n_cols - 1], dtype=np.int64)
     table = upsilon_table(35.0, "matsuoka_nakai")
     cos2_phi = math.cos(math.radians(35.0)) ** 2
-    stepping.deviatoric_exchange(
+    exchange.deviatoric_exchange(
         H, QX, QY, status, moving, b_x, b_y, cos_beta, mu, dx, dy, model, table, 1e-3, 0.05, 20.0,
         0.0, 0.95, cos2_phi, _p(b_x, cos_beta), _p(b_y, cos_beta), dt, FX, FY, box,
     )
@@ -121,7 +122,7 @@ def test_uniform_motion_exchanges_nothing():
     FX = np.zeros((4, 6, 6))
     FY = np.zeros((4, 5, 7))
     args = (np.zeros(shape), np.zeros(shape), np.ones(shape), np.full(shape, 0.5), 1.0, 1.0)
-    stepping.deviatoric_exchange(
+    exchange.deviatoric_exchange(
         H, QX, QY, status, np.where(status == 0, 2, 0).astype(np.int8), *args, 1,
         upsilon_table(35.0, "matsuoka_nakai"), 1e-3, 0.05, 20.0, 0.0, 0.95, 0.67, *_flat(shape), 0.1, FX, FY,
         np.array([1, 5, 1, 6], dtype=np.int64),
@@ -149,7 +150,7 @@ def test_one_dimensional_compression_pushes_the_slower_cell_with_the_passive_str
     FX = np.zeros((4, 3, 3))
     FY = np.zeros((4, 2, 4))
     dt, dx, phi, delta = 1e-4, 1.0, 35.0, 25.0
-    stepping.deviatoric_exchange(
+    exchange.deviatoric_exchange(
         H, QX, QY, status, np.where(status == 0, 2, 0).astype(np.int8), np.zeros(shape), np.zeros(shape),
         np.ones(shape), np.full(shape, math.tan(math.radians(delta))), dx, 1.0, model,
         upsilon_table(phi, "matsuoka_nakai"), 1e-3, 0.05, 20.0, 0.0, 0.95, math.cos(math.radians(phi)) ** 2,
@@ -181,7 +182,7 @@ def test_the_exchange_never_drives_relative_motion():
     assert kx > 1.0
     FX = np.zeros((4, 5, 3))
     FY = np.zeros((4, 4, 4))
-    stepping.deviatoric_exchange(
+    exchange.deviatoric_exchange(
         H, QX, QY, status, np.where(status == 0, 2, 0).astype(np.int8), np.zeros(shape), np.zeros(shape),
         np.ones(shape), np.full(shape, 0.5), 1.0, 1.0, 1, upsilon_table(35.0, "matsuoka_nakai"), 1e-3, 0.05,
         20.0, 0.0, 0.95, 0.67, *_flat(shape), 0.01, FX, FY, np.array([1, 4, 1, 3], dtype=np.int64),
@@ -209,7 +210,7 @@ def test_on_a_plane_tilted_to_both_axes_the_work_is_measured_on_the_bed(model):
     FX = np.zeros((4, 3, 3))
     FY = np.zeros((4, 2, 4))
     dt = 1.0
-    stepping.deviatoric_exchange(
+    exchange.deviatoric_exchange(
         H, QX, QY, status, np.where(status == 0, 2, 0).astype(np.int8), b, b, cos_beta,
         np.full(shape, math.tan(math.radians(25.0))), 1.0, 1.0, model, upsilon_table(35.0, "matsuoka_nakai"),
         1e-3, 0.05, 20.0, 0.0, 0.95, math.cos(math.radians(35.0)) ** 2, _p(b, cos_beta), _p(b, cos_beta), dt,
@@ -239,7 +240,7 @@ def test_the_dry_margin_beside_a_flow_is_no_shear():
     QY = np.zeros(shape)
     FX = np.zeros((4, 9, 7))
     FY = np.zeros((4, 8, 8))
-    stepping.deviatoric_exchange(
+    exchange.deviatoric_exchange(
         H, QX, QY, status, np.where(H > 0.0, 2, 0).astype(np.int8), np.zeros(shape), np.zeros(shape),
         np.ones(shape), np.full(shape, 0.5), 1.0, 1.0, 1, upsilon_table(35.0, "matsuoka_nakai"), 1e-3, 0.05,
         20.0, 0.0, 0.95, 0.67, *_flat(shape), 1e-4, FX, FY, np.array([1, 8, 1, 7], dtype=np.int64),
@@ -259,14 +260,14 @@ def _solved(seed, model, dt, drive, slope=(0.3, -0.2), shape=(9, 11), dx=2.0, dy
     n_rows, n_cols = shape
     status, H, QX, QY, b_x, b_y, cos_beta = _random_state(seed, shape, slope)
     core = status == 0
-    moving = np.where(core, stepping.MOVING, 0).astype(np.int8)
+    moving = np.where(core, MOVING, 0).astype(np.int8)
     FX = np.zeros((4, n_rows, n_cols - 1))
     FY = np.zeros((4, n_rows - 1, n_cols))
     box = np.array([1, n_rows - 1, 1, n_cols - 1], dtype=np.int64)
     scratch = [np.zeros(shape) for _ in range(5)] + [
         np.zeros((2, n_rows, n_cols - 1)) if k % 2 == 0 else np.zeros((2, n_rows - 1, n_cols)) for k in range(8)
     ]
-    alpha, _, _ = stepping.deviatoric_exchange_solved(
+    alpha, _, _ = exchange.deviatoric_exchange_solved(
         H, QX, QY, status, moving, b_x, b_y, cos_beta, np.full(shape, math.tan(math.radians(25.0))), dx, dy,
         model, upsilon_table(35.0, "matsuoka_nakai"), 1e-3, 0.05, 20.0, 0.0, 0.95, math.cos(math.radians(35.0)) ** 2,
         _p(b_x, cos_beta), _p(b_y, cos_beta), dt, FX, FY, box, np.zeros(shape, dtype=np.int8), False, sweeps, False,

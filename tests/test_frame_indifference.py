@@ -16,7 +16,7 @@ import sys
 import numpy as np
 import pytest
 
-from landlab_avalanche.numerics import stepping
+from landlab_avalanche.numerics import exchange
 from landlab_avalanche.physics.earth_pressure import (
     savage_hutter_k,
     yield_criterion_k,
@@ -80,7 +80,7 @@ def _bed_tensor_of_plane(theta, slope, grad, model):
     e = np.array([[math.cos(theta) * cb, math.sin(theta) * cb], [-math.sin(theta), math.cos(theta)]])  # rows: d, c
     ds_dx = np.array([[math.cos(theta) / cb, math.sin(theta) / cb], [-math.sin(theta), math.cos(theta)]])
     d = e.T @ grad @ ds_dx  # d u^j / d X^k
-    t_xx, t_yy, t_xy = stepping._deviatoric_tensor(
+    t_xx, t_yy, t_xy = exchange._deviatoric_tensor(
         d[0, 0], d[0, 1], d[1, 0], d[1, 1], b[0], b[1], model, TABLE, 1e-3, 0.05, 20.0, 0.0, 1.0, COS2_PHI, TAN_DELTA,
     )
     g = np.eye(2) + np.outer(b, b)
@@ -187,14 +187,14 @@ def test_v3_cap_under_the_yield_criterion_follows_its_k_a_solution():
 
 @pytest.mark.parametrize("ds", [2.0, 1.0])
 def test_v3_cap_with_the_faces_solved_follows_its_k_a_solution(ds, monkeypatch):
-    # opt-in (stepping.EXCHANGE_SWEEPS > 0): the yield criterion's face impulses solved together in the
-    # law's active/passive box (stepping.deviatoric_exchange_solved) instead of capped face by face;
+    # opt-in (exchange.EXCHANGE_SWEEPS > 0): the yield criterion's face impulses solved together in the
+    # law's active/passive box (exchange.deviatoric_exchange_solved) instead of capped face by face;
     # reached +0.04 % at 2 m, +0.01 % at 1 m and 0.5 m (capped: +8.3 %, +8.8 %, drifting to K = 1)
     from frame_indifference import cap_1d_half_length
 
     from landlab_avalanche import analytic
 
-    monkeypatch.setattr(stepping, "EXCHANGE_SWEEPS", 8)
+    monkeypatch.setattr(exchange, "EXCHANGE_SWEEPS", 8)
     upsilon = 2.0 * math.sin(math.radians(PHI)) / math.sqrt(3.0 + math.sin(math.radians(PHI)) ** 2)
     exact = analytic.parabolic_cap_1d_half_length(5.0, 80.0, 4.0, 35.0, K=(1.0 - upsilon) / (1.0 + upsilon))
     assert cap_1d_half_length(ds) == pytest.approx(exact, rel=2e-3)

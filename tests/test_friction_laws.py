@@ -144,7 +144,7 @@ def test_friction_never_speeds_a_layer_on_flat_ground(law, seed, tau0):
     sign = np.sign(u).copy()
     flow = AvalancheFlow(grid, basal_friction=law, yield_stress=tau0, earth_pressure="none")
     flow._read_fields()
-    flow._sources(0.05)  # the friction step alone, the mass held fixed
+    flow._solver.sources(0.05)  # the friction step alone, the mass held fixed
     flow._write_fields()
     after = grid.at_node["avalanche__x_velocity"]
     assert np.all(np.abs(after) <= before + 1e-15)

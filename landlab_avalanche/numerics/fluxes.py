@@ -8,7 +8,7 @@ the conserved state (H, Q_n, Q_t, Q_z) is
 where H is the volume per unit horizontal area, ``u_n, u_t`` the horizontal
 velocity components normal and tangential to the face, ``u_z`` the vertical
 component of the bed-parallel velocity and ``P_nn, P_nt, P_nz`` the face components of the depth-integrated pressure tensor (see
-:mod:`landlab_avalanche.numerics.stepping`).  With one-sided local speeds
+:mod:`landlab_avalanche.numerics.solver`).  With one-sided local speeds
 ``a+ = max(u_L + c_L, u_R + c_R, 0)`` and ``a- = min(u_L - c_L, u_R - c_R, 0)``
 the central-upwind flux is
 

@@ -42,7 +42,7 @@ stop it but never drive or reverse it.  The law dissipates in total, not
 face by face, so where its stress would drive a face's motion (lateral
 pressure at a front spreading sideways while it compresses downslope) that
 face exchanges nothing (see
-``landlab_avalanche.numerics.stepping.deviatoric_exchange``).  Two cells at
+``landlab_avalanche.numerics.exchange.deviatoric_exchange``).  Two cells at
 rest exchange nothing, so a deposit stays at rest.  The time step takes the
 law's largest K (``largest_yield_criterion_k``, ``largest_savage_hutter_k``)
 for the pressure wave speed.

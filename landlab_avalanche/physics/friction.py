@@ -42,6 +42,8 @@ integer code through :func:`basal_law`, reading their coefficients
 from the stack ``P[k, r, c]`` (one layer per coefficient, so every coefficient
 can vary in space); :data:`FRICTION_LAWS` lists them with their coefficients.
 """
+from typing import NamedTuple
+
 import numpy as np
 from numba import njit
 
@@ -112,30 +114,44 @@ def pouliquen_forterre(P, r, c, h, speed, g, g_n):
 
 
 #: Integer code of each law, as the compiled kernels take it (see :func:`basal_law`).
-LAW_CODES = {"coulomb": 0, "voellmy": 1, "pouliquen_forterre": 2}
+COULOMB, VOELLMY, POULIQUEN_FORTERRE = 0, 1, 2
 
 
 @njit(cache=True, inline="always")  # takes the coefficient array P: inlined into the kernels
 def basal_law(code, P, r, c, h, speed, g, g_n):
-    """(c0, c2) of the law with this code (:data:`LAW_CODES`), at cell (r, c).
+    """(c0, c2) of the law with this code (:data:`FRICTION_LAWS`), at cell (r, c).
 
     The kernels take the law as an integer rather than as a compiled
     function: numba cannot cache a kernel that takes a function argument,
     so every new process would compile it again.
     """
-    if code == 0:
+    if code == COULOMB:
         return coulomb(P, r, c, h, speed, g, g_n)
-    if code == 1:
+    if code == VOELLMY:
         return voellmy(P, r, c, h, speed, g, g_n)
     return pouliquen_forterre(P, r, c, h, speed, g, g_n)
 
 
-#: name -> (compiled law, its coefficients as (keyword, units, lower, upper, transform)); values
-#: must lie strictly between lower and upper (yield_stress: >= 0).
-#: ``transform`` turns the user's value into the stored coefficient ("tan" for angles in deg).
+class FrictionLaw(NamedTuple):
+    """One basal friction law: its code in the kernels, its compiled function and its coefficients.
+
+    ``coefficients`` are ``(keyword, units, lower, upper, transform)``: the
+    keyword of :class:`~landlab_avalanche.AvalancheFlow` that sets it, its
+    units, the open range its values must lie in (``yield_stress``: >= 0),
+    and how the user's value becomes the stored coefficient (``"tan"`` for
+    angles in deg, ``"per_density"`` for stresses, or None).
+    """
+
+    code: int
+    function: object
+    coefficients: tuple
+
+
+#: The one registry of the friction laws, by name.
 FRICTION_LAWS = {
-    "coulomb": (coulomb, (("basal_friction_angle", "deg", 0.0, 90.0, "tan"),)),
-    "voellmy": (
+    "coulomb": FrictionLaw(COULOMB, coulomb, (("basal_friction_angle", "deg", 0.0, 90.0, "tan"),)),
+    "voellmy": FrictionLaw(
+        VOELLMY,
         voellmy,
         (
             ("voellmy_mu", "(-)", 0.0, np.inf, None),
@@ -143,7 +159,8 @@ FRICTION_LAWS = {
             ("yield_stress", "Pa", -1.0, np.inf, "per_density"),
         ),
     ),
-    "pouliquen_forterre": (
+    "pouliquen_forterre": FrictionLaw(
+        POULIQUEN_FORTERRE,
         pouliquen_forterre,
         (
             ("pouliquen_delta1", "deg", 0.0, 90.0, "tan"),

@@ -1,0 +1,321 @@
+"""The finite-volume solver: its state arrays, and the sub-step, the stage and the stable step of the scheme.
+
+The kernels live in the modules beside this one, by role: ``advection``
+(reconstruction, face fluxes, outflow limiter, mass and momentum updates),
+``pressure`` (the K = 1 pressure force), ``exchange`` (the deviatoric stress of
+the earth-pressure law across faces), ``rest`` (the rest rules), ``sources``
+(gravity, friction, entrainment), ``state`` (stage bookkeeping, thin layers,
+peaks), ``wet_region`` (the box the kernels work on, the CFL rate), ``cells``
+(per-cell vector helpers) and ``codes`` (the named states).
+
+Discrete form (horizontal projection with the bed metric)
+---------------------------------------------------------
+Each core node is a cell of horizontal size dX x dY; fluxes live on the faces
+between cells (Landlab's links).  The conserved state of a cell is
+
+    H   = h / cos(beta)          volume per unit horizontal area (m),
+    Q^i = H u^i                  (m2/s), i = X, Y,
+
+where h is the bed-normal thickness and u^i are the components of the
+bed-parallel velocity vector along the grid's X and Y axes (its vertical
+component is ``b_X u^X + b_Y u^Y`` and its magnitude, the speed, is
+``|u| = sqrt(u^X^2 + u^Y^2 + (b_X u^X + b_Y u^Y)^2)``).  The equations of the
+model in bed coordinates become, on the horizontal grid,
+
+    dH/dt   + d_j (H u^j) = 0
+    dQ^i/dt + d_j (Q^i u^j) = -d_j P^ij - H g b_i cos^2(beta) - F^i
+
+with the depth-integrated pressure tensor
+
+    P^ij = 0.5 * g * cos^2(beta) * g^ij * 0.5 (K_i + K_j) * H^2,
+
+``g^ij = delta_ij - b_i b_j cos^2(beta)`` the inverse bed metric,
+``g b_i cos^2(beta)`` the downslope pull of gravity and ``F^i`` the basal
+friction, applied as a pure reduction of the speed
+(:mod:`landlab_avalanche.physics.friction`).  On a plane the metric is
+constant and this system *is* the bed-coordinate system of the model, for any
+orientation of the plane to the grid: the scheme reproduces the
+slope-parallel exact solutions.  On a curved bed the vertical momentum
+component ``Q^z = b_X Q^X + b_Y Q^Y`` is advected as well, and each cell's 3D
+momentum is turned back into its tangent plane with its magnitude kept: the
+bed reaction redirects the mass without doing work, which is what keeps a
+mass on a curved bed (the geodesic terms of the equations in (X, Y)).
+
+One sub-step
+------------
+The state of motion of every cell is decided first, from the state at the
+start of the step (``rest.classify_motion``, the rest rules below).  Sources and
+friction are then split from the fluxes (Strang): half a step of gravity and
+friction (``sources.apply_sources_and_friction``), the flux update over the whole
+step by two-stage SSP Runge-Kutta (Heun), then the other half step of
+sources and friction.  Applying the sources with the mass held fixed makes
+the velocity change of every cell exactly that of the law, also where the
+fluxes are filling or draining a cell.
+
+Rest and walls
+--------------
+A wall (closed node) takes up whatever a cell pushes or moves into it
+(``cells._wall_reaction``): after each stage, with gravity in the sources, and in
+the rest test.  A cell at rest stays at rest, its momentum exactly zero and
+skipped by the sources, while the largest force on it
+(``rest._resting_drive``: gravity, the pressure from its surface slopes, one-sided
+only at a crest, what the walls beside it do not take) is within what
+friction holds; a law whose K varies may hold it with any K in
+[1 / 1.5, 1.5].  A moving cell that friction could hold stops when its speed
+is what friction less that force removes in one step, or when its velocity
+has turned since the last step.  A film thinner than ``thin_layer`` is
+deposited (no velocity, gives no mass).  Without these rules friction,
+applied against gravity alone in the split half steps, cannot hold a cell
+that only the pressure of the deposit below keeps from sliding: on a bed
+steeper than delta a deposit against a wall would never reach zero speed.
+
+The heaviest kernels (pressure, fluxes, momentum, sources) run their rows
+in parallel on numba's threads (``prange``; ``numba.set_num_threads`` or
+``NUMBA_NUM_THREADS`` sets how many); each row writes only its own cells, so
+the results do not depend on the number of threads.
+
+The kernels work on the wet region only (``wet_region.track_wet_region``): the cells
+of a box around the wet cells with a halo of ``codes.WET_HALO`` dry cells, and the
+faces touching them.
+
+One flux stage (forward Euler):
+
+1. ``state.zero_thin_layers``: below the thin-layer depth the momentum is zero;
+   velocities u = Q / H are not stored but divided out where needed (``cells._u``).
+2. (once per terrain) the pressure-tensor coefficients ``p_ij = P^ij / H^2``
+   of every cell at K = 1 (0 without lateral pressure): p_XX and p_YY are
+   stored, p_XY follows from them.
+3. ``rest.classify_motion`` (once per sub-step, before the sources): a cell is
+   MOVING if it has momentum or its driving force at rest exceeds friction,
+   PUSHED if it rests next to a moving cell, and at rest otherwise.
+4. ``advection.face_fluxes``: limited reconstruction and the central-upwind advective
+   flux between moving cells; a resting cell gives no mass, so a mass at rest
+   stays exactly at rest; walls reflect, open boundaries only let mass out.
+5. ``advection.limit_outflow``: a cell's outgoing fluxes are scaled so that it can
+   never empty below zero; then, for laws whose K varies,
+   ``exchange.deviatoric_exchange`` adds the deviatoric stress ``0.5 (K - I) g_z h^2``,
+   K the law's tensor in the bed's frame from each face's velocity gradient
+   (``exchange._deviatoric_tensor``), its traction on the face as a face flux of
+   momentum that acts as internal friction between the two cells (it can
+   stop their relative motion, never drive it or reverse it across that face).
+6. ``advection.advect_momentum``: flux divergence and pressure force
+   (``pressure.pressure_force``), the 3D momentum turned into the bed's tangent plane.
+7. ``advection.update_mass``: conservative update of H; the volume leaving through open
+   boundaries is returned.
+"""
+import math
+
+import numpy as np
+
+from . import exchange
+from .advection import advect_momentum, face_fluxes, limit_outflow, update_mass
+from .codes import Part
+from .exchange import deviatoric_exchange, deviatoric_exchange_solved
+from .rest import classify_motion, rest_state
+from .sources import apply_sources_and_friction, entrain
+from .state import heun_average, save_state, zero_thin_layers
+from .wet_region import cfl_rate, track_wet_region
+
+
+class FlowSolver:
+    """State arrays of the scheme on a raster of ``shape`` cells (dx by dy, m), and its steps.
+
+    The state is packed: ``U[Part.MASS]`` is H = h / cos(beta) (m),
+    ``U[Part.MOMENTUM_X]`` and ``U[Part.MOMENTUM_Y]`` the momenta H u^X, H u^Y
+    (m2/s); ``H``, ``QX``, ``QY`` are views of them, ``U0`` (``H0``, ``QX0``,
+    ``QY0``) the state saved at the start of a sub-step.  The owner
+    (:class:`~landlab_avalanche.component.AvalancheFlow`) sets the terrain
+    (:meth:`set_terrain`), the friction law (:meth:`set_friction`) and the
+    physical parameters (attributes), loads a state (:meth:`load`) and
+    advances it (:meth:`substep`); every array is allocated here, once.
+    """
+
+    def __init__(self, shape, dx, dy, g):
+        n_rows, n_cols = shape
+        self.shape = tuple(shape)
+        self.dx = float(dx)
+        self.dy = float(dy)
+        self.g = float(g)
+        self.U = np.zeros((3, n_rows, n_cols))
+        self.H, self.QX, self.QY = self.U[Part.MASS], self.U[Part.MOMENTUM_X], self.U[Part.MOMENTUM_Y]
+        self.U0 = np.zeros((3, n_rows, n_cols))
+        self.H0, self.QX0, self.QY0 = self.U0[Part.MASS], self.U0[Part.MOMENTUM_X], self.U0[Part.MOMENTUM_Y]
+        self.PXX = np.zeros(shape)  # pressure coefficients at K = 1; p_XY follows from them (cells._pxy)
+        self.PYY = np.zeros(shape)
+        # face fluxes: mass, the two momentum components, the vertical momentum
+        self.FX = np.zeros((4, n_rows, n_cols - 1))
+        self.FY = np.zeros((4, n_rows - 1, n_cols))
+        self.moving = np.zeros(shape, dtype=np.int8)  # codes.Motion of each cell for the stages
+        self.rest = np.zeros(shape, dtype=np.int8)  # codes.Start of each cell
+        self.factor = np.zeros(shape, dtype=np.float32)  # outflow factors (advection.limit_outflow)
+        # the wet region [r0, r1, c0, c1) the kernels work on (wet_region.track_wet_region)
+        self.box = np.array([0, n_rows, 0, n_cols], dtype=np.int64)
+        self.unzeroed = True  # the thin-layer rule is still to be applied to a loaded state
+        self._exchange_scratch = None
+        # set by the owner
+        self.status = None
+        self.b_x = self.b_y = self.cos_beta = None
+        self.b_xx = self.b_xy = self.b_yy = np.zeros((1, 1))
+        self.law, self.P, self.mu = 0, None, None
+        self.cfl = 0.4
+        self.thin_layer = 1e-6
+        self.k_sup = 1.0
+        self.k_rest = (1.0, 1.0)
+        self.curvature = 0.0
+        self.entrainment = np.zeros((1, 1))
+        self.exchange_model = 0
+        self.upsilon = None
+        self.gamma0 = self.k_min = self.k_max = self.cohesion_length = self.upsilon_max = self.cos2_phi = 0.0
+
+    # ------------------------------------------------------------ set-up
+    def set_terrain(self, status, b_x, b_y, cos_beta, b_xx=None, b_xy=None, b_yy=None, pressure=1.0):
+        """Node states (int8), bed gradient and cos(beta) (and its curvature terms), and the pressure K (1, or 0).
+
+        ``p_XX = 0.5 g cos^2(beta) g^XX`` with ``g^XX = 1 - b_X^2 cos^2(beta)``
+        (and likewise p_YY) at K = ``pressure``; p_XY follows from them
+        (``cells._pxy``).  They depend on the terrain only: the
+        earth-pressure law's deviatoric part acts on the faces
+        (``exchange.deviatoric_exchange``).
+        """
+        self.status = status
+        self.b_x, self.b_y, self.cos_beta = b_x, b_y, cos_beta
+        if b_xx is None:  # the kernels read them only with curvature on
+            self.b_xx = self.b_xy = self.b_yy = np.zeros((1, 1))
+        else:
+            self.b_xx, self.b_xy, self.b_yy = b_xx, b_xy, b_yy
+        cos2 = cos_beta * cos_beta
+        self.PXX[:] = pressure * 0.5 * self.g * cos2 * (1.0 - b_x * b_x * cos2)
+        self.PYY[:] = pressure * 0.5 * self.g * cos2 * (1.0 - b_y * b_y * cos2)
+
+    def set_friction(self, law, P, mu):
+        """The friction law's code (``physics.friction.FRICTION_LAWS``), its coefficients P and tan(delta) per cell."""
+        self.law, self.P, self.mu = law, P, mu
+
+    def load(self, H, QX, QY):
+        """Take a new state (arrays of ``shape``); the kernels then work on the whole grid until it is tracked."""
+        self.H[:] = H
+        self.QX[:] = QX
+        self.QY[:] = QY
+        self.box[:] = (0, self.shape[0], 0, self.shape[1])
+        self.unzeroed = True
+
+    # ------------------------------------------------------------ steps
+    def zero_thin_layers(self):
+        """The thin-layer rule; True if it zeroed any momentum."""
+        return zero_thin_layers(self.H, self.QX, self.QY, self.cos_beta, self.status, self.thin_layer, self.box)
+
+    def track(self):
+        """Refit the wet box; the CFL rate of the state (1/s), or None if nothing is wet."""
+        wet, rate = track_wet_region(
+            self.H, self.QX, self.QY, self.PXX, self.PYY, self.cos_beta, self.status, self.g,
+            self.k_sup, self.cfl, self.dx, self.dy, self.box, self.moving, self.FX, self.FY,
+        )
+        return rate if wet else None
+
+    def stable_step(self, rate=None):
+        """CFL step of the current state; it needs the velocities, not the pressure (K is bounded by k_sup).
+
+        ``rate`` is ``cfl_rate`` if known (:meth:`track` gives it), else it is computed.
+        """
+        if rate is None:
+            rate = cfl_rate(
+                self.H, self.QX, self.QY, self.PXX, self.PYY, self.cos_beta,
+                self.status, self.g, self.k_sup, self.cfl, self.dx, self.dy, self.box,
+            )
+        return math.inf if rate <= 0.0 else self.cfl / rate
+
+    def calc_time_step(self):
+        """Largest stable time step (s) of the current state, ``inf`` when nothing is wet or can move."""
+        rate = self.track()
+        if rate is None:
+            return math.inf
+        return self.stable_step(None if self.zero_thin_layers() else rate)
+
+    def stage(self, dt):
+        """One forward-Euler stage of the fluxes and pressure, in place; returns the outflow rate (m3/s)."""
+        H, QX, QY, status = self.H, self.QX, self.QY, self.status
+        face_fluxes(H, QX, QY, self.PXX, self.PYY, self.b_x, self.b_y, status, self.moving, self.FX, self.FY, self.box)
+        limit_outflow(H, self.FX, self.FY, status, dt, self.dx, self.dy, self.factor, self.box)
+        if self.exchange_model in exchange.EXCHANGE_SOLVED_MODELS and exchange.EXCHANGE_SWEEPS > 0:
+            scratch = self._exchange_scratch
+            if scratch is None:
+                n_rows, n_cols = H.shape
+                scratch = self._exchange_scratch = (
+                    *(np.zeros(H.shape) for _ in range(5)),
+                    *(np.zeros((2, n_rows, n_cols - 1)) if k % 2 == 0 else np.zeros((2, n_rows - 1, n_cols))
+                      for k in range(8)),
+                )
+            deviatoric_exchange_solved(
+                H, QX, QY, status, self.moving, self.b_x, self.b_y, self.cos_beta, self.mu,
+                self.dx, self.dy, self.exchange_model, self.upsilon,
+                self.gamma0, self.k_min, self.k_max, self.cohesion_length, self.upsilon_max,
+                self.cos2_phi, self.PXX, self.PYY, dt, self.FX, self.FY, self.box, self.rest,
+                exchange.EXCHANGE_TRIAL, exchange.EXCHANGE_SWEEPS, exchange.EXCHANGE_WARM,
+                exchange.EXCHANGE_SOLVE_SHEAR, exchange.EXCHANGE_DRIVE, *scratch,
+            )
+        elif self.exchange_model:
+            deviatoric_exchange(
+                H, QX, QY, status, self.moving, self.b_x, self.b_y, self.cos_beta, self.mu,
+                self.dx, self.dy, self.exchange_model, self.upsilon,
+                self.gamma0, self.k_min, self.k_max, self.cohesion_length, self.upsilon_max,
+                self.cos2_phi, self.PXX, self.PYY, dt, self.FX, self.FY, self.box,
+            )
+        advect_momentum(
+            H, QX, QY, self.PXX, self.PYY, self.cos_beta, self.FX, self.FY, status,
+            self.b_x, self.b_y, dt, self.dx, self.dy, self.moving, self.rest, self.box,
+        )
+        return update_mass(H, self.FX, self.FY, status, dt, self.dx, self.dy, self.box)
+
+    def sources(self, dt):
+        """Gravity and friction over ``dt`` with the mass held fixed."""
+        apply_sources_and_friction(
+            self.H, self.QX, self.QY, self.status, self.b_x, self.b_y, self.b_xx, self.b_xy,
+            self.b_yy, self.cos_beta, self.law, self.P, self.g, self.curvature, self.thin_layer, dt,
+            self.moving, self.box,
+        )
+
+    def substep(self, max_dt, erodible=None):
+        """One sub-step of at most ``max_dt`` seconds (half sources, Heun fluxes, half sources).
+
+        ``erodible`` (the erodible bed thickness, m, as a (rows, cols) view)
+        is eroded where ``entrainment`` is set.  Returns ``(dt, out, taken)``:
+        the step taken (s; ``max_dt`` and nothing else happens when nothing
+        is wet), the volume that left through open boundaries and the volume
+        entrained (m3), or ``(max_dt, None, None)`` when nothing is wet.
+        """
+        rate = self.track()
+        if rate is None:  # nothing to move: time passes
+            return max_dt, None, None
+        if self.unzeroed:
+            if self.zero_thin_layers():
+                rate = None  # the zeroed momenta change it
+            self.QX0.fill(0.0)  # no previous velocity known (see rest.classify_motion)
+            self.QY0.fill(0.0)
+            self.unzeroed = False
+        # rest and motion at the start of the sub-step, before gravity acts (see pressure._difference)
+        rest_state(self.H, self.QX, self.QY, self.status, self.rest, self.box)
+        dt = min(self.stable_step(rate), max_dt)
+        # the state of motion is fixed for the whole step, from the state at its
+        # start: a cell at rest that gravity, pressure and the walls cannot move
+        # keeps exactly zero momentum (the sources skip it), and a resting cell
+        # that takes up momentum in the first stage must not start giving mass
+        # in the second before friction (in the closing half step) has had its say
+        classify_motion(
+            self.H, self.QX, self.QY, self.QX0, self.QY0, self.PXX, self.PYY, self.status, self.b_x, self.b_y,
+            self.cos_beta, self.law, self.P, self.g, self.k_rest[0], self.k_rest[1], self.thin_layer, dt,
+            self.dx, self.dy, self.moving, self.box,
+        )
+        self.sources(0.5 * dt)
+        save_state(self.H, self.QX, self.QY, self.H0, self.QX0, self.QY0, self.box)
+        out1 = self.stage(dt)
+        self.zero_thin_layers()
+        out2 = self.stage(dt)
+        heun_average(self.H, self.QX, self.QY, self.H0, self.QX0, self.QY0, self.status, self.box)
+        self.sources(0.5 * dt)  # applies the thin-layer rule
+        taken = 0.0
+        if erodible is not None:
+            taken = self.dx * self.dy * entrain(
+                self.H, self.QX, self.QY, erodible, self.entrainment, self.status,
+                self.cos_beta, self.b_x, self.b_y, self.thin_layer, dt, self.box,
+            )
+        return dt, 0.5 * dt * (out1 + out2), taken
