@@ -1,0 +1,726 @@
+"""Unit tests of the compiled kernels, each against a NumPy reference or an exact property.
+
+The kernels are called directly on small arrays laid out as ``AvalancheFlow``
+lays them out (``component._allocate``): state (n_rows, n_cols) float64,
+status and states of motion int8, face fluxes FX (4, n_rows, n_cols - 1) and
+FY (4, n_rows - 1, n_cols), ``box`` int64 [r0, r1, c0, c1).  A ring of
+boundary nodes surrounds the core cells, as on a Landlab raster (the kernels
+read the neighbours of core cells without bounds checks).
+"""
+import numpy as np
+import pytest
+
+# Every kernel is reached through this one name (the kernels may move to other modules).
+from landlab_avalanche.numerics import stepping as K
+from landlab_avalanche.numerics.fluxes import central_upwind_flux
+
+CORE, OPEN, CLOSED = 0, 1, 4  # Landlab node status: core, fixed value (open), closed
+REST, PUSHED, MOVING = 0, 1, 2
+G = 9.81
+
+
+# ------------------------------------------------------------------ helpers
+def _status(n_rows, n_cols, edge=CLOSED):
+    status = np.full((n_rows, n_cols), edge, dtype=np.int8)
+    status[1:-1, 1:-1] = CORE
+    return status
+
+
+def _box(n_rows, n_cols):
+    return np.array([0, n_rows, 0, n_cols], dtype=np.int64)
+
+
+def _fluxes(n_rows, n_cols):
+    return np.zeros((4, n_rows, n_cols - 1)), np.zeros((4, n_rows - 1, n_cols))
+
+
+def _pressure(b_x, b_y, g=G):
+    """p_XX, p_YY at K = 1 from the bed gradient (as ``AvalancheFlow._fill_pressure``)."""
+    cos2 = 1.0 / (1.0 + b_x * b_x + b_y * b_y)
+    return 0.5 * g * cos2 * (1.0 - b_x * b_x * cos2), 0.5 * g * cos2 * (1.0 - b_y * b_y * cos2)
+
+
+def _random_case(rng, n_rows=6, n_cols=7, edge=CLOSED, walls=2, dry=0.3):
+    """A random state on a random bed, random states of motion, closed ring and a few inner walls."""
+    shape = (n_rows, n_cols)
+    status = _status(n_rows, n_cols, edge)
+    for _ in range(walls):
+        status[rng.integers(1, n_rows - 1), rng.integers(1, n_cols - 1)] = CLOSED
+    H = rng.uniform(0.1, 2.0, shape) * (rng.random(shape) > dry)
+    QX = rng.normal(0.0, 1.0, shape) * H
+    QY = rng.normal(0.0, 1.0, shape) * H
+    b_x = rng.uniform(-0.6, 0.6, shape)
+    b_y = rng.uniform(-0.6, 0.6, shape)
+    PXX, PYY = _pressure(b_x, b_y)
+    moving = rng.integers(0, 3, shape).astype(np.int8)
+    return dict(H=H, QX=QX, QY=QY, PXX=PXX, PYY=PYY, b_x=b_x, b_y=b_y, status=status, moving=moving)
+
+
+def _face_fluxes(case):
+    n_rows, n_cols = case["H"].shape
+    FX, FY = _fluxes(n_rows, n_cols)
+    FX[:] = np.nan  # every face must be written
+    FY[:] = np.nan
+    K.face_fluxes(
+        case["H"], case["QX"], case["QY"], case["PXX"], case["PYY"], case["b_x"], case["b_y"],
+        case["status"], case["moving"], FX, FY, _box(n_rows, n_cols),
+    )
+    return FX, FY
+
+
+def _c(a):
+    return np.ascontiguousarray(a)
+
+
+def _mirror_x(case):
+    """The mirror image X -> -X: X components of vectors change sign."""
+    out = {k: _c(v[:, ::-1]) for k, v in case.items()}
+    out["QX"] = -out["QX"]
+    out["b_x"] = -out["b_x"]
+    return out
+
+
+def _transpose(case):
+    """The swap X <-> Y of the axes (rows and columns, X and Y components)."""
+    t = {k: _c(v.T) for k, v in case.items()}
+    t["QX"], t["QY"] = t["QY"], t["QX"]
+    t["b_x"], t["b_y"] = t["b_y"], t["b_x"]
+    t["PXX"], t["PYY"] = t["PYY"], t["PXX"]
+    return t
+
+
+def _divergence(FX, FY, dx, dy):
+    """Flux divergence of component 0 at every node that has four faces (NaN on the ring)."""
+    div = np.full((FX.shape[1], FY.shape[2]), np.nan)
+    div[1:-1, 1:-1] = (FX[0, 1:-1, 1:] - FX[0, 1:-1, :-1]) / dx + (FY[0, 1:, 1:-1] - FY[0, :-1, 1:-1]) / dy
+    return div
+
+
+def _kp_flux(left, right):
+    """NumPy central-upwind flux (Kurganov-Petrova, docstring of numerics.fluxes) of side states (h, u_n, u_t, u_z, c)."""
+    hl, ul, tl, zl, cl = (np.asarray(x, float) for x in left)
+    hr, ur, tr, zr, cr = (np.asarray(x, float) for x in right)
+    a_p = np.maximum(np.maximum(ul + cl, ur + cr), 0.0)
+    a_m = np.minimum(np.minimum(ul - cl, ur - cr), 0.0)
+    s = a_p - a_m
+    UL = np.array([hl, hl * ul, hl * tl, hl * zl])
+    UR = np.array([hr, hr * ur, hr * tr, hr * zr])
+    return (a_p * UL * ul - a_m * UR * ur) / s + a_p * a_m / s * (UR - UL)
+
+
+# ------------------------------------------------------------------ face fluxes
+def test_central_upwind_flux_matches_numpy_formula():
+    """Kurganov-Petrova flux (docstring of numerics.fluxes) against a vectorised NumPy reference."""
+    rng = np.random.default_rng(1)
+    n = 200
+    hl, hr = rng.uniform(0.0, 2.0, n), rng.uniform(0.0, 2.0, n)
+    ul, ur, tl, tr, zl, zr = rng.normal(0.0, 2.0, (6, n))
+    cl, cr = np.sqrt(G * hl), np.sqrt(G * hr)
+    ref = _kp_flux((hl, ul, tl, zl, cl), (hr, ur, tr, zr, cr))
+    got = np.array([central_upwind_flux(hl[i], ul[i], tl[i], zl[i], cl[i], hr[i], ur[i], tr[i], zr[i], cr[i])
+                    for i in range(n)]).T
+    np.testing.assert_allclose(got, ref, rtol=1e-12, atol=1e-12)
+    # no speed at all (two dry sides at rest): no flux
+    assert central_upwind_flux(0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0) == (0.0, 0.0, 0.0, 0.0)
+
+
+@pytest.mark.parametrize("u, v", [(0.7, -0.4), (-1.3, 0.2), (9.0, 0.5), (-0.1, -8.0), (0.0, 0.0)])
+def test_face_fluxes_uniform_state_is_the_physical_advective_flux(u, v):
+    """Equal states either side of a face: the flux is the physical one, F = (H u_n, H u_n u_n, H u_n u_t, H u_n u_z).
+
+    The face fluxes carry no pressure (it acts on the cells, ``pressure_force``).
+    Sub- and supercritical states, either direction, on a plane oblique to the grid.
+    """
+    n_rows, n_cols = 6, 7
+    shape = (n_rows, n_cols)
+    h = 1.3
+    bx, by = 0.35, -0.2
+    case = dict(
+        H=np.full(shape, h), QX=np.full(shape, h * u), QY=np.full(shape, h * v),
+        b_x=np.full(shape, bx), b_y=np.full(shape, by), status=_status(n_rows, n_cols),
+        moving=np.full(shape, MOVING, dtype=np.int8),
+    )
+    case["PXX"], case["PYY"] = _pressure(case["b_x"], case["b_y"])
+    FX, FY = _face_fluxes(case)
+    uz = bx * u + by * v
+    ref_x = np.array([h * u, h * u * u, h * u * v, h * u * uz])
+    ref_y = np.array([h * v, h * v * v, h * v * u, h * v * uz])
+    inner_x = FX[:, 1:-1, 1:-1]  # faces between two core cells
+    inner_y = FY[:, 1:-1, 1:-1]
+    np.testing.assert_allclose(inner_x, np.broadcast_to(ref_x[:, None, None], inner_x.shape), rtol=1e-14, atol=1e-15)
+    np.testing.assert_allclose(inner_y, np.broadcast_to(ref_y[:, None, None], inner_y.shape), rtol=1e-14, atol=1e-15)
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_face_fluxes_mirror_symmetry(seed):
+    """Mirroring the state X -> -X mirrors the fluxes: the X-normal mass flux changes sign, magnitudes are kept."""
+    rng = np.random.default_rng(seed)
+    case = _random_case(rng, edge=[CLOSED, OPEN][seed % 2])
+    FX, FY = _face_fluxes(case)
+    GX, GY = _face_fluxes(_mirror_x(case))
+    # X faces: mass and the tangential and vertical momentum change sign, the normal momentum flux does not
+    sign_x = np.array([-1.0, 1.0, -1.0, -1.0])[:, None, None]
+    np.testing.assert_array_equal(GX, sign_x * FX[:, :, ::-1])
+    # Y faces: only the flux of the X momentum (their tangential component) changes sign
+    sign_y = np.array([1.0, 1.0, -1.0, 1.0])[:, None, None]
+    np.testing.assert_array_equal(GY, sign_y * FY[:, :, ::-1])
+    assert np.any(FX[0] != 0.0) and np.any(FY[0] != 0.0)
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_face_fluxes_transposition_maps_fx_to_fy(seed):
+    """Swapping the axes X <-> Y swaps the X and Y faces (component by component: normal, tangential, vertical)."""
+    rng = np.random.default_rng(10 + seed)
+    case = _random_case(rng, n_rows=6, n_cols=8, edge=[CLOSED, OPEN][seed % 2])
+    FX, FY = _face_fluxes(case)
+    GX, GY = _face_fluxes(_transpose(case))
+    np.testing.assert_array_equal(GX, FY.transpose(0, 2, 1))
+    np.testing.assert_array_equal(GY, FX.transpose(0, 2, 1))
+
+
+def test_face_fluxes_zero_between_cells_at_rest():
+    """No flux between cells at rest, whatever their state; a resting (PUSHED) cell gives nothing."""
+    rng = np.random.default_rng(3)
+    case = _random_case(rng, walls=0, dry=0.0)
+    case["moving"][:] = REST
+    FX, FY = _face_fluxes(case)
+    assert np.all(FX == 0.0) and np.all(FY == 0.0)
+    case["moving"][:] = PUSHED
+    FX, FY = _face_fluxes(case)
+    assert np.all(FX == 0.0) and np.all(FY == 0.0)
+
+    # one moving cell (3, 3) among pushed ones, uniform H: it gives its own outflow across the faces
+    # its velocity points through, and nothing across the others
+    n_rows, n_cols = case["H"].shape
+    h, u, v = 0.8, 0.6, -0.3
+    case["b_x"][:], case["b_y"][:] = 0.3, -0.45  # a plane: u_z is uniform too
+    case["PXX"], case["PYY"] = _pressure(case["b_x"], case["b_y"])
+    case["H"][:] = h
+    case["QX"][:] = h * u
+    case["QY"][:] = h * v
+    case["moving"][:] = PUSHED
+    case["moving"][3, 3] = MOVING
+    FX, FY = _face_fluxes(case)
+    uz = case["b_x"][3, 3] * u + case["b_y"][3, 3] * v
+    np.testing.assert_allclose(FX[:, 3, 3], [h * u, h * u * u, h * u * v, h * u * uz], rtol=1e-14)  # east face
+    np.testing.assert_allclose(FY[:, 2, 3], [h * v, h * v * v, h * v * u, h * v * uz], rtol=1e-14)  # south face
+    assert np.all(FX[:, 3, 2] == 0.0) and np.all(FY[:, 3, 3] == 0.0)  # west and north faces: flow points away
+    others_x = np.ones(FX.shape[1:], bool)
+    others_x[3, 3] = False
+    others_y = np.ones(FY.shape[1:], bool)
+    others_y[2, 3] = False
+    assert np.all(FX[:, others_x] == 0.0) and np.all(FY[:, others_y] == 0.0)
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_face_fluxes_no_mass_through_walls_and_only_out_of_open_edges(seed):
+    """Mass flux exactly 0 on every face to a closed node; open boundaries let mass out, never in."""
+    rng = np.random.default_rng(20 + seed)
+    case = _random_case(rng, n_rows=7, n_cols=8, walls=4, dry=0.2)
+    case["moving"][:] = MOVING
+    status = case["status"]
+    status[:, -1] = np.where(np.arange(status.shape[0]) % 2 == 0, OPEN, CLOSED)  # east edge: open and closed
+    status[0, 1:-1] = OPEN  # south edge open
+    FX, FY = _face_fluxes(case)
+    closed_x = (status[:, :-1] == CLOSED) | (status[:, 1:] == CLOSED)
+    closed_y = (status[:-1, :] == CLOSED) | (status[1:, :] == CLOSED)
+    assert np.all(FX[0][closed_x] == 0.0) and np.all(FY[0][closed_y] == 0.0)
+    # the walls still take momentum: the normal momentum flux on wall faces next to wet moving cells is not 0
+    assert np.any(FX[1][closed_x] != 0.0)
+    east_open = (status[:, 1:] == OPEN) & (status[:, :-1] == CORE)
+    south_open = (status[:-1, :] == OPEN) & (status[1:, :] == CORE)
+    assert np.all(FX[0][east_open] >= 0.0) and np.all(FY[0][south_open] <= 0.0)
+    assert np.any(FX[0][east_open] > 0.0) and np.any(FY[0][south_open] < 0.0)
+    # faces between two boundary nodes carry nothing
+    both_x = (status[:, :-1] != CORE) & (status[:, 1:] != CORE)
+    assert np.all(FX[:, both_x] == 0.0)
+
+
+@pytest.mark.parametrize("edge", [CLOSED, OPEN])
+@pytest.mark.parametrize("u, v", [(0.7, -0.4), (-1.3, 2.2), (6.0, 0.1)])
+def test_face_fluxes_at_the_edges_are_those_of_the_ghost_states(edge, u, v):
+    """Uniform moving state on a plane: each boundary face carries the central-upwind flux of the cell and its ghost.
+
+    The ghost copies H, u_t and the pressure; its normal velocity is the mirror image at a wall and for
+    inflow, a copy for outflow, and its u_z follows from it (u_z + b_n (u_n,ghost - u_n)).  Mass:
+    none through a wall or inward through an open edge.  (Reference built from the docstrings in NumPy.)
+    """
+    n_rows, n_cols = 5, 6
+    shape = (n_rows, n_cols)
+    h, bx, by = 1.1, 0.25, -0.4
+    case = dict(
+        H=np.full(shape, h), QX=np.full(shape, h * u), QY=np.full(shape, h * v),
+        b_x=np.full(shape, bx), b_y=np.full(shape, by), status=_status(n_rows, n_cols, edge),
+        moving=np.full(shape, MOVING, dtype=np.int8),
+    )
+    case["PXX"], case["PYY"] = _pressure(case["b_x"], case["b_y"])
+    FX, FY = _face_fluxes(case)
+    uz = bx * u + by * v
+    cx = np.sqrt(2.0 * case["PXX"][0, 0] * h)
+    cy = np.sqrt(2.0 * case["PYY"][0, 0] * h)
+
+    def ghost(un, bn, outward):
+        ug = un if edge != CLOSED and un * outward > 0.0 else -un
+        return ug, uz + bn * (ug - un)
+
+    # (face array, its cells, normal and tangential velocity, slope along the normal, wave speed, ghost side)
+    for F, index, un, ut, bn, c, outward in (
+        (FX, (slice(None), slice(1, -1), -1), u, v, bx, cx, 1.0),  # east edge
+        (FX, (slice(None), slice(1, -1), 0), u, v, bx, cx, -1.0),  # west edge
+        (FY, (slice(None), -1, slice(1, -1)), v, u, by, cy, 1.0),  # north edge
+        (FY, (slice(None), 0, slice(1, -1)), v, u, by, cy, -1.0),  # south edge
+    ):
+        ug, uzg = ghost(un, bn, outward)
+        cell, other = (h, un, ut, uz, c), (h, ug, ut, uzg, c)
+        ref = _kp_flux(cell, other) if outward > 0.0 else _kp_flux(other, cell)
+        if edge == CLOSED or ref[0] * outward < 0.0:
+            ref[0] = 0.0
+        got = F[index]
+        np.testing.assert_allclose(got, np.broadcast_to(ref[:, None], got.shape), rtol=1e-13, atol=1e-14)
+
+
+# ------------------------------------------------------------------ mass update
+def _random_face_fluxes(rng, status, scale):
+    """Arbitrary large face fluxes; 0 where face_fluxes gives no mass flux (a closed side, no core side)."""
+    n_rows, n_cols = status.shape
+    FX, FY = _fluxes(n_rows, n_cols)
+    FX[:] = rng.normal(0.0, scale, FX.shape)
+    FY[:] = rng.normal(0.0, scale, FY.shape)
+    for F, a, b, axis_sign in ((FX, status[:, :-1], status[:, 1:], 1), (FY, status[:-1, :], status[1:, :], 1)):
+        dead = (a == CLOSED) | (b == CLOSED) | ((a != CORE) & (b != CORE))
+        F[:, dead] = 0.0
+        # open boundaries only let mass out (as face_fluxes): negative toward an open right side, ...
+        F[0][(b == OPEN) & (a == CORE)] = np.abs(F[0][(b == OPEN) & (a == CORE)])
+        F[0][(a == OPEN) & (b == CORE)] = -np.abs(F[0][(a == OPEN) & (b == CORE)])
+    return FX, FY
+
+
+def _outflow(FX, FY, dt, dx, dy):
+    """dt times the outgoing mass flux of every node with four faces (the volume per area it gives)."""
+    out = np.zeros((FX.shape[1], FY.shape[2]))
+    out[1:-1, 1:-1] = dt * (
+        (np.maximum(FX[0, 1:-1, 1:], 0.0) + np.maximum(-FX[0, 1:-1, :-1], 0.0)) / dx
+        + (np.maximum(FY[0, 1:, 1:-1], 0.0) + np.maximum(-FY[0, :-1, 1:-1], 0.0)) / dy
+    )
+    return out
+
+
+@pytest.mark.parametrize("seed", range(5))
+def test_limit_outflow_keeps_H_non_negative_and_update_mass_conserves(seed):
+    """Huge fluxes and step: no cell gives more than it has, and with closed edges the volume is exact."""
+    rng = np.random.default_rng(30 + seed)
+    n_rows, n_cols, dx, dy, dt = 7, 8, 2.0, 3.0, 10.0
+    status = _status(n_rows, n_cols)
+    status[2, 3] = status[4, 5] = CLOSED
+    H = rng.uniform(0.0, 2.0, status.shape) * (rng.random(status.shape) > 0.25) * (status == CORE)
+    FX, FY = _random_face_fluxes(rng, status, 50.0)
+    FX0, FY0 = FX.copy(), FY.copy()
+    H0 = H.copy()
+    factor = np.zeros(H.shape, dtype=np.float32)
+    box = _box(n_rows, n_cols)
+    K.limit_outflow(H, FX, FY, status, dt, dx, dy, factor, box)
+    core = status == CORE
+    given = _outflow(FX, FY, dt, dx, dy)
+    # no cell gives more than its volume; the drained ones give all of it (within the float32 factor)
+    assert np.all(given[core] <= H0[core])
+    limited = core & (_outflow(FX0, FY0, dt, dx, dy) > H0)
+    assert limited.sum() >= 5
+    np.testing.assert_allclose(given[limited], H0[limited], rtol=1e-6)
+    # each face is scaled by its donor's factor (all four components), the others are untouched
+    donor_x = np.where(FX0[0] > 0.0, factor[:, :-1], factor[:, 1:])
+    np.testing.assert_allclose(FX, FX0 * np.minimum(donor_x, 1.0), rtol=1e-15)
+    donor_y = np.where(FY0[0] > 0.0, factor[:-1, :], factor[1:, :])
+    np.testing.assert_allclose(FY, FY0 * np.minimum(donor_y, 1.0), rtol=1e-15)
+    # the unclamped update is non-negative: the clamp of update_mass never has to act
+    ref = H0 - dt * _divergence(FX, FY, dx, dy)
+    assert np.all(ref[core] >= -1e-14 * H0.max())
+    out = K.update_mass(H, FX, FY, status, dt, dx, dy, box)
+    assert np.all(H >= 0.0)
+    np.testing.assert_allclose(H[core], np.maximum(ref[core], 0.0), rtol=0, atol=1e-14 * H0.max())
+    assert np.array_equal(H[~core], H0[~core])
+    assert out == 0.0
+    volume0 = H0.sum() * dx * dy
+    assert abs(H.sum() * dx * dy - volume0) <= 1e-14 * volume0
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_update_mass_open_edge_outflow_is_the_volume_lost(seed):
+    """With open edges the returned outflow rate times dt is the volume lost, to round-off."""
+    rng = np.random.default_rng(40 + seed)
+    n_rows, n_cols, dx, dy, dt = 6, 7, 1.5, 2.5, 4.0
+    status = _status(n_rows, n_cols)
+    status[:, -1] = OPEN  # east edge open
+    status[1:-1, 0] = [OPEN, CLOSED, OPEN, CLOSED]  # west edge: alternating
+    status[-1, 2:5] = OPEN  # part of the north edge
+    H = rng.uniform(0.2, 2.0, status.shape) * (status == CORE)
+    FX, FY = _random_face_fluxes(rng, status, 5.0)
+    H0 = H.copy()
+    box = _box(n_rows, n_cols)
+    K.limit_outflow(H, FX, FY, status, dt, dx, dy, np.zeros(H.shape, dtype=np.float32), box)
+    out = K.update_mass(H, FX, FY, status, dt, dx, dy, box)
+    # the NumPy reference of the outflow: mass fluxes through the faces to open nodes
+    ref_out = dy * (FX[0][(status[:, 1:] == OPEN) & (status[:, :-1] == CORE)].sum()
+                    - FX[0][(status[:, :-1] == OPEN) & (status[:, 1:] == CORE)].sum())
+    ref_out += dx * (FY[0][(status[1:, :] == OPEN) & (status[:-1, :] == CORE)].sum()
+                     - FY[0][(status[:-1, :] == OPEN) & (status[1:, :] == CORE)].sum())
+    np.testing.assert_allclose(out, ref_out, rtol=1e-13)
+    volume0 = H0.sum() * dx * dy
+    lost = volume0 - H.sum() * dx * dy
+    assert out > 0.0 and lost > 0.0
+    assert abs(out * dt - lost) <= 1e-14 * volume0
+
+
+@pytest.mark.parametrize("seed", range(3))
+def test_one_stage_of_fluxes_conserves_mass_and_stays_positive(seed):
+    """face_fluxes -> limit_outflow -> update_mass on a random state, closed edges, a much too long step."""
+    rng = np.random.default_rng(50 + seed)
+    case = _random_case(rng, n_rows=7, n_cols=8, walls=3)
+    n_rows, n_cols = case["H"].shape
+    case["H"] *= case["status"] == CORE
+    case["QX"] *= 5.0
+    FX, FY = _face_fluxes(case)
+    H = case["H"].copy()
+    dx, dy, dt, box = 1.0, 2.0, 3.0, _box(n_rows, n_cols)
+    K.limit_outflow(H, FX, FY, case["status"], dt, dx, dy, np.zeros(H.shape, dtype=np.float32), box)
+    ref = case["H"] - dt * _divergence(FX, FY, dx, dy)
+    core = case["status"] == CORE
+    assert np.all(ref[core] >= -1e-14)
+    out = K.update_mass(H, FX, FY, case["status"], dt, dx, dy, box)
+    assert out == 0.0 and np.all(H >= 0.0)
+    assert abs(H.sum() - case["H"].sum()) <= 1e-14 * case["H"].sum()
+
+
+# ------------------------------------------------------------------ turn onto the bed
+def _onto_bed_reference(q, b):
+    """NumPy: remove the component of q along the bed normal (-b_x, -b_y, 1), rescale to |q|."""
+    n = np.array([-b[0], -b[1], 1.0])
+    n /= np.linalg.norm(n)
+    t = q - (q @ n) * n
+    return t * np.linalg.norm(q) / np.linalg.norm(t)
+
+
+def test_onto_bed_keeps_magnitude_and_is_tangent():
+    rng = np.random.default_rng(60)
+    for _ in range(300):
+        q = rng.normal(0.0, 3.0, 3)
+        b = rng.normal(0.0, 1.0, 2) * rng.choice([0.0, 0.1, 1.0, 3.0])
+        tx, ty = K._onto_bed(q[0], q[1], q[2], b[0], b[1])
+        tz = b[0] * tx + b[1] * ty  # the vertical component of a bed-parallel vector
+        # magnitude under the bed metric is that of the 3D vector
+        assert np.sqrt(tx * tx + ty * ty + tz * tz) == pytest.approx(np.linalg.norm(q), rel=1e-13)
+        np.testing.assert_allclose([tx, ty, tz], _onto_bed_reference(q, b), rtol=1e-10, atol=1e-12)
+
+
+def test_onto_bed_leaves_tangent_vectors_and_zeroes_normal_ones():
+    rng = np.random.default_rng(61)
+    for _ in range(100):
+        qx, qy = rng.normal(0.0, 2.0, 2)
+        bx, by = rng.normal(0.0, 1.0, 2)
+        tx, ty = K._onto_bed(qx, qy, bx * qx + by * qy, bx, by)
+        np.testing.assert_allclose([tx, ty], [qx, qy], rtol=1e-13, atol=1e-15)
+    assert K._onto_bed(0.0, 0.0, 0.0, 0.3, 0.2) == (0.0, 0.0)
+    assert K._onto_bed(0.0, 0.0, 2.0, 0.0, 0.0) == (0.0, 0.0)  # purely normal on a flat bed: nothing tangent left
+    # flat bed: a vertical part is turned into the horizontal direction, the length kept
+    assert K._onto_bed(3.0, 4.0, 12.0, 0.0, 0.0) == pytest.approx((3.0 * 13.0 / 5.0, 4.0 * 13.0 / 5.0), rel=1e-15)
+
+
+# ------------------------------------------------------------------ walls
+DIRECTIONS = {"east": (0, 1, (1.0, 0.0)), "west": (0, -1, (-1.0, 0.0)),
+              "north": (1, 0, (0.0, 1.0)), "south": (-1, 0, (0.0, -1.0))}
+
+
+@pytest.mark.parametrize("config", range(16))
+def test_wall_reaction_removes_only_the_part_into_closed_neighbours(config):
+    """Each of the 16 wall configurations around a cell, random vectors; open neighbours are no walls."""
+    rng = np.random.default_rng(70 + config)
+    status = np.full((3, 3), OPEN, dtype=np.int8)
+    status[1, 1] = CORE
+    closed = [name for k, name in enumerate(DIRECTIONS) if config >> k & 1]
+    for name in closed:
+        dr, dc, _ = DIRECTIONS[name]
+        status[1 + dr, 1 + dc] = CLOSED
+    status[0, 0] = status[2, 2] = CLOSED  # diagonal neighbours do not count
+    for q in np.vstack([rng.normal(0.0, 1.0, (40, 2)), [[0.0, 0.0], [1.0, 0.0], [0.0, -1.0]]]):
+        ref = q.copy()
+        for name in closed:
+            e = np.array(DIRECTIONS[name][2])
+            into = ref @ e
+            if into > 0.0:
+                ref -= into * e
+        got = np.array(K._wall_reaction(q[0], q[1], status, 1, 1))
+        np.testing.assert_array_equal(got, ref)
+        for name in closed:  # nothing left into a wall
+            assert got @ np.array(DIRECTIONS[name][2]) <= 0.0
+
+
+def test_advect_momentum_leaves_no_momentum_into_walls_and_rest_untouched():
+    """After a stage's momentum update no cell moves into a closed neighbour; cells at rest are not touched."""
+    rng = np.random.default_rng(80)
+    case = _random_case(rng, n_rows=7, n_cols=8, walls=5, dry=0.1)
+    n_rows, n_cols = case["H"].shape
+    case["moving"][3, :] = REST
+    FX, FY = _face_fluxes(case)
+    QX, QY = case["QX"].copy(), case["QY"].copy()
+    cos_beta = 1.0 / np.sqrt(1.0 + case["b_x"] ** 2 + case["b_y"] ** 2)
+    K.advect_momentum(
+        case["H"], QX, QY, case["PXX"], case["PYY"], cos_beta, FX, FY, case["status"], case["b_x"], case["b_y"],
+        0.05, 1.0, 1.0, case["moving"], np.zeros(case["H"].shape, dtype=np.int8), _box(n_rows, n_cols),
+    )
+    status = case["status"]
+    core = status == CORE
+    untouched = ~core | (case["moving"] == REST)
+    assert np.array_equal(QX[untouched], case["QX"][untouched]) and np.array_equal(QY[untouched], case["QY"][untouched])
+    assert np.any(QX[~untouched] != case["QX"][~untouched])
+    for r, c in zip(*np.nonzero(core & ~untouched)):
+        assert not (status[r, c + 1] == CLOSED and QX[r, c] > 0.0)
+        assert not (status[r, c - 1] == CLOSED and QX[r, c] < 0.0)
+        assert not (status[r + 1, c] == CLOSED and QY[r, c] > 0.0)
+        assert not (status[r - 1, c] == CLOSED and QY[r, c] < 0.0)
+
+
+# ------------------------------------------------------------------ pressure
+def test_pressure_force_is_minus_the_divergence_of_the_pressure_tensor():
+    """H linear on a plane: -d_j P^ij = -g cos^2(beta) g^ij H d_j H (docstring of the module), interior cells."""
+    n_rows, n_cols, dx, dy = 7, 8, 1.5, 0.7
+    bx, by = 0.4, -0.25
+    shape = (n_rows, n_cols)
+    b_x, b_y = np.full(shape, bx), np.full(shape, by)
+    PXX, PYY = _pressure(b_x, b_y)
+    cos2 = 1.0 / (1.0 + bx * bx + by * by)
+    cos_beta = np.full(shape, np.sqrt(cos2))
+    X, Y = np.meshgrid(np.arange(n_cols) * dx, np.arange(n_rows) * dy)
+    sx, sy = 0.13, -0.08
+    H = 2.0 + sx * X + sy * Y
+    status = _status(n_rows, n_cols)
+    rest = np.zeros(shape, dtype=np.int8)
+    g_inv = np.eye(2) - cos2 * np.outer([bx, by], [bx, by])  # g^ij
+    for r in range(2, n_rows - 2):
+        for c in range(2, n_cols - 2):
+            ref = -G * cos2 * H[r, c] * (g_inv @ [sx, sy])
+            got = K.pressure_force(H, PXX, PYY, b_x, b_y, cos_beta, status, rest, r, c, dx, dy)
+            np.testing.assert_allclose(got, ref, rtol=1e-12)
+    # p_XY of a cell from p_XX, p_YY: 0.5 g cos^2 g^XY
+    assert K._pxy(PXX, PYY, b_x, b_y, cos_beta, 3, 3) == pytest.approx(0.5 * G * cos2 * g_inv[0, 1], rel=1e-13)
+    # a uniform layer feels no pressure force
+    H[:] = 1.7
+    for r, c in ((1, 1), (3, 3), (n_rows - 2, n_cols - 2)):  # next to the walls as well
+        assert K.pressure_force(H, PXX, PYY, b_x, b_y, cos_beta, status, rest, r, c, dx, dy) == (0.0, 0.0)
+
+
+def test_pressure_forces_of_a_pile_sum_to_zero():
+    """Constant coefficients, a pile surrounded by dry cells: the pressure forces are internal (sum 0)."""
+    rng = np.random.default_rng(90)
+    n_rows, n_cols = 9, 10
+    shape = (n_rows, n_cols)
+    H = np.zeros(shape)
+    H[3:6, 3:7] = rng.uniform(0.5, 2.0, (3, 4))
+    b = np.zeros(shape)
+    PXX, PYY = _pressure(b, b)
+    status = _status(n_rows, n_cols)
+    rest = np.zeros(shape, dtype=np.int8)
+    forces = np.array([[K.pressure_force(H, PXX, PYY, b, b, np.ones(shape), status, rest, r, c, 1.0, 1.0)
+                        for c in range(1, n_cols - 1)] for r in range(1, n_rows - 1)])
+    total = forces.reshape(-1, 2).sum(axis=0)
+    assert np.all(np.abs(total) <= 1e-13 * np.abs(forces).sum())
+    assert np.abs(forces).sum() > 1.0
+
+
+# ------------------------------------------------------------------ cheap exact kernels
+def test_heun_average_on_core_cells_in_the_box_only():
+    rng = np.random.default_rng(100)
+    shape = (6, 7)
+    status = _status(*shape)
+    status[2, 2] = CLOSED
+    U = [rng.normal(size=shape) for _ in range(6)]
+    H, QX, QY, H0, QX0, QY0 = (u.copy() for u in U)
+    box = np.array([0, 5, 1, 7], dtype=np.int64)
+    K.heun_average(H, QX, QY, H0, QX0, QY0, status, box)
+    inside = np.zeros(shape, bool)
+    inside[0:5, 1:7] = True
+    done = inside & (status == CORE)
+    for new, old, start in ((H, U[0], U[3]), (QX, U[1], U[4]), (QY, U[2], U[5])):
+        np.testing.assert_array_equal(new[done], 0.5 * (start[done] + old[done]))
+        np.testing.assert_array_equal(new[~done], old[~done])
+    np.testing.assert_array_equal(H0, U[3])
+
+
+def test_zero_thin_layers_zeroes_momentum_below_the_threshold_only():
+    rng = np.random.default_rng(101)
+    shape = (6, 7)
+    status = _status(*shape, edge=OPEN)
+    status[3, 3] = CLOSED
+    H = rng.uniform(0.0, 0.2, shape)
+    H[1, 1] = 0.0
+    cos_beta = rng.uniform(0.5, 1.0, shape)
+    QX0, QY0 = rng.normal(size=shape), rng.normal(size=shape)
+    QX, QY = QX0.copy(), QY0.copy()
+    thin = 0.05
+    box = np.array([0, 6, 0, 6], dtype=np.int64)
+    changed = K.zero_thin_layers(H, QX, QY, cos_beta, status, thin, box)
+    inside = np.zeros(shape, bool)
+    inside[:, :6] = True
+    zero = inside & ((status != CORE) | (H * cos_beta < thin) | (H <= 0.0))
+    assert changed and zero.sum() > 5 and (~zero & (status == CORE)).sum() > 5
+    assert np.all(QX[zero] == 0.0) and np.all(QY[zero] == 0.0)
+    np.testing.assert_array_equal(QX[~zero], QX0[~zero])
+    np.testing.assert_array_equal(QY[~zero], QY0[~zero])
+    assert not K.zero_thin_layers(H, QX, QY, cos_beta, status, thin, box)  # nothing left to zero
+
+
+def test_save_state_copies_the_box():
+    rng = np.random.default_rng(102)
+    shape = (5, 6)
+    H, QX, QY = (rng.normal(size=shape) for _ in range(3))
+    H0, QX0, QY0 = (np.full(shape, 7.0) for _ in range(3))
+    K.save_state(H, QX, QY, H0, QX0, QY0, np.array([1, 4, 2, 5], dtype=np.int64))
+    inside = np.zeros(shape, bool)
+    inside[1:4, 2:5] = True
+    for a, a0 in ((H, H0), (QX, QX0), (QY, QY0)):
+        np.testing.assert_array_equal(a0[inside], a[inside])
+        assert np.all(a0[~inside] == 7.0)
+
+
+def test_any_momentum_in_the_box():
+    shape = (5, 6)
+    QX, QY = np.zeros(shape), np.zeros(shape)
+    box = np.array([1, 4, 1, 5], dtype=np.int64)
+    assert not K.any_momentum(QX, QY, box)
+    QX[0, 0] = QY[4, 5] = 1.0  # outside the box
+    assert not K.any_momentum(QX, QY, box)
+    QY[3, 4] = -1e-300
+    assert K.any_momentum(QX, QY, box)
+    QY[3, 4] = 0.0
+    QX[1, 1] = 2.0
+    assert K.any_momentum(QX, QY, box)
+
+
+def test_momentum_energy_matches_numpy_sum():
+    rng = np.random.default_rng(103)
+    shape = (6, 7)
+    status = _status(*shape)
+    status[2, 4] = CLOSED
+    H = rng.uniform(0.0, 2.0, shape) * (rng.random(shape) > 0.3)
+    QX, QY, b_x, b_y = (rng.normal(size=shape) for _ in range(4))
+    box = np.array([0, 6, 1, 6], dtype=np.int64)
+    inside = np.zeros(shape, bool)
+    inside[:, 1:6] = True
+    wet = inside & (status == CORE) & (H > 0.0)
+    qz = b_x * QX + b_y * QY
+    ref = np.sum((QX**2 + QY**2 + qz**2)[wet] / H[wet])
+    assert K.momentum_energy(H, QX, QY, b_x, b_y, status, box) == pytest.approx(ref, rel=1e-13)
+
+
+def test_cfl_rate_and_track_wet_region_match_numpy():
+    """The CFL rate from its docstring formula; the box fits the wet core cells plus WET_HALO."""
+    rng = np.random.default_rng(104)
+    n_rows, n_cols = 16, 18
+    shape = (n_rows, n_cols)
+    status = _status(n_rows, n_cols)
+    H = np.zeros(shape)
+    H[6:9, 7:11] = rng.uniform(0.1, 2.0, (3, 4))
+    H[0, 5] = 5.0  # wet boundary node: not counted
+    QX, QY = rng.normal(size=shape) * H, rng.normal(size=shape) * H
+    b_x, b_y = rng.uniform(-0.5, 0.5, shape), rng.uniform(-0.5, 0.5, shape)
+    PXX, PYY = _pressure(b_x, b_y)
+    cos_beta = 1.0 / np.sqrt(1.0 + b_x**2 + b_y**2)
+    g, k_sup, cfl, dx, dy = G, 1.7, 0.4, 2.0, 3.0
+    wet = (status == CORE) & (H > 0.0)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        wave = ((np.abs(QX / H) + np.sqrt(2 * k_sup * PXX * H)) / dx + (np.abs(QY / H) + np.sqrt(2 * k_sup * PYY * H)) / dy)
+    sin_max = np.sqrt(1.0 - cos_beta[wet].min() ** 2)
+    ref = max(wave[wet].max(), np.sqrt(cfl * g * sin_max / min(dx, dy)))
+    box = _box(n_rows, n_cols)
+    assert K.cfl_rate(H, QX, QY, PXX, PYY, cos_beta, status, g, k_sup, cfl, dx, dy, box) == pytest.approx(ref, rel=1e-14)
+    moving = np.full(shape, MOVING, dtype=np.int8)
+    FX, FY = _fluxes(n_rows, n_cols)
+    FX[:] = 1.0
+    FY[:] = 1.0
+    any_wet, rate = K.track_wet_region(H, QX, QY, PXX, PYY, cos_beta, status, g, k_sup, cfl, dx, dy, box, moving, FX, FY)
+    assert any_wet and rate == pytest.approx(ref, rel=1e-14)
+    halo = K.WET_HALO
+    expected = [max(6 - halo, 0), min(9 + halo, n_rows), max(7 - halo, 0), min(11 + halo, n_cols)]
+    assert list(box) == expected
+    inside = np.zeros(shape, bool)
+    inside[expected[0]:expected[1], expected[2]:expected[3]] = True
+    assert np.all(moving[~inside] == 0) and np.all(moving[inside] == MOVING)
+    # faces touching a cell that left the box are cleared, the faces inside kept
+    assert np.all(FX[:, ~(inside[:, :-1] & inside[:, 1:])] == 0.0) and np.all(FX[:, inside[:, :-1] & inside[:, 1:]] == 1.0)
+    assert np.all(FY[:, ~(inside[:-1] & inside[1:])] == 0.0) and np.all(FY[:, inside[:-1] & inside[1:]] == 1.0)
+    # at rest without lateral pressure the acceleration rate of the steepest wet cell sets the step
+    zeros = np.zeros(shape)
+    accel = np.sqrt(cfl * g * sin_max / min(dx, dy))
+    assert K.cfl_rate(H, zeros, zeros, zeros, zeros, cos_beta, status, g, k_sup, cfl, dx, dy,
+                      _box(n_rows, n_cols)) == pytest.approx(accel, rel=1e-14)
+    # nothing wet: rate 0, empty box
+    H[:] = 0.0
+    assert K.cfl_rate(H, QX, QY, PXX, PYY, cos_beta, status, g, k_sup, cfl, dx, dy, _box(n_rows, n_cols)) == 0.0
+    any_wet, rate = K.track_wet_region(H, QX, QY, PXX, PYY, cos_beta, status, g, k_sup, cfl, dx, dy, box, moving, FX, FY)
+    assert not any_wet and rate == 0.0 and list(box) == [0, 0, 0, 0]
+
+
+def test_rest_state_and_fields_in_sync():
+    rng = np.random.default_rng(105)
+    shape = (5, 6)
+    status = _status(*shape)
+    H = rng.uniform(0.0, 2.0, shape) * (rng.random(shape) > 0.3)
+    QX, QY = rng.normal(size=shape) * H, rng.normal(size=shape) * H
+    QX[2, 2] = QY[2, 2] = 0.0
+    H[2, 2] = H[3, 3] = H[1, 4] = 0.5
+    QX[3, 3], QY[3, 3] = 0.0, 0.2  # moving along Y only
+    QX[1, 4], QY[1, 4] = -0.1, 0.0  # along X only
+    rest = np.full(shape, 9, dtype=np.int8)
+    K.rest_state(H, QX, QY, status, rest, _box(*shape))
+    wet = (status == CORE) & (H > 0.0)
+    still = (QX == 0.0) & (QY == 0.0)
+    np.testing.assert_array_equal(rest, np.where(wet, np.where(still, 1, 2), 0))
+    assert rest[2, 2] == 1 and rest[3, 3] == 2 and rest[1, 4] == 2
+    cos_beta = rng.uniform(0.5, 1.0, shape)
+    h = H * cos_beta
+    with np.errstate(divide="ignore", invalid="ignore"):
+        u = np.where(H > 0.0, QX / H, 0.0)
+        v = np.where(H > 0.0, QY / H, 0.0)
+    assert K.fields_in_sync(h, u, v, H, QX, QY, cos_beta)
+    for field in (h, u, v):
+        field[3, 4] = np.nextafter(field[3, 4], np.inf)
+        assert not K.fields_in_sync(h, u, v, H, QX, QY, cos_beta)
+        field[3, 4] = np.nextafter(field[3, 4], -np.inf)
+    dry = np.argwhere(H == 0.0)[0]
+    u[tuple(dry)] = 1.0  # a velocity on a dry node
+    assert not K.fields_in_sync(h, u, v, H, QX, QY, cos_beta)
+
+
+def test_checksum_is_fnv1a_of_the_bits():
+    z = np.random.default_rng(106).normal(size=(4, 5))
+    value = 14695981039346656037
+    for word in z.ravel().view(np.uint64):
+        value = ((value ^ int(word)) * 1099511628211) % 2**64
+    assert int(K.checksum(z)) == value
+    y = z.copy()
+    y[2, 3] = np.nextafter(y[2, 3], np.inf)
+    assert K.checksum(y) != K.checksum(z)
+
+
+def test_entrain_adds_mass_at_rest():
+    """Entrained mass joins at rest: Q unchanged, H gains taken / cos(beta), the bed loses taken."""
+    rng = np.random.default_rng(107)
+    shape = (6, 7)
+    status = _status(*shape)
+    H = rng.uniform(0.0, 1.0, shape) * (rng.random(shape) > 0.2)
+    QX, QY = rng.normal(size=shape) * H, rng.normal(size=shape) * H
+    erodible = rng.uniform(0.0, 0.05, shape) * (rng.random(shape) > 0.2)
+    coefficient = rng.uniform(0.0, 0.02, shape)
+    b_x, b_y = rng.uniform(-0.5, 0.5, shape), rng.uniform(-0.5, 0.5, shape)
+    cos_beta = 1.0 / np.sqrt(1.0 + b_x**2 + b_y**2)
+    thin, dt = 0.05, 0.7
+    H0, QX0, QY0, E0 = H.copy(), QX.copy(), QY.copy(), erodible.copy()
+    total = K.entrain(H, QX, QY, erodible, coefficient, status, cos_beta, b_x, b_y, thin, dt, _box(*shape))
+    act = (status == CORE) & (coefficient > 0) & (E0 > 0) & (H0 > 0) & (H0 * cos_beta >= thin)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        speed = np.sqrt(QX0**2 + QY0**2 + (b_x * QX0 + b_y * QY0) ** 2) / H0
+    taken = np.where(act, np.minimum(coefficient * speed * dt, E0), 0.0)
+    assert np.any(taken == E0) and np.any((taken > 0) & (taken < E0))  # both branches of the cap
+    np.testing.assert_array_equal(QX, QX0)
+    np.testing.assert_array_equal(QY, QY0)
+    np.testing.assert_allclose(erodible, E0 - taken, rtol=0, atol=1e-16)
+    np.testing.assert_allclose(H, H0 + taken / cos_beta, rtol=1e-15)
+    assert total == pytest.approx((taken / cos_beta).sum(), rel=1e-13)
