@@ -3,8 +3,8 @@ import argparse
 import math
 import sys
 import time
+import warnings
 
-import numpy as np
 
 from ._validation import angle, finite_positive
 from .physics import EARTH_PRESSURE_MODELS
@@ -166,21 +166,6 @@ def build_parser():
     return parser
 
 
-def _centre_of_mass(x, z, volume):
-    """Volume-weighted horizontal position and bed elevation of the mass (m, m)."""
-    total = float(volume.sum())
-    if total <= 0.0:
-        return math.nan, math.nan
-    return float((volume * x).sum()) / total, float((volume * z).sum()) / total
-
-
-def _travel_angle(z0, z1, x0, x1):
-    """atan(drop / horizontal distance) (deg); nan if the distance is not positive."""
-    if not (x1 - x0 > 0.0):
-        return math.nan
-    return math.degrees(math.atan2(z0 - z1, x1 - x0))
-
-
 def run_example(
     cell_size=10.0,
     friction_angle=30.0,
@@ -219,43 +204,35 @@ def run_example(
     grid : RasterModelGrid
         The grid with the fields after the run.
     """
-    from .component import AvalancheFlow, core_mask
+    from .component import AvalancheFlow
     from .examples import inclined_plane_to_flat
+    from .io import Recorder
+    from .runout import reach, runout
 
     start = time.perf_counter()
     grid = inclined_plane_to_flat(cell_size=cell_size)
     flow = AvalancheFlow(grid, basal_friction_angle=friction_angle, earth_pressure=earth_pressure)
 
-    x = grid.x_of_node
+    x, y = grid.x_of_node, grid.y_of_node
     z = grid.at_node["topographic__elevation"]
     h = grid.at_node["avalanche__flow_depth"]
-    core = core_mask(grid)
-    # bed area of a node's cell: dx dy / cos(beta); h is bed-normal
-    cell_area = grid.dx * grid.dy / np.cos(grid.at_node["topographic__slope_angle"])
+    released = h > runout_threshold
+    com0 = flow.centre_of_mass
 
-    released = h > 0.0
-    top = int(np.flatnonzero(released)[np.argmin(x[released])])
-    x_top, z_top = float(x[top]), float(z[top])
-    x_com0, z_com0 = _centre_of_mass(x[core], z[core], (h * cell_area)[core])
-
-    run = flow.run_until_stopped(max_time, kinetic_energy_fraction=stop_fraction, progress=progress)
+    recorder = Recorder(flow, interval=1.0)  # its mass log holds the centre of mass's path
+    run = recorder.run(max_time, until_stopped=True, kinetic_energy_fraction=stop_fraction, progress=progress)
     wall = time.perf_counter() - start
-
     stop = describe_stop(flow.stop_reason, stop_fraction)
-
-    x_com1, z_com1 = _centre_of_mass(x[core], z[core], (h * cell_area)[core])
+    com1 = flow.centre_of_mass
+    with warnings.catch_warnings():  # mass that left: the table says so itself (format_results)
+        warnings.simplefilter("ignore", UserWarning)
+        summary = runout(recorder.to_dataset(), thickness_threshold=runout_threshold)
     released_volume = flow.initial_volume
     balance = (flow.volume + flow.volume_out - released_volume) / released_volume
 
-    def front(depth):
-        reached = core & (depth > runout_threshold)
-        if not np.any(reached):
-            return math.nan, math.nan
-        node = int(np.flatnonzero(reached)[np.argmax(x[reached])])
-        return float(x[node]) - x_top, _travel_angle(z_top, float(z[node]), x_top, float(x[node]))
-
-    runout, runout_angle = front(grid.at_node["avalanche__max_flow_depth"])
-    deposit, deposit_angle = front(h)
+    # the deposit front: the same definition as the runout (runout.reach), on the deposit
+    _, far, deposit, fall = reach(x, y, z, released, h > runout_threshold)
+    deposit_angle = math.degrees(math.atan2(fall, deposit)) if deposit > 0.0 else math.nan
 
     results = {
         "grid": f"{grid.shape[0]} x {grid.shape[1]} nodes, {cell_size:g} m cells",
@@ -276,15 +253,16 @@ def run_example(
         "peak_speed": float(grid.at_node["avalanche__max_speed"].max()),
         "peak_pressure": float(grid.at_node["avalanche__max_pressure"].max()) / 1000.0,
         "runout_threshold": runout_threshold,
-        "runout": runout,
-        "travel_angle": runout_angle,
+        "runout": summary.runout_length,
+        "travel_angle": summary.travel_angle,
         "deposit_runout": deposit,
         "deposit_travel_angle": deposit_angle,
-        "com_x_start": x_com0,
-        "com_z_start": z_com0,
-        "com_x_end": x_com1,
-        "com_z_end": z_com1,
-        "com_travel_angle": _travel_angle(z_com0, z_com1, x_com0, x_com1),
+        "com_x_start": com0[0],
+        "com_z_start": com0[2],
+        "com_x_end": com1[0],
+        "com_z_end": com1[2],
+        "com_path_length": summary.com_path_length,
+        "com_travel_angle": summary.com_travel_angle,
     }
     return results, grid
 
@@ -325,6 +303,7 @@ def format_results(results):
         ("com_z_start", "centre of mass z, start", ".1f", "m"),
         ("com_x_end", "centre of mass x, end", ".1f", "m"),
         ("com_z_end", "centre of mass z, end", ".2f", "m"),
+        ("com_path_length", "centre-of-mass path length", ".1f", "m"),
         ("com_travel_angle", "centre-of-mass travel angle", ".2f", "deg"),
     ]
     cells = [(label, _fmt(results[key], spec), unit) for key, label, spec, unit in rows if key in results]

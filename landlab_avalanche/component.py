@@ -452,9 +452,11 @@ class AvalancheFlow(Component):
         s.cfl, s.thin_layer, s.curvature = self._cfl, self._thin_layer, self._curvature
         s.k_sup, s.k_rest = self._k_sup, (self._k_rest_lo, self._k_rest_hi)
         s.entrainment = self._entrainment if self._entrains else np.zeros((1, 1))
-        s.exchange_model, s.upsilon, s.cos2_phi = self._exchange_model, self._upsilon, self._cos2_phi
-        s.gamma0, s.k_min, s.k_max = self._gamma0, self._k_min, self._k_max
-        s.cohesion_length, s.upsilon_max = self._cohesion_length, self._upsilon_max
+        s.exchange_model, s.upsilon = self._exchange_model, self._upsilon
+        s.exchange_law = (
+            self._exchange_model, self._gamma0, self._k_min, self._k_max, self._cohesion_length,
+            self._upsilon_max, self._cos2_phi,
+        )
         s.set_friction(self._law, self._P, self._mu)
 
     def _node2d(self, name):
@@ -671,7 +673,7 @@ class AvalancheFlow(Component):
             and not self._stale
             and fields_in_sync(
                 h.reshape(self._shape), u.reshape(self._shape), v.reshape(self._shape),
-                self._solver.H, self._solver.QX, self._solver.QY, self._solver.cos_beta,
+                self._solver.U, self._solver.T,
             )
         ):
             return
@@ -735,8 +737,7 @@ class AvalancheFlow(Component):
 
     def _update_peaks(self):
         update_peaks(
-            self._solver.H, self._solver.QX, self._solver.QY, self._solver.cos_beta, self._solver.b_x, self._solver.b_y, self._status,
-            self._density, self._peak_threshold, self._clock,
+            self._solver.U, self._solver.T, self._status, self._density, self._peak_threshold, self._clock,
             self._node2d("avalanche__max_flow_depth"),
             self._node2d("avalanche__max_speed"),
             self._node2d("avalanche__max_pressure"),
@@ -866,7 +867,7 @@ class AvalancheFlow(Component):
             if bar is not None:
                 bar.update(run)
             # the energy test costs a pass over the wet region: the rule asks for it only when needed
-            ended = rule.reason(any_momentum(self._solver.QX, self._solver.QY, self._solver.box), self._kinetic_energy)
+            ended = rule.reason(any_momentum(self._solver.U, self._solver.box), self._kinetic_energy)
             if ended is not None:
                 reason = ended
                 break
@@ -962,6 +963,24 @@ class AvalancheFlow(Component):
         return self._volume_out
 
     @property
+    def centre_of_mass(self):
+        """(x, y, z) of the mass in the domain (m): x, y and the bed elevation z weighted by volume.
+
+        Each cell weighs its volume, h / cos(beta) x dx dy (the volume per
+        horizontal area H times the cell's map area); NaN when the domain
+        holds no mass. The :class:`~landlab_avalanche.io.Recorder`'s mass log,
+        :func:`~landlab_avalanche.runout.runout` and the built-in example all
+        take this one. Like :attr:`volume`, it is the state of the last call.
+        """
+        H = self._solver.H.ravel()
+        wet = H > 0.0  # closed nodata nodes may hold NaN elevations: only wet (core) cells count
+        total = float(H[wet].sum())
+        if total <= 0.0:
+            return (math.nan, math.nan, math.nan)
+        z = self._grid.at_node["topographic__elevation"]
+        return tuple(float(np.dot(H[wet], q[wet]) / total) for q in (self._grid.x_of_node, self._grid.y_of_node, z))
+
+    @property
     def flowing_volume(self):
         """Volume of the mass that is moving, in cells with a nonzero velocity (m3)."""
         moving = (self._status == 0) & ((self._solver.QX != 0.0) | (self._solver.QY != 0.0))
@@ -983,8 +1002,7 @@ class AvalancheFlow(Component):
         """Everything a restart needs beyond the grid's fields: (keywords, arrays, scalars, fields in sync)."""
         fields = self._grid.at_node
         in_sync = not self._stale and fields_in_sync(
-            *(fields[name].reshape(self._shape) for name in (_DEPTH, _U, _V)), self._solver.H, self._solver.QX, self._solver.QY,
-            self._solver.cos_beta,
+            *(fields[name].reshape(self._shape) for name in (_DEPTH, _U, _V)), self._solver.U, self._solver.T
         )
         arrays = {name: array.copy() for name, array in self._state_arrays().items()}
         scalars = {name: getattr(self, name) for name in self._STATE_SCALARS}
@@ -1006,7 +1024,7 @@ class AvalancheFlow(Component):
         self._stale = not in_sync
 
     def _kinetic_energy(self):
-        energy = momentum_energy(self._solver.H, self._solver.QX, self._solver.QY, self._solver.b_x, self._solver.b_y, self._status, self._solver.box)
+        energy = momentum_energy(self._solver.U, self._solver.T, self._status, self._solver.box)
         return 0.5 * self._density * energy * self._dx * self._dy
 
     @property

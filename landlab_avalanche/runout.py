@@ -74,6 +74,43 @@ def _angle(drop, length):
     return math.degrees(math.atan2(drop, length)) if length > 0.0 else float("nan")
 
 
+def reach(x, y, z, released, reached):
+    """Where a flow started and how far it went: the one definition of runout in the package.
+
+    The top of the release is the highest released node; the farthest
+    point is the reached node farthest from it in the horizontal; the runout
+    length is that distance and the fall the drop between them (the alpha
+    angle is atan(fall / length)).
+
+    Parameters
+    ----------
+    x, y, z : ndarray
+        Node coordinates and bed elevation (m), all of one shape.
+    released, reached : ndarray of bool
+        Released nodes, and nodes the flow reached, of the same shape.
+
+    Returns
+    -------
+    top, far : tuple of int
+        Indices of the top of the release and of the farthest point.
+    length, fall : float
+        Runout length and fall (m).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> x = np.arange(5.0); y = np.zeros(5); z = np.array([4.0, 3.0, 2.0, 1.0, 1.0])
+    >>> reach(x, y, z, x < 1.5, x < 3.5)
+    ((0,), (3,), 3.0, 3.0)
+    """
+    top = np.unravel_index(np.argmax(np.where(released, z, -np.inf)), z.shape)
+    distance = np.where(reached, np.hypot(x - x[top], y - y[top]), -1.0)
+    far = np.unravel_index(np.argmax(distance), z.shape)
+    top = tuple(int(i) for i in top)
+    far = tuple(int(i) for i in far)
+    return top, far, float(distance[far]), float(z[top] - z[far])
+
+
 def runout(dataset, thickness_threshold=0.1, pressure_threshold=None):
     """Runout length, travel angles and reached area of a recorded run.
 
@@ -145,12 +182,8 @@ def runout(dataset, thickness_threshold=0.1, pressure_threshold=None):
         raise ValueError(
             f"thickness_threshold: no node of the first record is {thickness_threshold} m thick; lower it"
         )
-    top = np.unravel_index(np.argmax(np.where(released, z, -np.inf)), z.shape)
     reached = dataset["avalanche__max_flow_depth"].values >= thickness_threshold
-    distance = np.where(reached, np.hypot(X - X[top], Y - Y[top]), -1.0)
-    far = np.unravel_index(np.argmax(distance), z.shape)
-    length = float(distance[far])
-    fall = float(z[top] - z[far])
+    top, far, length, fall = reach(X, Y, z, released, reached)
     cell = float(dataset.attrs.get("dx", abs(x[1] - x[0]))) * float(dataset.attrs.get("dy", abs(y[1] - y[0])))
     pressure_area = float("nan")
     if pressure_threshold is not None:

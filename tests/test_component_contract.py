@@ -433,8 +433,7 @@ def test_time_step_from_the_wet_box_pass_is_the_cfl_rate_to_the_last_bit(earth_p
     dt = flow.calc_time_step()
     s = flow._solver
     rate = wet_region.cfl_rate(
-        s.H, s.QX, s.QY, s.PXX, s.PYY, s.cos_beta, s.status, G, s.k_sup,
-        0.4, grid.dx, grid.dy, np.array([0, grid.shape[0], 0, grid.shape[1]]),
+        s.U, s.T, s.status, G, s.k_sup, 0.4, grid.dx, grid.dy, np.array([0, grid.shape[0], 0, grid.shape[1]]),
     )
     assert 0.0 < dt == 0.4 / rate
 

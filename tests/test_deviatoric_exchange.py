@@ -19,6 +19,31 @@ from landlab_avalanche.physics.yield_criteria import upsilon_table
 CLOSED = 4
 
 
+
+def _pack(H, QX, QY, b_x, b_y, cos_beta, PXX, PYY):
+    """The packed state U and terrain T the kernels take, from the arrays the tests build."""
+    return np.stack([H, QX, QY]), np.stack([b_x, b_y, cos_beta, PXX, PYY])
+
+
+def _deviatoric_exchange(H, QX, QY, status, moving, b_x, b_y, cos_beta, mu, dx, dy, model, table, gamma0, k_min,
+                         k_max, cohesion_length, upsilon_max, cos2_phi, PXX, PYY, dt, FX, FY, box):
+    """``exchange.deviatoric_exchange`` on unpacked arrays (it adds to FX, FY only)."""
+    U, T = _pack(H, QX, QY, b_x, b_y, cos_beta, PXX, PYY)
+    law = (model, gamma0, k_min, k_max, cohesion_length, upsilon_max, cos2_phi)
+    exchange.deviatoric_exchange(U, T, status, moving, FX, FY, mu, table, law, dt, dx, dy, box)
+
+
+def _deviatoric_exchange_solved(H, QX, QY, status, moving, b_x, b_y, cos_beta, mu, dx, dy, model, table, gamma0,
+                                k_min, k_max, cohesion_length, upsilon_max, cos2_phi, PXX, PYY, dt, FX, FY, box,
+                                rest, trial, sweeps, warm, shear, drive, *scratch):
+    """``exchange.deviatoric_exchange_solved`` on unpacked arrays (it adds to FX, FY and fills the scratch)."""
+    U, T = _pack(H, QX, QY, b_x, b_y, cos_beta, PXX, PYY)
+    law = (model, gamma0, k_min, k_max, cohesion_length, upsilon_max, cos2_phi)
+    return exchange.deviatoric_exchange_solved(
+        U, T, status, moving, rest, FX, FY, mu, table, law, dt, dx, dy, box, (trial, sweeps, warm, shear, drive),
+        tuple(scratch),
+    )
+
 def _p(b, cos_beta):
     """Pressure coefficient at K = 1 along the axis of bed gradient b: 0.5 g cos^2 (1 - b^2 cos^2)."""
     cos2 = cos_beta**2
@@ -70,7 +95,7 @@ def _exchange(seed, model, dt, shape=(9, 11), dx=2.0, dy=1.5, slope=(0.3, -0.2))
     box = np.array([1, n_rows - 1, 1, n_cols - 1], dtype=np.int64)
     table = upsilon_table(35.0, "matsuoka_nakai")
     cos2_phi = math.cos(math.radians(35.0)) ** 2
-    exchange.deviatoric_exchange(
+    _deviatoric_exchange(
         H, QX, QY, status, moving, b_x, b_y, cos_beta, mu, dx, dy, model, table, 1e-3, 0.05, 20.0,
         0.0, 0.95, cos2_phi, _p(b_x, cos_beta), _p(b_y, cos_beta), dt, FX, FY, box,
     )
@@ -122,7 +147,7 @@ def test_uniform_motion_exchanges_nothing():
     FX = np.zeros((4, 6, 6))
     FY = np.zeros((4, 5, 7))
     args = (np.zeros(shape), np.zeros(shape), np.ones(shape), np.full(shape, 0.5), 1.0, 1.0)
-    exchange.deviatoric_exchange(
+    _deviatoric_exchange(
         H, QX, QY, status, np.where(status == 0, 2, 0).astype(np.int8), *args, 1,
         upsilon_table(35.0, "matsuoka_nakai"), 1e-3, 0.05, 20.0, 0.0, 0.95, 0.67, *_flat(shape), 0.1, FX, FY,
         np.array([1, 5, 1, 6], dtype=np.int64),
@@ -150,7 +175,7 @@ def test_one_dimensional_compression_pushes_the_slower_cell_with_the_passive_str
     FX = np.zeros((4, 3, 3))
     FY = np.zeros((4, 2, 4))
     dt, dx, phi, delta = 1e-4, 1.0, 35.0, 25.0
-    exchange.deviatoric_exchange(
+    _deviatoric_exchange(
         H, QX, QY, status, np.where(status == 0, 2, 0).astype(np.int8), np.zeros(shape), np.zeros(shape),
         np.ones(shape), np.full(shape, math.tan(math.radians(delta))), dx, 1.0, model,
         upsilon_table(phi, "matsuoka_nakai"), 1e-3, 0.05, 20.0, 0.0, 0.95, math.cos(math.radians(phi)) ** 2,
@@ -182,7 +207,7 @@ def test_the_exchange_never_drives_relative_motion():
     assert kx > 1.0
     FX = np.zeros((4, 5, 3))
     FY = np.zeros((4, 4, 4))
-    exchange.deviatoric_exchange(
+    _deviatoric_exchange(
         H, QX, QY, status, np.where(status == 0, 2, 0).astype(np.int8), np.zeros(shape), np.zeros(shape),
         np.ones(shape), np.full(shape, 0.5), 1.0, 1.0, 1, upsilon_table(35.0, "matsuoka_nakai"), 1e-3, 0.05,
         20.0, 0.0, 0.95, 0.67, *_flat(shape), 0.01, FX, FY, np.array([1, 4, 1, 3], dtype=np.int64),
@@ -210,7 +235,7 @@ def test_on_a_plane_tilted_to_both_axes_the_work_is_measured_on_the_bed(model):
     FX = np.zeros((4, 3, 3))
     FY = np.zeros((4, 2, 4))
     dt = 1.0
-    exchange.deviatoric_exchange(
+    _deviatoric_exchange(
         H, QX, QY, status, np.where(status == 0, 2, 0).astype(np.int8), b, b, cos_beta,
         np.full(shape, math.tan(math.radians(25.0))), 1.0, 1.0, model, upsilon_table(35.0, "matsuoka_nakai"),
         1e-3, 0.05, 20.0, 0.0, 0.95, math.cos(math.radians(35.0)) ** 2, _p(b, cos_beta), _p(b, cos_beta), dt,
@@ -240,7 +265,7 @@ def test_the_dry_margin_beside_a_flow_is_no_shear():
     QY = np.zeros(shape)
     FX = np.zeros((4, 9, 7))
     FY = np.zeros((4, 8, 8))
-    exchange.deviatoric_exchange(
+    _deviatoric_exchange(
         H, QX, QY, status, np.where(H > 0.0, 2, 0).astype(np.int8), np.zeros(shape), np.zeros(shape),
         np.ones(shape), np.full(shape, 0.5), 1.0, 1.0, 1, upsilon_table(35.0, "matsuoka_nakai"), 1e-3, 0.05,
         20.0, 0.0, 0.95, 0.67, *_flat(shape), 1e-4, FX, FY, np.array([1, 8, 1, 7], dtype=np.int64),
@@ -267,7 +292,7 @@ def _solved(seed, model, dt, drive, slope=(0.3, -0.2), shape=(9, 11), dx=2.0, dy
     scratch = [np.zeros(shape) for _ in range(5)] + [
         np.zeros((2, n_rows, n_cols - 1)) if k % 2 == 0 else np.zeros((2, n_rows - 1, n_cols)) for k in range(8)
     ]
-    alpha, _, _ = exchange.deviatoric_exchange_solved(
+    alpha, _, _ = _deviatoric_exchange_solved(
         H, QX, QY, status, moving, b_x, b_y, cos_beta, np.full(shape, math.tan(math.radians(25.0))), dx, dy,
         model, upsilon_table(35.0, "matsuoka_nakai"), 1e-3, 0.05, 20.0, 0.0, 0.95, math.cos(math.radians(35.0)) ** 2,
         _p(b_x, cos_beta), _p(b_y, cos_beta), dt, FX, FY, box, np.zeros(shape, dtype=np.int8), False, sweeps, False,

@@ -1,7 +1,8 @@
 """Unit tests of the compiled kernels, each against a NumPy reference or an exact property.
 
-The kernels are called directly on small arrays laid out as ``AvalancheFlow``
-lays them out (``component._allocate``): state (n_rows, n_cols) float64,
+The kernels are called directly on small arrays laid out as the solver lays
+them out (``numerics.solver.FlowSolver``): the packed state U (3, n_rows,
+n_cols) and terrain T (5, n_rows, n_cols) float64,
 status and states of motion int8, face fluxes FX (4, n_rows, n_cols - 1) and
 FY (4, n_rows - 1, n_cols), ``box`` int64 [r0, r1, c0, c1).  A ring of
 boundary nodes surrounds the core cells, as on a Landlab raster (the kernels
@@ -10,8 +11,8 @@ read the neighbours of core cells without bounds checks).
 import numpy as np
 import pytest
 
-# Every kernel is reached through this one name (the kernels may move to other modules).
-from landlab_avalanche.numerics import stepping as K
+from landlab_avalanche.numerics import advection, cells, pressure, rest, sources, state, wet_region
+from landlab_avalanche.numerics.codes import WET_HALO
 from landlab_avalanche.numerics.fluxes import central_upwind_flux
 
 CORE, OPEN, CLOSED = 0, 1, 4  # Landlab node status: core, fixed value (open), closed
@@ -34,8 +35,23 @@ def _fluxes(n_rows, n_cols):
     return np.zeros((4, n_rows, n_cols - 1)), np.zeros((4, n_rows - 1, n_cols))
 
 
+def _U(H, QX, QY):
+    """The packed state the kernels take (a copy), and its three parts H, QX, QY as views of it."""
+    U = np.stack([H, QX, QY])
+    return U, U[0], U[1], U[2]
+
+
+def _T(b_x, b_y, cos_beta=None, PXX=None, PYY=None):
+    """The packed terrain (b_X, b_Y, cos(beta), p_XX, p_YY); the parts not given from the gradient."""
+    if cos_beta is None:
+        cos_beta = 1.0 / np.sqrt(1.0 + b_x**2 + b_y**2)
+    if PXX is None:
+        PXX, PYY = _pressure(b_x, b_y)
+    return np.stack([b_x, b_y, cos_beta, PXX, PYY])
+
+
 def _pressure(b_x, b_y, g=G):
-    """p_XX, p_YY at K = 1 from the bed gradient (as ``AvalancheFlow._fill_pressure``)."""
+    """p_XX, p_YY at K = 1 from the bed gradient (as ``FlowSolver.set_terrain``)."""
     cos2 = 1.0 / (1.0 + b_x * b_x + b_y * b_y)
     return 0.5 * g * cos2 * (1.0 - b_x * b_x * cos2), 0.5 * g * cos2 * (1.0 - b_y * b_y * cos2)
 
@@ -61,10 +77,9 @@ def _face_fluxes(case):
     FX, FY = _fluxes(n_rows, n_cols)
     FX[:] = np.nan  # every face must be written
     FY[:] = np.nan
-    K.face_fluxes(
-        case["H"], case["QX"], case["QY"], case["PXX"], case["PYY"], case["b_x"], case["b_y"],
-        case["status"], case["moving"], FX, FY, _box(n_rows, n_cols),
-    )
+    U, _, _, _ = _U(case["H"], case["QX"], case["QY"])
+    T = _T(case["b_x"], case["b_y"], PXX=case["PXX"], PYY=case["PYY"])
+    advection.face_fluxes(U, T, case["status"], case["moving"], FX, FY, _box(n_rows, n_cols))
     return FX, FY
 
 
@@ -318,7 +333,8 @@ def test_limit_outflow_keeps_H_non_negative_and_update_mass_conserves(seed):
     H0 = H.copy()
     factor = np.zeros(H.shape, dtype=np.float32)
     box = _box(n_rows, n_cols)
-    K.limit_outflow(H, FX, FY, status, dt, dx, dy, factor, box)
+    U, H, _, _ = _U(H, H, H)
+    advection.limit_outflow(U, status, FX, FY, factor, dt, dx, dy, box)
     core = status == CORE
     given = _outflow(FX, FY, dt, dx, dy)
     # no cell gives more than its volume; the drained ones give all of it (within the float32 factor)
@@ -334,7 +350,7 @@ def test_limit_outflow_keeps_H_non_negative_and_update_mass_conserves(seed):
     # the unclamped update is non-negative: the clamp of update_mass never has to act
     ref = H0 - dt * _divergence(FX, FY, dx, dy)
     assert np.all(ref[core] >= -1e-14 * H0.max())
-    out = K.update_mass(H, FX, FY, status, dt, dx, dy, box)
+    out = advection.update_mass(U, status, FX, FY, dt, dx, dy, box)
     assert np.all(H >= 0.0)
     np.testing.assert_allclose(H[core], np.maximum(ref[core], 0.0), rtol=0, atol=1e-14 * H0.max())
     assert np.array_equal(H[~core], H0[~core])
@@ -356,8 +372,9 @@ def test_update_mass_open_edge_outflow_is_the_volume_lost(seed):
     FX, FY = _random_face_fluxes(rng, status, 5.0)
     H0 = H.copy()
     box = _box(n_rows, n_cols)
-    K.limit_outflow(H, FX, FY, status, dt, dx, dy, np.zeros(H.shape, dtype=np.float32), box)
-    out = K.update_mass(H, FX, FY, status, dt, dx, dy, box)
+    U, H, _, _ = _U(H, H, H)
+    advection.limit_outflow(U, status, FX, FY, np.zeros(H.shape, dtype=np.float32), dt, dx, dy, box)
+    out = advection.update_mass(U, status, FX, FY, dt, dx, dy, box)
     # the NumPy reference of the outflow: mass fluxes through the faces to open nodes
     ref_out = dy * (FX[0][(status[:, 1:] == OPEN) & (status[:, :-1] == CORE)].sum()
                     - FX[0][(status[:, :-1] == OPEN) & (status[:, 1:] == CORE)].sum())
@@ -381,11 +398,12 @@ def test_one_stage_of_fluxes_conserves_mass_and_stays_positive(seed):
     FX, FY = _face_fluxes(case)
     H = case["H"].copy()
     dx, dy, dt, box = 1.0, 2.0, 3.0, _box(n_rows, n_cols)
-    K.limit_outflow(H, FX, FY, case["status"], dt, dx, dy, np.zeros(H.shape, dtype=np.float32), box)
+    U, H, _, _ = _U(H, H, H)
+    advection.limit_outflow(U, case["status"], FX, FY, np.zeros(H.shape, dtype=np.float32), dt, dx, dy, box)
     ref = case["H"] - dt * _divergence(FX, FY, dx, dy)
     core = case["status"] == CORE
     assert np.all(ref[core] >= -1e-14)
-    out = K.update_mass(H, FX, FY, case["status"], dt, dx, dy, box)
+    out = advection.update_mass(U, case["status"], FX, FY, dt, dx, dy, box)
     assert out == 0.0 and np.all(H >= 0.0)
     assert abs(H.sum() - case["H"].sum()) <= 1e-14 * case["H"].sum()
 
@@ -404,7 +422,7 @@ def test_onto_bed_keeps_magnitude_and_is_tangent():
     for _ in range(300):
         q = rng.normal(0.0, 3.0, 3)
         b = rng.normal(0.0, 1.0, 2) * rng.choice([0.0, 0.1, 1.0, 3.0])
-        tx, ty = K._onto_bed(q[0], q[1], q[2], b[0], b[1])
+        tx, ty = cells._onto_bed(q[0], q[1], q[2], b[0], b[1])
         tz = b[0] * tx + b[1] * ty  # the vertical component of a bed-parallel vector
         # magnitude under the bed metric is that of the 3D vector
         assert np.sqrt(tx * tx + ty * ty + tz * tz) == pytest.approx(np.linalg.norm(q), rel=1e-13)
@@ -416,12 +434,12 @@ def test_onto_bed_leaves_tangent_vectors_and_zeroes_normal_ones():
     for _ in range(100):
         qx, qy = rng.normal(0.0, 2.0, 2)
         bx, by = rng.normal(0.0, 1.0, 2)
-        tx, ty = K._onto_bed(qx, qy, bx * qx + by * qy, bx, by)
+        tx, ty = cells._onto_bed(qx, qy, bx * qx + by * qy, bx, by)
         np.testing.assert_allclose([tx, ty], [qx, qy], rtol=1e-13, atol=1e-15)
-    assert K._onto_bed(0.0, 0.0, 0.0, 0.3, 0.2) == (0.0, 0.0)
-    assert K._onto_bed(0.0, 0.0, 2.0, 0.0, 0.0) == (0.0, 0.0)  # purely normal on a flat bed: nothing tangent left
+    assert cells._onto_bed(0.0, 0.0, 0.0, 0.3, 0.2) == (0.0, 0.0)
+    assert cells._onto_bed(0.0, 0.0, 2.0, 0.0, 0.0) == (0.0, 0.0)  # purely normal on a flat bed: nothing tangent left
     # flat bed: a vertical part is turned into the horizontal direction, the length kept
-    assert K._onto_bed(3.0, 4.0, 12.0, 0.0, 0.0) == pytest.approx((3.0 * 13.0 / 5.0, 4.0 * 13.0 / 5.0), rel=1e-15)
+    assert cells._onto_bed(3.0, 4.0, 12.0, 0.0, 0.0) == pytest.approx((3.0 * 13.0 / 5.0, 4.0 * 13.0 / 5.0), rel=1e-15)
 
 
 # ------------------------------------------------------------------ walls
@@ -447,7 +465,7 @@ def test_wall_reaction_removes_only_the_part_into_closed_neighbours(config):
             into = ref @ e
             if into > 0.0:
                 ref -= into * e
-        got = np.array(K._wall_reaction(q[0], q[1], status, 1, 1))
+        got = np.array(cells._wall_reaction(q[0], q[1], status, 1, 1))
         np.testing.assert_array_equal(got, ref)
         for name in closed:  # nothing left into a wall
             assert got @ np.array(DIRECTIONS[name][2]) <= 0.0
@@ -462,9 +480,11 @@ def test_advect_momentum_leaves_no_momentum_into_walls_and_rest_untouched():
     FX, FY = _face_fluxes(case)
     QX, QY = case["QX"].copy(), case["QY"].copy()
     cos_beta = 1.0 / np.sqrt(1.0 + case["b_x"] ** 2 + case["b_y"] ** 2)
-    K.advect_momentum(
-        case["H"], QX, QY, case["PXX"], case["PYY"], cos_beta, FX, FY, case["status"], case["b_x"], case["b_y"],
-        0.05, 1.0, 1.0, case["moving"], np.zeros(case["H"].shape, dtype=np.int8), _box(n_rows, n_cols),
+    U, _, QX, QY = _U(case["H"], QX, QY)
+    T = _T(case["b_x"], case["b_y"], cos_beta, case["PXX"], case["PYY"])
+    advection.advect_momentum(
+        U, T, case["status"], case["moving"], np.zeros(case["H"].shape, dtype=np.int8), FX, FY, 0.05, 1.0, 1.0,
+        _box(n_rows, n_cols),
     )
     status = case["status"]
     core = status == CORE
@@ -497,14 +517,14 @@ def test_pressure_force_is_minus_the_divergence_of_the_pressure_tensor():
     for r in range(2, n_rows - 2):
         for c in range(2, n_cols - 2):
             ref = -G * cos2 * H[r, c] * (g_inv @ [sx, sy])
-            got = K.pressure_force(H, PXX, PYY, b_x, b_y, cos_beta, status, rest, r, c, dx, dy)
+            got = pressure.pressure_force(H, PXX, PYY, b_x, b_y, cos_beta, status, rest, r, c, dx, dy)
             np.testing.assert_allclose(got, ref, rtol=1e-12)
     # p_XY of a cell from p_XX, p_YY: 0.5 g cos^2 g^XY
-    assert K._pxy(PXX, PYY, b_x, b_y, cos_beta, 3, 3) == pytest.approx(0.5 * G * cos2 * g_inv[0, 1], rel=1e-13)
+    assert cells._pxy(PXX, PYY, b_x, b_y, cos_beta, 3, 3) == pytest.approx(0.5 * G * cos2 * g_inv[0, 1], rel=1e-13)
     # a uniform layer feels no pressure force
     H[:] = 1.7
     for r, c in ((1, 1), (3, 3), (n_rows - 2, n_cols - 2)):  # next to the walls as well
-        assert K.pressure_force(H, PXX, PYY, b_x, b_y, cos_beta, status, rest, r, c, dx, dy) == (0.0, 0.0)
+        assert pressure.pressure_force(H, PXX, PYY, b_x, b_y, cos_beta, status, rest, r, c, dx, dy) == (0.0, 0.0)
 
 
 def test_pressure_forces_of_a_pile_sum_to_zero():
@@ -518,7 +538,7 @@ def test_pressure_forces_of_a_pile_sum_to_zero():
     PXX, PYY = _pressure(b, b)
     status = _status(n_rows, n_cols)
     rest = np.zeros(shape, dtype=np.int8)
-    forces = np.array([[K.pressure_force(H, PXX, PYY, b, b, np.ones(shape), status, rest, r, c, 1.0, 1.0)
+    forces = np.array([[pressure.pressure_force(H, PXX, PYY, b, b, np.ones(shape), status, rest, r, c, 1.0, 1.0)
                         for c in range(1, n_cols - 1)] for r in range(1, n_rows - 1)])
     total = forces.reshape(-1, 2).sum(axis=0)
     assert np.all(np.abs(total) <= 1e-13 * np.abs(forces).sum())
@@ -534,7 +554,9 @@ def test_heun_average_on_core_cells_in_the_box_only():
     U = [rng.normal(size=shape) for _ in range(6)]
     H, QX, QY, H0, QX0, QY0 = (u.copy() for u in U)
     box = np.array([0, 5, 1, 7], dtype=np.int64)
-    K.heun_average(H, QX, QY, H0, QX0, QY0, status, box)
+    S, H, QX, QY = _U(H, QX, QY)
+    S0, H0, QX0, QY0 = _U(H0, QX0, QY0)
+    state.heun_average(S, S0, status, box)
     inside = np.zeros(shape, bool)
     inside[0:5, 1:7] = True
     done = inside & (status == CORE)
@@ -556,7 +578,9 @@ def test_zero_thin_layers_zeroes_momentum_below_the_threshold_only():
     QX, QY = QX0.copy(), QY0.copy()
     thin = 0.05
     box = np.array([0, 6, 0, 6], dtype=np.int64)
-    changed = K.zero_thin_layers(H, QX, QY, cos_beta, status, thin, box)
+    U, H, QX, QY = _U(H, QX, QY)
+    T = _T(np.zeros(shape), np.zeros(shape), cos_beta)
+    changed = state.zero_thin_layers(U, T, status, thin, box)
     inside = np.zeros(shape, bool)
     inside[:, :6] = True
     zero = inside & ((status != CORE) | (H * cos_beta < thin) | (H <= 0.0))
@@ -564,7 +588,7 @@ def test_zero_thin_layers_zeroes_momentum_below_the_threshold_only():
     assert np.all(QX[zero] == 0.0) and np.all(QY[zero] == 0.0)
     np.testing.assert_array_equal(QX[~zero], QX0[~zero])
     np.testing.assert_array_equal(QY[~zero], QY0[~zero])
-    assert not K.zero_thin_layers(H, QX, QY, cos_beta, status, thin, box)  # nothing left to zero
+    assert not state.zero_thin_layers(U, T, status, thin, box)  # nothing left to zero
 
 
 def test_save_state_copies_the_box():
@@ -572,7 +596,9 @@ def test_save_state_copies_the_box():
     shape = (5, 6)
     H, QX, QY = (rng.normal(size=shape) for _ in range(3))
     H0, QX0, QY0 = (np.full(shape, 7.0) for _ in range(3))
-    K.save_state(H, QX, QY, H0, QX0, QY0, np.array([1, 4, 2, 5], dtype=np.int64))
+    U, H, QX, QY = _U(H, QX, QY)
+    U0, H0, QX0, QY0 = _U(H0, QX0, QY0)
+    state.save_state(U, U0, np.array([1, 4, 2, 5], dtype=np.int64))
     inside = np.zeros(shape, bool)
     inside[1:4, 2:5] = True
     for a, a0 in ((H, H0), (QX, QX0), (QY, QY0)):
@@ -584,14 +610,15 @@ def test_any_momentum_in_the_box():
     shape = (5, 6)
     QX, QY = np.zeros(shape), np.zeros(shape)
     box = np.array([1, 4, 1, 5], dtype=np.int64)
-    assert not K.any_momentum(QX, QY, box)
+    U, _, QX, QY = _U(np.zeros(shape), QX, QY)
+    assert not state.any_momentum(U, box)
     QX[0, 0] = QY[4, 5] = 1.0  # outside the box
-    assert not K.any_momentum(QX, QY, box)
+    assert not state.any_momentum(U, box)
     QY[3, 4] = -1e-300
-    assert K.any_momentum(QX, QY, box)
+    assert state.any_momentum(U, box)
     QY[3, 4] = 0.0
     QX[1, 1] = 2.0
-    assert K.any_momentum(QX, QY, box)
+    assert state.any_momentum(U, box)
 
 
 def test_momentum_energy_matches_numpy_sum():
@@ -607,7 +634,8 @@ def test_momentum_energy_matches_numpy_sum():
     wet = inside & (status == CORE) & (H > 0.0)
     qz = b_x * QX + b_y * QY
     ref = np.sum((QX**2 + QY**2 + qz**2)[wet] / H[wet])
-    assert K.momentum_energy(H, QX, QY, b_x, b_y, status, box) == pytest.approx(ref, rel=1e-13)
+    U, _, _, _ = _U(H, QX, QY)
+    assert state.momentum_energy(U, _T(b_x, b_y), status, box) == pytest.approx(ref, rel=1e-13)
 
 
 def test_cfl_rate_and_track_wet_region_match_numpy():
@@ -630,14 +658,16 @@ def test_cfl_rate_and_track_wet_region_match_numpy():
     sin_max = np.sqrt(1.0 - cos_beta[wet].min() ** 2)
     ref = max(wave[wet].max(), np.sqrt(cfl * g * sin_max / min(dx, dy)))
     box = _box(n_rows, n_cols)
-    assert K.cfl_rate(H, QX, QY, PXX, PYY, cos_beta, status, g, k_sup, cfl, dx, dy, box) == pytest.approx(ref, rel=1e-14)
+    U, H, QX, QY = _U(H, QX, QY)
+    T = _T(b_x, b_y, cos_beta, PXX, PYY)
+    assert wet_region.cfl_rate(U, T, status, g, k_sup, cfl, dx, dy, box) == pytest.approx(ref, rel=1e-14)
     moving = np.full(shape, MOVING, dtype=np.int8)
     FX, FY = _fluxes(n_rows, n_cols)
     FX[:] = 1.0
     FY[:] = 1.0
-    any_wet, rate = K.track_wet_region(H, QX, QY, PXX, PYY, cos_beta, status, g, k_sup, cfl, dx, dy, box, moving, FX, FY)
+    any_wet, rate = wet_region.track_wet_region(U, T, status, moving, FX, FY, g, k_sup, cfl, dx, dy, box)
     assert any_wet and rate == pytest.approx(ref, rel=1e-14)
-    halo = K.WET_HALO
+    halo = WET_HALO
     expected = [max(6 - halo, 0), min(9 + halo, n_rows), max(7 - halo, 0), min(11 + halo, n_cols)]
     assert list(box) == expected
     inside = np.zeros(shape, bool)
@@ -649,12 +679,13 @@ def test_cfl_rate_and_track_wet_region_match_numpy():
     # at rest without lateral pressure the acceleration rate of the steepest wet cell sets the step
     zeros = np.zeros(shape)
     accel = np.sqrt(cfl * g * sin_max / min(dx, dy))
-    assert K.cfl_rate(H, zeros, zeros, zeros, zeros, cos_beta, status, g, k_sup, cfl, dx, dy,
-                      _box(n_rows, n_cols)) == pytest.approx(accel, rel=1e-14)
+    still, _, _, _ = _U(H, zeros, zeros)
+    assert wet_region.cfl_rate(still, _T(b_x, b_y, cos_beta, zeros, zeros), status, g, k_sup, cfl, dx, dy,
+                               _box(n_rows, n_cols)) == pytest.approx(accel, rel=1e-14)
     # nothing wet: rate 0, empty box
     H[:] = 0.0
-    assert K.cfl_rate(H, QX, QY, PXX, PYY, cos_beta, status, g, k_sup, cfl, dx, dy, _box(n_rows, n_cols)) == 0.0
-    any_wet, rate = K.track_wet_region(H, QX, QY, PXX, PYY, cos_beta, status, g, k_sup, cfl, dx, dy, box, moving, FX, FY)
+    assert wet_region.cfl_rate(U, T, status, g, k_sup, cfl, dx, dy, _box(n_rows, n_cols)) == 0.0
+    any_wet, rate = wet_region.track_wet_region(U, T, status, moving, FX, FY, g, k_sup, cfl, dx, dy, box)
     assert not any_wet and rate == 0.0 and list(box) == [0, 0, 0, 0]
 
 
@@ -668,25 +699,27 @@ def test_rest_state_and_fields_in_sync():
     H[2, 2] = H[3, 3] = H[1, 4] = 0.5
     QX[3, 3], QY[3, 3] = 0.0, 0.2  # moving along Y only
     QX[1, 4], QY[1, 4] = -0.1, 0.0  # along X only
-    rest = np.full(shape, 9, dtype=np.int8)
-    K.rest_state(H, QX, QY, status, rest, _box(*shape))
+    start = np.full(shape, 9, dtype=np.int8)
+    U, H, QX, QY = _U(H, QX, QY)
+    rest.rest_state(U, status, start, _box(*shape))
     wet = (status == CORE) & (H > 0.0)
     still = (QX == 0.0) & (QY == 0.0)
-    np.testing.assert_array_equal(rest, np.where(wet, np.where(still, 1, 2), 0))
-    assert rest[2, 2] == 1 and rest[3, 3] == 2 and rest[1, 4] == 2
+    np.testing.assert_array_equal(start, np.where(wet, np.where(still, 1, 2), 0))
+    assert start[2, 2] == 1 and start[3, 3] == 2 and start[1, 4] == 2
     cos_beta = rng.uniform(0.5, 1.0, shape)
+    T = _T(np.zeros(shape), np.zeros(shape), cos_beta)
     h = H * cos_beta
     with np.errstate(divide="ignore", invalid="ignore"):
         u = np.where(H > 0.0, QX / H, 0.0)
         v = np.where(H > 0.0, QY / H, 0.0)
-    assert K.fields_in_sync(h, u, v, H, QX, QY, cos_beta)
+    assert state.fields_in_sync(h, u, v, U, T)
     for field in (h, u, v):
         field[3, 4] = np.nextafter(field[3, 4], np.inf)
-        assert not K.fields_in_sync(h, u, v, H, QX, QY, cos_beta)
+        assert not state.fields_in_sync(h, u, v, U, T)
         field[3, 4] = np.nextafter(field[3, 4], -np.inf)
     dry = np.argwhere(H == 0.0)[0]
     u[tuple(dry)] = 1.0  # a velocity on a dry node
-    assert not K.fields_in_sync(h, u, v, H, QX, QY, cos_beta)
+    assert not state.fields_in_sync(h, u, v, U, T)
 
 
 def test_checksum_is_fnv1a_of_the_bits():
@@ -694,10 +727,10 @@ def test_checksum_is_fnv1a_of_the_bits():
     value = 14695981039346656037
     for word in z.ravel().view(np.uint64):
         value = ((value ^ int(word)) * 1099511628211) % 2**64
-    assert int(K.checksum(z)) == value
+    assert int(state.checksum(z)) == value
     y = z.copy()
     y[2, 3] = np.nextafter(y[2, 3], np.inf)
-    assert K.checksum(y) != K.checksum(z)
+    assert state.checksum(y) != state.checksum(z)
 
 
 def test_entrain_adds_mass_at_rest():
@@ -713,7 +746,8 @@ def test_entrain_adds_mass_at_rest():
     cos_beta = 1.0 / np.sqrt(1.0 + b_x**2 + b_y**2)
     thin, dt = 0.05, 0.7
     H0, QX0, QY0, E0 = H.copy(), QX.copy(), QY.copy(), erodible.copy()
-    total = K.entrain(H, QX, QY, erodible, coefficient, status, cos_beta, b_x, b_y, thin, dt, _box(*shape))
+    U, H, QX, QY = _U(H, QX, QY)
+    total = sources.entrain(U, _T(b_x, b_y, cos_beta), status, erodible, coefficient, thin, dt, _box(*shape))
     act = (status == CORE) & (coefficient > 0) & (E0 > 0) & (H0 > 0) & (H0 * cos_beta >= thin)
     with np.errstate(divide="ignore", invalid="ignore"):
         speed = np.sqrt(QX0**2 + QY0**2 + (b_x * QX0 + b_y * QY0) ** 2) / H0

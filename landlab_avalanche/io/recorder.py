@@ -145,18 +145,12 @@ class Recorder:
 
     def log(self, time=None):
         """Append a row to the mass log only (no snapshot); ``time`` as in :meth:`record`."""
-        flow, grid = self._flow, self._flow.grid
+        flow = self._flow
         t = flow.elapsed_time if time is None else float(time)
         if self._log_time and abs(t - self._log_time[-1]) <= self._tolerance():
             return
         self._log_time.append(t)
-        weight = grid.at_node["avalanche__flow_depth"] / np.cos(grid.at_node["topographic__slope_angle"])
-        wet = weight > 0.0  # closed nodata nodes may hold NaN elevations: leave them out
-        total = weight[wet].sum()
-        com = [np.nan, np.nan, np.nan]
-        if total > 0.0:
-            com = [float(np.dot(weight[wet], q[wet]) / total)
-                   for q in (grid.x_of_node, grid.y_of_node, grid.at_node["topographic__elevation"])]
+        com = flow.centre_of_mass
         values = {
             "volume": flow.volume,
             "flowing_volume": flow.flowing_volume,

@@ -3,7 +3,7 @@ import numpy as np
 from numba import njit, prange
 
 from .cells import _onto_bed, _wall_reaction
-from .codes import CLOSED, CORE, MOVING
+from .codes import B_X, B_Y, CLOSED, CORE, COS_BETA, MASS, MOMENTUM_X, MOMENTUM_Y, MOVING, P_XX, P_YY
 from .fluxes import central_upwind_flux
 from .pressure import pressure_force
 from .reconstruct import limited_slope
@@ -17,6 +17,7 @@ def _velocity(h, qn, qt, bn, bt):
     un = qn / h
     ut = qt / h
     return un, ut, bn * un + bt * ut
+
 
 @njit(cache=True)
 def _face_value(h_m, h_0, h_p, qn_m, qn_0, qn_p, qt_m, qt_0, qt_p, bn_m, bn_0, bn_p, bt_m, bt_0, bt_p, limited, sign):
@@ -43,12 +44,14 @@ def _face_value(h_m, h_0, h_p, qn_m, qn_0, qn_p, qt_m, qt_0, qt_p, bn_m, bn_0, b
             uz = uz + sign * 0.5 * limited_slope(uz_m, uz, uz_p)
     return h, un, ut, uz
 
+
 @njit(cache=True)
 def _ghost_normal_velocity(un_core, ghost_status, outward_sign):
     """Normal velocity of the ghost state: a mirror at walls and for inflow, a copy for outflow."""
     if ghost_status != CLOSED and un_core * outward_sign > 0.0:
         return un_core
     return -un_core
+
 
 @njit(cache=True)
 def _riemann(s_l, s_r, m_l, m_r, l, r):
@@ -89,14 +92,17 @@ def _riemann(s_l, s_r, m_l, m_r, l, r):
         f_h = 0.0  # open boundaries only let mass out
     return f_h, f_n, f_t, f_z
 
+
 @njit(cache=True, parallel=True)
-def face_fluxes(H, QX, QY, PXX, PYY, b_x, b_y, status, moving, FX, FY, box):
+def face_fluxes(U, T, status, moving, FX, FY, box):
     """Advective fluxes on all X faces (FX, shape (4, n_rows, n_cols-1)) and Y faces (FY).
 
     Component 0 is the mass flux, 1, 2, 3 the fluxes of the face-normal,
     tangential and vertical momentum, all per unit face length; the pressure
     acts as a force on each cell (``pressure_force``).
     """
+    H, QX, QY = U[MASS], U[MOMENTUM_X], U[MOMENTUM_Y]
+    b_x, b_y, PXX, PYY = T[B_X], T[B_Y], T[P_XX], T[P_YY]
     n_rows, n_cols = H.shape
     for r in prange(max(box[0] - 1, 0), box[1]):
         for axis in range(2):  # X faces of row r, then Y faces between rows r and r + 1 (one inlined body)
@@ -142,12 +148,14 @@ def face_fluxes(H, QX, QY, PXX, PYY, b_x, b_y, status, moving, FX, FY, box):
                     s_l, s_r, moving[r, c], moving[rb, cb], left, right
                 )
 
+
 @njit(cache=True, inline="always")  # array arguments: see _face_value
 def _limit_face(F, r, c, factor):
     """Scale a face's fluxes by its donor's factor: the momentum goes only with the mass it rides on."""
     if factor < 1.0:
         for k in range(F.shape[0]):
             F[k, r, c] *= factor
+
 
 @njit(cache=True, inline="always")  # array arguments: see _face_value
 def _outflow_factor(H, FX, FY, status, dt, dx, dy, r, c):
@@ -162,8 +170,9 @@ def _outflow_factor(H, FX, FY, status, dt, dx, dy, r, c):
     ) * dt
     return H[r, c] / out if out > H[r, c] else 1.0
 
+
 @njit(cache=True, parallel=True)
-def limit_outflow(H, FX, FY, status, dt, dx, dy, factor, box):
+def limit_outflow(U, status, FX, FY, factor, dt, dx, dy, box):
     """Scale each cell's outflow so that H stays >= 0.
 
     Where a donor's outflow is scaled, the momentum fluxes of those faces are
@@ -176,6 +185,7 @@ def limit_outflow(H, FX, FY, status, dt, dx, dy, factor, box):
     unscaled fluxes first, then each row scales its own faces (X faces of the
     row and Y faces to the next row), so rows run in parallel.
     """
+    H = U[MASS]
     for r in prange(box[0], box[1]):
         for c in range(box[2], box[3]):
             f = _outflow_factor(H, FX, FY, status, dt, dx, dy, r, c)
@@ -190,9 +200,11 @@ def limit_outflow(H, FX, FY, status, dt, dx, dy, factor, box):
             for c in range(box[2], box[3]):
                 _limit_face(FY, r, c, factor[r, c] if FY[0, r, c] > 0.0 else factor[r + 1, c])
 
+
 @njit(cache=True)
-def update_mass(H, FX, FY, status, dt, dx, dy, box):
+def update_mass(U, status, FX, FY, dt, dx, dy, box):
     """Conservative update of H; returns the volume rate (m3/s) leaving through open boundaries."""
+    H = U[MASS]
     n_rows, n_cols = H.shape
     for r in range(box[0], box[1]):
         for c in range(box[2], box[3]):
@@ -216,9 +228,12 @@ def update_mass(H, FX, FY, status, dt, dx, dy, box):
                 out += FY[0, r, c] * dx
     return out
 
+
 @njit(cache=True, parallel=True)
-def advect_momentum(H, QX, QY, PXX, PYY, cos_beta, FX, FY, status, b_x, b_y, dt, dx, dy, moving, rest, box):
+def advect_momentum(U, T, status, moving, rest, FX, FY, dt, dx, dy, box):
     """Momentum after the fluxes and the pressure force; cells at rest among cells at rest keep zero."""
+    H, QX, QY = U[MASS], U[MOMENTUM_X], U[MOMENTUM_Y]
+    b_x, b_y, cos_beta, PXX, PYY = T[B_X], T[B_Y], T[COS_BETA], T[P_XX], T[P_YY]
     for r in prange(box[0], box[1]):
         for c in range(box[2], box[3]):
             if status[r, c] != CORE or moving[r, c] == 0:

@@ -13,6 +13,7 @@ def _u(Q, H, r, c):
     """
     return Q[r, c] / H[r, c] if H[r, c] > 0.0 else 0.0
 
+
 @njit(cache=True, inline="always")  # array arguments: see _face_value
 def _pxy(PXX, PYY, b_x, b_y, cos_beta, r, c):
     """p_XY of a cell from its p_XX and p_YY: g^XY 0.5 (K_X + K_Y) with K_X = p_XX / g^XX (weights > 0)."""
@@ -21,21 +22,25 @@ def _pxy(PXX, PYY, b_x, b_y, cos_beta, r, c):
     by = b_y[r, c]
     return -bx * by * cos2 * 0.5 * (PXX[r, c] / (1.0 - bx * bx * cos2) + PYY[r, c] / (1.0 - by * by * cos2))
 
+
 @njit(cache=True)
 def _bed_dot(p_n, p_t, q_n, q_t, b_n, b_t):
     """Scalar product on the bed (metric G = I + b b^T) of two bed vectors given by horizontal components."""
     return p_n * q_n + p_t * q_t + (b_n * p_n + b_t * p_t) * (b_n * q_n + b_t * q_t)
+
 
 @njit(cache=True)
 def _bed_pull(h, g, cos_beta):
     """Factor of the downslope pull of gravity along -grad b: -h g cos^2(beta)."""
     return -h * g * cos_beta * cos_beta
 
+
 @njit(cache=True)
 def _bed_norm(qx, qy, b_x, b_y):
     """Magnitude of a bed-parallel vector from its horizontal components (bed metric)."""
     q_z = b_x * qx + b_y * qy
     return np.sqrt(qx * qx + qy * qy + q_z * q_z)
+
 
 @njit(cache=True)
 def _onto_bed(qx, qy, qz, b_x, b_y):
@@ -55,16 +60,19 @@ def _onto_bed(qx, qy, qz, b_x, b_y):
     scale = np.sqrt((qx * qx + qy * qy + qz * qz) / kept)
     return tx * scale, ty * scale
 
+
 @njit(cache=True, inline="always")  # array arguments: see _face_value
 def _neighbour(A, status, r, c, own):
     """Value of A at a neighbour; a wall or open boundary node mirrors the cell's own value."""
     return A[r, c] if status[r, c] == CORE else own
+
 
 @njit(cache=True, inline="always")  # array arguments: see _face_value
 def _walls(status, r, c):
     """Whether the cell's east, west, north and south neighbours are closed."""
     return (status[r, c + 1] == CLOSED, status[r, c - 1] == CLOSED, status[r + 1, c] == CLOSED,
             status[r - 1, c] == CLOSED)
+
 
 @njit(cache=True)
 def _into_walls_removed(qx, qy, walls):
@@ -75,6 +83,7 @@ def _into_walls_removed(qx, qy, walls):
     if (qy > 0.0 and north) or (qy < 0.0 and south):
         qy = 0.0
     return qx, qy
+
 
 @njit(cache=True, inline="always")  # array arguments: see _face_value
 def _wall_reaction(qx, qy, status, r, c):

@@ -50,3 +50,17 @@ IN_MOTION = int(Start.IN_MOTION)
 #: Cells of dry ground kept around the wet region: mass travels at most one
 #: cell per flux stage (CFL <= 0.5), two per step, and the stencils reach one more.
 WET_HALO = 3
+
+
+class Terrain(IntEnum):
+    """The parts of the packed terrain ``T``: bed gradient b_X, b_Y (-), cos(beta) (-), pressure coefficients p_XX, p_YY (m/s2)."""
+
+    B_X = 0
+    B_Y = 1
+    COS_BETA = 2
+    P_XX = 3
+    P_YY = 4
+
+
+MASS, MOMENTUM_X, MOMENTUM_Y = int(Part.MASS), int(Part.MOMENTUM_X), int(Part.MOMENTUM_Y)
+B_X, B_Y, COS_BETA, P_XX, P_YY = (int(t) for t in Terrain)

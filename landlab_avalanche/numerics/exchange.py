@@ -4,7 +4,7 @@ from numba import njit, prange
 
 from ..physics.earth_pressure import savage_hutter_k, yield_criterion_tensor
 from .cells import _bed_dot, _u
-from .codes import CORE
+from .codes import B_X, B_Y, CORE, COS_BETA, MASS, MOMENTUM_X, MOMENTUM_Y, P_XX, P_YY
 from .pressure import pressure_force
 
 
@@ -59,6 +59,7 @@ def _tangential(qn_0, qt_0, h_0, wet_0, qn, qt, h, qn_1, qt_1, h_1, wet_1, d):
         return (qn / h - qn_0 / h_0) / d, (qt / h - qt_0 / h_0) / d
     return 0.0, 0.0
 
+
 @njit(cache=True, inline="always")  # array arguments: see _face_value
 def _along_face(QN, QT, H, status, r, c, tangent_r, tangent_c, d):
     """``_tangential`` of cell (r, c), its neighbours read from the arrays."""
@@ -68,6 +69,7 @@ def _along_face(QN, QT, H, status, r, c, tangent_r, tangent_c, d):
         QN[r, c], QT[r, c], H[r, c],
         QN[r1, c1], QT[r1, c1], H[r1, c1], status[r1, c1] == CORE and H[r1, c1] > 0.0, d,
     )
+
 
 @njit(cache=True)
 def _bed_frame(b_x, b_y, downslope):
@@ -88,6 +90,7 @@ def _bed_frame(b_x, b_y, downslope):
     g_xx = 1.0 + b_x * b_x
     f = np.sqrt(g_xx / (g_xx + b_y * b_y))
     return 1.0 / np.sqrt(g_xx), 0.0, -b_x * b_y / g_xx * f, f
+
 
 @njit(cache=True, inline="always")  # takes the upsilon table: see _face_value
 def _deviatoric_tensor(
@@ -133,6 +136,7 @@ def _deviatoric_tensor(
     t_yy = e1y * e1y * k11 + 2.0 * e1y * e2y * k12 + e2y * e2y * k22
     t_xy = e1x * e1y * k11 + (e1x * e2y + e2x * e1y) * k12 + e2x * e2y * k22
     return t_xx, t_yy, t_xy
+
 
 @njit(cache=True, inline="always")  # array arguments: see _face_value
 def _face_impulse(
@@ -217,11 +221,9 @@ def _face_impulse(
         j_t *= alpha
     return j_n, j_t
 
+
 @njit(cache=True, parallel=True)
-def deviatoric_exchange(
-    H, QX, QY, status, moving, b_x, b_y, cos_beta, mu, dx, dy, model, table, gamma0, k_min, k_max,
-    cohesion_length, upsilon_max, cos2_phi, PXX, PYY, dt, FX, FY, box,
-):
+def deviatoric_exchange(U, T, status, moving, FX, FY, mu, table, law, dt, dx, dy, box):
     """Add the deviatoric stress of the earth-pressure law to the face momentum fluxes.
 
     ``model`` is the law's code in ``EXCHANGE_MODELS``.  The lateral
@@ -245,6 +247,9 @@ def deviatoric_exchange(
     0.5 g cos^2(beta)).  This is the one place where the law's K enters the
     scheme (the time step takes its largest value).
     """
+    H, QX, QY = U[MASS], U[MOMENTUM_X], U[MOMENTUM_Y]
+    b_x, b_y, cos_beta, PXX, PYY = T[B_X], T[B_Y], T[COS_BETA], T[P_XX], T[P_YY]
+    model, gamma0, k_min, k_max, cohesion_length, upsilon_max, cos2_phi = law
     n_rows, n_cols = H.shape
     for r in prange(box[0], box[1]):
         for axis in range(2):  # X faces of row r, then Y faces between rows r and r + 1 (one inlined call site)
@@ -273,10 +278,12 @@ def deviatoric_exchange(
                     F[2, r, c] += flux_t
                     F[3, r, c] += 0.5 * (b_n[r, c] + b_n[rb, cb]) * flux_n + 0.5 * (b_t[r, c] + b_t[rb, cb]) * flux_t
 
+
 @njit(cache=True, inline="always")
 def _normal_gradient(UN, UT, b_n, b_t, r, c):
     """Normal component (G u)_n of a cell's velocity under its bed metric G = I + b b^T."""
     return UN[r, c] + b_n[r, c] * (b_n[r, c] * UN[r, c] + b_t[r, c] * UT[r, c])
+
 
 @njit(cache=True)
 def _exchanged_velocity(H, HS, QSX, QSY, JX, JY, UX, UY, box):
@@ -296,12 +303,9 @@ def _exchanged_velocity(H, HS, QSX, QSY, JX, JY, UX, UY, box):
             UX[r, c] = QSX[r, c] / H[r, c] + dqx / h
             UY[r, c] = QSY[r, c] / H[r, c] + dqy / h
 
+
 @njit(cache=True, error_model="numpy")  # as the NumPy reference: a film's 0 / 0 is no exception
-def deviatoric_exchange_solved(
-    H, QX, QY, status, moving, b_x, b_y, cos_beta, mu, dx, dy, model, table, gamma0, k_min, k_max,
-    cohesion_length, upsilon_max, cos2_phi, PXX, PYY, dt, FX, FY, box, rest, trial, sweeps, warm, shear, drive,
-    QSX, QSY, UX, UY, HS, JX, JY, LX, LY, HX, HY, DX, DY,
-):
+def deviatoric_exchange_solved(U, T, status, moving, rest, FX, FY, mu, table, law, dt, dx, dy, box, options, scratch):
     """``deviatoric_exchange`` with the face impulses solved together instead of capped face by face.
 
     The trial velocity u* of each cell is the velocity of the stage without
@@ -325,6 +329,11 @@ def deviatoric_exchange_solved(
     ... ``HY`` are scratch (``JX``, ``JY`` kept between calls).
     Returns (scale factor, faces in the law, faces sticking).
     """
+    H, QX, QY = U[MASS], U[MOMENTUM_X], U[MOMENTUM_Y]
+    b_x, b_y, cos_beta, PXX, PYY = T[B_X], T[B_Y], T[COS_BETA], T[P_XX], T[P_YY]
+    model, gamma0, k_min, k_max, cohesion_length, upsilon_max, cos2_phi = law
+    trial, sweeps, warm, shear, drive = options
+    QSX, QSY, UX, UY, HS, JX, JY, LX, LY, HX, HY, DX, DY = scratch
     n_rows, n_cols = H.shape
     r0, r1, c0, c1 = box[0], box[1], box[2], box[3]
     for r in range(max(r0 - 1, 0), min(r1 + 1, n_rows)):

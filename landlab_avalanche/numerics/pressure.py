@@ -36,6 +36,7 @@ def _difference(A, status, rest, r, c, rm, cm, rp, cp, d):
         return (own - a_m) / d
     return (a_p - a_m) / (2.0 * d)
 
+
 @njit(cache=True, inline="always")  # array arguments, called from parallel loops: see _face_value
 def pressure_force(H, PXX, PYY, b_x, b_y, cos_beta, status, rest, r, c, dx, dy):
     """Horizontal components of the pressure force -d_j P^ij on a cell (m2/s2), P^ij = p_ij H^2.

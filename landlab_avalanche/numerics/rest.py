@@ -3,13 +3,15 @@ from numba import njit
 
 from ..physics.friction import basal_law
 from .cells import _bed_dot, _bed_norm, _bed_pull, _into_walls_removed, _neighbour, _walls
-from .codes import AT_REST, CORE, IN_MOTION, MOVING, PUSHED
-from .pressure import _difference
+from .codes import (
+    AT_REST, B_X, B_Y, CORE, COS_BETA, IN_MOTION, MASS, MOMENTUM_X, MOMENTUM_Y, MOVING, P_XX, P_YY, PUSHED,
+)
 
 
 @njit(cache=True)
-def rest_state(H, QX, QY, status, rest, box):
+def rest_state(U, status, rest, box):
     """``Start`` codes: AT_REST for a wet core cell with zero momentum, IN_MOTION for a moving one, 0 otherwise (see ``_difference``)."""
+    H, QX, QY = U[MASS], U[MOMENTUM_X], U[MOMENTUM_Y]
     for r in range(box[0], box[1]):
         for c in range(box[2], box[3]):
             if status[r, c] != CORE or H[r, c] <= 0.0:
@@ -18,6 +20,7 @@ def rest_state(H, QX, QY, status, rest, box):
                 rest[r, c] = AT_REST
             else:
                 rest[r, c] = IN_MOTION
+
 
 @njit(cache=True, inline="always")  # array arguments, called from parallel loops: see _face_value
 def _resting_drive(H, PXX, PYY, status, b_x, b_y, cos_beta, g, k_lo, k_hi, r, c, dx, dy):
@@ -82,6 +85,7 @@ def _resting_drive(H, PXX, PYY, status, b_x, b_y, cos_beta, g, k_lo, k_hi, r, c,
         _least_drive(gx, gy, fx1, fy1, k_lo, k_hi, bx, by, walls),
     )
 
+
 @njit(cache=True)
 def _least_drive(gx, gy, fx, fy, k_lo, k_hi, bx, by, walls):
     """Least bed-metric magnitude of gravity (gx, gy) plus K times the push (fx, fy) at K = 1, K in [k_lo, k_hi].
@@ -103,17 +107,16 @@ def _least_drive(gx, gy, fx, fy, k_lo, k_hi, bx, by, walls):
         best = min(best, _held_norm(gx + k * fx, gy + k * fy, bx, by, walls))
     return best
 
+
 @njit(cache=True)
 def _held_norm(fx, fy, bx, by, walls):
     """Bed-metric magnitude of a force on a cell at rest once the walls beside it have taken their part."""
     fx, fy = _into_walls_removed(fx, fy, walls)
     return _bed_norm(fx, fy, bx, by)
 
+
 @njit(cache=True, error_model="numpy")  # serial: in parallel it gains nothing at 5 m and costs 2 s of compilation
-def classify_motion(
-    H, QX, QY, QX0, QY0, PXX, PYY, status, b_x, b_y, cos_beta, law, P, g, k_lo, k_hi, thin_layer, dt, dx, dy,
-    moving, box,
-):
+def classify_motion(U, U0, T, status, moving, law, P, g, k_lo, k_hi, thin_layer, dt, dx, dy, box):
     """The state of motion of every cell at the start of a sub-step of ``dt`` seconds.
 
     ``moving`` is MOVING for a wet cell that has momentum or whose driving force
@@ -134,6 +137,9 @@ def classify_motion(
     by the pressure of the deposit below it would otherwise never reach
     exactly zero speed, but swing about it.)
     """
+    H, QX, QY = U[MASS], U[MOMENTUM_X], U[MOMENTUM_Y]
+    QX0, QY0 = U0[MOMENTUM_X], U0[MOMENTUM_Y]
+    b_x, b_y, cos_beta, PXX, PYY = T[B_X], T[B_Y], T[COS_BETA], T[P_XX], T[P_YY]
     for r in range(box[0], box[1]):
         for c in range(box[2], box[3]):
             if status[r, c] != CORE:

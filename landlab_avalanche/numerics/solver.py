@@ -109,7 +109,7 @@ import numpy as np
 
 from . import exchange
 from .advection import advect_momentum, face_fluxes, limit_outflow, update_mass
-from .codes import Part
+from .codes import Part, Terrain
 from .exchange import deviatoric_exchange, deviatoric_exchange_solved
 from .rest import classify_motion, rest_state
 from .sources import apply_sources_and_friction, entrain
@@ -140,8 +140,11 @@ class FlowSolver:
         self.H, self.QX, self.QY = self.U[Part.MASS], self.U[Part.MOMENTUM_X], self.U[Part.MOMENTUM_Y]
         self.U0 = np.zeros((3, n_rows, n_cols))
         self.H0, self.QX0, self.QY0 = self.U0[Part.MASS], self.U0[Part.MOMENTUM_X], self.U0[Part.MOMENTUM_Y]
-        self.PXX = np.zeros(shape)  # pressure coefficients at K = 1; p_XY follows from them (cells._pxy)
-        self.PYY = np.zeros(shape)
+        # the terrain, packed: bed gradient, cos(beta), pressure coefficients at K = 1 (p_XY follows, cells._pxy)
+        self.T = np.zeros((len(Terrain), n_rows, n_cols))
+        self.b_x, self.b_y, self.cos_beta = self.T[Terrain.B_X], self.T[Terrain.B_Y], self.T[Terrain.COS_BETA]
+        self.PXX, self.PYY = self.T[Terrain.P_XX], self.T[Terrain.P_YY]
+        self.C = np.zeros((3, 1, 1))  # the curvature terms b_XX, b_XY, b_YY (read only with curvature on)
         # face fluxes: mass, the two momentum components, the vertical momentum
         self.FX = np.zeros((4, n_rows, n_cols - 1))
         self.FY = np.zeros((4, n_rows - 1, n_cols))
@@ -154,8 +157,6 @@ class FlowSolver:
         self._exchange_scratch = None
         # set by the owner
         self.status = None
-        self.b_x = self.b_y = self.cos_beta = None
-        self.b_xx = self.b_xy = self.b_yy = np.zeros((1, 1))
         self.law, self.P, self.mu = 0, None, None
         self.cfl = 0.4
         self.thin_layer = 1e-6
@@ -165,7 +166,9 @@ class FlowSolver:
         self.entrainment = np.zeros((1, 1))
         self.exchange_model = 0
         self.upsilon = None
-        self.gamma0 = self.k_min = self.k_max = self.cohesion_length = self.upsilon_max = self.cos2_phi = 0.0
+        # the earth-pressure law as the exchange kernels take it:
+        # (model, gamma0, k_min, k_max, cohesion_length, upsilon_max, cos2_phi)
+        self.exchange_law = (0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
 
     # ------------------------------------------------------------ set-up
     def set_terrain(self, status, b_x, b_y, cos_beta, b_xx=None, b_xy=None, b_yy=None, pressure=1.0):
@@ -178,11 +181,11 @@ class FlowSolver:
         (``exchange.deviatoric_exchange``).
         """
         self.status = status
-        self.b_x, self.b_y, self.cos_beta = b_x, b_y, cos_beta
+        self.b_x[:], self.b_y[:], self.cos_beta[:] = b_x, b_y, cos_beta
         if b_xx is None:  # the kernels read them only with curvature on
-            self.b_xx = self.b_xy = self.b_yy = np.zeros((1, 1))
+            self.C = np.zeros((3, 1, 1))
         else:
-            self.b_xx, self.b_xy, self.b_yy = b_xx, b_xy, b_yy
+            self.C = np.stack([b_xx, b_xy, b_yy])
         cos2 = cos_beta * cos_beta
         self.PXX[:] = pressure * 0.5 * self.g * cos2 * (1.0 - b_x * b_x * cos2)
         self.PYY[:] = pressure * 0.5 * self.g * cos2 * (1.0 - b_y * b_y * cos2)
@@ -202,13 +205,13 @@ class FlowSolver:
     # ------------------------------------------------------------ steps
     def zero_thin_layers(self):
         """The thin-layer rule; True if it zeroed any momentum."""
-        return zero_thin_layers(self.H, self.QX, self.QY, self.cos_beta, self.status, self.thin_layer, self.box)
+        return zero_thin_layers(self.U, self.T, self.status, self.thin_layer, self.box)
 
     def track(self):
         """Refit the wet box; the CFL rate of the state (1/s), or None if nothing is wet."""
         wet, rate = track_wet_region(
-            self.H, self.QX, self.QY, self.PXX, self.PYY, self.cos_beta, self.status, self.g,
-            self.k_sup, self.cfl, self.dx, self.dy, self.box, self.moving, self.FX, self.FY,
+            self.U, self.T, self.status, self.moving, self.FX, self.FY, self.g, self.k_sup, self.cfl,
+            self.dx, self.dy, self.box,
         )
         return rate if wet else None
 
@@ -218,10 +221,7 @@ class FlowSolver:
         ``rate`` is ``cfl_rate`` if known (:meth:`track` gives it), else it is computed.
         """
         if rate is None:
-            rate = cfl_rate(
-                self.H, self.QX, self.QY, self.PXX, self.PYY, self.cos_beta,
-                self.status, self.g, self.k_sup, self.cfl, self.dx, self.dy, self.box,
-            )
+            rate = cfl_rate(self.U, self.T, self.status, self.g, self.k_sup, self.cfl, self.dx, self.dy, self.box)
         return math.inf if rate <= 0.0 else self.cfl / rate
 
     def calc_time_step(self):
@@ -233,45 +233,36 @@ class FlowSolver:
 
     def stage(self, dt):
         """One forward-Euler stage of the fluxes and pressure, in place; returns the outflow rate (m3/s)."""
-        H, QX, QY, status = self.H, self.QX, self.QY, self.status
-        face_fluxes(H, QX, QY, self.PXX, self.PYY, self.b_x, self.b_y, status, self.moving, self.FX, self.FY, self.box)
-        limit_outflow(H, self.FX, self.FY, status, dt, self.dx, self.dy, self.factor, self.box)
+        U, T, status, FX, FY, box = self.U, self.T, self.status, self.FX, self.FY, self.box
+        face_fluxes(U, T, status, self.moving, FX, FY, box)
+        limit_outflow(U, status, FX, FY, self.factor, dt, self.dx, self.dy, box)
         if self.exchange_model in exchange.EXCHANGE_SOLVED_MODELS and exchange.EXCHANGE_SWEEPS > 0:
             scratch = self._exchange_scratch
             if scratch is None:
-                n_rows, n_cols = H.shape
+                n_rows, n_cols = self.shape
                 scratch = self._exchange_scratch = (
-                    *(np.zeros(H.shape) for _ in range(5)),
+                    *(np.zeros(self.shape) for _ in range(5)),
                     *(np.zeros((2, n_rows, n_cols - 1)) if k % 2 == 0 else np.zeros((2, n_rows - 1, n_cols))
                       for k in range(8)),
                 )
+            options = (exchange.EXCHANGE_TRIAL, exchange.EXCHANGE_SWEEPS, exchange.EXCHANGE_WARM,
+                       exchange.EXCHANGE_SOLVE_SHEAR, exchange.EXCHANGE_DRIVE)
             deviatoric_exchange_solved(
-                H, QX, QY, status, self.moving, self.b_x, self.b_y, self.cos_beta, self.mu,
-                self.dx, self.dy, self.exchange_model, self.upsilon,
-                self.gamma0, self.k_min, self.k_max, self.cohesion_length, self.upsilon_max,
-                self.cos2_phi, self.PXX, self.PYY, dt, self.FX, self.FY, self.box, self.rest,
-                exchange.EXCHANGE_TRIAL, exchange.EXCHANGE_SWEEPS, exchange.EXCHANGE_WARM,
-                exchange.EXCHANGE_SOLVE_SHEAR, exchange.EXCHANGE_DRIVE, *scratch,
+                U, T, status, self.moving, self.rest, FX, FY, self.mu, self.upsilon, self.exchange_law, dt,
+                self.dx, self.dy, box, options, scratch,
             )
         elif self.exchange_model:
             deviatoric_exchange(
-                H, QX, QY, status, self.moving, self.b_x, self.b_y, self.cos_beta, self.mu,
-                self.dx, self.dy, self.exchange_model, self.upsilon,
-                self.gamma0, self.k_min, self.k_max, self.cohesion_length, self.upsilon_max,
-                self.cos2_phi, self.PXX, self.PYY, dt, self.FX, self.FY, self.box,
+                U, T, status, self.moving, FX, FY, self.mu, self.upsilon, self.exchange_law, dt, self.dx, self.dy, box
             )
-        advect_momentum(
-            H, QX, QY, self.PXX, self.PYY, self.cos_beta, self.FX, self.FY, status,
-            self.b_x, self.b_y, dt, self.dx, self.dy, self.moving, self.rest, self.box,
-        )
-        return update_mass(H, self.FX, self.FY, status, dt, self.dx, self.dy, self.box)
+        advect_momentum(U, T, status, self.moving, self.rest, FX, FY, dt, self.dx, self.dy, box)
+        return update_mass(U, status, FX, FY, dt, self.dx, self.dy, box)
 
     def sources(self, dt):
         """Gravity and friction over ``dt`` with the mass held fixed."""
         apply_sources_and_friction(
-            self.H, self.QX, self.QY, self.status, self.b_x, self.b_y, self.b_xx, self.b_xy,
-            self.b_yy, self.cos_beta, self.law, self.P, self.g, self.curvature, self.thin_layer, dt,
-            self.moving, self.box,
+            self.U, self.T, self.C, self.status, self.moving, self.law, self.P, self.g, self.curvature,
+            self.thin_layer, dt, self.box,
         )
 
     def substep(self, max_dt, erodible=None):
@@ -293,7 +284,7 @@ class FlowSolver:
             self.QY0.fill(0.0)
             self.unzeroed = False
         # rest and motion at the start of the sub-step, before gravity acts (see pressure._difference)
-        rest_state(self.H, self.QX, self.QY, self.status, self.rest, self.box)
+        rest_state(self.U, self.status, self.rest, self.box)
         dt = min(self.stable_step(rate), max_dt)
         # the state of motion is fixed for the whole step, from the state at its
         # start: a cell at rest that gravity, pressure and the walls cannot move
@@ -301,21 +292,19 @@ class FlowSolver:
         # that takes up momentum in the first stage must not start giving mass
         # in the second before friction (in the closing half step) has had its say
         classify_motion(
-            self.H, self.QX, self.QY, self.QX0, self.QY0, self.PXX, self.PYY, self.status, self.b_x, self.b_y,
-            self.cos_beta, self.law, self.P, self.g, self.k_rest[0], self.k_rest[1], self.thin_layer, dt,
-            self.dx, self.dy, self.moving, self.box,
+            self.U, self.U0, self.T, self.status, self.moving, self.law, self.P, self.g, self.k_rest[0],
+            self.k_rest[1], self.thin_layer, dt, self.dx, self.dy, self.box,
         )
         self.sources(0.5 * dt)
-        save_state(self.H, self.QX, self.QY, self.H0, self.QX0, self.QY0, self.box)
+        save_state(self.U, self.U0, self.box)
         out1 = self.stage(dt)
         self.zero_thin_layers()
         out2 = self.stage(dt)
-        heun_average(self.H, self.QX, self.QY, self.H0, self.QX0, self.QY0, self.status, self.box)
+        heun_average(self.U, self.U0, self.status, self.box)
         self.sources(0.5 * dt)  # applies the thin-layer rule
         taken = 0.0
         if erodible is not None:
             taken = self.dx * self.dy * entrain(
-                self.H, self.QX, self.QY, erodible, self.entrainment, self.status,
-                self.cos_beta, self.b_x, self.b_y, self.thin_layer, dt, self.box,
+                self.U, self.T, self.status, erodible, self.entrainment, self.thin_layer, dt, self.box
             )
         return dt, 0.5 * dt * (out1 + out2), taken

@@ -3,13 +3,11 @@ from numba import njit, prange
 
 from ..physics.friction import basal_law, reduced_speed
 from .cells import _bed_norm, _bed_pull, _wall_reaction
-from .codes import CORE, MOVING
+from .codes import B_X, B_Y, CORE, COS_BETA, MASS, MOMENTUM_X, MOMENTUM_Y, MOVING
 
 
 @njit(cache=True, parallel=True)
-def apply_sources_and_friction(
-    H, QX, QY, status, b_x, b_y, b_xx, b_xy, b_yy, cos_beta, law, P, g, curvature, thin_layer, dt, moving, box
-):
+def apply_sources_and_friction(U, T, C, status, moving, law, P, g, curvature, thin_layer, dt, box):
     """Gravity and basal friction over ``dt``, the mass held fixed.
 
     The momentum gains ``dt`` times the downslope pull of gravity; friction
@@ -23,6 +21,9 @@ def apply_sources_and_friction(
     since is left exactly at rest: gravity, the pressure and the walls on it
     are within what friction holds.
     """
+    H, QX, QY = U[MASS], U[MOMENTUM_X], U[MOMENTUM_Y]
+    b_x, b_y, cos_beta = T[B_X], T[B_Y], T[COS_BETA]
+    b_xx, b_xy, b_yy = C[0], C[1], C[2]
     for r in prange(box[0], box[1]):
         for c in range(box[2], box[3]):
             if status[r, c] != CORE or (moving[r, c] != MOVING and QX[r, c] == 0.0 and QY[r, c] == 0.0):
@@ -52,14 +53,17 @@ def apply_sources_and_friction(
             QX[r, c] = f * qx
             QY[r, c] = f * qy
 
+
 @njit(cache=True)
-def entrain(H, QX, QY, erodible, coefficient, status, cos_beta, b_x, b_y, thin_layer, dt, box):
+def entrain(U, T, status, erodible, coefficient, thin_layer, dt, box):
     """Take up erodible bed material at the rate k_e |u| (m/s of bed-normal thickness) over ``dt``.
 
     Never more than the erodible thickness there; the entrained mass joins
     the flow at rest, so the momentum Q is unchanged and the flow slows.
     Returns the entrained volume per unit horizontal cell area, summed (m).
     """
+    H, QX, QY = U[MASS], U[MOMENTUM_X], U[MOMENTUM_Y]
+    b_x, b_y, cos_beta = T[B_X], T[B_Y], T[COS_BETA]
     total = 0.0
     for r in range(box[0], box[1]):
         for c in range(box[2], box[3]):

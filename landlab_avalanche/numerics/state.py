@@ -3,21 +3,26 @@ import numpy as np
 from numba import njit
 
 from .cells import _bed_norm
-from .codes import CORE
+from .codes import B_X, B_Y, CORE, COS_BETA, MASS, MOMENTUM_X, MOMENTUM_Y
 
 
 @njit(cache=True)
-def save_state(H, QX, QY, H0, QX0, QY0, box):
+def save_state(U, U0, box):
     """Copy the state of the cells in ``box`` (the start of a Heun step)."""
+    H, QX, QY = U[MASS], U[MOMENTUM_X], U[MOMENTUM_Y]
+    H0, QX0, QY0 = U0[MASS], U0[MOMENTUM_X], U0[MOMENTUM_Y]
     for r in range(box[0], box[1]):
         for c in range(box[2], box[3]):
             H0[r, c] = H[r, c]
             QX0[r, c] = QX[r, c]
             QY0[r, c] = QY[r, c]
 
+
 @njit(cache=True)
-def heun_average(H, QX, QY, H0, QX0, QY0, status, box):
+def heun_average(U, U0, status, box):
     """Second-order SSP Runge-Kutta combination U = (U0 + U) / 2 on core cells."""
+    H, QX, QY = U[MASS], U[MOMENTUM_X], U[MOMENTUM_Y]
+    H0, QX0, QY0 = U0[MASS], U0[MOMENTUM_X], U0[MOMENTUM_Y]
     for r in range(box[0], box[1]):
         for c in range(box[2], box[3]):
             if status[r, c] == CORE:
@@ -25,17 +30,20 @@ def heun_average(H, QX, QY, H0, QX0, QY0, status, box):
                 QX[r, c] = 0.5 * (QX0[r, c] + QX[r, c])
                 QY[r, c] = 0.5 * (QY0[r, c] + QY[r, c])
 
+
 @njit(cache=True)
-def any_momentum(QX, QY, box):
+def any_momentum(U, box):
     """True if any cell in ``box`` has momentum (the flow has not stopped)."""
+    QX, QY = U[MOMENTUM_X], U[MOMENTUM_Y]
     for r in range(box[0], box[1]):
         for c in range(box[2], box[3]):
             if QX[r, c] != 0.0 or QY[r, c] != 0.0:
                 return True
     return False
 
+
 @njit(cache=True)
-def fields_in_sync(h, u, v, H, QX, QY, cos_beta):
+def fields_in_sync(h, u, v, U, T):
     """True if the fields h, u, v (2-D views) are exactly what the state H, Q gives.
 
     The component writes h = H cos(beta) and u = Q / H after each call; any
@@ -43,6 +51,8 @@ def fields_in_sync(h, u, v, H, QX, QY, cos_beta):
     state must be read back from the fields.  (Keeping copies of the fields
     instead would cost three arrays.)
     """
+    H, QX, QY = U[MASS], U[MOMENTUM_X], U[MOMENTUM_Y]
+    cos_beta = T[COS_BETA]
     n_rows, n_cols = H.shape
     for r in range(n_rows):
         for c in range(n_cols):
@@ -56,6 +66,7 @@ def fields_in_sync(h, u, v, H, QX, QY, cos_beta):
                 return False
     return True
 
+
 @njit(cache=True)
 def checksum(z):
     """A 64-bit FNV-1a hash of the bit patterns of a float64 array (detects a changed DEM)."""
@@ -66,12 +77,15 @@ def checksum(z):
         value = (value ^ bits[i]) * prime
     return value
 
+
 @njit(cache=True)
-def zero_thin_layers(H, QX, QY, cos_beta, status, thin_layer, box):
+def zero_thin_layers(U, T, status, thin_layer, box):
     """Below the thin-layer depth (and outside the core) the momentum, hence the velocity, is zero.
 
     Returns True if it zeroed any momentum (the CFL rate may then have changed).
     """
+    H, QX, QY = U[MASS], U[MOMENTUM_X], U[MOMENTUM_Y]
+    cos_beta = T[COS_BETA]
     changed = False
     for r in range(box[0], box[1]):
         for c in range(box[2], box[3]):
@@ -82,9 +96,12 @@ def zero_thin_layers(H, QX, QY, cos_beta, status, thin_layer, box):
                 QY[r, c] = 0.0
     return changed
 
+
 @njit(cache=True)
-def momentum_energy(H, QX, QY, b_x, b_y, status, box):
+def momentum_energy(U, T, status, box):
     """Sum over wet core cells of H |u|^2 (m3/s2 per unit area), |u| the bed-parallel speed."""
+    H, QX, QY = U[MASS], U[MOMENTUM_X], U[MOMENTUM_Y]
+    b_x, b_y = T[B_X], T[B_Y]
     total = 0.0
     for r in range(box[0], box[1]):
         for c in range(box[2], box[3]):
@@ -92,15 +109,16 @@ def momentum_energy(H, QX, QY, b_x, b_y, status, box):
                 total += _bed_norm(QX[r, c], QY[r, c], b_x[r, c], b_y[r, c]) ** 2 / H[r, c]
     return total
 
+
 @njit(cache=True)
-def update_peaks(
-    H, QX, QY, cos_beta, b_x, b_y, status, density, threshold, time, max_h, max_speed, max_pressure, arrival, box
-):
+def update_peaks(U, T, status, density, threshold, time, max_h, max_speed, max_pressure, arrival, box):
     """Raise the peak thickness (m), speed (m/s) and dynamic pressure rho |u|^2 (Pa) where exceeded.
 
     Speed and pressure count only where the thickness is at least ``threshold`` (m);
     so does the first arrival: ``arrival`` (s) takes ``time`` where it is still NaN.
     """
+    H, QX, QY = U[MASS], U[MOMENTUM_X], U[MOMENTUM_Y]
+    b_x, b_y, cos_beta = T[B_X], T[B_Y], T[COS_BETA]
     for r in range(box[0], box[1]):
         for c in range(box[2], box[3]):
             if status[r, c] != CORE or H[r, c] <= 0.0:

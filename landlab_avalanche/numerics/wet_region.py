@@ -2,11 +2,11 @@
 import numpy as np
 from numba import njit
 
-from .codes import CORE, WET_HALO
+from .codes import CORE, COS_BETA, MASS, MOMENTUM_X, MOMENTUM_Y, P_XX, P_YY, WET_HALO
 
 
 @njit(cache=True)
-def track_wet_region(H, QX, QY, PXX, PYY, cos_beta, status, g, k_sup, cfl, dx, dy, box, moving, FX, FY):
+def track_wet_region(U, T, status, moving, FX, FY, g, k_sup, cfl, dx, dy, box):
     """Fit ``box`` = [r0, r1, c0, c1) to the wet core cells plus ``WET_HALO`` cells; (any wet, CFL rate).
 
     The kernels loop over the box only, so their cost follows the area the
@@ -17,6 +17,8 @@ def track_wet_region(H, QX, QY, PXX, PYY, cos_beta, status, g, k_sup, cfl, dx, d
     cells gives ``cfl_rate`` of the state (arguments as there), which the
     sub-step needs next.
     """
+    H, QX, QY = U[MASS], U[MOMENTUM_X], U[MOMENTUM_Y]
+    cos_beta, PXX, PYY = T[COS_BETA], T[P_XX], T[P_YY]
     n_rows, n_cols = H.shape
     r_lo, r_hi, c_lo, c_hi = n_rows, -1, n_cols, -1
     rate = 0.0
@@ -53,8 +55,9 @@ def track_wet_region(H, QX, QY, PXX, PYY, cos_beta, status, g, k_sup, cfl, dx, d
     box[0], box[1], box[2], box[3] = n0, n1, n2, n3
     return r_hi >= 0, rate
 
+
 @njit(cache=True)
-def cfl_rate(H, QX, QY, PXX, PYY, cos_beta, status, g, k_sup, cfl, dx, dy, box):
+def cfl_rate(U, T, status, g, k_sup, cfl, dx, dy, box):
     """Rate (1/s) whose inverse times ``cfl`` is the stable step, over wet core cells.
 
     The larger of the wave-speed rate ``(|u^X| + c_X) / dX + (|u^Y| + c_Y) / dY``
@@ -70,6 +73,8 @@ def cfl_rate(H, QX, QY, PXX, PYY, cos_beta, status, g, k_sup, cfl, dx, dy, box):
     step sized by the active K is then unstable.  The step therefore needs
     no evaluation of the law, only the velocities.
     """
+    H, QX, QY = U[MASS], U[MOMENTUM_X], U[MOMENTUM_Y]
+    cos_beta, PXX, PYY = T[COS_BETA], T[P_XX], T[P_YY]
     rate = 0.0
     cos_min = 1.0
     wet = False
@@ -81,12 +86,14 @@ def cfl_rate(H, QX, QY, PXX, PYY, cos_beta, status, g, k_sup, cfl, dx, dy, box):
                 wet = True
     return max(rate, _acceleration_rate(cos_min, g, cfl, dx, dy)) if wet else rate
 
+
 @njit(cache=True)
 def _wave_rate(h, qx, qy, pxx, pyy, k_sup, dx, dy):
     """Wave-speed rate ``(|u^X| + c_X) / dX + (|u^Y| + c_Y) / dY`` of one wet cell (1/s)."""
     ax = abs(qx / h) + np.sqrt(2.0 * k_sup * pxx * h)
     ay = abs(qy / h) + np.sqrt(2.0 * k_sup * pyy * h)
     return ax / dx + ay / dy
+
 
 @njit(cache=True)
 def _acceleration_rate(cos_beta, g, cfl, dx, dy):
