@@ -8,6 +8,7 @@ import warnings
 
 from ._validation import angle, finite_positive
 from .physics import EARTH_PRESSURE_MODELS
+from .fields import FLOW_DEPTH, MAX_FLOW_DEPTH, MAX_PRESSURE, MAX_SPEED, TOPOGRAPHY
 
 #: Default kinetic-energy fraction of the stop test of both commands: the
 #: flow counts as stopped when its kinetic energy is below 1 % of its peak
@@ -214,8 +215,8 @@ def run_example(
     flow = AvalancheFlow(grid, basal_friction_angle=friction_angle, earth_pressure=earth_pressure)
 
     x, y = grid.x_of_node, grid.y_of_node
-    z = grid.at_node["topographic__elevation"]
-    h = grid.at_node["avalanche__flow_depth"]
+    z = grid.at_node[TOPOGRAPHY]
+    h = grid.at_node[FLOW_DEPTH]
     released = h > runout_threshold
     com0 = flow.centre_of_mass
 
@@ -249,9 +250,9 @@ def run_example(
         "volume_in_domain": flow.volume,
         "volume_out": flow.volume_out,
         "volume_balance_error": balance,
-        "peak_flow_depth": float(grid.at_node["avalanche__max_flow_depth"].max()),
-        "peak_speed": float(grid.at_node["avalanche__max_speed"].max()),
-        "peak_pressure": float(grid.at_node["avalanche__max_pressure"].max()) / 1000.0,
+        "peak_flow_depth": float(grid.at_node[MAX_FLOW_DEPTH].max()),
+        "peak_speed": float(grid.at_node[MAX_SPEED].max()),
+        "peak_pressure": float(grid.at_node[MAX_PRESSURE].max()) / 1000.0,
         "runout_threshold": runout_threshold,
         "runout": summary.runout_length,
         "travel_angle": summary.travel_angle,
@@ -320,7 +321,7 @@ def _plot(grid, path):
     matplotlib.use("Agg")
     from .plot import plot_maps
 
-    plot_maps(grid, fields=("avalanche__flow_depth", "avalanche__max_speed"), path=path)
+    plot_maps(grid, fields=(FLOW_DEPTH, MAX_SPEED), path=path)
 
 
 def _example(args):

@@ -19,6 +19,10 @@ from .physics.earth_pressure import (
 )
 from .physics.friction import FRICTION_LAWS
 from .physics.yield_criteria import YIELD_CRITERIA, upsilon_table
+from .fields import (
+    ARRIVAL_TIME, ERODIBLE_DEPTH, FLOW_DEPTH, MAX_FLOW_DEPTH, MAX_PRESSURE, MAX_SPEED, SLOPE_ANGLE,
+    SPEED, TOPOGRAPHY, X_VELOCITY, Y_VELOCITY,
+)
 
 _CITE_AS = """@article{fei2016yield,
   author = {Fei, Jianbo and Chen, Jie and Jie, Yuxin and Zhang, Yangbo and Fu, Xudong},
@@ -30,10 +34,10 @@ _CITE_AS = """@article{fei2016yield,
   doi = {10.1016/j.mechrescom.2016.02.004}
 }"""
 
-_DEPTH = "avalanche__flow_depth"
-_U = "avalanche__x_velocity"
-_V = "avalanche__y_velocity"
-_ERODIBLE = "avalanche__erodible_depth"
+_DEPTH = FLOW_DEPTH
+_U = X_VELOCITY
+_V = Y_VELOCITY
+_ERODIBLE = ERODIBLE_DEPTH
 
 
 #: Widest factor K_r by which a law whose K varies may depart from K = 1 to hold a cell at rest
@@ -241,7 +245,7 @@ class AvalancheFlow(Component):
     _cite_as = _CITE_AS
 
     _info = {
-        "topographic__elevation": {
+        TOPOGRAPHY: {
             "dtype": float,
             "intent": "in",
             "optional": False,
@@ -281,7 +285,7 @@ class AvalancheFlow(Component):
             "mapping": "node",
             "doc": "Bed-normal thickness of erodible bed material that the flow can entrain",
         },
-        "avalanche__speed": {
+        SPEED: {
             "dtype": float,
             "intent": "out",
             "optional": False,
@@ -289,7 +293,7 @@ class AvalancheFlow(Component):
             "mapping": "node",
             "doc": "Magnitude of the depth-averaged bed-parallel velocity",
         },
-        "avalanche__max_flow_depth": {
+        MAX_FLOW_DEPTH: {
             "dtype": float,
             "intent": "out",
             "optional": False,
@@ -297,7 +301,7 @@ class AvalancheFlow(Component):
             "mapping": "node",
             "doc": "Peak bed-normal flow thickness since the component was created or reset",
         },
-        "avalanche__max_speed": {
+        MAX_SPEED: {
             "dtype": float,
             "intent": "out",
             "optional": False,
@@ -305,7 +309,7 @@ class AvalancheFlow(Component):
             "mapping": "node",
             "doc": "Peak flow speed where the flow is at least peak_threshold thick, since creation or reset",
         },
-        "avalanche__max_pressure": {
+        MAX_PRESSURE: {
             "dtype": float,
             "intent": "out",
             "optional": False,
@@ -313,7 +317,7 @@ class AvalancheFlow(Component):
             "mapping": "node",
             "doc": "Peak dynamic pressure rho |u|^2 where the flow is at least peak_threshold thick, since creation or reset",
         },
-        "avalanche__arrival_time": {
+        ARRIVAL_TIME: {
             "dtype": float,
             "intent": "out",
             "optional": False,
@@ -321,7 +325,7 @@ class AvalancheFlow(Component):
             "mapping": "node",
             "doc": "Time of first arrival of flow at least peak_threshold thick, since creation or reset (NaN where never reached)",
         },
-        "topographic__slope_angle": {
+        SLOPE_ANGLE: {
             "dtype": float,
             "intent": "out",
             "optional": False,
@@ -370,8 +374,8 @@ class AvalancheFlow(Component):
             if name not in grid.at_node:
                 grid.add_zeros(name, at="node", units=self._info[name]["units"])
         self.initialize_output_fields()
-        if "avalanche__arrival_time" in grid.at_node:
-            grid.at_node["avalanche__arrival_time"].fill(np.nan)
+        if ARRIVAL_TIME in grid.at_node:
+            grid.at_node[ARRIVAL_TIME].fill(np.nan)
 
         self._shape = grid.shape
         self._dx = float(grid.dx)
@@ -480,7 +484,7 @@ class AvalancheFlow(Component):
 
     def _refresh_terrain(self, force=False):
         """Recompute slope angles and metric when the DEM (or the boundaries) changed."""
-        z = self._grid.at_node["topographic__elevation"]
+        z = self._grid.at_node[TOPOGRAPHY]
         if z.dtype != np.float64:
             raise ValueError(
                 f"topographic__elevation: must be float64 (got {z.dtype}); convert it with .astype(float)"
@@ -505,7 +509,7 @@ class AvalancheFlow(Component):
             self._status, c(geo["b_x"]), c(geo["b_y"]), c(geo["cos_beta"]), *curved,
             pressure=0.0 if self._earth_pressure == "none" else 1.0,
         )
-        self._grid.at_node["topographic__slope_angle"][:] = geo["beta"].ravel()
+        self._grid.at_node[SLOPE_ANGLE][:] = geo["beta"].ravel()
         # the state is kept as volume per horizontal area: re-derive it from h
         self._stale = True
 
@@ -727,7 +731,7 @@ class AvalancheFlow(Component):
             u[~wet] = 0.0
             v[~wet] = 0.0
         uz = self._solver.b_x * u + self._solver.b_y * v
-        self._node2d("avalanche__speed")[:] = np.sqrt(u * u + v * v + uz * uz)
+        self._node2d(SPEED)[:] = np.sqrt(u * u + v * v + uz * uz)
         self._stale = False
 
     def _update_outputs(self):
@@ -738,17 +742,17 @@ class AvalancheFlow(Component):
     def _update_peaks(self):
         update_peaks(
             self._solver.U, self._solver.T, self._status, self._density, self._peak_threshold, self._clock,
-            self._node2d("avalanche__max_flow_depth"),
-            self._node2d("avalanche__max_speed"),
-            self._node2d("avalanche__max_pressure"),
-            self._node2d("avalanche__arrival_time"), self._solver.box,
+            self._node2d(MAX_FLOW_DEPTH),
+            self._node2d(MAX_SPEED),
+            self._node2d(MAX_PRESSURE),
+            self._node2d(ARRIVAL_TIME), self._solver.box,
         )
 
     def reset_peaks(self):
         """Set the peak fields (max depth, speed, pressure) back to zero and the arrival times to NaN."""
-        for name in ("avalanche__max_flow_depth", "avalanche__max_speed", "avalanche__max_pressure"):
+        for name in (MAX_FLOW_DEPTH, MAX_SPEED, MAX_PRESSURE):
             self._grid.at_node[name].fill(0.0)
-        self._grid.at_node["avalanche__arrival_time"].fill(np.nan)
+        self._grid.at_node[ARRIVAL_TIME].fill(np.nan)
 
     # ------------------------------------------------------------- numerics
     def calc_time_step(self):
@@ -977,7 +981,7 @@ class AvalancheFlow(Component):
         total = float(H[wet].sum())
         if total <= 0.0:
             return (math.nan, math.nan, math.nan)
-        z = self._grid.at_node["topographic__elevation"]
+        z = self._grid.at_node[TOPOGRAPHY]
         return tuple(float(np.dot(H[wet], q[wet]) / total) for q in (self._grid.x_of_node, self._grid.y_of_node, z))
 
     @property

@@ -60,14 +60,15 @@ from ._validation import as_number
 from ._validation import finite_positive as _finite_positive
 from .component import _CITE_AS, AvalancheFlow, core_mask
 from .numerics.terrain import bed_geometry
+from .fields import ERODIBLE_DEPTH, FLOW_DEPTH, SOIL_DEPTH, SPEED, TOPOGRAPHY, X_VELOCITY, Y_VELOCITY
 
-_Z = "topographic__elevation"
-_SOIL = "soil__depth"
-_DEPTH = "avalanche__flow_depth"
-_U = "avalanche__x_velocity"
-_V = "avalanche__y_velocity"
-_SPEED = "avalanche__speed"
-_ERODIBLE = "avalanche__erodible_depth"
+_Z = TOPOGRAPHY
+_SOIL = SOIL_DEPTH
+_DEPTH = FLOW_DEPTH
+_U = X_VELOCITY
+_V = Y_VELOCITY
+_SPEED = SPEED
+_ERODIBLE = ERODIBLE_DEPTH
 
 _Z_INFO = {
     "dtype": float,

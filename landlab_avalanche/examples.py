@@ -12,6 +12,7 @@ from landlab import RasterModelGrid
 from ._validation import angle as _angle
 from ._validation import finite_positive as _positive
 from .component import core_mask
+from .fields import FLOW_DEPTH, TOPOGRAPHY
 
 __all__ = ["inclined_plane_to_flat", "plane_to_flat_profile"]
 
@@ -175,7 +176,7 @@ def inclined_plane_to_flat(
     x = grid.x_of_node
     y = grid.y_of_node
     z = plane_to_flat_profile(x, slope_angle, slope_length, bend_radius)
-    grid.add_field("topographic__elevation", np.asarray(z, dtype=np.float64), at="node")
+    grid.add_field(TOPOGRAPHY, np.asarray(z, dtype=np.float64), at="node")
 
     # release: bed-parallel length rel_length covers rel_length cos(theta) horizontally
     x0 = max(cell_size, 20.0)
@@ -196,5 +197,5 @@ def inclined_plane_to_flat(
         )
     h = release_thickness * _overlap(x, cell_size, x0, x1) * _overlap(y, cell_size, y0, y1)
     h[~core_mask(grid)] = 0.0
-    grid.add_field("avalanche__flow_depth", np.asarray(h, dtype=np.float64), at="node")
+    grid.add_field(FLOW_DEPTH, np.asarray(h, dtype=np.float64), at="node")
     return grid

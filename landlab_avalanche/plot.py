@@ -2,16 +2,20 @@
 import shutil
 
 import numpy as np
+from .fields import (
+    ARRIVAL_TIME, DEPOSIT_DEPTH, FLOW_DEPTH, MAX_FLOW_DEPTH, MAX_PRESSURE, MAX_SPEED, SPEED,
+    TOPOGRAPHY, X_VELOCITY, Y_VELOCITY,
+)
 
 #: field -> (title, colour-bar label, scale applied to the field)
 MAP_FIELDS = {
-    "avalanche__flow_depth": ("Deposit (bed-normal thickness)", "h (m)", 1.0),
-    "avalanche__deposit_depth": ("Deposit (bed-normal thickness)", "h (m)", 1.0),
-    "avalanche__max_flow_depth": ("Peak flow thickness", "h_max (m)", 1.0),
-    "avalanche__max_speed": ("Peak speed", "|u|_max (m/s)", 1.0),
-    "avalanche__max_pressure": ("Peak pressure", "p_max (kPa)", 1e-3),
-    "avalanche__arrival_time": ("First arrival", "t (s)", 1.0),
-    "avalanche__speed": ("Speed", "|u| (m/s)", 1.0),
+    FLOW_DEPTH: ("Deposit (bed-normal thickness)", "h (m)", 1.0),
+    DEPOSIT_DEPTH: ("Deposit (bed-normal thickness)", "h (m)", 1.0),
+    MAX_FLOW_DEPTH: ("Peak flow thickness", "h_max (m)", 1.0),
+    MAX_SPEED: ("Peak speed", "|u|_max (m/s)", 1.0),
+    MAX_PRESSURE: ("Peak pressure", "p_max (kPa)", 1e-3),
+    ARRIVAL_TIME: ("First arrival", "t (s)", 1.0),
+    SPEED: ("Speed", "|u| (m/s)", 1.0),
 }
 
 #: colour of nodes without data (closed nodes, nodata margins) on every map
@@ -35,7 +39,7 @@ def _grid_arrays(grid):
     """(x, y, z, closed) of a raster grid as 2-D arrays, rows from south to north."""
     shape = grid.shape
     closed = (np.asarray(grid.status_at_node) == grid.BC_NODE_IS_CLOSED).reshape(shape)
-    z = np.asarray(grid.at_node["topographic__elevation"], dtype=float).reshape(shape)
+    z = np.asarray(grid.at_node[TOPOGRAPHY], dtype=float).reshape(shape)
     return grid.x_of_node.reshape(shape), grid.y_of_node.reshape(shape), z, closed
 
 
@@ -86,9 +90,9 @@ def hillshade(z, dx, dy, closed=None, azimuth=315.0, altitude=45.0):
 def _release_mask(grid, release):
     """Boolean (rows, cols) of the released nodes: given, or where the flow arrived at t = 0."""
     if release is None:
-        if "avalanche__arrival_time" not in grid.at_node:
+        if ARRIVAL_TIME not in grid.at_node:
             return None
-        release = grid.at_node["avalanche__arrival_time"] == 0.0
+        release = grid.at_node[ARRIVAL_TIME] == 0.0
     release = np.asarray(release, dtype=bool)
     if release.size != grid.number_of_nodes:
         raise ValueError(f"release: expected one value per node ({grid.number_of_nodes}), got {release.size}")
@@ -140,8 +144,8 @@ def _nice_step(raw):
     return 10.0 * power
 
 
-def plot_maps(grid, fields=("avalanche__max_flow_depth", "avalanche__max_speed", "avalanche__max_pressure",
-                            "avalanche__flow_depth"),
+def plot_maps(grid, fields=(MAX_FLOW_DEPTH, MAX_SPEED, MAX_PRESSURE,
+                            FLOW_DEPTH),
               path=None, threshold=0.01, contour_interval=None, release=None, ncols=None, panel_width=4.5):
     """Maps of node fields over a hillshade of the terrain, side by side, each with a colour bar and units.
 
@@ -217,14 +221,14 @@ def plot_maps(grid, fields=("avalanche__max_flow_depth", "avalanche__max_speed",
                              figsize=(panel_width * ncols, (map_width * min(max(aspect, 0.2), 3.0) + 0.9) * nrows + 0.5))
     outline = None if release is False else _release_mask(grid, release)
     reached = None
-    if "avalanche__max_flow_depth" in grid.at_node:
-        reached = grid.at_node["avalanche__max_flow_depth"].reshape(shape) >= threshold
+    if MAX_FLOW_DEPTH in grid.at_node:
+        reached = grid.at_node[MAX_FLOW_DEPTH].reshape(shape) >= threshold
     for ax, name in zip(axes.flat, fields):
         title, label, scale = MAP_FIELDS.get(name, (name, name, 1.0))
         closed = _terrain_background(ax, grid, extent, contour_interval)
         values = np.asarray(grid.at_node[name], dtype=float).reshape(shape) * scale
         blank = closed | ~np.isfinite(values)
-        if name in ("avalanche__flow_depth", "avalanche__max_flow_depth", "avalanche__deposit_depth"):
+        if name in (FLOW_DEPTH, MAX_FLOW_DEPTH, DEPOSIT_DEPTH):
             blank |= values < threshold
         elif reached is not None:
             blank |= ~reached
@@ -336,16 +340,16 @@ def flow_path(dataset, threshold=0.01):
     (n, 2) array of float
         Horizontal coordinates (m) of the path's vertices, from the top.
     """
-    _require(dataset, ("avalanche__flow_depth", "avalanche__max_flow_depth", "topographic__elevation"))
+    _require(dataset, (FLOW_DEPTH, MAX_FLOW_DEPTH, TOPOGRAPHY))
     xs, ys = dataset["x"].values, dataset["y"].values
-    z = dataset["topographic__elevation"].values
-    start = dataset["avalanche__flow_depth"].values[0] > 0.0
+    z = dataset[TOPOGRAPHY].values
+    start = dataset[FLOW_DEPTH].values[0] > 0.0
     if not start.any():
         raise ValueError("dataset: the first snapshot holds no mass, so the run has no release to start the path from")
-    peak = dataset["avalanche__max_flow_depth"].values
+    peak = dataset[MAX_FLOW_DEPTH].values
     reached = peak >= threshold
     xx, yy = np.meshgrid(xs, ys)
-    weight = dataset["avalanche__flow_depth"].values[0]
+    weight = dataset[FLOW_DEPTH].values[0]
     cx, cy = (weight * xx).sum() / weight.sum(), (weight * yy).sum() / weight.sum()
     r, c = np.unravel_index(np.argmin(np.where(start, np.hypot(xx - cx, yy - cy), np.inf)), z.shape)
     x0, y0 = xs[c], ys[r]
@@ -405,20 +409,20 @@ def plot_profile(dataset, line=None, path=None, spacing=None, exaggeration=None,
     """
     import matplotlib.pyplot as plt
 
-    _require(dataset, ("topographic__elevation", "avalanche__deposit_depth", "avalanche__max_flow_depth",
-                       "avalanche__max_speed"))
+    _require(dataset, (TOPOGRAPHY, DEPOSIT_DEPTH, MAX_FLOW_DEPTH,
+                       MAX_SPEED))
     vertices = flow_path(dataset, threshold) if line is None else np.asarray(line, dtype=float)
     if vertices.ndim != 2 or vertices.shape[1] != 2 or vertices.shape[0] < 2:
         raise ValueError(f"line: expected at least two (x, y) vertices, got an array of shape {vertices.shape}")
     cell = float(dataset["x"].values[1] - dataset["x"].values[0])
     px, py, s = _along(vertices, spacing or 0.5 * cell)
-    z = _sample(dataset, "topographic__elevation", px, py)
-    deposit = _sample(dataset, "avalanche__deposit_depth", px, py)
-    hmax = _sample(dataset, "avalanche__max_flow_depth", px, py)
-    umax = _sample(dataset, "avalanche__max_speed", px, py)
+    z = _sample(dataset, TOPOGRAPHY, px, py)
+    deposit = _sample(dataset, DEPOSIT_DEPTH, px, py)
+    hmax = _sample(dataset, MAX_FLOW_DEPTH, px, py)
+    umax = _sample(dataset, MAX_SPEED, px, py)
     relief = np.nanmax(z) - np.nanmin(z) if np.isfinite(z).any() else 1.0
     if exaggeration is None:
-        deepest = np.nanmax(dataset["avalanche__deposit_depth"].values)
+        deepest = np.nanmax(dataset[DEPOSIT_DEPTH].values)
         exaggeration = max(1.0, 0.08 * relief / max(deepest, 1e-9))
     fig, (top, middle, bottom) = plt.subplots(3, 1, sharex=True, figsize=(9.0, 7.5), constrained_layout=True,
                                               gridspec_kw={"height_ratios": [2.2, 1, 1]})
@@ -495,7 +499,7 @@ def plot_energy_line(dataset, friction_angle=None, path=None):
     return _show_or_save(fig, path)
 
 
-def animate(dataset, path, field="avalanche__flow_depth", fps=8, threshold=0.01, vmax=None, dpi=90):
+def animate(dataset, path, field=FLOW_DEPTH, fps=8, threshold=0.01, vmax=None, dpi=90):
     """Animation of a recorded field over the hillshade: a GIF (matplotlib's pillow writer) or an MP4 (ffmpeg).
 
     Parameters
@@ -534,18 +538,18 @@ def animate(dataset, path, field="avalanche__flow_depth", fps=8, threshold=0.01,
         writer = animation.FFMpegWriter(fps=fps)
     else:
         raise ValueError(f"path: {path!r} should end in .gif or .mp4")
-    _require(dataset, ("topographic__elevation", "avalanche__flow_depth"))
-    if field == "avalanche__speed":
-        _require(dataset, ("avalanche__x_velocity", "avalanche__y_velocity"))
-        frames = np.hypot(dataset["avalanche__x_velocity"].values, dataset["avalanche__y_velocity"].values)
+    _require(dataset, (TOPOGRAPHY, FLOW_DEPTH))
+    if field == SPEED:
+        _require(dataset, (X_VELOCITY, Y_VELOCITY))
+        frames = np.hypot(dataset[X_VELOCITY].values, dataset[Y_VELOCITY].values)
     else:
         _require(dataset, (field,))
         frames = np.asarray(dataset[field].values, dtype=float)
     if frames.ndim != 3:
         raise ValueError(f"field: {field!r} is not a (time, y, x) variable of the dataset")
-    depth = dataset["avalanche__flow_depth"].values
+    depth = dataset[FLOW_DEPTH].values
     title, label, scale = MAP_FIELDS.get(field, (field, field, 1.0))
-    if field == "avalanche__flow_depth":
+    if field == FLOW_DEPTH:
         title = "Flow thickness"
     frames = frames * scale
     xs, ys = dataset["x"].values, dataset["y"].values
@@ -554,7 +558,7 @@ def animate(dataset, path, field="avalanche__flow_depth", fps=8, threshold=0.01,
     closed = dataset["node_status"].values == 4 if "node_status" in dataset else None
     aspect = (extent[3] - extent[2]) / (extent[1] - extent[0])
     fig, ax = plt.subplots(figsize=(7.0, 7.0 * min(max(aspect, 0.3), 2.5) * 0.85 + 0.6), constrained_layout=True)
-    _shade_and_nodata(ax, dataset["topographic__elevation"].values, closed, dx, dy, extent)
+    _shade_and_nodata(ax, dataset[TOPOGRAPHY].values, closed, dx, dy, extent)
     flowing = frames[depth >= threshold]
     top = float(vmax if vmax is not None else (np.percentile(flowing, 99.5) if flowing.size else 1.0))
     image = ax.imshow(np.ma.masked_array(frames[0], mask=depth[0] < threshold), origin="lower", extent=extent,

@@ -6,6 +6,7 @@ from dataclasses import asdict, dataclass
 import numpy as np
 
 from ._validation import finite_positive
+from .fields import FLOW_DEPTH, MAX_FLOW_DEPTH, MAX_PRESSURE, TOPOGRAPHY
 
 
 @dataclass(frozen=True)
@@ -159,8 +160,8 @@ def runout(dataset, thickness_threshold=0.1, pressure_threshold=None):
     (20.7, 47.0)
     """
     thickness_threshold = finite_positive("thickness_threshold", thickness_threshold, "m")
-    for name in ("centre_of_mass_x", "centre_of_mass_y", "centre_of_mass_z", "avalanche__flow_depth",
-                 "topographic__elevation", "avalanche__max_flow_depth", "volume"):
+    for name in ("centre_of_mass_x", "centre_of_mass_y", "centre_of_mass_z", FLOW_DEPTH,
+                 TOPOGRAPHY, MAX_FLOW_DEPTH, "volume"):
         if name not in dataset:
             raise ValueError(f"dataset: has no variable {name!r}; pass a Recorder's to_dataset()")
     cx = dataset["centre_of_mass_x"].values
@@ -176,22 +177,22 @@ def runout(dataset, thickness_threshold=0.1, pressure_threshold=None):
     x = dataset["x"].values
     y = dataset["y"].values
     X, Y = np.meshgrid(x, y)
-    z = dataset["topographic__elevation"].values
-    released = dataset["avalanche__flow_depth"].values[0] >= thickness_threshold
+    z = dataset[TOPOGRAPHY].values
+    released = dataset[FLOW_DEPTH].values[0] >= thickness_threshold
     if not np.any(released):
         raise ValueError(
             f"thickness_threshold: no node of the first record is {thickness_threshold} m thick; lower it"
         )
-    reached = dataset["avalanche__max_flow_depth"].values >= thickness_threshold
+    reached = dataset[MAX_FLOW_DEPTH].values >= thickness_threshold
     top, far, length, fall = reach(X, Y, z, released, reached)
     cell = float(dataset.attrs.get("dx", abs(x[1] - x[0]))) * float(dataset.attrs.get("dy", abs(y[1] - y[0])))
     pressure_area = float("nan")
     if pressure_threshold is not None:
         pressure_threshold = finite_positive("pressure_threshold", pressure_threshold, "kPa")
-        if "avalanche__max_pressure" not in dataset:
+        if MAX_PRESSURE not in dataset:
             raise ValueError("dataset: has no variable 'avalanche__max_pressure' for pressure_threshold")
         # only where the flow was reached (peak thickness above thickness_threshold): a film's pressure is not the flow's
-        above = (dataset["avalanche__max_pressure"].values >= 1e3 * pressure_threshold) & reached
+        above = (dataset[MAX_PRESSURE].values >= 1e3 * pressure_threshold) & reached
         pressure_area = float(np.count_nonzero(above)) * cell
     volume = dataset["volume"].values
     volume_out = 0.0

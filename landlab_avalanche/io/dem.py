@@ -4,6 +4,7 @@ import re
 
 import numpy as np
 from landlab import RasterModelGrid
+from ..fields import TOPOGRAPHY
 
 __all__ = ["get_crs_wkt", "load_dem", "nodata_margin", "read_raster_values", "set_crs_wkt"]
 
@@ -185,7 +186,7 @@ def _read_asc(path, band, variable):
     }
 
 
-def _pick_variable(candidates, variable, path, default="topographic__elevation"):
+def _pick_variable(candidates, variable, path, default=TOPOGRAPHY):
     if variable is not None:
         if variable not in candidates:
             raise ValueError(
@@ -563,7 +564,7 @@ def read_raster_values(path, *, fmt=None, nodata=None, variable=None, band=1):
 def load_dem(
     path,
     *,
-    name="topographic__elevation",
+    name=TOPOGRAPHY,
     nodata=None,
     fmt=None,
     variable=None,

@@ -6,6 +6,7 @@ from landlab import RasterModelGrid
 
 from landlab_avalanche._validation import as_number
 from landlab_avalanche.io.dem import _import_rasterio, get_crs_wkt
+from ..fields import ARRIVAL_TIME, MAX_FLOW_DEPTH, MAX_PRESSURE, MAX_SPEED
 
 __all__ = ["PEAK_RASTERS", "write_peak_rasters", "write_raster"]
 
@@ -14,12 +15,12 @@ _FMT_ALIASES = {"asc": "asc", "esri_ascii": "asc", "tif": "tif", "tiff": "tif", 
 
 #: Peak fields written by :func:`write_peak_rasters`: (field, file stem, scale to file units).
 PEAK_RASTERS = (
-    ("avalanche__max_flow_depth", "max_flow_depth_m", 1.0),
-    ("avalanche__max_speed", "max_speed_m_per_s", 1.0),
-    ("avalanche__max_pressure", "max_pressure_kpa", 1.0e-3),
-    ("avalanche__arrival_time", "arrival_time_s", 1.0),
+    (MAX_FLOW_DEPTH, "max_flow_depth_m", 1.0),
+    (MAX_SPEED, "max_speed_m_per_s", 1.0),
+    (MAX_PRESSURE, "max_pressure_kpa", 1.0e-3),
+    (ARRIVAL_TIME, "arrival_time_s", 1.0),
 )
-_OPTIONAL_PEAKS = ("avalanche__arrival_time",)
+_OPTIONAL_PEAKS = (ARRIVAL_TIME,)
 
 
 def _write_format(path, fmt):

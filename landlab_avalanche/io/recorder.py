@@ -6,22 +6,26 @@ import xarray as xr
 
 from .._validation import finite_positive
 from .dem import get_crs_wkt
+from ..fields import (
+    ARRIVAL_TIME, DEPOSIT_DEPTH, ERODIBLE_DEPTH, FLOW_DEPTH, MAX_FLOW_DEPTH, MAX_PRESSURE,
+    MAX_SPEED, SPEED, TOPOGRAPHY, X_VELOCITY, Y_VELOCITY,
+)
 
 _CF_VERSION = "CF-1.8"
 
 #: (units, long name) of the variables a recording holds; CF standard names where one exists.
 _VARIABLES = {
-    "avalanche__flow_depth": ("m", "bed-normal thickness of the flowing mass", None),
-    "avalanche__x_velocity": ("m s-1", "depth-averaged bed-parallel velocity, grid x component", None),
-    "avalanche__y_velocity": ("m s-1", "depth-averaged bed-parallel velocity, grid y component", None),
-    "avalanche__speed": ("m s-1", "magnitude of the depth-averaged bed-parallel velocity", None),
-    "topographic__elevation": ("m", "land surface topographic elevation", "surface_altitude"),
-    "avalanche__max_flow_depth": ("m", "peak bed-normal flow thickness", None),
-    "avalanche__max_speed": ("m s-1", "peak flow speed where the flow is at least peak_threshold thick", None),
-    "avalanche__max_pressure": ("Pa", "peak dynamic pressure rho |u|^2 where the flow is at least peak_threshold thick", None),
-    "avalanche__arrival_time": ("s", "time of first arrival of flow at least peak_threshold thick", None),
-    "avalanche__deposit_depth": ("m", "bed-normal thickness of the mass at the last record (the deposit once stopped)", None),
-    "avalanche__erodible_depth": ("m", "bed-normal thickness of erodible bed material left", None),
+    FLOW_DEPTH: ("m", "bed-normal thickness of the flowing mass", None),
+    X_VELOCITY: ("m s-1", "depth-averaged bed-parallel velocity, grid x component", None),
+    Y_VELOCITY: ("m s-1", "depth-averaged bed-parallel velocity, grid y component", None),
+    SPEED: ("m s-1", "magnitude of the depth-averaged bed-parallel velocity", None),
+    TOPOGRAPHY: ("m", "land surface topographic elevation", "surface_altitude"),
+    MAX_FLOW_DEPTH: ("m", "peak bed-normal flow thickness", None),
+    MAX_SPEED: ("m s-1", "peak flow speed where the flow is at least peak_threshold thick", None),
+    MAX_PRESSURE: ("Pa", "peak dynamic pressure rho |u|^2 where the flow is at least peak_threshold thick", None),
+    ARRIVAL_TIME: ("s", "time of first arrival of flow at least peak_threshold thick", None),
+    DEPOSIT_DEPTH: ("m", "bed-normal thickness of the mass at the last record (the deposit once stopped)", None),
+    ERODIBLE_DEPTH: ("m", "bed-normal thickness of erodible bed material left", None),
 }
 
 _LOG = {
@@ -138,8 +142,8 @@ class Recorder:
         if self._time and abs(t - self._time[-1]) <= self._tolerance():
             return
         self._time.append(t)
-        for name, store in (("avalanche__flow_depth", self._h), ("avalanche__x_velocity", self._u),
-                            ("avalanche__y_velocity", self._v)):
+        for name, store in ((FLOW_DEPTH, self._h), (X_VELOCITY, self._u),
+                            (Y_VELOCITY, self._v)):
             store.append(grid.at_node[name].reshape(self._shape).copy())
         self.log(t)
 
@@ -304,14 +308,14 @@ class Recorder:
                 attrs["grid_mapping"] = "crs"
             data[name] = (dims, values, attrs)
 
-        add("avalanche__flow_depth", ("time", "y", "x"), np.stack(self._h))
-        add("avalanche__x_velocity", ("time", "y", "x"), np.stack(self._u))
-        add("avalanche__y_velocity", ("time", "y", "x"), np.stack(self._v))
-        for name in ("topographic__elevation", "avalanche__max_flow_depth", "avalanche__max_speed",
-                     "avalanche__max_pressure", "avalanche__arrival_time", "avalanche__erodible_depth"):
+        add(FLOW_DEPTH, ("time", "y", "x"), np.stack(self._h))
+        add(X_VELOCITY, ("time", "y", "x"), np.stack(self._u))
+        add(Y_VELOCITY, ("time", "y", "x"), np.stack(self._v))
+        for name in (TOPOGRAPHY, MAX_FLOW_DEPTH, MAX_SPEED,
+                     MAX_PRESSURE, ARRIVAL_TIME, ERODIBLE_DEPTH):
             if name in grid.at_node:
                 add(name, ("y", "x"), grid.at_node[name].reshape(self._shape).copy())
-        add("avalanche__deposit_depth", ("y", "x"), self._h[-1].copy())
+        add(DEPOSIT_DEPTH, ("y", "x"), self._h[-1].copy())
         for name, (units, long_name) in _LOG.items():
             data[name] = ("log_time", np.array(self._log[name]), {"units": units, "long_name": long_name})
         status = np.asarray(grid.status_at_node).reshape(self._shape).astype(np.int8)
@@ -339,7 +343,7 @@ class Recorder:
         """Write :meth:`to_dataset` to a netCDF4 file at ``path`` (compressed); returns the path."""
         ds = self.to_dataset()
         encoding = {name: {"zlib": True, "complevel": 4} for name, var in ds.data_vars.items() if var.ndim >= 2}
-        for name in ("avalanche__arrival_time",):
+        for name in (ARRIVAL_TIME,):
             if name in ds:
                 encoding.setdefault(name, {})["_FillValue"] = np.nan
         ds.to_netcdf(path, engine="netcdf4", format="NETCDF4", encoding=encoding)

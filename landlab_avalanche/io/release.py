@@ -7,6 +7,7 @@ import pathlib
 import numpy as np
 
 from landlab_avalanche.io.dem import read_raster_values
+from ..fields import FLOW_DEPTH, TOPOGRAPHY
 
 __all__ = [
     "nodes_in_polygon",
@@ -28,14 +29,14 @@ def _check_choice(name, value, allowed):
 def _cos_beta(grid, slope_angle):
     """cos of the bed inclination at every node (float64 node array)."""
     if slope_angle is None:
-        if "topographic__elevation" not in grid.at_node:
+        if TOPOGRAPHY not in grid.at_node:
             raise ValueError(
                 "measured: 'vertical' thickness needs the bed slope, but the grid has no "
                 "'topographic__elevation' field; add the DEM first or pass slope_angle="
             )
         from landlab_avalanche.numerics.terrain import bed_geometry
 
-        z = np.asarray(grid.at_node["topographic__elevation"], dtype=float).reshape(grid.shape)
+        z = np.asarray(grid.at_node[TOPOGRAPHY], dtype=float).reshape(grid.shape)
         status = np.asarray(grid.status_at_node).reshape(grid.shape)
         return bed_geometry(z, status, float(grid.dx), float(grid.dy))["cos_beta"].ravel()
     if isinstance(slope_angle, str):
@@ -123,7 +124,7 @@ def release_from_mask(
     thickness,
     *,
     measured="vertical",
-    out="avalanche__flow_depth",
+    out=FLOW_DEPTH,
     combine="replace",
     clip_to_core=False,
     slope_angle=None,
@@ -231,7 +232,7 @@ def release_from_raster(
     path_or_array,
     *,
     measured="vertical",
-    out="avalanche__flow_depth",
+    out=FLOW_DEPTH,
     combine="replace",
     clip_to_core=False,
     slope_angle=None,
@@ -498,7 +499,7 @@ def release_from_polygons(
     thickness_field="thickness",
     thickness=None,
     measured="vertical",
-    out="avalanche__flow_depth",
+    out=FLOW_DEPTH,
     combine="replace",
     clip_to_core=False,
     slope_angle=None,
