@@ -10,6 +10,7 @@ import reference_case
 import scaling
 import scheme_floor
 import throughput
+import wet_paths
 
 
 def main():
@@ -20,6 +21,7 @@ def main():
     memory.main(["--size", "100"] if quick else [])
     compile_cost.main(["--cells", "10", "--duration", "5"] if quick else [])
     scheme_floor.main(["--sizes", "100", "200", "--steps", "2"] if quick else [])
+    wet_paths.main(["--size", "200", "--duration", "10"] if quick else [])
 
 
 if __name__ == "__main__":

@@ -745,7 +745,7 @@ class AvalancheFlow(Component):
             self._node2d(MAX_FLOW_DEPTH),
             self._node2d(MAX_SPEED),
             self._node2d(MAX_PRESSURE),
-            self._node2d(ARRIVAL_TIME), self._solver.box,
+            self._node2d(ARRIVAL_TIME), self._solver.box, self._solver.spans,
         )
 
     def reset_peaks(self):
@@ -871,7 +871,7 @@ class AvalancheFlow(Component):
             if bar is not None:
                 bar.update(run)
             # the energy test costs a pass over the wet region: the rule asks for it only when needed
-            ended = rule.reason(any_momentum(self._solver.U, self._solver.box), self._kinetic_energy)
+            ended = rule.reason(any_momentum(self._solver.U, self._solver.box, self._solver.spans), self._kinetic_energy)
             if ended is not None:
                 reason = ended
                 break
@@ -1028,7 +1028,7 @@ class AvalancheFlow(Component):
         self._stale = not in_sync
 
     def _kinetic_energy(self):
-        energy = momentum_energy(self._solver.U, self._solver.T, self._status, self._solver.box)
+        energy = momentum_energy(self._solver.U, self._solver.T, self._status, self._solver.box, self._solver.spans)
         return 0.5 * self._density * energy * self._dx * self._dy
 
     @property

@@ -434,6 +434,7 @@ def test_time_step_from_the_wet_box_pass_is_the_cfl_rate_to_the_last_bit(earth_p
     s = flow._solver
     rate = wet_region.cfl_rate(
         s.U, s.T, s.status, G, s.k_sup, 0.4, grid.dx, grid.dy, np.array([0, grid.shape[0], 0, grid.shape[1]]),
+        np.tile(np.array([0, grid.shape[1]]), (grid.shape[0], 1)),
     )
     assert 0.0 < dt == 0.4 / rate
 

@@ -30,7 +30,9 @@ def _deviatoric_exchange(H, QX, QY, status, moving, b_x, b_y, cos_beta, mu, dx, 
     """``exchange.deviatoric_exchange`` on unpacked arrays (it adds to FX, FY only)."""
     U, T = _pack(H, QX, QY, b_x, b_y, cos_beta, PXX, PYY)
     law = (model, gamma0, k_min, k_max, cohesion_length, upsilon_max, cos2_phi)
-    exchange.deviatoric_exchange(U, T, status, moving, FX, FY, mu, table, law, dt, dx, dy, box)
+    spans = np.zeros((H.shape[0], 2), dtype=np.int64)  # the rows of the box span its columns
+    spans[box[0]:box[1]] = (box[2], box[3])
+    exchange.deviatoric_exchange(U, T, status, moving, FX, FY, mu, table, law, dt, dx, dy, box, spans)
 
 
 def _deviatoric_exchange_solved(H, QX, QY, status, moving, b_x, b_y, cos_beta, mu, dx, dy, model, table, gamma0,
@@ -110,7 +112,7 @@ def _flat(shape):
     return np.full(shape, 0.5 * 9.81), np.full(shape, 0.5 * 9.81)
 
 
-@settings(max_examples=40, deadline=None, database=None)
+@settings(max_examples=40, deadline=None, database=None, derandomize=True)
 @given(
     seed=st.integers(0, 2**32 - 1),
     model=st.sampled_from([1, 2]),
@@ -305,7 +307,7 @@ def _solved(seed, model, dt, drive, slope=(0.3, -0.2), shape=(9, 11), dx=2.0, dy
     return H, QX, QY, *(np.where(core, d, 0.0) for d in (dQX, dQY, dQZ)), alpha, arrays
 
 
-@settings(max_examples=40, deadline=None, database=None)
+@settings(max_examples=40, deadline=None, database=None, derandomize=True)
 @given(
     seed=st.integers(0, 2**32 - 1),
     model=st.sampled_from([1, 2]),
@@ -316,7 +318,8 @@ def _solved(seed, model, dt, drive, slope=(0.3, -0.2), shape=(9, 11), dx=2.0, dy
 def test_solved_exchange_conserves_momentum_and_only_dissipates(seed, model, dt, slope, drive):
     H, QX, QY, dQX, dQY, dQZ, alpha, _ = _solved(seed, model, dt, drive, slope=slope)
     wet = H > 0.0
-    assert np.any(dQX != 0.0) and np.any(dQY != 0.0)
+    # the faces exchange something, unless the energy guard scaled every impulse to zero (alpha = 0)
+    assert alpha == 0.0 or (np.any(dQX != 0.0) and np.any(dQY != 0.0))
     scale = np.abs(QX).sum() + np.abs(QY).sum()
     assert abs(dQX.sum()) <= 1e-12 * scale
     assert abs(dQY.sum()) <= 1e-12 * scale

@@ -31,6 +31,13 @@ def _box(n_rows, n_cols):
     return np.array([0, n_rows, 0, n_cols], dtype=np.int64)
 
 
+def _spans(box, n_rows):
+    """The row spans of the rectangle ``box`` as the kernels take them: [c0, c1) in its rows, empty elsewhere."""
+    spans = np.zeros((n_rows, 2), dtype=np.int64)
+    spans[box[0]:box[1]] = (box[2], box[3])
+    return spans
+
+
 def _fluxes(n_rows, n_cols):
     return np.zeros((4, n_rows, n_cols - 1)), np.zeros((4, n_rows - 1, n_cols))
 
@@ -79,7 +86,7 @@ def _face_fluxes(case):
     FY[:] = np.nan
     U, _, _, _ = _U(case["H"], case["QX"], case["QY"])
     T = _T(case["b_x"], case["b_y"], PXX=case["PXX"], PYY=case["PYY"])
-    advection.face_fluxes(U, T, case["status"], case["moving"], FX, FY, _box(n_rows, n_cols))
+    advection.face_fluxes(U, T, case["status"], case["moving"], FX, FY, _box(n_rows, n_cols), _spans(_box(n_rows, n_cols), n_rows))
     return FX, FY
 
 
@@ -334,7 +341,7 @@ def test_limit_outflow_keeps_H_non_negative_and_update_mass_conserves(seed):
     factor = np.zeros(H.shape, dtype=np.float32)
     box = _box(n_rows, n_cols)
     U, H, _, _ = _U(H, H, H)
-    advection.limit_outflow(U, status, FX, FY, factor, dt, dx, dy, box)
+    advection.limit_outflow(U, status, FX, FY, factor, dt, dx, dy, box, _spans(box, n_rows))
     core = status == CORE
     given = _outflow(FX, FY, dt, dx, dy)
     # no cell gives more than its volume; the drained ones give all of it (within the float32 factor)
@@ -350,7 +357,7 @@ def test_limit_outflow_keeps_H_non_negative_and_update_mass_conserves(seed):
     # the unclamped update is non-negative: the clamp of update_mass never has to act
     ref = H0 - dt * _divergence(FX, FY, dx, dy)
     assert np.all(ref[core] >= -1e-14 * H0.max())
-    out = advection.update_mass(U, status, FX, FY, dt, dx, dy, box)
+    out = advection.update_mass(U, status, FX, FY, dt, dx, dy, box, _spans(box, n_rows))
     assert np.all(H >= 0.0)
     np.testing.assert_allclose(H[core], np.maximum(ref[core], 0.0), rtol=0, atol=1e-14 * H0.max())
     assert np.array_equal(H[~core], H0[~core])
@@ -373,8 +380,8 @@ def test_update_mass_open_edge_outflow_is_the_volume_lost(seed):
     H0 = H.copy()
     box = _box(n_rows, n_cols)
     U, H, _, _ = _U(H, H, H)
-    advection.limit_outflow(U, status, FX, FY, np.zeros(H.shape, dtype=np.float32), dt, dx, dy, box)
-    out = advection.update_mass(U, status, FX, FY, dt, dx, dy, box)
+    advection.limit_outflow(U, status, FX, FY, np.zeros(H.shape, dtype=np.float32), dt, dx, dy, box, _spans(box, n_rows))
+    out = advection.update_mass(U, status, FX, FY, dt, dx, dy, box, _spans(box, n_rows))
     # the NumPy reference of the outflow: mass fluxes through the faces to open nodes
     ref_out = dy * (FX[0][(status[:, 1:] == OPEN) & (status[:, :-1] == CORE)].sum()
                     - FX[0][(status[:, :-1] == OPEN) & (status[:, 1:] == CORE)].sum())
@@ -399,11 +406,12 @@ def test_one_stage_of_fluxes_conserves_mass_and_stays_positive(seed):
     H = case["H"].copy()
     dx, dy, dt, box = 1.0, 2.0, 3.0, _box(n_rows, n_cols)
     U, H, _, _ = _U(H, H, H)
-    advection.limit_outflow(U, case["status"], FX, FY, np.zeros(H.shape, dtype=np.float32), dt, dx, dy, box)
+    advection.limit_outflow(U, case["status"], FX, FY, np.zeros(H.shape, dtype=np.float32), dt, dx, dy, box,
+                            _spans(box, n_rows))
     ref = case["H"] - dt * _divergence(FX, FY, dx, dy)
     core = case["status"] == CORE
     assert np.all(ref[core] >= -1e-14)
-    out = advection.update_mass(U, case["status"], FX, FY, dt, dx, dy, box)
+    out = advection.update_mass(U, case["status"], FX, FY, dt, dx, dy, box, _spans(box, n_rows))
     assert out == 0.0 and np.all(H >= 0.0)
     assert abs(H.sum() - case["H"].sum()) <= 1e-14 * case["H"].sum()
 
@@ -484,7 +492,7 @@ def test_advect_momentum_leaves_no_momentum_into_walls_and_rest_untouched():
     T = _T(case["b_x"], case["b_y"], cos_beta, case["PXX"], case["PYY"])
     advection.advect_momentum(
         U, T, case["status"], case["moving"], np.zeros(case["H"].shape, dtype=np.int8), FX, FY, 0.05, 1.0, 1.0,
-        _box(n_rows, n_cols),
+        _box(n_rows, n_cols), _spans(_box(n_rows, n_cols), n_rows),
     )
     status = case["status"]
     core = status == CORE
@@ -556,7 +564,7 @@ def test_heun_average_on_core_cells_in_the_box_only():
     box = np.array([0, 5, 1, 7], dtype=np.int64)
     S, H, QX, QY = _U(H, QX, QY)
     S0, H0, QX0, QY0 = _U(H0, QX0, QY0)
-    state.heun_average(S, S0, status, box)
+    state.heun_average(S, S0, status, box, _spans(box, shape[0]))
     inside = np.zeros(shape, bool)
     inside[0:5, 1:7] = True
     done = inside & (status == CORE)
@@ -580,7 +588,7 @@ def test_zero_thin_layers_zeroes_momentum_below_the_threshold_only():
     box = np.array([0, 6, 0, 6], dtype=np.int64)
     U, H, QX, QY = _U(H, QX, QY)
     T = _T(np.zeros(shape), np.zeros(shape), cos_beta)
-    changed = state.zero_thin_layers(U, T, status, thin, box)
+    changed = state.zero_thin_layers(U, T, status, thin, box, _spans(box, shape[0]))
     inside = np.zeros(shape, bool)
     inside[:, :6] = True
     zero = inside & ((status != CORE) | (H * cos_beta < thin) | (H <= 0.0))
@@ -588,7 +596,7 @@ def test_zero_thin_layers_zeroes_momentum_below_the_threshold_only():
     assert np.all(QX[zero] == 0.0) and np.all(QY[zero] == 0.0)
     np.testing.assert_array_equal(QX[~zero], QX0[~zero])
     np.testing.assert_array_equal(QY[~zero], QY0[~zero])
-    assert not state.zero_thin_layers(U, T, status, thin, box)  # nothing left to zero
+    assert not state.zero_thin_layers(U, T, status, thin, box, _spans(box, shape[0]))  # nothing left to zero
 
 
 def test_save_state_copies_the_box():
@@ -598,7 +606,8 @@ def test_save_state_copies_the_box():
     H0, QX0, QY0 = (np.full(shape, 7.0) for _ in range(3))
     U, H, QX, QY = _U(H, QX, QY)
     U0, H0, QX0, QY0 = _U(H0, QX0, QY0)
-    state.save_state(U, U0, np.array([1, 4, 2, 5], dtype=np.int64))
+    box = np.array([1, 4, 2, 5], dtype=np.int64)
+    state.save_state(U, U0, box, _spans(box, shape[0]))
     inside = np.zeros(shape, bool)
     inside[1:4, 2:5] = True
     for a, a0 in ((H, H0), (QX, QX0), (QY, QY0)):
@@ -611,14 +620,14 @@ def test_any_momentum_in_the_box():
     QX, QY = np.zeros(shape), np.zeros(shape)
     box = np.array([1, 4, 1, 5], dtype=np.int64)
     U, _, QX, QY = _U(np.zeros(shape), QX, QY)
-    assert not state.any_momentum(U, box)
+    assert not state.any_momentum(U, box, _spans(box, shape[0]))
     QX[0, 0] = QY[4, 5] = 1.0  # outside the box
-    assert not state.any_momentum(U, box)
+    assert not state.any_momentum(U, box, _spans(box, shape[0]))
     QY[3, 4] = -1e-300
-    assert state.any_momentum(U, box)
+    assert state.any_momentum(U, box, _spans(box, shape[0]))
     QY[3, 4] = 0.0
     QX[1, 1] = 2.0
-    assert state.any_momentum(U, box)
+    assert state.any_momentum(U, box, _spans(box, shape[0]))
 
 
 def test_momentum_energy_matches_numpy_sum():
@@ -635,7 +644,7 @@ def test_momentum_energy_matches_numpy_sum():
     qz = b_x * QX + b_y * QY
     ref = np.sum((QX**2 + QY**2 + qz**2)[wet] / H[wet])
     U, _, _, _ = _U(H, QX, QY)
-    assert state.momentum_energy(U, _T(b_x, b_y), status, box) == pytest.approx(ref, rel=1e-13)
+    assert state.momentum_energy(U, _T(b_x, b_y), status, box, _spans(box, shape[0])) == pytest.approx(ref, rel=1e-13)
 
 
 def test_cfl_rate_and_track_wet_region_match_numpy():
@@ -660,12 +669,16 @@ def test_cfl_rate_and_track_wet_region_match_numpy():
     box = _box(n_rows, n_cols)
     U, H, QX, QY = _U(H, QX, QY)
     T = _T(b_x, b_y, cos_beta, PXX, PYY)
-    assert wet_region.cfl_rate(U, T, status, g, k_sup, cfl, dx, dy, box) == pytest.approx(ref, rel=1e-14)
+    assert wet_region.cfl_rate(U, T, status, g, k_sup, cfl, dx, dy, box, _spans(box, n_rows)) == pytest.approx(ref, rel=1e-14)
     moving = np.full(shape, MOVING, dtype=np.int8)
+    start = np.ones(shape, dtype=np.int8)
+    spans, row_wet = _spans(box, n_rows), np.zeros((n_rows, 2), dtype=np.int64)
     FX, FY = _fluxes(n_rows, n_cols)
     FX[:] = 1.0
     FY[:] = 1.0
-    any_wet, rate = wet_region.track_wet_region(U, T, status, moving, FX, FY, g, k_sup, cfl, dx, dy, box)
+    any_wet, rate = wet_region.track_wet_region(
+        U, T, status, moving, start, FX, FY, g, k_sup, cfl, dx, dy, box, spans, row_wet
+    )
     assert any_wet and rate == pytest.approx(ref, rel=1e-14)
     halo = WET_HALO
     expected = [max(6 - halo, 0), min(9 + halo, n_rows), max(7 - halo, 0), min(11 + halo, n_cols)]
@@ -680,12 +693,15 @@ def test_cfl_rate_and_track_wet_region_match_numpy():
     zeros = np.zeros(shape)
     accel = np.sqrt(cfl * g * sin_max / min(dx, dy))
     still, _, _, _ = _U(H, zeros, zeros)
+    full = _box(n_rows, n_cols)
     assert wet_region.cfl_rate(still, _T(b_x, b_y, cos_beta, zeros, zeros), status, g, k_sup, cfl, dx, dy,
-                               _box(n_rows, n_cols)) == pytest.approx(accel, rel=1e-14)
+                               full, _spans(full, n_rows)) == pytest.approx(accel, rel=1e-14)
     # nothing wet: rate 0, empty box
     H[:] = 0.0
-    assert wet_region.cfl_rate(U, T, status, g, k_sup, cfl, dx, dy, _box(n_rows, n_cols)) == 0.0
-    any_wet, rate = wet_region.track_wet_region(U, T, status, moving, FX, FY, g, k_sup, cfl, dx, dy, box)
+    assert wet_region.cfl_rate(U, T, status, g, k_sup, cfl, dx, dy, full, _spans(full, n_rows)) == 0.0
+    any_wet, rate = wet_region.track_wet_region(
+        U, T, status, moving, start, FX, FY, g, k_sup, cfl, dx, dy, box, spans, row_wet
+    )
     assert not any_wet and rate == 0.0 and list(box) == [0, 0, 0, 0]
 
 
@@ -701,7 +717,7 @@ def test_rest_state_and_fields_in_sync():
     QX[1, 4], QY[1, 4] = -0.1, 0.0  # along X only
     start = np.full(shape, 9, dtype=np.int8)
     U, H, QX, QY = _U(H, QX, QY)
-    rest.rest_state(U, status, start, _box(*shape))
+    rest.rest_state(U, status, start, _box(*shape), _spans(_box(*shape), shape[0]))
     wet = (status == CORE) & (H > 0.0)
     still = (QX == 0.0) & (QY == 0.0)
     np.testing.assert_array_equal(start, np.where(wet, np.where(still, 1, 2), 0))
@@ -747,7 +763,9 @@ def test_entrain_adds_mass_at_rest():
     thin, dt = 0.05, 0.7
     H0, QX0, QY0, E0 = H.copy(), QX.copy(), QY.copy(), erodible.copy()
     U, H, QX, QY = _U(H, QX, QY)
-    total = sources.entrain(U, _T(b_x, b_y, cos_beta), status, erodible, coefficient, thin, dt, _box(*shape))
+    total = sources.entrain(
+        U, _T(b_x, b_y, cos_beta), status, erodible, coefficient, thin, dt, _box(*shape), _spans(_box(*shape), shape[0])
+    )
     act = (status == CORE) & (coefficient > 0) & (E0 > 0) & (H0 > 0) & (H0 * cos_beta >= thin)
     with np.errstate(divide="ignore", invalid="ignore"):
         speed = np.sqrt(QX0**2 + QY0**2 + (b_x * QX0 + b_y * QY0) ** 2) / H0
@@ -758,3 +776,40 @@ def test_entrain_adds_mass_at_rest():
     np.testing.assert_allclose(erodible, E0 - taken, rtol=0, atol=1e-16)
     np.testing.assert_allclose(H, H0 + taken / cos_beta, rtol=1e-15)
     assert total == pytest.approx((taken / cos_beta).sum(), rel=1e-13)
+
+
+def test_track_wet_region_spans_follow_a_diagonal_flow():
+    """Each row's span is the row's part of the wet cells dilated by WET_HALO (a NumPy reference); cells left are cleared."""
+    n = 40
+    shape = (n, n)
+    status = _status(n, n)
+    H = np.zeros(shape)
+    for k in range(5, 30):  # a diagonal band, two cells wide
+        H[k, k:k + 2] = 1.0
+    U, H, QX, QY = _U(H, np.zeros(shape), np.zeros(shape))
+    T = _T(np.full(shape, 0.3), np.full(shape, 0.3))
+    box, spans = _box(n, n), _spans(_box(n, n), n)
+    moving = np.full(shape, MOVING, dtype=np.int8)
+    start = np.full(shape, 2, dtype=np.int8)
+    FX, FY = _fluxes(n, n)
+    FX[:] = FY[:] = 1.0
+    wet_region.track_wet_region(U, T, status, moving, start, FX, FY, G, 1.0, 0.4, 1.0, 1.0, box, spans,
+                                np.zeros((n, 2), dtype=np.int64))
+    wet = (H > 0.0) & (status == CORE)
+    near = np.zeros(shape, bool)  # Chebyshev dilation by WET_HALO
+    for r, c in np.argwhere(wet):
+        near[max(r - WET_HALO, 0):r + WET_HALO + 1, max(c - WET_HALO, 0):c + WET_HALO + 1] = True
+    for r in range(n):
+        cols = np.flatnonzero(near[r])
+        expected = (cols.min(), cols.max() + 1) if cols.size else (0, 0)
+        assert tuple(spans[r]) == expected, r
+    rows = np.flatnonzero(near.any(axis=1))
+    assert list(box) == [rows.min(), rows.max() + 1, np.flatnonzero(near.any(axis=0)).min(),
+                         np.flatnonzero(near.any(axis=0)).max() + 1]
+    inside = np.zeros(shape, bool)
+    for r in range(n):
+        inside[r, spans[r, 0]:spans[r, 1]] = True
+    assert inside.sum() < 0.3 * n * n  # the region follows the diagonal, not its bounding square
+    assert np.all(moving[~inside] == 0) and np.all(start[~inside] == 0) and np.all(moving[inside] == MOVING)
+    both = inside[:, :-1] & inside[:, 1:]
+    assert np.all(FX[:, ~both] == 0.0) and np.all(FX[:, both] == 1.0)

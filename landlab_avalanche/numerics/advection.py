@@ -2,7 +2,7 @@
 import numpy as np
 from numba import njit, prange
 
-from .cells import _onto_bed, _wall_reaction
+from .cells import _onto_bed, _pair_span, _wall_reaction
 from .codes import B_X, B_Y, CLOSED, CORE, COS_BETA, MASS, MOMENTUM_X, MOMENTUM_Y, MOVING, P_XX, P_YY
 from .fluxes import central_upwind_flux
 from .pressure import pressure_force
@@ -94,7 +94,7 @@ def _riemann(s_l, s_r, m_l, m_r, l, r):
 
 
 @njit(cache=True, parallel=True)
-def face_fluxes(U, T, status, moving, FX, FY, box):
+def face_fluxes(U, T, status, moving, FX, FY, box, spans):
     """Advective fluxes on all X faces (FX, shape (4, n_rows, n_cols-1)) and Y faces (FY).
 
     Component 0 is the mass flux, 1, 2, 3 the fluxes of the face-normal,
@@ -110,12 +110,12 @@ def face_fluxes(U, T, status, moving, FX, FY, box):
                 if r < box[0]:
                     continue
                 QN, QT, b_n, b_t, P_n, F, dr, dc = QX, QY, b_x, b_y, PXX, FX, 0, 1
-                c_lo, c_hi = max(box[2] - 1, 0), min(box[3], n_cols - 1)
+                c_lo, c_hi = max(spans[r, 0] - 1, 0), min(spans[r, 1], n_cols - 1)
             else:
                 if r >= n_rows - 1:
                     continue
                 QN, QT, b_n, b_t, P_n, F, dr, dc = QY, QX, b_y, b_x, PYY, FY, 1, 0
-                c_lo, c_hi = box[2], box[3]
+                c_lo, c_hi = _pair_span(spans, r, r + 1)
             rb = r + dr
             rm = max(r - dr, 0)  # the cell before a, and the one after b, along the axis (clipped)
             rp = min(rb + dr, n_rows - 1)
@@ -172,7 +172,7 @@ def _outflow_factor(H, FX, FY, status, dt, dx, dy, r, c):
 
 
 @njit(cache=True, parallel=True)
-def limit_outflow(U, status, FX, FY, factor, dt, dx, dy, box):
+def limit_outflow(U, status, FX, FY, factor, dt, dx, dy, box, spans):
     """Scale each cell's outflow so that H stays >= 0.
 
     Where a donor's outflow is scaled, the momentum fluxes of those faces are
@@ -187,27 +187,27 @@ def limit_outflow(U, status, FX, FY, factor, dt, dx, dy, box):
     """
     H = U[MASS]
     for r in prange(box[0], box[1]):
-        for c in range(box[2], box[3]):
+        for c in range(spans[r, 0], spans[r, 1]):
             f = _outflow_factor(H, FX, FY, status, dt, dx, dy, r, c)
             f32 = np.float32(f)
             if f32 > f:
                 f32 = np.nextafter(f32, np.float32(0.0))
             factor[r, c] = f32
     for r in prange(box[0], box[1]):
-        for c in range(box[2], box[3] - 1):
+        for c in range(spans[r, 0], spans[r, 1] - 1):
             _limit_face(FX, r, c, factor[r, c] if FX[0, r, c] > 0.0 else factor[r, c + 1])
-        if r + 1 < box[1]:
-            for c in range(box[2], box[3]):
+        if r + 1 < box[1]:  # the faces between two cells of the region (a face with a cell outside carries nothing)
+            for c in range(max(spans[r, 0], spans[r + 1, 0]), min(spans[r, 1], spans[r + 1, 1])):
                 _limit_face(FY, r, c, factor[r, c] if FY[0, r, c] > 0.0 else factor[r + 1, c])
 
 
 @njit(cache=True)
-def update_mass(U, status, FX, FY, dt, dx, dy, box):
+def update_mass(U, status, FX, FY, dt, dx, dy, box, spans):
     """Conservative update of H; returns the volume rate (m3/s) leaving through open boundaries."""
     H = U[MASS]
     n_rows, n_cols = H.shape
     for r in range(box[0], box[1]):
-        for c in range(box[2], box[3]):
+        for c in range(spans[r, 0], spans[r, 1]):
             if status[r, c] == CORE:
                 h = H[r, c] - dt * (
                     (FX[0, r, c] - FX[0, r, c - 1]) / dx + (FY[0, r, c] - FY[0, r - 1, c]) / dy
@@ -215,13 +215,14 @@ def update_mass(U, status, FX, FY, dt, dx, dy, box):
                 H[r, c] = h if h > 0.0 else 0.0
     out = 0.0
     for r in range(box[0], box[1]):
-        for c in range(max(box[2] - 1, 0), min(box[3], n_cols - 1)):
+        for c in range(max(spans[r, 0] - 1, 0), min(spans[r, 1], n_cols - 1)):
             if status[r, c] != CORE and status[r, c] != CLOSED:
                 out -= FX[0, r, c] * dy
             elif status[r, c + 1] != CORE and status[r, c + 1] != CLOSED:
                 out += FX[0, r, c] * dy
     for r in range(max(box[0] - 1, 0), min(box[1], n_rows - 1)):
-        for c in range(box[2], box[3]):
+        c_lo, c_hi = _pair_span(spans, r, r + 1)
+        for c in range(c_lo, c_hi):
             if status[r, c] != CORE and status[r, c] != CLOSED:
                 out -= FY[0, r, c] * dx
             elif status[r + 1, c] != CORE and status[r + 1, c] != CLOSED:
@@ -230,12 +231,12 @@ def update_mass(U, status, FX, FY, dt, dx, dy, box):
 
 
 @njit(cache=True, parallel=True)
-def advect_momentum(U, T, status, moving, rest, FX, FY, dt, dx, dy, box):
+def advect_momentum(U, T, status, moving, rest, FX, FY, dt, dx, dy, box, spans):
     """Momentum after the fluxes and the pressure force; cells at rest among cells at rest keep zero."""
     H, QX, QY = U[MASS], U[MOMENTUM_X], U[MOMENTUM_Y]
     b_x, b_y, cos_beta, PXX, PYY = T[B_X], T[B_Y], T[COS_BETA], T[P_XX], T[P_YY]
     for r in prange(box[0], box[1]):
-        for c in range(box[2], box[3]):
+        for c in range(spans[r, 0], spans[r, 1]):
             if status[r, c] != CORE or moving[r, c] == 0:
                 continue
             bx = b_x[r, c]

@@ -96,3 +96,17 @@ def _wall_reaction(qx, qy, status, r, c):
     face survives a stage.
     """
     return _into_walls_removed(qx, qy, _walls(status, r, c))
+
+
+@njit(cache=True, inline="always")  # array arguments: see _face_value
+def _pair_span(spans, r, r1):
+    """Columns [c0, c1) of the faces between rows r and r1 = r + 1: the union of their spans (one may be empty)."""
+    a0, a1 = spans[r, 0], spans[r, 1]
+    if r1 >= spans.shape[0]:
+        return a0, a1
+    b0, b1 = spans[r1, 0], spans[r1, 1]
+    if a1 <= a0:
+        return b0, b1
+    if b1 <= b0:
+        return a0, a1
+    return min(a0, b0), max(a1, b1)

@@ -3,7 +3,7 @@ import numpy as np
 from numba import njit, prange
 
 from ..physics.earth_pressure import savage_hutter_k, yield_criterion_tensor
-from .cells import _bed_dot, _u
+from .cells import _bed_dot, _pair_span, _u
 from .codes import B_X, B_Y, CORE, COS_BETA, MASS, MOMENTUM_X, MOMENTUM_Y, P_XX, P_YY
 from .pressure import pressure_force
 
@@ -223,7 +223,7 @@ def _face_impulse(
 
 
 @njit(cache=True, parallel=True)
-def deviatoric_exchange(U, T, status, moving, FX, FY, mu, table, law, dt, dx, dy, box):
+def deviatoric_exchange(U, T, status, moving, FX, FY, mu, table, law, dt, dx, dy, box, spans):
     """Add the deviatoric stress of the earth-pressure law to the face momentum fluxes.
 
     ``model`` is the law's code in ``EXCHANGE_MODELS``.  The lateral
@@ -255,10 +255,10 @@ def deviatoric_exchange(U, T, status, moving, FX, FY, mu, table, law, dt, dx, dy
         for axis in range(2):  # X faces of row r, then Y faces between rows r and r + 1 (one inlined call site)
             if axis == 0:
                 QN, QT, P_n, b_n, b_t, F, dn, dt_len, dr, dc = QX, QY, PXX, b_x, b_y, FX, dx, dy, 0, 1
-                c_lo, c_hi = max(box[2] - 1, 0), min(box[3], n_cols - 1)
+                c_lo, c_hi = max(spans[r, 0] - 1, 0), min(spans[r, 1], n_cols - 1)
             else:
                 QN, QT, P_n, b_n, b_t, F, dn, dt_len, dr, dc = QY, QX, PYY, b_y, b_x, FY, dy, dx, 1, 0
-                c_lo, c_hi = box[2], box[3] if r + 1 < n_rows else box[2]
+                c_lo, c_hi = _pair_span(spans, r, r + 1) if r + 1 < n_rows else (0, 0)
             rb = r + dr
             for c in range(c_lo, c_hi):
                 cb = c + dc

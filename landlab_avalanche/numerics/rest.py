@@ -9,11 +9,11 @@ from .codes import (
 
 
 @njit(cache=True)
-def rest_state(U, status, rest, box):
+def rest_state(U, status, rest, box, spans):
     """``Start`` codes: AT_REST for a wet core cell with zero momentum, IN_MOTION for a moving one, 0 otherwise (see ``_difference``)."""
     H, QX, QY = U[MASS], U[MOMENTUM_X], U[MOMENTUM_Y]
     for r in range(box[0], box[1]):
-        for c in range(box[2], box[3]):
+        for c in range(spans[r, 0], spans[r, 1]):
             if status[r, c] != CORE or H[r, c] <= 0.0:
                 rest[r, c] = 0
             elif QX[r, c] == 0.0 and QY[r, c] == 0.0:
@@ -116,7 +116,7 @@ def _held_norm(fx, fy, bx, by, walls):
 
 
 @njit(cache=True, error_model="numpy")  # serial: in parallel it gains nothing at 5 m and costs 2 s of compilation
-def classify_motion(U, U0, T, status, moving, law, P, g, k_lo, k_hi, thin_layer, dt, dx, dy, box):
+def classify_motion(U, U0, T, status, moving, law, P, g, k_lo, k_hi, thin_layer, dt, dx, dy, box, spans):
     """The state of motion of every cell at the start of a sub-step of ``dt`` seconds.
 
     ``moving`` is MOVING for a wet cell that has momentum or whose driving force
@@ -141,7 +141,7 @@ def classify_motion(U, U0, T, status, moving, law, P, g, k_lo, k_hi, thin_layer,
     QX0, QY0 = U0[MOMENTUM_X], U0[MOMENTUM_Y]
     b_x, b_y, cos_beta, PXX, PYY = T[B_X], T[B_Y], T[COS_BETA], T[P_XX], T[P_YY]
     for r in range(box[0], box[1]):
-        for c in range(box[2], box[3]):
+        for c in range(spans[r, 0], spans[r, 1]):
             if status[r, c] != CORE:
                 moving[r, c] = 0
                 continue
@@ -170,7 +170,7 @@ def classify_motion(U, U0, T, status, moving, law, P, g, k_lo, k_hi, thin_layer,
                 QY[r, c] = 0.0
                 moving[r, c] = 0
     for r in range(box[0], box[1]):
-        for c in range(box[2], box[3]):
+        for c in range(spans[r, 0], spans[r, 1]):
             if status[r, c] == CORE and moving[r, c] == 0 and (
                 moving[r, c + 1] == MOVING or moving[r, c - 1] == MOVING
                 or moving[r + 1, c] == MOVING or moving[r - 1, c] == MOVING

@@ -151,8 +151,12 @@ class FlowSolver:
         self.moving = np.zeros(shape, dtype=np.int8)  # codes.Motion of each cell for the stages
         self.rest = np.zeros(shape, dtype=np.int8)  # codes.Start of each cell
         self.factor = np.zeros(shape, dtype=np.float32)  # outflow factors (advection.limit_outflow)
-        # the wet region [r0, r1, c0, c1) the kernels work on (wet_region.track_wet_region)
+        # the region the kernels work on (wet_region.track_wet_region): the rows [r0, r1) of ``box``
+        # (and the columns [c0, c1) its spans reach), and the span of columns [c0, c1) of each row
         self.box = np.array([0, n_rows, 0, n_cols], dtype=np.int64)
+        self.spans = np.zeros((n_rows, 2), dtype=np.int64)
+        self.spans[:, 1] = n_cols
+        self._row_wet = np.zeros((n_rows, 2), dtype=np.int64)  # scratch of track_wet_region
         self.unzeroed = True  # the thin-layer rule is still to be applied to a loaded state
         self._exchange_scratch = None
         # set by the owner
@@ -200,18 +204,20 @@ class FlowSolver:
         self.QX[:] = QX
         self.QY[:] = QY
         self.box[:] = (0, self.shape[0], 0, self.shape[1])
+        self.spans[:, 0] = 0
+        self.spans[:, 1] = self.shape[1]
         self.unzeroed = True
 
     # ------------------------------------------------------------ steps
     def zero_thin_layers(self):
         """The thin-layer rule; True if it zeroed any momentum."""
-        return zero_thin_layers(self.U, self.T, self.status, self.thin_layer, self.box)
+        return zero_thin_layers(self.U, self.T, self.status, self.thin_layer, self.box, self.spans)
 
     def track(self):
         """Refit the wet box; the CFL rate of the state (1/s), or None if nothing is wet."""
         wet, rate = track_wet_region(
-            self.U, self.T, self.status, self.moving, self.FX, self.FY, self.g, self.k_sup, self.cfl,
-            self.dx, self.dy, self.box,
+            self.U, self.T, self.status, self.moving, self.rest, self.FX, self.FY, self.g, self.k_sup, self.cfl,
+            self.dx, self.dy, self.box, self.spans, self._row_wet,
         )
         return rate if wet else None
 
@@ -221,7 +227,9 @@ class FlowSolver:
         ``rate`` is ``cfl_rate`` if known (:meth:`track` gives it), else it is computed.
         """
         if rate is None:
-            rate = cfl_rate(self.U, self.T, self.status, self.g, self.k_sup, self.cfl, self.dx, self.dy, self.box)
+            rate = cfl_rate(
+                self.U, self.T, self.status, self.g, self.k_sup, self.cfl, self.dx, self.dy, self.box, self.spans
+            )
         return math.inf if rate <= 0.0 else self.cfl / rate
 
     def calc_time_step(self):
@@ -233,9 +241,9 @@ class FlowSolver:
 
     def stage(self, dt):
         """One forward-Euler stage of the fluxes and pressure, in place; returns the outflow rate (m3/s)."""
-        U, T, status, FX, FY, box = self.U, self.T, self.status, self.FX, self.FY, self.box
-        face_fluxes(U, T, status, self.moving, FX, FY, box)
-        limit_outflow(U, status, FX, FY, self.factor, dt, self.dx, self.dy, box)
+        U, T, status, FX, FY, box, spans = self.U, self.T, self.status, self.FX, self.FY, self.box, self.spans
+        face_fluxes(U, T, status, self.moving, FX, FY, box, spans)
+        limit_outflow(U, status, FX, FY, self.factor, dt, self.dx, self.dy, box, spans)
         if self.exchange_model in exchange.EXCHANGE_SOLVED_MODELS and exchange.EXCHANGE_SWEEPS > 0:
             scratch = self._exchange_scratch
             if scratch is None:
@@ -253,16 +261,17 @@ class FlowSolver:
             )
         elif self.exchange_model:
             deviatoric_exchange(
-                U, T, status, self.moving, FX, FY, self.mu, self.upsilon, self.exchange_law, dt, self.dx, self.dy, box
+                U, T, status, self.moving, FX, FY, self.mu, self.upsilon, self.exchange_law, dt, self.dx, self.dy, box,
+                spans,
             )
-        advect_momentum(U, T, status, self.moving, self.rest, FX, FY, dt, self.dx, self.dy, box)
-        return update_mass(U, status, FX, FY, dt, self.dx, self.dy, box)
+        advect_momentum(U, T, status, self.moving, self.rest, FX, FY, dt, self.dx, self.dy, box, spans)
+        return update_mass(U, status, FX, FY, dt, self.dx, self.dy, box, spans)
 
     def sources(self, dt):
         """Gravity and friction over ``dt`` with the mass held fixed."""
         apply_sources_and_friction(
             self.U, self.T, self.C, self.status, self.moving, self.law, self.P, self.g, self.curvature,
-            self.thin_layer, dt, self.box,
+            self.thin_layer, dt, self.box, self.spans,
         )
 
     def substep(self, max_dt, erodible=None):
@@ -284,7 +293,7 @@ class FlowSolver:
             self.QY0.fill(0.0)
             self.unzeroed = False
         # rest and motion at the start of the sub-step, before gravity acts (see pressure._difference)
-        rest_state(self.U, self.status, self.rest, self.box)
+        rest_state(self.U, self.status, self.rest, self.box, self.spans)
         dt = min(self.stable_step(rate), max_dt)
         # the state of motion is fixed for the whole step, from the state at its
         # start: a cell at rest that gravity, pressure and the walls cannot move
@@ -293,18 +302,18 @@ class FlowSolver:
         # in the second before friction (in the closing half step) has had its say
         classify_motion(
             self.U, self.U0, self.T, self.status, self.moving, self.law, self.P, self.g, self.k_rest[0],
-            self.k_rest[1], self.thin_layer, dt, self.dx, self.dy, self.box,
+            self.k_rest[1], self.thin_layer, dt, self.dx, self.dy, self.box, self.spans,
         )
         self.sources(0.5 * dt)
-        save_state(self.U, self.U0, self.box)
+        save_state(self.U, self.U0, self.box, self.spans)
         out1 = self.stage(dt)
         self.zero_thin_layers()
         out2 = self.stage(dt)
-        heun_average(self.U, self.U0, self.status, self.box)
+        heun_average(self.U, self.U0, self.status, self.box, self.spans)
         self.sources(0.5 * dt)  # applies the thin-layer rule
         taken = 0.0
         if erodible is not None:
             taken = self.dx * self.dy * entrain(
-                self.U, self.T, self.status, erodible, self.entrainment, self.thin_layer, dt, self.box
+                self.U, self.T, self.status, erodible, self.entrainment, self.thin_layer, dt, self.box, self.spans
             )
         return dt, 0.5 * dt * (out1 + out2), taken

@@ -7,7 +7,7 @@ from .codes import B_X, B_Y, CORE, COS_BETA, MASS, MOMENTUM_X, MOMENTUM_Y, MOVIN
 
 
 @njit(cache=True, parallel=True)
-def apply_sources_and_friction(U, T, C, status, moving, law, P, g, curvature, thin_layer, dt, box):
+def apply_sources_and_friction(U, T, C, status, moving, law, P, g, curvature, thin_layer, dt, box, spans):
     """Gravity and basal friction over ``dt``, the mass held fixed.
 
     The momentum gains ``dt`` times the downslope pull of gravity; friction
@@ -25,7 +25,7 @@ def apply_sources_and_friction(U, T, C, status, moving, law, P, g, curvature, th
     b_x, b_y, cos_beta = T[B_X], T[B_Y], T[COS_BETA]
     b_xx, b_xy, b_yy = C[0], C[1], C[2]
     for r in prange(box[0], box[1]):
-        for c in range(box[2], box[3]):
+        for c in range(spans[r, 0], spans[r, 1]):
             if status[r, c] != CORE or (moving[r, c] != MOVING and QX[r, c] == 0.0 and QY[r, c] == 0.0):
                 continue
             big_h = H[r, c]
@@ -55,7 +55,7 @@ def apply_sources_and_friction(U, T, C, status, moving, law, P, g, curvature, th
 
 
 @njit(cache=True)
-def entrain(U, T, status, erodible, coefficient, thin_layer, dt, box):
+def entrain(U, T, status, erodible, coefficient, thin_layer, dt, box, spans):
     """Take up erodible bed material at the rate k_e |u| (m/s of bed-normal thickness) over ``dt``.
 
     Never more than the erodible thickness there; the entrained mass joins
@@ -66,7 +66,7 @@ def entrain(U, T, status, erodible, coefficient, thin_layer, dt, box):
     b_x, b_y, cos_beta = T[B_X], T[B_Y], T[COS_BETA]
     total = 0.0
     for r in range(box[0], box[1]):
-        for c in range(box[2], box[3]):
+        for c in range(spans[r, 0], spans[r, 1]):
             k = coefficient[r, c]
             if status[r, c] != CORE or k <= 0.0 or erodible[r, c] <= 0.0 or H[r, c] <= 0.0:
                 continue

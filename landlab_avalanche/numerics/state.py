@@ -7,24 +7,24 @@ from .codes import B_X, B_Y, CORE, COS_BETA, MASS, MOMENTUM_X, MOMENTUM_Y
 
 
 @njit(cache=True)
-def save_state(U, U0, box):
+def save_state(U, U0, box, spans):
     """Copy the state of the cells in ``box`` (the start of a Heun step)."""
     H, QX, QY = U[MASS], U[MOMENTUM_X], U[MOMENTUM_Y]
     H0, QX0, QY0 = U0[MASS], U0[MOMENTUM_X], U0[MOMENTUM_Y]
     for r in range(box[0], box[1]):
-        for c in range(box[2], box[3]):
+        for c in range(spans[r, 0], spans[r, 1]):
             H0[r, c] = H[r, c]
             QX0[r, c] = QX[r, c]
             QY0[r, c] = QY[r, c]
 
 
 @njit(cache=True)
-def heun_average(U, U0, status, box):
+def heun_average(U, U0, status, box, spans):
     """Second-order SSP Runge-Kutta combination U = (U0 + U) / 2 on core cells."""
     H, QX, QY = U[MASS], U[MOMENTUM_X], U[MOMENTUM_Y]
     H0, QX0, QY0 = U0[MASS], U0[MOMENTUM_X], U0[MOMENTUM_Y]
     for r in range(box[0], box[1]):
-        for c in range(box[2], box[3]):
+        for c in range(spans[r, 0], spans[r, 1]):
             if status[r, c] == CORE:
                 H[r, c] = 0.5 * (H0[r, c] + H[r, c])
                 QX[r, c] = 0.5 * (QX0[r, c] + QX[r, c])
@@ -32,11 +32,11 @@ def heun_average(U, U0, status, box):
 
 
 @njit(cache=True)
-def any_momentum(U, box):
+def any_momentum(U, box, spans):
     """True if any cell in ``box`` has momentum (the flow has not stopped)."""
     QX, QY = U[MOMENTUM_X], U[MOMENTUM_Y]
     for r in range(box[0], box[1]):
-        for c in range(box[2], box[3]):
+        for c in range(spans[r, 0], spans[r, 1]):
             if QX[r, c] != 0.0 or QY[r, c] != 0.0:
                 return True
     return False
@@ -79,7 +79,7 @@ def checksum(z):
 
 
 @njit(cache=True)
-def zero_thin_layers(U, T, status, thin_layer, box):
+def zero_thin_layers(U, T, status, thin_layer, box, spans):
     """Below the thin-layer depth (and outside the core) the momentum, hence the velocity, is zero.
 
     Returns True if it zeroed any momentum (the CFL rate may then have changed).
@@ -88,7 +88,7 @@ def zero_thin_layers(U, T, status, thin_layer, box):
     cos_beta = T[COS_BETA]
     changed = False
     for r in range(box[0], box[1]):
-        for c in range(box[2], box[3]):
+        for c in range(spans[r, 0], spans[r, 1]):
             if status[r, c] != CORE or H[r, c] * cos_beta[r, c] < thin_layer or H[r, c] <= 0.0:
                 if QX[r, c] != 0.0 or QY[r, c] != 0.0:
                     changed = True
@@ -98,20 +98,20 @@ def zero_thin_layers(U, T, status, thin_layer, box):
 
 
 @njit(cache=True)
-def momentum_energy(U, T, status, box):
+def momentum_energy(U, T, status, box, spans):
     """Sum over wet core cells of H |u|^2 (m3/s2 per unit area), |u| the bed-parallel speed."""
     H, QX, QY = U[MASS], U[MOMENTUM_X], U[MOMENTUM_Y]
     b_x, b_y = T[B_X], T[B_Y]
     total = 0.0
     for r in range(box[0], box[1]):
-        for c in range(box[2], box[3]):
+        for c in range(spans[r, 0], spans[r, 1]):
             if status[r, c] == CORE and H[r, c] > 0.0:
                 total += _bed_norm(QX[r, c], QY[r, c], b_x[r, c], b_y[r, c]) ** 2 / H[r, c]
     return total
 
 
 @njit(cache=True)
-def update_peaks(U, T, status, density, threshold, time, max_h, max_speed, max_pressure, arrival, box):
+def update_peaks(U, T, status, density, threshold, time, max_h, max_speed, max_pressure, arrival, box, spans):
     """Raise the peak thickness (m), speed (m/s) and dynamic pressure rho |u|^2 (Pa) where exceeded.
 
     Speed and pressure count only where the thickness is at least ``threshold`` (m);
@@ -120,7 +120,7 @@ def update_peaks(U, T, status, density, threshold, time, max_h, max_speed, max_p
     H, QX, QY = U[MASS], U[MOMENTUM_X], U[MOMENTUM_Y]
     b_x, b_y, cos_beta = T[B_X], T[B_Y], T[COS_BETA]
     for r in range(box[0], box[1]):
-        for c in range(box[2], box[3]):
+        for c in range(spans[r, 0], spans[r, 1]):
             if status[r, c] != CORE or H[r, c] <= 0.0:
                 continue
             h = H[r, c] * cos_beta[r, c]
