@@ -632,7 +632,7 @@ class AvalancheFlow(Component):
 
     def _set_friction_law(self, values):
         """Compile-time law and the stack of its coefficients at nodes (see physics.friction)."""
-        self._law, _, coefficients = FRICTION_LAWS[self._friction_name]
+        self._law, coefficients = FRICTION_LAWS[self._friction_name]
         if self._friction_name == "coulomb":  # its one coefficient is tan(delta) itself: share the array
             self._P = self._mu[np.newaxis]
             return

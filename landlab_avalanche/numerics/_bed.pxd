@@ -28,3 +28,20 @@ cdef inline (double, double) wall_reaction(double qx, double qy, const signed ch
     if (qy > 0.0 and status[r + 1, c] == 4) or (qy < 0.0 and status[r - 1, c] == 4):
         qy = 0.0
     return qx, qy
+
+
+@cython.boundscheck(False)
+@cython.wraparound(False)
+cdef inline double bed_dot(double p_n, double p_t, double q_n, double q_t, double b_n, double b_t) noexcept nogil:
+    """Scalar product on the bed (metric G = I + b b^T) of two bed vectors given by horizontal components."""
+    return p_n * q_n + p_t * q_t + (b_n * p_n + b_t * p_t) * (b_n * q_n + b_t * q_t)
+
+
+cdef inline double larger(double a, double b) noexcept nogil:
+    """``max(a, b)`` as Python and numba take it: ``b`` only if it is larger."""
+    return b if b > a else a
+
+
+cdef inline double smaller(double a, double b) noexcept nogil:
+    """``min(a, b)`` as Python and numba take it: ``b`` only if it is smaller."""
+    return b if b < a else a

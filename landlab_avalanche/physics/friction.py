@@ -36,16 +36,17 @@ x = |u*|).  So a layer whose driving force is below friction stays exactly at
 rest, a sliding mass comes to a true stop instead of oscillating about zero,
 and steady flows have the exact steady speed of the law whatever the step.
 
-The laws are compiled scalar functions with one signature,
-``law(P, r, c, h, speed, g, g_n) -> (c0, c2)``, selected in the kernels by an
-integer code through :func:`basal_law`, reading their coefficients
-from the stack ``P[k, r, c]`` (one layer per coefficient, so every coefficient
-can vary in space); :data:`FRICTION_LAWS` lists them with their coefficients.
+The compiled kernels evaluate the laws through ``basal_law(code, P, r, c, h,
+speed, g, g_n) -> (c0, c2)`` and the speed reduction through
+``reduced_speed`` (``physics/_friction.pxd``, inlined into the Cython
+kernels), reading the coefficients from the stack ``P[k, r, c]`` (one layer
+per coefficient, so every coefficient can vary in space);
+:data:`FRICTION_LAWS` lists the laws with their integer codes and
+coefficients.
 """
 from typing import NamedTuple
 
 import numpy as np
-from numba import njit
 
 
 def coulomb_friction_deceleration(basal_friction_angle, slope_angle, g=9.81):
@@ -74,66 +75,12 @@ def coulomb_friction_deceleration(basal_friction_angle, slope_angle, g=9.81):
     return np.tan(np.radians(basal_friction_angle)) * g * np.cos(np.radians(slope_angle))
 
 
-@njit(cache=True)
-def reduced_speed(speed, c0, c2, dt):
-    """The speed x >= 0 with x = speed - dt (c0 + c2 x^2), or 0 if friction can stop the mass.
-
-    Never larger than ``speed``: friction can only slow the mass down.
-    """
-    reduced = speed - dt * c0
-    if reduced <= 0.0:
-        return 0.0
-    return 2.0 * reduced / (1.0 + np.sqrt(1.0 + 4.0 * dt * c2 * reduced))
-
-
-@njit(cache=True, inline="always")  # takes the coefficient array P: inlined into the kernels
-def coulomb(P, r, c, h, speed, g, g_n):
-    """Coulomb friction; P[0] = tan(delta)."""
-    return P[0, r, c] * g_n, 0.0
-
-
-@njit(cache=True, inline="always")  # takes the coefficient array P: inlined into the kernels
-def voellmy(P, r, c, h, speed, g, g_n):
-    """Voellmy friction; P[0] = mu (-), P[1] = xi (m/s2), P[2] = tau_0 / rho (m2/s2)."""
-    return P[0, r, c] * g_n + P[2, r, c] / h, g / (P[1, r, c] * h)
-
-
-@njit(cache=True, inline="always")  # takes the coefficient array P: inlined into the kernels
-def pouliquen_forterre(P, r, c, h, speed, g, g_n):
-    """Pouliquen-Forterre friction; P[0..3] = tan(delta_1), tan(delta_2), beta (-), L (m)."""
-    t1 = P[0, r, c]
-    t2 = P[1, r, c]
-    beta = P[2, r, c]
-    length = P[3, r, c]
-    froude = speed / np.sqrt(g_n * h) if g_n > 0.0 else 0.0
-    if froude >= beta:
-        mu = t1 + (t2 - t1) / (beta * h / (length * froude) + 1.0)
-    else:
-        mu = t1 + (t2 - t1) / (h / length + 1.0)
-    return mu * g_n, 0.0
-
-
-#: Integer code of each law, as the compiled kernels take it (see :func:`basal_law`).
+#: Integer code of each law, as the compiled kernels take it (``basal_law`` in ``physics/_friction.pxd``).
 COULOMB, VOELLMY, POULIQUEN_FORTERRE = 0, 1, 2
 
 
-@njit(cache=True, inline="always")  # takes the coefficient array P: inlined into the kernels
-def basal_law(code, P, r, c, h, speed, g, g_n):
-    """(c0, c2) of the law with this code (:data:`FRICTION_LAWS`), at cell (r, c).
-
-    The kernels take the law as an integer rather than as a compiled
-    function: numba cannot cache a kernel that takes a function argument,
-    so every new process would compile it again.
-    """
-    if code == COULOMB:
-        return coulomb(P, r, c, h, speed, g, g_n)
-    if code == VOELLMY:
-        return voellmy(P, r, c, h, speed, g, g_n)
-    return pouliquen_forterre(P, r, c, h, speed, g, g_n)
-
-
 class FrictionLaw(NamedTuple):
-    """One basal friction law: its code in the kernels, its compiled function and its coefficients.
+    """One basal friction law: its code in the compiled kernels and its coefficients.
 
     ``coefficients`` are ``(keyword, units, lower, upper, transform)``: the
     keyword of :class:`~landlab_avalanche.AvalancheFlow` that sets it, its
@@ -143,16 +90,14 @@ class FrictionLaw(NamedTuple):
     """
 
     code: int
-    function: object
     coefficients: tuple
 
 
 #: The one registry of the friction laws, by name.
 FRICTION_LAWS = {
-    "coulomb": FrictionLaw(COULOMB, coulomb, (("basal_friction_angle", "deg", 0.0, 90.0, "tan"),)),
+    "coulomb": FrictionLaw(COULOMB, (("basal_friction_angle", "deg", 0.0, 90.0, "tan"),)),
     "voellmy": FrictionLaw(
         VOELLMY,
-        voellmy,
         (
             ("voellmy_mu", "(-)", 0.0, np.inf, None),
             ("voellmy_xi", "m/s2", 0.0, np.inf, None),
@@ -161,7 +106,6 @@ FRICTION_LAWS = {
     ),
     "pouliquen_forterre": FrictionLaw(
         POULIQUEN_FORTERRE,
-        pouliquen_forterre,
         (
             ("pouliquen_delta1", "deg", 0.0, 90.0, "tan"),
             ("pouliquen_delta2", "deg", 0.0, 90.0, "tan"),
