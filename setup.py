@@ -14,7 +14,7 @@ import tempfile
 from Cython.Build import cythonize
 from setuptools import Extension, setup
 
-MODULES = ("state", "wet_region", "sources", "rest")
+MODULES = ("state", "wet_region", "sources", "rest", "reconstruct", "fluxes", "advection")
 
 
 def openmp_flags():

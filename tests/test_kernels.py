@@ -430,7 +430,7 @@ def test_onto_bed_keeps_magnitude_and_is_tangent():
     for _ in range(300):
         q = rng.normal(0.0, 3.0, 3)
         b = rng.normal(0.0, 1.0, 2) * rng.choice([0.0, 0.1, 1.0, 3.0])
-        tx, ty = cells._onto_bed(q[0], q[1], q[2], b[0], b[1])
+        tx, ty = advection.onto_bed(q[0], q[1], q[2], b[0], b[1])
         tz = b[0] * tx + b[1] * ty  # the vertical component of a bed-parallel vector
         # magnitude under the bed metric is that of the 3D vector
         assert np.sqrt(tx * tx + ty * ty + tz * tz) == pytest.approx(np.linalg.norm(q), rel=1e-13)
@@ -442,12 +442,12 @@ def test_onto_bed_leaves_tangent_vectors_and_zeroes_normal_ones():
     for _ in range(100):
         qx, qy = rng.normal(0.0, 2.0, 2)
         bx, by = rng.normal(0.0, 1.0, 2)
-        tx, ty = cells._onto_bed(qx, qy, bx * qx + by * qy, bx, by)
+        tx, ty = advection.onto_bed(qx, qy, bx * qx + by * qy, bx, by)
         np.testing.assert_allclose([tx, ty], [qx, qy], rtol=1e-13, atol=1e-15)
-    assert cells._onto_bed(0.0, 0.0, 0.0, 0.3, 0.2) == (0.0, 0.0)
-    assert cells._onto_bed(0.0, 0.0, 2.0, 0.0, 0.0) == (0.0, 0.0)  # purely normal on a flat bed: nothing tangent left
+    assert advection.onto_bed(0.0, 0.0, 0.0, 0.3, 0.2) == (0.0, 0.0)
+    assert advection.onto_bed(0.0, 0.0, 2.0, 0.0, 0.0) == (0.0, 0.0)  # purely normal on a flat bed: nothing tangent left
     # flat bed: a vertical part is turned into the horizontal direction, the length kept
-    assert cells._onto_bed(3.0, 4.0, 12.0, 0.0, 0.0) == pytest.approx((3.0 * 13.0 / 5.0, 4.0 * 13.0 / 5.0), rel=1e-15)
+    assert advection.onto_bed(3.0, 4.0, 12.0, 0.0, 0.0) == pytest.approx((3.0 * 13.0 / 5.0, 4.0 * 13.0 / 5.0), rel=1e-15)
 
 
 # ------------------------------------------------------------------ walls
@@ -473,7 +473,7 @@ def test_wall_reaction_removes_only_the_part_into_closed_neighbours(config):
             into = ref @ e
             if into > 0.0:
                 ref -= into * e
-        got = np.array(cells._wall_reaction(q[0], q[1], status, 1, 1))
+        got = np.array(advection.wall_reaction_of(q[0], q[1], status, 1, 1))
         np.testing.assert_array_equal(got, ref)
         for name in closed:  # nothing left into a wall
             assert got @ np.array(DIRECTIONS[name][2]) <= 0.0
@@ -507,6 +507,14 @@ def test_advect_momentum_leaves_no_momentum_into_walls_and_rest_untouched():
 
 
 # ------------------------------------------------------------------ pressure
+def _pressure_force(H, PXX, PYY, b_x, b_y, cos_beta, status, rest, r, c, dx, dy):
+    """The pressure force of the compiled flux stage, checked bit for bit against the exchange's numba copy."""
+    U, _, _, _ = _U(H, np.zeros(H.shape), np.zeros(H.shape))
+    compiled = advection.pressure_force_at(U, _T(b_x, b_y, cos_beta, PXX, PYY), status, rest, r, c, dx, dy)
+    assert compiled == pressure.pressure_force(H, PXX, PYY, b_x, b_y, cos_beta, status, rest, r, c, dx, dy)
+    return compiled
+
+
 def test_pressure_force_is_minus_the_divergence_of_the_pressure_tensor():
     """H linear on a plane: -d_j P^ij = -g cos^2(beta) g^ij H d_j H (docstring of the module), interior cells."""
     n_rows, n_cols, dx, dy = 7, 8, 1.5, 0.7
@@ -525,14 +533,15 @@ def test_pressure_force_is_minus_the_divergence_of_the_pressure_tensor():
     for r in range(2, n_rows - 2):
         for c in range(2, n_cols - 2):
             ref = -G * cos2 * H[r, c] * (g_inv @ [sx, sy])
-            got = pressure.pressure_force(H, PXX, PYY, b_x, b_y, cos_beta, status, rest, r, c, dx, dy)
+            got = _pressure_force(H, PXX, PYY, b_x, b_y, cos_beta, status, rest, r, c, dx, dy)
             np.testing.assert_allclose(got, ref, rtol=1e-12)
     # p_XY of a cell from p_XX, p_YY: 0.5 g cos^2 g^XY
     assert cells._pxy(PXX, PYY, b_x, b_y, cos_beta, 3, 3) == pytest.approx(0.5 * G * cos2 * g_inv[0, 1], rel=1e-13)
+    assert advection.pxy_at(_T(b_x, b_y, cos_beta, PXX, PYY), 3, 3) == cells._pxy(PXX, PYY, b_x, b_y, cos_beta, 3, 3)
     # a uniform layer feels no pressure force
     H[:] = 1.7
     for r, c in ((1, 1), (3, 3), (n_rows - 2, n_cols - 2)):  # next to the walls as well
-        assert pressure.pressure_force(H, PXX, PYY, b_x, b_y, cos_beta, status, rest, r, c, dx, dy) == (0.0, 0.0)
+        assert _pressure_force(H, PXX, PYY, b_x, b_y, cos_beta, status, rest, r, c, dx, dy) == (0.0, 0.0)
 
 
 def test_pressure_forces_of_a_pile_sum_to_zero():
@@ -546,7 +555,7 @@ def test_pressure_forces_of_a_pile_sum_to_zero():
     PXX, PYY = _pressure(b, b)
     status = _status(n_rows, n_cols)
     rest = np.zeros(shape, dtype=np.int8)
-    forces = np.array([[pressure.pressure_force(H, PXX, PYY, b, b, np.ones(shape), status, rest, r, c, 1.0, 1.0)
+    forces = np.array([[_pressure_force(H, PXX, PYY, b, b, np.ones(shape), status, rest, r, c, 1.0, 1.0)
                         for c in range(1, n_cols - 1)] for r in range(1, n_rows - 1)])
     total = forces.reshape(-1, 2).sum(axis=0)
     assert np.all(np.abs(total) <= 1e-13 * np.abs(forces).sum())

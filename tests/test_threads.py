@@ -32,3 +32,34 @@ def test_one_and_two_threads_agree_bit_for_bit(earth_pressure):
     assert n1 == n2 > 4
     for name, values in one.items():
         np.testing.assert_array_equal(values, two[name], err_msg=name)
+
+
+_SCRIPT = """
+import hashlib, sys
+import numpy as np
+sys.path.insert(0, {tests!r})
+import test_threads
+fields, steps = test_threads._run(int({threads}), "yield_criterion")
+digest = hashlib.sha256()
+for name in sorted(fields):
+    digest.update(np.ascontiguousarray(fields[name]).tobytes())
+print(steps, digest.hexdigest())
+"""
+
+
+def test_compiled_kernels_agree_bit_for_bit_on_one_and_two_openmp_threads():
+    """The Cython kernels' rows run on OpenMP threads (OMP_NUM_THREADS, read at process start): same bits."""
+    import os
+    import pathlib
+    import subprocess
+    import sys
+
+    tests = str(pathlib.Path(__file__).resolve().parent)
+    out = []
+    for threads in (1, 2):
+        env = dict(os.environ, OMP_NUM_THREADS=str(threads), NUMBA_NUM_THREADS=str(threads))
+        done = subprocess.run([sys.executable, "-c", _SCRIPT.format(tests=tests, threads=threads)], env=env,
+                              capture_output=True, text=True, timeout=600)
+        assert done.returncode == 0, done.stderr[-2000:]
+        out.append(done.stdout.split()[-2:])
+    assert out[0] == out[1] and int(out[0][0]) > 4

@@ -1,8 +1,10 @@
-"""Per-cell vector helpers on the bed: velocity, bed metric products, the turn onto the bed, the walls' reaction."""
-import numpy as np
+"""Per-cell helpers of the numba kernels (the exchange and its pressure): velocity, bed products, neighbours, spans.
+
+The compiled (Cython) kernels have theirs in ``_bed.pxd`` and ``advection.pyx``.
+"""
 from numba import njit
 
-from .codes import CLOSED, CORE
+from .codes import CORE
 
 
 @njit(cache=True, inline="always")  # array arguments: see _face_value
@@ -29,36 +31,7 @@ def _bed_dot(p_n, p_t, q_n, q_t, b_n, b_t):
     return p_n * q_n + p_t * q_t + (b_n * p_n + b_t * p_t) * (b_n * q_n + b_t * q_t)
 
 
-@njit(cache=True)
-def _bed_pull(h, g, cos_beta):
-    """Factor of the downslope pull of gravity along -grad b: -h g cos^2(beta)."""
-    return -h * g * cos_beta * cos_beta
 
-
-@njit(cache=True)
-def _bed_norm(qx, qy, b_x, b_y):
-    """Magnitude of a bed-parallel vector from its horizontal components (bed metric)."""
-    q_z = b_x * qx + b_y * qy
-    return np.sqrt(qx * qx + qy * qy + q_z * q_z)
-
-
-@njit(cache=True)
-def _onto_bed(qx, qy, qz, b_x, b_y):
-    """Horizontal components of the 3D momentum (qx, qy, qz) turned into the bed's tangent plane.
-
-    The component normal to the bed (taken up by the bed reaction) is removed
-    and the magnitude is kept: the bed redirects the mass without doing work.
-    """
-    j2 = 1.0 + b_x * b_x + b_y * b_y
-    normal = (qz - b_x * qx - b_y * qy) / j2  # (M . n) / |n| with n = (-b_x, -b_y, 1)
-    tx = qx + normal * b_x
-    ty = qy + normal * b_y
-    tz = qz - normal
-    kept = tx * tx + ty * ty + tz * tz
-    if kept <= 0.0:
-        return 0.0, 0.0
-    scale = np.sqrt((qx * qx + qy * qy + qz * qz) / kept)
-    return tx * scale, ty * scale
 
 
 @njit(cache=True, inline="always")  # array arguments: see _face_value
@@ -67,35 +40,7 @@ def _neighbour(A, status, r, c, own):
     return A[r, c] if status[r, c] == CORE else own
 
 
-@njit(cache=True, inline="always")  # array arguments: see _face_value
-def _walls(status, r, c):
-    """Whether the cell's east, west, north and south neighbours are closed."""
-    return (status[r, c + 1] == CLOSED, status[r, c - 1] == CLOSED, status[r + 1, c] == CLOSED,
-            status[r - 1, c] == CLOSED)
 
-
-@njit(cache=True)
-def _into_walls_removed(qx, qy, walls):
-    """(qx, qy) less its components toward the closed sides ``walls`` (east, west, north, south)."""
-    east, west, north, south = walls
-    if (qx > 0.0 and east) or (qx < 0.0 and west):
-        qx = 0.0
-    if (qy > 0.0 and north) or (qy < 0.0 and south):
-        qy = 0.0
-    return qx, qy
-
-
-@njit(cache=True, inline="always")  # array arguments: see _face_value
-def _wall_reaction(qx, qy, status, r, c):
-    """A horizontal vector (momentum or force) of a cell less its components into closed faces.
-
-    A wall (closed neighbour) takes up whatever a cell pushes or moves into
-    it: it can push back with any force but never pull, so the component
-    toward it is removed and the component away from it kept.  A deposit
-    leaning on a wall is therefore held by it, and no velocity into a closed
-    face survives a stage.
-    """
-    return _into_walls_removed(qx, qy, _walls(status, r, c))
 
 
 @njit(cache=True, inline="always")  # array arguments: see _face_value

@@ -1,3 +1,4 @@
+# cython: language_level=3, cdivision=True
 """The numerical flux at a face: central-upwind (Kurganov-Petrova 2007) for the avalanche equations.
 
 At a face with unit normal n (the grid's X or Y direction) the physical flux of
@@ -23,11 +24,10 @@ by its own pressure difference, bounded by the discrete surface slope, so a
 heap below its friction angle stays at rest instead of creeping at its foot
 (the idea of the hydrostatic reconstruction of Audusse et al. 2004).
 """
-from numba import njit
 
 
-@njit(cache=True)
-def central_upwind_flux(h_l, un_l, ut_l, uz_l, c_l, h_r, un_r, ut_r, uz_r, c_r):
+def central_upwind_flux(double h_l, double un_l, double ut_l, double uz_l, double c_l, double h_r, double un_r,
+                        double ut_r, double uz_r, double c_r):
     """Central-upwind advective flux at one face: mass, then normal, tangential and vertical momentum.
 
     ``h_*`` are face values of H (m), ``un_*, ut_*, uz_*`` the velocity components
@@ -35,16 +35,4 @@ def central_upwind_flux(h_l, un_l, ut_l, uz_l, c_l, h_r, un_r, ut_r, uz_r, c_r):
     gravity-wave speeds (m/s), which set the one-sided speeds and so the
     numerical viscosity.  The pressure is not in this flux (see the module docstring).
     """
-    a_plus = max(un_l + c_l, un_r + c_r, 0.0)
-    a_minus = min(un_l - c_l, un_r - c_r, 0.0)
-    spread = a_plus - a_minus
-    if spread <= 0.0:
-        return 0.0, 0.0, 0.0, 0.0
-    w = a_plus * a_minus / spread
-    ql_n = h_l * un_l
-    qr_n = h_r * un_r
-    f_h = (a_plus * ql_n - a_minus * qr_n) / spread + w * (h_r - h_l)
-    f_n = (a_plus * ql_n * un_l - a_minus * qr_n * un_r) / spread + w * (qr_n - ql_n)
-    f_t = (a_plus * ql_n * ut_l - a_minus * qr_n * ut_r) / spread + w * (h_r * ut_r - h_l * ut_l)
-    f_z = (a_plus * ql_n * uz_l - a_minus * qr_n * uz_r) / spread + w * (h_r * uz_r - h_l * uz_l)
-    return f_h, f_n, f_t, f_z
+    return central_upwind(h_l, un_l, ut_l, uz_l, c_l, h_r, un_r, ut_r, uz_r, c_r)

@@ -1,0 +1,427 @@
+# cython: language_level=3, boundscheck=False, wraparound=False, initializedcheck=False, cdivision=True
+"""The flux stage: limited reconstruction, central-upwind face fluxes, the outflow limiter, mass and momentum updates.
+
+Compiled with Cython at install (``setup.py``); the rows of ``face_fluxes``,
+``limit_outflow`` and ``advect_momentum`` run on OpenMP threads where the
+compiler has OpenMP, each row writing only its own faces and cells, so the
+results do not depend on the number of threads.  The pressure force of the
+cells (the K = 1 part of the earth pressure, see ``numerics.pressure``) is
+inlined here.
+"""
+from cython.parallel cimport prange
+from libc.math cimport nextafterf, sqrt
+from libc.stdint cimport int8_t, int64_t
+
+from ._bed cimport larger, smaller, wall_reaction
+from .fluxes cimport central_upwind
+from .reconstruct cimport limited_slope
+
+from .codes import (
+    AT_REST, B_X, B_Y, CLOSED, CORE, COS_BETA, IN_MOTION, MASS, MOMENTUM_X, MOMENTUM_Y, MOVING, P_XX, P_YY,
+)
+
+cdef int8_t _CORE = CORE, _CLOSED = CLOSED, _MOVING = MOVING, _AT_REST = AT_REST, _IN_MOTION = IN_MOTION
+cdef Py_ssize_t _MASS = MASS, _MX = MOMENTUM_X, _MY = MOMENTUM_Y, _BX = B_X, _BY = B_Y, _COS = COS_BETA
+cdef Py_ssize_t _PXX = P_XX, _PYY = P_YY
+
+ctypedef (double, double, double, double) quad
+
+
+cdef inline (double, double, double) _velocity(double h, double qn, double qt, double bn, double bt) noexcept nogil:
+    """(u_n, u_t, u_z) of a cell from its state: u = Q / H (0 where dry), u_z = b_n u_n + b_t u_t."""
+    cdef double un, ut
+    if h <= 0.0:
+        return 0.0, 0.0, 0.0
+    un = qn / h
+    ut = qt / h
+    return un, ut, bn * un + bt * ut
+
+
+cdef inline quad _face_value(double h_m, double h_0, double h_p, double qn_m, double qn_0, double qn_p, double qt_m,
+                             double qt_0, double qt_p, double bn_m, double bn_0, double bn_p, double bt_m,
+                             double bt_0, double bt_p, bint limited, double sign) noexcept nogil:
+    """H, u_n, u_t, u_z of a cell (values ``*_0``) reconstructed toward its face in direction ``sign``.
+
+    ``*_m`` and ``*_p`` are the values of its neighbours behind and ahead
+    along the face normal (H, the momentum components normal and tangential
+    to the face, and the bed slopes along them); ``limited`` is False next to
+    a boundary (first order there).
+    """
+    cdef double un, ut, uz, h, un_m, ut_m, uz_m, un_p, ut_p, uz_p
+    if h_0 <= 0.0:
+        return 0.0, 0.0, 0.0, 0.0
+    un, ut, uz = _velocity(h_0, qn_0, qt_0, bn_0, bt_0)
+    h = h_0
+    if limited:
+        h = h + sign * 0.5 * limited_slope(h_m, h_0, h_p)
+        if h_m > 0.0 and h_p > 0.0:
+            un_m, ut_m, uz_m = _velocity(h_m, qn_m, qt_m, bn_m, bt_m)
+            un_p, ut_p, uz_p = _velocity(h_p, qn_p, qt_p, bn_p, bt_p)
+            un = un + sign * 0.5 * limited_slope(un_m, un, un_p)
+            ut = ut + sign * 0.5 * limited_slope(ut_m, ut, ut_p)
+            uz = uz + sign * 0.5 * limited_slope(uz_m, uz, uz_p)
+    return h, un, ut, uz
+
+
+cdef inline double _ghost_normal_velocity(double un_core, int8_t ghost_status, double outward_sign) noexcept nogil:
+    """Normal velocity of the ghost state: a mirror at walls and for inflow, a copy for outflow."""
+    if ghost_status != _CLOSED and un_core * outward_sign > 0.0:
+        return un_core
+    return -un_core
+
+
+cdef inline quad _riemann(int8_t s_l, int8_t s_r, int8_t m_l, int8_t m_r, double h_l, double un_l, double ut_l,
+                          double uz_l, double pnn_l, double bn_l, double h_r, double un_r, double ut_r, double uz_r,
+                          double pnn_r, double bn_r) noexcept nogil:
+    """Advective flux at a face from the two sides' statuses, states of motion and face states.
+
+    A side state is (H, u_n, u_t, u_z, P_nn / H^2, b_n), with b_n the bed slope
+    along the face normal (for the vertical velocity of a mirrored ghost).  A
+    non-core side is a ghost state that moves with its core neighbour.  Between
+    two moving cells the flux is central-upwind; where only one side moves, the
+    resting side gives nothing and the flux is the moving side's own outflow,
+    if it points across the face; between resting cells there is no flux.
+    """
+    cdef double f_h, f_n, f_t, f_z
+    if s_l != _CORE:
+        h_l, ut_l, pnn_l, m_l = h_r, ut_r, pnn_r, m_r
+        un_l = _ghost_normal_velocity(un_r, s_l, -1.0)
+        uz_l = uz_r + bn_r * (un_l - un_r)
+    elif s_r != _CORE:
+        h_r, ut_r, pnn_r, m_r = h_l, ut_l, pnn_l, m_l
+        un_r = _ghost_normal_velocity(un_l, s_r, 1.0)
+        uz_r = uz_l + bn_l * (un_r - un_l)
+    if m_l == _MOVING and m_r == _MOVING:
+        f_h, f_n, f_t, f_z = central_upwind(
+            h_l, un_l, ut_l, uz_l, sqrt(2.0 * pnn_l * h_l), h_r, un_r, ut_r, uz_r, sqrt(2.0 * pnn_r * h_r)
+        )
+    elif m_l == _MOVING and un_l > 0.0:
+        f_h = h_l * un_l
+        f_n = f_h * un_l
+        f_t = f_h * ut_l
+        f_z = f_h * uz_l
+    elif m_r == _MOVING and un_r < 0.0:
+        f_h = h_r * un_r
+        f_n = f_h * un_r
+        f_t = f_h * ut_r
+        f_z = f_h * uz_r
+    else:
+        return 0.0, 0.0, 0.0, 0.0
+    if s_l == _CLOSED or s_r == _CLOSED:
+        f_h = 0.0
+    elif (s_l != _CORE and f_h > 0.0) or (s_r != _CORE and f_h < 0.0):
+        f_h = 0.0  # open boundaries only let mass out
+    return f_h, f_n, f_t, f_z
+
+
+cdef inline void _face(const double[:, :, ::1] U, const double[:, :, ::1] T, const int8_t[:, ::1] status,
+                       const int8_t[:, ::1] moving, double[:, :, ::1] F, int axis, Py_ssize_t r,
+                       Py_ssize_t c) noexcept nogil:
+    """The advective flux of one face: an X face (``axis`` 0, cells (r, c), (r, c + 1)) or a Y face (rows r, r + 1)."""
+    cdef Py_ssize_t n_rows = U.shape[1], n_cols = U.shape[2]
+    cdef Py_ssize_t qn = _MX if axis == 0 else _MY, qt = _MY if axis == 0 else _MX
+    cdef Py_ssize_t bn = _BX if axis == 0 else _BY, bt = _BY if axis == 0 else _BX
+    cdef Py_ssize_t pn = _PXX if axis == 0 else _PYY
+    cdef Py_ssize_t dr = 0 if axis == 0 else 1, dc = 1 if axis == 0 else 0
+    cdef Py_ssize_t rb = r + dr, cb = c + dc, rm, rp, cm, cp
+    cdef int8_t s_l = status[r, c], s_r = status[rb, cb]
+    cdef double h, un, ut, uz
+    cdef double h_l = 0.0, un_l = 0.0, ut_l = 0.0, uz_l = 0.0, pnn_l = 0.0, bn_l = 0.0
+    cdef double h_r = 0.0, un_r = 0.0, ut_r = 0.0, uz_r = 0.0, pnn_r = 0.0, bn_r = 0.0
+    cdef quad f
+    rm = r - dr if r - dr > 0 else 0  # the cell before a, and the one after b, along the axis (clipped)
+    rp = rb + dr if rb + dr < n_rows - 1 else n_rows - 1
+    if (s_l != _CORE and s_r != _CORE) or (U[_MASS, r, c] <= 0.0 and U[_MASS, rb, cb] <= 0.0):
+        F[0, r, c] = 0.0
+        F[1, r, c] = 0.0
+        F[2, r, c] = 0.0
+        F[3, r, c] = 0.0
+        return
+    cm = c - dc if c - dc > 0 else 0
+    cp = cb + dc if cb + dc < n_cols - 1 else n_cols - 1
+    if s_l == _CORE:
+        h, un, ut, uz = _face_value(
+            U[_MASS, rm, cm], U[_MASS, r, c], U[_MASS, rb, cb], U[qn, rm, cm], U[qn, r, c], U[qn, rb, cb],
+            U[qt, rm, cm], U[qt, r, c], U[qt, rb, cb], T[bn, rm, cm], T[bn, r, c], T[bn, rb, cb],
+            T[bt, rm, cm], T[bt, r, c], T[bt, rb, cb], status[rm, cm] == _CORE and s_r == _CORE, 1.0,
+        )
+        h_l, un_l, ut_l, uz_l, pnn_l, bn_l = h, un, ut, uz, T[pn, r, c], T[bn, r, c]
+    if s_r == _CORE:
+        h, un, ut, uz = _face_value(
+            U[_MASS, r, c], U[_MASS, rb, cb], U[_MASS, rp, cp], U[qn, r, c], U[qn, rb, cb], U[qn, rp, cp],
+            U[qt, r, c], U[qt, rb, cb], U[qt, rp, cp], T[bn, r, c], T[bn, rb, cb], T[bn, rp, cp],
+            T[bt, r, c], T[bt, rb, cb], T[bt, rp, cp], s_l == _CORE and status[rp, cp] == _CORE, -1.0,
+        )
+        h_r, un_r, ut_r, uz_r, pnn_r, bn_r = h, un, ut, uz, T[pn, rb, cb], T[bn, rb, cb]
+    f = _riemann(s_l, s_r, moving[r, c], moving[rb, cb], h_l, un_l, ut_l, uz_l, pnn_l, bn_l,
+                 h_r, un_r, ut_r, uz_r, pnn_r, bn_r)
+    F[0, r, c] = f[0]
+    F[1, r, c] = f[1]
+    F[2, r, c] = f[2]
+    F[3, r, c] = f[3]
+
+
+cdef inline (Py_ssize_t, Py_ssize_t) _pair_span(const int64_t[:, ::1] spans, Py_ssize_t r,
+                                                Py_ssize_t r1) noexcept nogil:
+    """Columns [c0, c1) of the faces between rows r and r1 = r + 1: the union of their spans (one may be empty)."""
+    cdef Py_ssize_t a0 = spans[r, 0], a1 = spans[r, 1], b0, b1
+    if r1 >= spans.shape[0]:
+        return a0, a1
+    b0 = spans[r1, 0]
+    b1 = spans[r1, 1]
+    if a1 <= a0:
+        return b0, b1
+    if b1 <= b0:
+        return a0, a1
+    return (a0 if a0 < b0 else b0), (a1 if a1 > b1 else b1)
+
+
+def face_fluxes(const double[:, :, ::1] U, const double[:, :, ::1] T, const int8_t[:, ::1] status,
+                const int8_t[:, ::1] moving, double[:, :, ::1] FX, double[:, :, ::1] FY, int64_t[::1] box,
+                const int64_t[:, ::1] spans):
+    """Advective fluxes on all X faces (FX, shape (4, n_rows, n_cols-1)) and Y faces (FY).
+
+    Component 0 is the mass flux, 1, 2, 3 the fluxes of the face-normal,
+    tangential and vertical momentum, all per unit face length; the pressure
+    acts as a force on each cell (``pressure_force``).
+    """
+    cdef Py_ssize_t n_rows = U.shape[1], n_cols = U.shape[2]
+    cdef Py_ssize_t r, c, c_lo, c_hi, r0 = box[0], r1 = box[1]
+    cdef Py_ssize_t first = r0 - 1 if r0 - 1 > 0 else 0  # (prange takes its bounds from plain variables)
+    for r in prange(first, r1, nogil=True, schedule="static"):
+        if r >= r0:  # X faces of row r
+            c_lo = spans[r, 0] - 1 if spans[r, 0] - 1 > 0 else 0
+            c_hi = spans[r, 1] if spans[r, 1] < n_cols - 1 else n_cols - 1
+            for c in range(c_lo, c_hi):
+                _face(U, T, status, moving, FX, 0, r, c)
+        if r < n_rows - 1:  # Y faces between rows r and r + 1
+            c_lo, c_hi = _pair_span(spans, r, r + 1)
+            for c in range(c_lo, c_hi):
+                _face(U, T, status, moving, FY, 1, r, c)
+
+
+cdef inline void _limit_face(double[:, :, ::1] F, Py_ssize_t r, Py_ssize_t c, float factor) noexcept nogil:
+    """Scale a face's fluxes by its donor's factor: the momentum goes only with the mass it rides on."""
+    cdef Py_ssize_t k
+    if factor < 1.0:
+        for k in range(F.shape[0]):
+            F[k, r, c] *= factor
+
+
+cdef inline double _outflow_factor(const double[:, :, ::1] U, const double[:, :, ::1] FX, const double[:, :, ::1] FY,
+                                   const int8_t[:, ::1] status, double dt, double dx, double dy, Py_ssize_t r,
+                                   Py_ssize_t c) noexcept nogil:
+    """Factor (<= 1) that scales a cell's outgoing fluxes so that it cannot empty below zero."""
+    cdef double out
+    if status[r, c] != _CORE:
+        return 1.0
+    out = (
+        larger(FX[0, r, c], 0.0) / dx
+        + larger(-FX[0, r, c - 1], 0.0) / dx
+        + larger(FY[0, r, c], 0.0) / dy
+        + larger(-FY[0, r - 1, c], 0.0) / dy
+    ) * dt
+    return U[_MASS, r, c] / out if out > U[_MASS, r, c] else 1.0
+
+
+def limit_outflow(const double[:, :, ::1] U, const int8_t[:, ::1] status, double[:, :, ::1] FX,
+                  double[:, :, ::1] FY, float[:, ::1] factor, double dt, double dx, double dy, int64_t[::1] box,
+                  const int64_t[:, ::1] spans):
+    """Scale each cell's outflow so that H stays >= 0.
+
+    Where a donor's outflow is scaled, the momentum fluxes of those faces are
+    scaled with it; otherwise a draining cell would hand its neighbour the
+    momentum of more mass than it sends, and the thin film would speed up.
+    ``factor`` is a float32 scratch array (half the memory of float64): each
+    factor is rounded down, so the scaled outflow never exceeds H; mass is
+    conserved exactly whatever the factor, since a face's one scaled flux
+    leaves one cell and enters the other.  The factors are computed from the
+    unscaled fluxes first, then each row scales its own faces (X faces of the
+    row and Y faces to the next row), so rows run in parallel.
+    """
+    cdef Py_ssize_t r, c, r0 = box[0], r1 = box[1]
+    cdef double f
+    cdef float f32
+    for r in prange(r0, r1, nogil=True, schedule="static"):
+        for c in range(spans[r, 0], spans[r, 1]):
+            f = _outflow_factor(U, FX, FY, status, dt, dx, dy, r, c)
+            f32 = <float> f
+            if f32 > f:
+                f32 = nextafterf(f32, 0.0)
+            factor[r, c] = f32
+    for r in prange(r0, r1, nogil=True, schedule="static"):
+        for c in range(spans[r, 0], spans[r, 1] - 1):
+            _limit_face(FX, r, c, factor[r, c] if FX[0, r, c] > 0.0 else factor[r, c + 1])
+        if r + 1 < r1:  # the faces between two cells of the region (a face with a cell outside carries nothing)
+            for c in range(spans[r, 0] if spans[r, 0] > spans[r + 1, 0] else spans[r + 1, 0],
+                           spans[r, 1] if spans[r, 1] < spans[r + 1, 1] else spans[r + 1, 1]):
+                _limit_face(FY, r, c, factor[r, c] if FY[0, r, c] > 0.0 else factor[r + 1, c])
+
+
+def update_mass(double[:, :, ::1] U, const int8_t[:, ::1] status, const double[:, :, ::1] FX,
+                const double[:, :, ::1] FY, double dt, double dx, double dy, int64_t[::1] box,
+                const int64_t[:, ::1] spans):
+    """Conservative update of H; returns the volume rate (m3/s) leaving through open boundaries."""
+    cdef Py_ssize_t n_rows = U.shape[1], n_cols = U.shape[2]
+    cdef Py_ssize_t r, c, c_lo, c_hi
+    cdef double h, out = 0.0
+    with nogil:
+        for r in range(box[0], box[1]):
+            for c in range(spans[r, 0], spans[r, 1]):
+                if status[r, c] == _CORE:
+                    h = U[_MASS, r, c] - dt * (
+                        (FX[0, r, c] - FX[0, r, c - 1]) / dx + (FY[0, r, c] - FY[0, r - 1, c]) / dy
+                    )
+                    U[_MASS, r, c] = h if h > 0.0 else 0.0
+        for r in range(box[0], box[1]):
+            c_lo = spans[r, 0] - 1 if spans[r, 0] - 1 > 0 else 0
+            c_hi = spans[r, 1] if spans[r, 1] < n_cols - 1 else n_cols - 1
+            for c in range(c_lo, c_hi):
+                if status[r, c] != _CORE and status[r, c] != _CLOSED:
+                    out -= FX[0, r, c] * dy
+                elif status[r, c + 1] != _CORE and status[r, c + 1] != _CLOSED:
+                    out += FX[0, r, c] * dy
+        for r in range(box[0] - 1 if box[0] - 1 > 0 else 0, box[1] if box[1] < n_rows - 1 else n_rows - 1):
+            c_lo, c_hi = _pair_span(spans, r, r + 1)
+            for c in range(c_lo, c_hi):
+                if status[r, c] != _CORE and status[r, c] != _CLOSED:
+                    out -= FY[0, r, c] * dx
+                elif status[r + 1, c] != _CORE and status[r + 1, c] != _CLOSED:
+                    out += FY[0, r, c] * dx
+    return out
+
+
+cdef inline double _nb(const double[:, :, ::1] A, Py_ssize_t k, const int8_t[:, ::1] status, Py_ssize_t r,
+                       Py_ssize_t c, double own) noexcept nogil:
+    """A[k] at a neighbour; a wall or open boundary node mirrors the cell's own value."""
+    return A[k, r, c] if status[r, c] == _CORE else own
+
+
+cdef inline double _pxy(const double[:, :, ::1] T, Py_ssize_t r, Py_ssize_t c) noexcept nogil:
+    """p_XY of a cell from its p_XX and p_YY: g^XY 0.5 (K_X + K_Y) with K_X = p_XX / g^XX (weights > 0)."""
+    cdef double cos2 = T[_COS, r, c] * T[_COS, r, c]
+    cdef double bx = T[_BX, r, c]
+    cdef double by = T[_BY, r, c]
+    return -bx * by * cos2 * 0.5 * (T[_PXX, r, c] / (1.0 - bx * bx * cos2) + T[_PYY, r, c] / (1.0 - by * by * cos2))
+
+
+cdef inline double _difference(const double[:, :, ::1] U, const int8_t[:, ::1] status, const int8_t[:, ::1] rest,
+                               Py_ssize_t r, Py_ssize_t c, Py_ssize_t rm, Py_ssize_t cm, Py_ssize_t rp,
+                               Py_ssize_t cp, double d) noexcept nogil:
+    """d H / d(axis) at a cell from its neighbours (rm, cm) and (rp, cp), spacing ``d`` (``numerics.pressure._difference``)."""
+    cdef double own = U[_MASS, r, c], a_m, a_p
+    cdef bint closed_m = status[rm, cm] == _CLOSED
+    cdef bint closed_p = status[rp, cp] == _CLOSED
+    cdef int8_t s_m, s_p
+    if closed_m != closed_p:  # one-sided from the inside at a wall
+        if closed_m and status[rp, cp] == _CORE:
+            return (U[_MASS, rp, cp] - own) / d
+        if closed_p and status[rm, cm] == _CORE:
+            return (own - U[_MASS, rm, cm]) / d
+        return 0.0
+    a_m = _nb(U, _MASS, status, rm, cm, own)
+    a_p = _nb(U, _MASS, status, rp, cp, own)
+    s_m = rest[rm, cm] if status[rm, cm] == _CORE else 0
+    s_p = rest[rp, cp] if status[rp, cp] == _CORE else 0
+    if s_m == _AT_REST and s_p == _IN_MOTION and a_m < own:
+        return (a_p - own) / d
+    if s_m == _IN_MOTION and s_p == _AT_REST and a_p < own:
+        return (own - a_m) / d
+    return (a_p - a_m) / (2.0 * d)
+
+
+cdef inline (double, double) _pressure_force(const double[:, :, ::1] U, const double[:, :, ::1] T,
+                                             const int8_t[:, ::1] status, const int8_t[:, ::1] rest, Py_ssize_t r,
+                                             Py_ssize_t c, double dx, double dy) noexcept nogil:
+    """Horizontal components of the pressure force -d_j P^ij on a cell (m2/s2), P^ij = p_ij H^2 (``numerics.pressure``)."""
+    cdef double h = U[_MASS, r, c]
+    cdef double pxy = _pxy(T, r, c)
+    cdef double dh_x = _difference(U, status, rest, r, c, r, c - 1, r, c + 1, dx)
+    cdef double dh_y = _difference(U, status, rest, r, c, r - 1, c, r + 1, c, dy)
+    cdef double pxx = T[_PXX, r, c]
+    cdef double pyy = T[_PYY, r, c]
+    cdef double pxx_e = _nb(T, _PXX, status, r, c + 1, pxx)
+    cdef double pxx_w = _nb(T, _PXX, status, r, c - 1, pxx)
+    cdef double pyy_n = _nb(T, _PYY, status, r + 1, c, pyy)
+    cdef double pyy_s = _nb(T, _PYY, status, r - 1, c, pyy)
+    cdef double dpxx_x = (pxx_e - pxx_w) / (2.0 * dx)
+    cdef double pxy_e = _pxy(T, r, c + 1) if status[r, c + 1] == _CORE else pxy
+    cdef double pxy_w = _pxy(T, r, c - 1) if status[r, c - 1] == _CORE else pxy
+    cdef double pxy_n = _pxy(T, r + 1, c) if status[r + 1, c] == _CORE else pxy
+    cdef double pxy_s = _pxy(T, r - 1, c) if status[r - 1, c] == _CORE else pxy
+    cdef double dpxy_x = (pxy_e - pxy_w) / (2.0 * dx)
+    cdef double dpxy_y = (pxy_n - pxy_s) / (2.0 * dy)
+    cdef double dpyy_y = (pyy_n - pyy_s) / (2.0 * dy)
+    cdef double fx = -(2.0 * h * (pxx * dh_x + pxy * dh_y) + h * h * (dpxx_x + dpxy_y))
+    cdef double fy = -(2.0 * h * (pxy * dh_x + pyy * dh_y) + h * h * (dpxy_x + dpyy_y))
+    return fx, fy
+
+
+cdef inline (double, double) _onto_bed(double qx, double qy, double qz, double b_x, double b_y) noexcept nogil:
+    """Horizontal components of the 3D momentum (qx, qy, qz) turned into the bed's tangent plane (``numerics.cells``)."""
+    cdef double j2 = 1.0 + b_x * b_x + b_y * b_y
+    cdef double normal = (qz - b_x * qx - b_y * qy) / j2  # (M . n) / |n| with n = (-b_x, -b_y, 1)
+    cdef double tx = qx + normal * b_x
+    cdef double ty = qy + normal * b_y
+    cdef double tz = qz - normal
+    cdef double kept = tx * tx + ty * ty + tz * tz
+    cdef double scale
+    if kept <= 0.0:
+        return 0.0, 0.0
+    scale = sqrt((qx * qx + qy * qy + qz * qz) / kept)
+    return tx * scale, ty * scale
+
+
+cdef inline void _momentum_cell(double[:, :, ::1] U, const double[:, :, ::1] T, const int8_t[:, ::1] status,
+                                const int8_t[:, ::1] rest, const double[:, :, ::1] FX, const double[:, :, ::1] FY,
+                                double dt, double dx, double dy, Py_ssize_t r, Py_ssize_t c) noexcept nogil:
+    """The momentum update of one moving cell (``advect_momentum``)."""
+    cdef double bx = T[_BX, r, c]
+    cdef double by = T[_BY, r, c]
+    cdef double fx = 0.0, fy = 0.0, qx, qy, qz
+    if U[_MASS, r, c] > 0.0:
+        fx, fy = _pressure_force(U, T, status, rest, r, c, dx, dy)
+    qx = U[_MX, r, c] + dt * (fx - (FX[1, r, c] - FX[1, r, c - 1]) / dx - (FY[2, r, c] - FY[2, r - 1, c]) / dy)
+    qy = U[_MY, r, c] + dt * (fy - (FX[2, r, c] - FX[2, r, c - 1]) / dx - (FY[1, r, c] - FY[1, r - 1, c]) / dy)
+    qz = bx * U[_MX, r, c] + by * U[_MY, r, c] + dt * (
+        bx * fx + by * fy - (FX[3, r, c] - FX[3, r, c - 1]) / dx - (FY[3, r, c] - FY[3, r - 1, c]) / dy
+    )
+    qx, qy = _onto_bed(qx, qy, qz, bx, by)
+    qx, qy = wall_reaction(qx, qy, status, r, c)
+    U[_MX, r, c] = qx
+    U[_MY, r, c] = qy
+
+
+def advect_momentum(double[:, :, ::1] U, const double[:, :, ::1] T, const int8_t[:, ::1] status,
+                    const int8_t[:, ::1] moving, const int8_t[:, ::1] rest, const double[:, :, ::1] FX,
+                    const double[:, :, ::1] FY, double dt, double dx, double dy, int64_t[::1] box,
+                    const int64_t[:, ::1] spans):
+    """Momentum after the fluxes and the pressure force; cells at rest among cells at rest keep zero."""
+    cdef Py_ssize_t r, c, r0 = box[0], r1 = box[1]
+    for r in prange(r0, r1, nogil=True, schedule="static"):
+        for c in range(spans[r, 0], spans[r, 1]):
+            if status[r, c] != _CORE or moving[r, c] == 0:
+                continue
+            _momentum_cell(U, T, status, rest, FX, FY, dt, dx, dy, r, c)
+
+
+# Python-level access to the cell helpers above, for their unit tests (tests/test_kernels.py).
+def onto_bed(double qx, double qy, double qz, double b_x, double b_y):
+    """:func:`_onto_bed` from Python: (qx, qy) of the 3D momentum turned into the bed's tangent plane."""
+    return _onto_bed(qx, qy, qz, b_x, b_y)
+
+
+def wall_reaction_of(double qx, double qy, const int8_t[:, ::1] status, Py_ssize_t r, Py_ssize_t c):
+    """``wall_reaction`` from Python: a cell's horizontal vector less its components into closed faces."""
+    return wall_reaction(qx, qy, status, r, c)
+
+
+def pressure_force_at(const double[:, :, ::1] U, const double[:, :, ::1] T, const int8_t[:, ::1] status,
+                      const int8_t[:, ::1] rest, Py_ssize_t r, Py_ssize_t c, double dx, double dy):
+    """:func:`_pressure_force` from Python: the pressure force (fx, fy) on cell (r, c) (m2/s2)."""
+    return _pressure_force(U, T, status, rest, r, c, dx, dy)
+
+
+def pxy_at(const double[:, :, ::1] T, Py_ssize_t r, Py_ssize_t c):
+    """:func:`_pxy` from Python: p_XY of cell (r, c)."""
+    return _pxy(T, r, c)
