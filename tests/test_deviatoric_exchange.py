@@ -12,7 +12,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from landlab_avalanche.numerics import exchange
+from landlab_avalanche.numerics import advection, exchange
 from landlab_avalanche.numerics.codes import MOVING
 from landlab_avalanche.physics.yield_criteria import upsilon_table
 
@@ -41,9 +41,11 @@ def _deviatoric_exchange_solved(H, QX, QY, status, moving, b_x, b_y, cos_beta, m
     """``exchange.deviatoric_exchange_solved`` on unpacked arrays (it adds to FX, FY and fills the scratch)."""
     U, T = _pack(H, QX, QY, b_x, b_y, cos_beta, PXX, PYY)
     law = (model, gamma0, k_min, k_max, cohesion_length, upsilon_max, cos2_phi)
+    forces = np.zeros((2,) + H.shape)  # the cells' pressure forces, as the solver computes them first
+    advection.pressure_forces(U, T, status, moving, rest, dx, dy, box, forces)
     return exchange.deviatoric_exchange_solved(
         U, T, status, moving, rest, FX, FY, mu, table, law, dt, dx, dy, box, (trial, sweeps, warm, shear, drive),
-        tuple(scratch),
+        tuple(scratch), forces,
     )
 
 def _p(b, cos_beta):

@@ -11,7 +11,7 @@ read the neighbours of core cells without bounds checks).
 import numpy as np
 import pytest
 
-from landlab_avalanche.numerics import advection, cells, pressure, rest, sources, state, wet_region
+from landlab_avalanche.numerics import advection, rest, sources, state, wet_region
 from landlab_avalanche.numerics.codes import WET_HALO
 from landlab_avalanche.numerics.fluxes import central_upwind_flux
 
@@ -508,11 +508,15 @@ def test_advect_momentum_leaves_no_momentum_into_walls_and_rest_untouched():
 
 # ------------------------------------------------------------------ pressure
 def _pressure_force(H, PXX, PYY, b_x, b_y, cos_beta, status, rest, r, c, dx, dy):
-    """The pressure force of the compiled flux stage, checked bit for bit against the exchange's numba copy."""
+    """The pressure force of cell (r, c), and the same from ``pressure_forces`` (the solved exchange's), bit for bit."""
     U, _, _, _ = _U(H, np.zeros(H.shape), np.zeros(H.shape))
-    compiled = advection.pressure_force_at(U, _T(b_x, b_y, cos_beta, PXX, PYY), status, rest, r, c, dx, dy)
-    assert compiled == pressure.pressure_force(H, PXX, PYY, b_x, b_y, cos_beta, status, rest, r, c, dx, dy)
-    return compiled
+    T = _T(b_x, b_y, cos_beta, PXX, PYY)
+    force = advection.pressure_force_at(U, T, status, rest, r, c, dx, dy)
+    out = np.full((2,) + H.shape, np.nan)
+    advection.pressure_forces(U, T, status, np.full(H.shape, 2, dtype=np.int8), rest, dx, dy,
+                              np.array([r, r + 1, c, c + 1], dtype=np.int64), out)
+    assert (H[r, c] <= 0.0 or status[r, c] != CORE) or tuple(out[:, r, c]) == force
+    return force
 
 
 def test_pressure_force_is_minus_the_divergence_of_the_pressure_tensor():
@@ -536,8 +540,8 @@ def test_pressure_force_is_minus_the_divergence_of_the_pressure_tensor():
             got = _pressure_force(H, PXX, PYY, b_x, b_y, cos_beta, status, rest, r, c, dx, dy)
             np.testing.assert_allclose(got, ref, rtol=1e-12)
     # p_XY of a cell from p_XX, p_YY: 0.5 g cos^2 g^XY
-    assert cells._pxy(PXX, PYY, b_x, b_y, cos_beta, 3, 3) == pytest.approx(0.5 * G * cos2 * g_inv[0, 1], rel=1e-13)
-    assert advection.pxy_at(_T(b_x, b_y, cos_beta, PXX, PYY), 3, 3) == cells._pxy(PXX, PYY, b_x, b_y, cos_beta, 3, 3)
+    assert advection.pxy_at(_T(b_x, b_y, cos_beta, PXX, PYY), 3, 3) == pytest.approx(0.5 * G * cos2 * g_inv[0, 1],
+                                                                                 rel=1e-13)
     # a uniform layer feels no pressure force
     H[:] = 1.7
     for r, c in ((1, 1), (3, 3), (n_rows - 2, n_cols - 2)):  # next to the walls as well

@@ -5,8 +5,7 @@ Compiled with Cython at install (``setup.py``); the rows of ``face_fluxes``,
 ``limit_outflow`` and ``advect_momentum`` run on OpenMP threads where the
 compiler has OpenMP, each row writing only its own faces and cells, so the
 results do not depend on the number of threads.  The pressure force of the
-cells (the K = 1 part of the earth pressure, see ``numerics.pressure``) is
-inlined here.
+cells (the K = 1 part of the earth pressure) is computed here too.
 """
 from cython.parallel cimport prange
 from libc.math cimport nextafterf, sqrt
@@ -308,7 +307,7 @@ cdef inline double _pxy(const double[:, :, ::1] T, Py_ssize_t r, Py_ssize_t c) n
 cdef inline double _difference(const double[:, :, ::1] U, const int8_t[:, ::1] status, const int8_t[:, ::1] rest,
                                Py_ssize_t r, Py_ssize_t c, Py_ssize_t rm, Py_ssize_t cm, Py_ssize_t rp,
                                Py_ssize_t cp, double d) noexcept nogil:
-    """d H / d(axis) at a cell from its neighbours (rm, cm) and (rp, cp), spacing ``d`` (``numerics.pressure._difference``)."""
+    """d H / d(axis) at a cell from its neighbours (rm, cm) and (rp, cp), spacing ``d`` ."""
     cdef double own = U[_MASS, r, c], a_m, a_p
     cdef bint closed_m = status[rm, cm] == _CLOSED
     cdef bint closed_p = status[rp, cp] == _CLOSED
@@ -333,7 +332,17 @@ cdef inline double _difference(const double[:, :, ::1] U, const int8_t[:, ::1] s
 cdef inline (double, double) _pressure_force(const double[:, :, ::1] U, const double[:, :, ::1] T,
                                              const int8_t[:, ::1] status, const int8_t[:, ::1] rest, Py_ssize_t r,
                                              Py_ssize_t c, double dx, double dy) noexcept nogil:
-    """Horizontal components of the pressure force -d_j P^ij on a cell (m2/s2), P^ij = p_ij H^2 (``numerics.pressure``)."""
+    """Horizontal components of the pressure force -d_j P^ij on a cell (m2/s2), P^ij = p_ij H^2.
+
+    Written as ``-(2 p_ij H d_j H + H^2 d_j p_ij)`` with centred differences:
+    the force per unit mass is then bounded by the discrete surface slope, so
+    a hair-thin margin cell is not pushed with the weight of its thick
+    neighbour (a heap below repose stays at rest), while a thin cell against a
+    thick deposit is held back by it.  On a closed pile with constant K the
+    forces sum to zero exactly.  The coefficients are those at K = 1 (0
+    without lateral pressure): the deviatoric part ``(K - 1)`` of a law whose
+    K varies acts on the faces (``exchange.deviatoric_exchange``).
+    """
     cdef double h = U[_MASS, r, c]
     cdef double pxy = _pxy(T, r, c)
     cdef double dh_x = _difference(U, status, rest, r, c, r, c - 1, r, c + 1, dx)
@@ -404,6 +413,25 @@ def advect_momentum(double[:, :, ::1] U, const double[:, :, ::1] T, const int8_t
                 continue
             _momentum_cell(U, T, status, rest, FX, FY, dt, dx, dy, r, c)
 
+
+
+def pressure_forces(const double[:, :, ::1] U, const double[:, :, ::1] T, const int8_t[:, ::1] status,
+                    const int8_t[:, ::1] moving, const int8_t[:, ::1] rest, double dx, double dy, int64_t[::1] box,
+                    double[:, :, ::1] out):
+    """The pressure force (fx, fy) of every wet, moving core cell of ``box`` into ``out`` (2, rows, cols), m2/s2.
+
+    For the face solve of the opt-in exchange (``exchange.deviatoric_exchange_solved``), which needs
+    the forces of the stage before its own update; other cells are left as they are.
+    """
+    cdef Py_ssize_t r, c
+    cdef double fx, fy
+    with nogil:
+        for r in range(box[0], box[1]):
+            for c in range(box[2], box[3]):
+                if status[r, c] == _CORE and U[_MASS, r, c] > 0.0 and moving[r, c] != 0:
+                    fx, fy = _pressure_force(U, T, status, rest, r, c, dx, dy)
+                    out[0, r, c] = fx
+                    out[1, r, c] = fy
 
 # Python-level access to the cell helpers above, for their unit tests (tests/test_kernels.py).
 def onto_bed(double qx, double qy, double qz, double b_x, double b_y):

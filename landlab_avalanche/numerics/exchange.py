@@ -5,7 +5,6 @@ from numba import njit, prange
 from ..physics.earth_pressure import savage_hutter_k, yield_criterion_tensor
 from .cells import _bed_dot, _pair_span, _u
 from .codes import B_X, B_Y, CORE, COS_BETA, MASS, MOMENTUM_X, MOMENTUM_Y, P_XX, P_YY
-from .pressure import pressure_force
 
 
 #: ``model`` codes of ``deviatoric_exchange``: the earth-pressure laws whose K varies.
@@ -305,7 +304,7 @@ def _exchanged_velocity(H, HS, QSX, QSY, JX, JY, UX, UY, box):
 
 
 @njit(cache=True, error_model="numpy")  # as the NumPy reference: a film's 0 / 0 is no exception
-def deviatoric_exchange_solved(U, T, status, moving, rest, FX, FY, mu, table, law, dt, dx, dy, box, options, scratch):
+def deviatoric_exchange_solved(U, T, status, moving, rest, FX, FY, mu, table, law, dt, dx, dy, box, options, scratch, PF):
     """``deviatoric_exchange`` with the face impulses solved together instead of capped face by face.
 
     The trial velocity u* of each cell is the velocity of the stage without
@@ -340,7 +339,7 @@ def deviatoric_exchange_solved(U, T, status, moving, rest, FX, FY, mu, table, la
         for c in range(max(c0 - 1, 0), min(c1 + 1, n_cols)):
             qx, qy, h = QX[r, c], QY[r, c], H[r, c]
             if trial and r0 <= r < r1 and c0 <= c < c1 and status[r, c] == CORE and H[r, c] > 0.0 and moving[r, c] != 0:
-                fx, fy = pressure_force(H, PXX, PYY, b_x, b_y, cos_beta, status, rest, r, c, dx, dy)
+                fx, fy = PF[0, r, c], PF[1, r, c]  # advection.pressure_forces of this stage
                 qx += dt * (fx - (FX[1, r, c] - FX[1, r, c - 1]) / dx - (FY[2, r, c] - FY[2, r - 1, c]) / dy)
                 qy += dt * (fy - (FX[2, r, c] - FX[2, r, c - 1]) / dx - (FY[1, r, c] - FY[1, r - 1, c]) / dy)
                 # a cell that fills in the stage: its trial velocity over the new mass (a film would

@@ -21,7 +21,7 @@ cdef Py_ssize_t _PXX = P_XX, _PYY = P_YY
 
 def rest_state(const double[:, :, ::1] U, const int8_t[:, ::1] status, int8_t[:, ::1] rest, int64_t[::1] box,
                int64_t[:, ::1] spans):
-    """``Start`` codes: AT_REST for a wet core cell with zero momentum, IN_MOTION for a moving one, 0 otherwise (see ``pressure._difference``)."""
+    """``Start`` codes: AT_REST for a wet core cell with zero momentum, IN_MOTION for a moving one, 0 otherwise (see ``advection._difference``)."""
     cdef Py_ssize_t r, c
     with nogil:
         for r in range(box[0], box[1]):
@@ -112,7 +112,7 @@ cdef inline double _resting_drive(const double[:, :, ::1] U, const double[:, :, 
     cdef bint w_n = status[r + 1, c] == _CLOSED, w_s = status[r - 1, c] == _CLOSED
     cdef bint crest_x, crest_y
     cdef double fx0, fx1, fy0, fy1
-    # at a wall the surface continues its slope from the inside (as in ``pressure._difference``)
+    # at a wall the surface continues its slope from the inside (as in ``advection._difference``)
     if w_e and not w_w:
         east = -west
     elif w_w and not w_e:

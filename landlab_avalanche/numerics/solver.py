@@ -2,7 +2,7 @@
 
 The kernels live in the modules beside this one, by role: ``advection``
 (reconstruction, face fluxes, outflow limiter, mass and momentum updates),
-``pressure`` (the K = 1 pressure force), ``exchange`` (the deviatoric stress of
+``exchange`` (the deviatoric stress of
 the earth-pressure law across faces), ``rest`` (the rest rules), ``sources``
 (gravity, friction, entrainment), ``state`` (stage bookkeeping, thin layers,
 peaks), ``wet_region`` (the box the kernels work on, the CFL rate), ``cells``
@@ -99,7 +99,7 @@ One flux stage (forward Euler):
    momentum that acts as internal friction between the two cells (it can
    stop their relative motion, never drive it or reverse it across that face).
 6. ``advection.advect_momentum``: flux divergence and pressure force
-   (``pressure.pressure_force``), the 3D momentum turned into the bed's tangent plane.
+   (``advection._pressure_force``), the 3D momentum turned into the bed's tangent plane.
 7. ``advection.update_mass``: conservative update of H; the volume leaving through open
    boundaries is returned.
 """
@@ -108,7 +108,7 @@ import math
 import numpy as np
 
 from . import exchange
-from .advection import advect_momentum, face_fluxes, limit_outflow, update_mass
+from .advection import advect_momentum, face_fluxes, limit_outflow, pressure_forces, update_mass
 from .codes import Part, Terrain
 from .exchange import deviatoric_exchange, deviatoric_exchange_solved
 from .rest import classify_motion, rest_state
@@ -140,7 +140,7 @@ class FlowSolver:
         self.H, self.QX, self.QY = self.U[Part.MASS], self.U[Part.MOMENTUM_X], self.U[Part.MOMENTUM_Y]
         self.U0 = np.zeros((3, n_rows, n_cols))
         self.H0, self.QX0, self.QY0 = self.U0[Part.MASS], self.U0[Part.MOMENTUM_X], self.U0[Part.MOMENTUM_Y]
-        # the terrain, packed: bed gradient, cos(beta), pressure coefficients at K = 1 (p_XY follows, cells._pxy)
+        # the terrain, packed: bed gradient, cos(beta), pressure coefficients at K = 1 (p_XY follows, advection._pxy)
         self.T = np.zeros((len(Terrain), n_rows, n_cols))
         self.b_x, self.b_y, self.cos_beta = self.T[Terrain.B_X], self.T[Terrain.B_Y], self.T[Terrain.COS_BETA]
         self.PXX, self.PYY = self.T[Terrain.P_XX], self.T[Terrain.P_YY]
@@ -180,7 +180,7 @@ class FlowSolver:
 
         ``p_XX = 0.5 g cos^2(beta) g^XX`` with ``g^XX = 1 - b_X^2 cos^2(beta)``
         (and likewise p_YY) at K = ``pressure``; p_XY follows from them
-        (``cells._pxy``).  They depend on the terrain only: the
+        (``advection._pxy``).  They depend on the terrain only: the
         earth-pressure law's deviatoric part acts on the faces
         (``exchange.deviatoric_exchange``).
         """
@@ -252,12 +252,15 @@ class FlowSolver:
                     *(np.zeros(self.shape) for _ in range(5)),
                     *(np.zeros((2, n_rows, n_cols - 1)) if k % 2 == 0 else np.zeros((2, n_rows - 1, n_cols))
                       for k in range(8)),
+                    np.zeros((2, n_rows, n_cols)),  # the cells' pressure forces (advection.pressure_forces)
                 )
             options = (exchange.EXCHANGE_TRIAL, exchange.EXCHANGE_SWEEPS, exchange.EXCHANGE_WARM,
                        exchange.EXCHANGE_SOLVE_SHEAR, exchange.EXCHANGE_DRIVE)
+            forces = scratch[-1]
+            pressure_forces(U, T, status, self.moving, self.rest, self.dx, self.dy, box, forces)
             deviatoric_exchange_solved(
                 U, T, status, self.moving, self.rest, FX, FY, self.mu, self.upsilon, self.exchange_law, dt,
-                self.dx, self.dy, box, options, scratch,
+                self.dx, self.dy, box, options, scratch[:-1], forces,
             )
         elif self.exchange_model:
             deviatoric_exchange(
@@ -292,7 +295,7 @@ class FlowSolver:
             self.QX0.fill(0.0)  # no previous velocity known (see rest.classify_motion)
             self.QY0.fill(0.0)
             self.unzeroed = False
-        # rest and motion at the start of the sub-step, before gravity acts (see pressure._difference)
+        # rest and motion at the start of the sub-step, before gravity acts (see advection._difference)
         rest_state(self.U, self.status, self.rest, self.box, self.spans)
         dt = min(self.stable_step(rate), max_dt)
         # the state of motion is fixed for the whole step, from the state at its
