@@ -199,28 +199,8 @@ def face_fluxes(const double[:, :, ::1] U, const double[:, :, ::1] T, const int8
                 _face(U, T, status, moving, FY, 1, r, c)
 
 
-cdef inline void _limit_face(double[:, :, ::1] F, Py_ssize_t r, Py_ssize_t c, float factor) noexcept nogil:
-    """Scale a face's fluxes by its donor's factor: the momentum goes only with the mass it rides on."""
-    cdef Py_ssize_t k
-    if factor < 1.0:
-        for k in range(F.shape[0]):
-            F[k, r, c] *= factor
 
 
-cdef inline double _outflow_factor(const double[:, :, ::1] U, const double[:, :, ::1] FX, const double[:, :, ::1] FY,
-                                   const int8_t[:, ::1] status, double dt, double dx, double dy, Py_ssize_t r,
-                                   Py_ssize_t c) noexcept nogil:
-    """Factor (<= 1) that scales a cell's outgoing fluxes so that it cannot empty below zero."""
-    cdef double out
-    if status[r, c] != _CORE:
-        return 1.0
-    out = (
-        larger(FX[0, r, c], 0.0) / dx
-        + larger(-FX[0, r, c - 1], 0.0) / dx
-        + larger(FY[0, r, c], 0.0) / dy
-        + larger(-FY[0, r - 1, c], 0.0) / dy
-    ) * dt
-    return U[_MASS, r, c] / out if out > U[_MASS, r, c] else 1.0
 
 
 def limit_outflow(const double[:, :, ::1] U, const int8_t[:, ::1] status, double[:, :, ::1] FX,
@@ -238,23 +218,46 @@ def limit_outflow(const double[:, :, ::1] U, const int8_t[:, ::1] status, double
     unscaled fluxes first, then each row scales its own faces (X faces of the
     row and Y faces to the next row), so rows run in parallel.
     """
-    cdef Py_ssize_t r, c, r0 = box[0], r1 = box[1]
-    cdef double f
+    cdef Py_ssize_t n_rows = U.shape[1], n_cols = U.shape[2], nx = n_cols - 1
+    cdef Py_ssize_t r, c, k, r0 = box[0], r1 = box[1], lo, hi
+    cdef double f, out, g
     cdef float f32
+    cdef const double* H = &U[_MASS, 0, 0]
+    cdef double* fx = &FX[0, 0, 0]
+    cdef double* fy = &FY[0, 0, 0]
+    cdef float* fac = &factor[0, 0]
+    cdef const int8_t* st = &status[0, 0]
+    cdef Py_ssize_t sx = n_rows * nx, sy = (n_rows - 1) * n_cols  # the component strides of FX, FY
     for r in prange(r0, r1, nogil=True, schedule="static"):
         for c in range(spans[r, 0], spans[r, 1]):
-            f = _outflow_factor(U, FX, FY, status, dt, dx, dy, r, c)
+            if st[r * n_cols + c] != _CORE:
+                f = 1.0
+            else:
+                out = (
+                    larger(fx[r * nx + c], 0.0) / dx
+                    + larger(-fx[r * nx + c - 1], 0.0) / dx
+                    + larger(fy[r * n_cols + c], 0.0) / dy
+                    + larger(-fy[(r - 1) * n_cols + c], 0.0) / dy
+                ) * dt
+                f = H[r * n_cols + c] / out if out > H[r * n_cols + c] else 1.0
             f32 = <float> f
             if f32 > f:
                 f32 = nextafterf(f32, 0.0)
-            factor[r, c] = f32
+            fac[r * n_cols + c] = f32
     for r in prange(r0, r1, nogil=True, schedule="static"):
         for c in range(spans[r, 0], spans[r, 1] - 1):
-            _limit_face(FX, r, c, factor[r, c] if FX[0, r, c] > 0.0 else factor[r, c + 1])
+            f32 = fac[r * n_cols + c] if fx[r * nx + c] > 0.0 else fac[r * n_cols + c + 1]
+            if f32 < 1.0:
+                for k in range(4):
+                    fx[k * sx + r * nx + c] *= f32
         if r + 1 < r1:  # the faces between two cells of the region (a face with a cell outside carries nothing)
-            for c in range(spans[r, 0] if spans[r, 0] > spans[r + 1, 0] else spans[r + 1, 0],
-                           spans[r, 1] if spans[r, 1] < spans[r + 1, 1] else spans[r + 1, 1]):
-                _limit_face(FY, r, c, factor[r, c] if FY[0, r, c] > 0.0 else factor[r + 1, c])
+            lo = spans[r, 0] if spans[r, 0] > spans[r + 1, 0] else spans[r + 1, 0]
+            hi = spans[r, 1] if spans[r, 1] < spans[r + 1, 1] else spans[r + 1, 1]
+            for c in range(lo, hi):
+                f32 = fac[r * n_cols + c] if fy[r * n_cols + c] > 0.0 else fac[(r + 1) * n_cols + c]
+                if f32 < 1.0:
+                    for k in range(4):
+                        fy[k * sy + r * n_cols + c] *= f32
 
 
 def update_mass(double[:, :, ::1] U, const int8_t[:, ::1] status, const double[:, :, ::1] FX,
