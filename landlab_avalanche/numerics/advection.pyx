@@ -113,51 +113,63 @@ cdef inline quad _riemann(int8_t s_l, int8_t s_r, int8_t m_l, int8_t m_r, double
     return f_h, f_n, f_t, f_z
 
 
-cdef inline void _face(const double[:, :, ::1] U, const double[:, :, ::1] T, const int8_t[:, ::1] status,
-                       const int8_t[:, ::1] moving, double[:, :, ::1] F, int axis, Py_ssize_t r,
-                       Py_ssize_t c) noexcept nogil:
-    """The advective flux of one face: an X face (``axis`` 0, cells (r, c), (r, c + 1)) or a Y face (rows r, r + 1)."""
-    cdef Py_ssize_t n_rows = U.shape[1], n_cols = U.shape[2]
-    cdef Py_ssize_t qn = _MX if axis == 0 else _MY, qt = _MY if axis == 0 else _MX
-    cdef Py_ssize_t bn = _BX if axis == 0 else _BY, bt = _BY if axis == 0 else _BX
-    cdef Py_ssize_t pn = _PXX if axis == 0 else _PYY
+cdef inline void _face(const double* U, const double* T, const int8_t* status, const int8_t* moving, double* F,
+                       Py_ssize_t n_rows, Py_ssize_t n_cols, int axis, Py_ssize_t r, Py_ssize_t c) noexcept nogil:
+    """The advective flux of one face: an X face (``axis`` 0, cells (r, c), (r, c + 1)) or a Y face (rows r, r + 1).
+
+    Raw pointers to C-contiguous arrays (``U``, ``T`` packed (parts, rows, cols); ``F`` the face fluxes of
+    the axis, (4, rows, cols - 1) or (4, rows - 1, cols)): the index arithmetic is spelt out, which the
+    compiler optimises better than memoryview indexing.
+    """
+    cdef Py_ssize_t plane = n_rows * n_cols
+    cdef Py_ssize_t f_cols = n_cols - 1 if axis == 0 else n_cols
+    cdef Py_ssize_t f_plane = n_rows * (n_cols - 1) if axis == 0 else (n_rows - 1) * n_cols
+    cdef const double* h_ = U + _MASS * plane
+    cdef const double* qn_ = U + (_MX if axis == 0 else _MY) * plane
+    cdef const double* qt_ = U + (_MY if axis == 0 else _MX) * plane
+    cdef const double* bn_ = T + (_BX if axis == 0 else _BY) * plane
+    cdef const double* bt_ = T + (_BY if axis == 0 else _BX) * plane
+    cdef const double* pn_ = T + (_PXX if axis == 0 else _PYY) * plane
     cdef Py_ssize_t dr = 0 if axis == 0 else 1, dc = 1 if axis == 0 else 0
-    cdef Py_ssize_t rb = r + dr, cb = c + dc, rm, rp, cm, cp
-    cdef int8_t s_l = status[r, c], s_r = status[rb, cb]
+    cdef Py_ssize_t rb = r + dr, cb = c + dc, rm, rp, cm, cp, i_m, i_0, i_b, i_p, i_f
+    cdef int8_t s_l = status[r * n_cols + c], s_r = status[rb * n_cols + cb]
     cdef double h, un, ut, uz
     cdef double h_l = 0.0, un_l = 0.0, ut_l = 0.0, uz_l = 0.0, pnn_l = 0.0, bn_l = 0.0
     cdef double h_r = 0.0, un_r = 0.0, ut_r = 0.0, uz_r = 0.0, pnn_r = 0.0, bn_r = 0.0
     cdef quad f
+    i_f = r * f_cols + c
     rm = r - dr if r - dr > 0 else 0  # the cell before a, and the one after b, along the axis (clipped)
     rp = rb + dr if rb + dr < n_rows - 1 else n_rows - 1
-    if (s_l != _CORE and s_r != _CORE) or (U[_MASS, r, c] <= 0.0 and U[_MASS, rb, cb] <= 0.0):
-        F[0, r, c] = 0.0
-        F[1, r, c] = 0.0
-        F[2, r, c] = 0.0
-        F[3, r, c] = 0.0
+    i_0 = r * n_cols + c
+    i_b = rb * n_cols + cb
+    if (s_l != _CORE and s_r != _CORE) or (h_[i_0] <= 0.0 and h_[i_b] <= 0.0):
+        F[i_f] = 0.0
+        F[f_plane + i_f] = 0.0
+        F[2 * f_plane + i_f] = 0.0
+        F[3 * f_plane + i_f] = 0.0
         return
     cm = c - dc if c - dc > 0 else 0
     cp = cb + dc if cb + dc < n_cols - 1 else n_cols - 1
+    i_m = rm * n_cols + cm
+    i_p = rp * n_cols + cp
     if s_l == _CORE:
         h, un, ut, uz = _face_value(
-            U[_MASS, rm, cm], U[_MASS, r, c], U[_MASS, rb, cb], U[qn, rm, cm], U[qn, r, c], U[qn, rb, cb],
-            U[qt, rm, cm], U[qt, r, c], U[qt, rb, cb], T[bn, rm, cm], T[bn, r, c], T[bn, rb, cb],
-            T[bt, rm, cm], T[bt, r, c], T[bt, rb, cb], status[rm, cm] == _CORE and s_r == _CORE, 1.0,
+            h_[i_m], h_[i_0], h_[i_b], qn_[i_m], qn_[i_0], qn_[i_b], qt_[i_m], qt_[i_0], qt_[i_b],
+            bn_[i_m], bn_[i_0], bn_[i_b], bt_[i_m], bt_[i_0], bt_[i_b], status[i_m] == _CORE and s_r == _CORE, 1.0,
         )
-        h_l, un_l, ut_l, uz_l, pnn_l, bn_l = h, un, ut, uz, T[pn, r, c], T[bn, r, c]
+        h_l, un_l, ut_l, uz_l, pnn_l, bn_l = h, un, ut, uz, pn_[i_0], bn_[i_0]
     if s_r == _CORE:
         h, un, ut, uz = _face_value(
-            U[_MASS, r, c], U[_MASS, rb, cb], U[_MASS, rp, cp], U[qn, r, c], U[qn, rb, cb], U[qn, rp, cp],
-            U[qt, r, c], U[qt, rb, cb], U[qt, rp, cp], T[bn, r, c], T[bn, rb, cb], T[bn, rp, cp],
-            T[bt, r, c], T[bt, rb, cb], T[bt, rp, cp], s_l == _CORE and status[rp, cp] == _CORE, -1.0,
+            h_[i_0], h_[i_b], h_[i_p], qn_[i_0], qn_[i_b], qn_[i_p], qt_[i_0], qt_[i_b], qt_[i_p],
+            bn_[i_0], bn_[i_b], bn_[i_p], bt_[i_0], bt_[i_b], bt_[i_p], s_l == _CORE and status[i_p] == _CORE, -1.0,
         )
-        h_r, un_r, ut_r, uz_r, pnn_r, bn_r = h, un, ut, uz, T[pn, rb, cb], T[bn, rb, cb]
-    f = _riemann(s_l, s_r, moving[r, c], moving[rb, cb], h_l, un_l, ut_l, uz_l, pnn_l, bn_l,
+        h_r, un_r, ut_r, uz_r, pnn_r, bn_r = h, un, ut, uz, pn_[i_b], bn_[i_b]
+    f = _riemann(s_l, s_r, moving[i_0], moving[i_b], h_l, un_l, ut_l, uz_l, pnn_l, bn_l,
                  h_r, un_r, ut_r, uz_r, pnn_r, bn_r)
-    F[0, r, c] = f[0]
-    F[1, r, c] = f[1]
-    F[2, r, c] = f[2]
-    F[3, r, c] = f[3]
+    F[i_f] = f[0]
+    F[f_plane + i_f] = f[1]
+    F[2 * f_plane + i_f] = f[2]
+    F[3 * f_plane + i_f] = f[3]
 
 
 cdef inline (Py_ssize_t, Py_ssize_t) _pair_span(const int64_t[:, ::1] spans, Py_ssize_t r,
@@ -187,16 +199,22 @@ def face_fluxes(const double[:, :, ::1] U, const double[:, :, ::1] T, const int8
     cdef Py_ssize_t n_rows = U.shape[1], n_cols = U.shape[2]
     cdef Py_ssize_t r, c, c_lo, c_hi, r0 = box[0], r1 = box[1]
     cdef Py_ssize_t first = r0 - 1 if r0 - 1 > 0 else 0  # (prange takes its bounds from plain variables)
+    cdef const double* u = &U[0, 0, 0]
+    cdef const double* t = &T[0, 0, 0]
+    cdef const int8_t* st = &status[0, 0]
+    cdef const int8_t* mv = &moving[0, 0]
+    cdef double* fx = &FX[0, 0, 0]
+    cdef double* fy = &FY[0, 0, 0]
     for r in prange(first, r1, nogil=True, schedule="static"):
         if r >= r0:  # X faces of row r
             c_lo = spans[r, 0] - 1 if spans[r, 0] - 1 > 0 else 0
             c_hi = spans[r, 1] if spans[r, 1] < n_cols - 1 else n_cols - 1
             for c in range(c_lo, c_hi):
-                _face(U, T, status, moving, FX, 0, r, c)
+                _face(u, t, st, mv, fx, n_rows, n_cols, 0, r, c)
         if r < n_rows - 1:  # Y faces between rows r and r + 1
             c_lo, c_hi = _pair_span(spans, r, r + 1)
             for c in range(c_lo, c_hi):
-                _face(U, T, status, moving, FY, 1, r, c)
+                _face(u, t, st, mv, fy, n_rows, n_cols, 1, r, c)
 
 
 
