@@ -311,38 +311,52 @@ def update_mass(double[:, :, ::1] U, const int8_t[:, ::1] status, const double[:
     return out
 
 
-cdef inline double _nb(const double[:, :, ::1] A, Py_ssize_t k, const int8_t[:, ::1] status, Py_ssize_t r,
-                       Py_ssize_t c, double own) noexcept nogil:
-    """A[k] at a neighbour; a wall or open boundary node mirrors the cell's own value."""
-    return A[k, r, c] if status[r, c] == _CORE else own
+cdef inline double _nb(const double* A, const int8_t* status, Py_ssize_t n_cols, Py_ssize_t r, Py_ssize_t c,
+                       double own) noexcept nogil:
+    """A (one part of a packed array, as a pointer to its plane) at a neighbour; a wall or open node mirrors ``own``."""
+    return A[r * n_cols + c] if status[r * n_cols + c] == _CORE else own
 
 
-cdef inline double _pxy(const double[:, :, ::1] T, Py_ssize_t r, Py_ssize_t c) noexcept nogil:
+cdef inline double _pxy(const double* T, Py_ssize_t plane, Py_ssize_t n_cols, Py_ssize_t r, Py_ssize_t c) noexcept nogil:
     """p_XY of a cell from its p_XX and p_YY: g^XY 0.5 (K_X + K_Y) with K_X = p_XX / g^XX (weights > 0)."""
-    cdef double cos2 = T[_COS, r, c] * T[_COS, r, c]
-    cdef double bx = T[_BX, r, c]
-    cdef double by = T[_BY, r, c]
-    return -bx * by * cos2 * 0.5 * (T[_PXX, r, c] / (1.0 - bx * bx * cos2) + T[_PYY, r, c] / (1.0 - by * by * cos2))
+    cdef Py_ssize_t i = r * n_cols + c
+    cdef double cos2 = T[_COS * plane + i] * T[_COS * plane + i]
+    cdef double bx = T[_BX * plane + i]
+    cdef double by = T[_BY * plane + i]
+    return -bx * by * cos2 * 0.5 * (T[_PXX * plane + i] / (1.0 - bx * bx * cos2)
+                                    + T[_PYY * plane + i] / (1.0 - by * by * cos2))
 
 
-cdef inline double _difference(const double[:, :, ::1] U, const int8_t[:, ::1] status, const int8_t[:, ::1] rest,
+cdef inline double _difference(const double* H, const int8_t* status, const int8_t* rest, Py_ssize_t n_cols,
                                Py_ssize_t r, Py_ssize_t c, Py_ssize_t rm, Py_ssize_t cm, Py_ssize_t rp,
                                Py_ssize_t cp, double d) noexcept nogil:
-    """d H / d(axis) at a cell from its neighbours (rm, cm) and (rp, cp), spacing ``d`` ."""
-    cdef double own = U[_MASS, r, c], a_m, a_p
-    cdef bint closed_m = status[rm, cm] == _CLOSED
-    cdef bint closed_p = status[rp, cp] == _CLOSED
+    """d H / d(axis) at a cell from its neighbours (rm, cm) and (rp, cp), spacing ``d``.
+
+    Centred, except at a rest-motion interface along the axis (one
+    neighbour at rest, ``rest == AT_REST``, the other moving, ``rest == IN_MOTION``) where
+    the resting neighbour is lower than the cell: there it is one-sided toward
+    the moving neighbour, so the resting side's face neither holds a crest
+    that has formed against released mass nor pulls the mass released next
+    to it.  A resting neighbour that is higher (a deposit that flow runs
+    into) keeps the centred difference: it pushes back on the flow arriving
+    at the shock, which otherwise overfills the cells as they stop and
+    leaves one-cell notches in the deposit.  At a wall it is one-sided from the inside.
+    """
+    cdef Py_ssize_t i = r * n_cols + c, im = rm * n_cols + cm, ip = rp * n_cols + cp
+    cdef double own = H[i], a_m, a_p
+    cdef bint closed_m = status[im] == _CLOSED
+    cdef bint closed_p = status[ip] == _CLOSED
     cdef int8_t s_m, s_p
     if closed_m != closed_p:  # one-sided from the inside at a wall
-        if closed_m and status[rp, cp] == _CORE:
-            return (U[_MASS, rp, cp] - own) / d
-        if closed_p and status[rm, cm] == _CORE:
-            return (own - U[_MASS, rm, cm]) / d
+        if closed_m and status[ip] == _CORE:
+            return (H[ip] - own) / d
+        if closed_p and status[im] == _CORE:
+            return (own - H[im]) / d
         return 0.0
-    a_m = _nb(U, _MASS, status, rm, cm, own)
-    a_p = _nb(U, _MASS, status, rp, cp, own)
-    s_m = rest[rm, cm] if status[rm, cm] == _CORE else 0
-    s_p = rest[rp, cp] if status[rp, cp] == _CORE else 0
+    a_m = _nb(H, status, n_cols, rm, cm, own)
+    a_p = _nb(H, status, n_cols, rp, cp, own)
+    s_m = rest[im] if status[im] == _CORE else 0
+    s_p = rest[ip] if status[ip] == _CORE else 0
     if s_m == _AT_REST and s_p == _IN_MOTION and a_m < own:
         return (a_p - own) / d
     if s_m == _IN_MOTION and s_p == _AT_REST and a_p < own:
@@ -350,8 +364,8 @@ cdef inline double _difference(const double[:, :, ::1] U, const int8_t[:, ::1] s
     return (a_p - a_m) / (2.0 * d)
 
 
-cdef inline (double, double) _pressure_force(const double[:, :, ::1] U, const double[:, :, ::1] T,
-                                             const int8_t[:, ::1] status, const int8_t[:, ::1] rest, Py_ssize_t r,
+cdef inline (double, double) _pressure_force(const double* U, const double* T, const int8_t* status,
+                                             const int8_t* rest, Py_ssize_t n_rows, Py_ssize_t n_cols, Py_ssize_t r,
                                              Py_ssize_t c, double dx, double dy) noexcept nogil:
     """Horizontal components of the pressure force -d_j P^ij on a cell (m2/s2), P^ij = p_ij H^2.
 
@@ -364,21 +378,25 @@ cdef inline (double, double) _pressure_force(const double[:, :, ::1] U, const do
     without lateral pressure): the deviatoric part ``(K - 1)`` of a law whose
     K varies acts on the faces (``exchange.deviatoric_exchange``).
     """
-    cdef double h = U[_MASS, r, c]
-    cdef double pxy = _pxy(T, r, c)
-    cdef double dh_x = _difference(U, status, rest, r, c, r, c - 1, r, c + 1, dx)
-    cdef double dh_y = _difference(U, status, rest, r, c, r - 1, c, r + 1, c, dy)
-    cdef double pxx = T[_PXX, r, c]
-    cdef double pyy = T[_PYY, r, c]
-    cdef double pxx_e = _nb(T, _PXX, status, r, c + 1, pxx)
-    cdef double pxx_w = _nb(T, _PXX, status, r, c - 1, pxx)
-    cdef double pyy_n = _nb(T, _PYY, status, r + 1, c, pyy)
-    cdef double pyy_s = _nb(T, _PYY, status, r - 1, c, pyy)
+    cdef Py_ssize_t plane = n_rows * n_cols, i = r * n_cols + c
+    cdef const double* H = U + _MASS * plane
+    cdef const double* PXX = T + _PXX * plane
+    cdef const double* PYY = T + _PYY * plane
+    cdef double h = H[i]
+    cdef double pxy = _pxy(T, plane, n_cols, r, c)
+    cdef double dh_x = _difference(H, status, rest, n_cols, r, c, r, c - 1, r, c + 1, dx)
+    cdef double dh_y = _difference(H, status, rest, n_cols, r, c, r - 1, c, r + 1, c, dy)
+    cdef double pxx = PXX[i]
+    cdef double pyy = PYY[i]
+    cdef double pxx_e = _nb(PXX, status, n_cols, r, c + 1, pxx)
+    cdef double pxx_w = _nb(PXX, status, n_cols, r, c - 1, pxx)
+    cdef double pyy_n = _nb(PYY, status, n_cols, r + 1, c, pyy)
+    cdef double pyy_s = _nb(PYY, status, n_cols, r - 1, c, pyy)
     cdef double dpxx_x = (pxx_e - pxx_w) / (2.0 * dx)
-    cdef double pxy_e = _pxy(T, r, c + 1) if status[r, c + 1] == _CORE else pxy
-    cdef double pxy_w = _pxy(T, r, c - 1) if status[r, c - 1] == _CORE else pxy
-    cdef double pxy_n = _pxy(T, r + 1, c) if status[r + 1, c] == _CORE else pxy
-    cdef double pxy_s = _pxy(T, r - 1, c) if status[r - 1, c] == _CORE else pxy
+    cdef double pxy_e = _pxy(T, plane, n_cols, r, c + 1) if status[i + 1] == _CORE else pxy
+    cdef double pxy_w = _pxy(T, plane, n_cols, r, c - 1) if status[i - 1] == _CORE else pxy
+    cdef double pxy_n = _pxy(T, plane, n_cols, r + 1, c) if status[i + n_cols] == _CORE else pxy
+    cdef double pxy_s = _pxy(T, plane, n_cols, r - 1, c) if status[i - n_cols] == _CORE else pxy
     cdef double dpxy_x = (pxy_e - pxy_w) / (2.0 * dx)
     cdef double dpxy_y = (pxy_n - pxy_s) / (2.0 * dy)
     cdef double dpyy_y = (pyy_n - pyy_s) / (2.0 * dy)
@@ -402,24 +420,32 @@ cdef inline (double, double) _onto_bed(double qx, double qy, double qz, double b
     return tx * scale, ty * scale
 
 
-cdef inline void _momentum_cell(double[:, :, ::1] U, const double[:, :, ::1] T, const int8_t[:, ::1] status,
-                                const int8_t[:, ::1] rest, const double[:, :, ::1] FX, const double[:, :, ::1] FY,
-                                double dt, double dx, double dy, Py_ssize_t r, Py_ssize_t c) noexcept nogil:
-    """The momentum update of one moving cell (``advect_momentum``)."""
-    cdef double bx = T[_BX, r, c]
-    cdef double by = T[_BY, r, c]
+cdef inline void _momentum_cell(double* U, const double* T, const int8_t* status, const int8_t* rest,
+                                const double* FX, const double* FY, Py_ssize_t n_rows, Py_ssize_t n_cols, double dt,
+                                double dx, double dy, Py_ssize_t r, Py_ssize_t c) noexcept nogil:
+    """The momentum update of one moving cell (``advect_momentum``); raw pointers, as ``_face``."""
+    cdef Py_ssize_t plane = n_rows * n_cols, i = r * n_cols + c
+    cdef Py_ssize_t nx = n_cols - 1, px = n_rows * (n_cols - 1), py = (n_rows - 1) * n_cols
+    cdef Py_ssize_t ix = r * nx + c, iy = r * n_cols + c
+    cdef double bx = T[_BX * plane + i]
+    cdef double by = T[_BY * plane + i]
+    cdef double qx0 = U[_MX * plane + i], qy0 = U[_MY * plane + i]
     cdef double fx = 0.0, fy = 0.0, qx, qy, qz
-    if U[_MASS, r, c] > 0.0:
-        fx, fy = _pressure_force(U, T, status, rest, r, c, dx, dy)
-    qx = U[_MX, r, c] + dt * (fx - (FX[1, r, c] - FX[1, r, c - 1]) / dx - (FY[2, r, c] - FY[2, r - 1, c]) / dy)
-    qy = U[_MY, r, c] + dt * (fy - (FX[2, r, c] - FX[2, r, c - 1]) / dx - (FY[1, r, c] - FY[1, r - 1, c]) / dy)
-    qz = bx * U[_MX, r, c] + by * U[_MY, r, c] + dt * (
-        bx * fx + by * fy - (FX[3, r, c] - FX[3, r, c - 1]) / dx - (FY[3, r, c] - FY[3, r - 1, c]) / dy
+    if U[_MASS * plane + i] > 0.0:
+        fx, fy = _pressure_force(U, T, status, rest, n_rows, n_cols, r, c, dx, dy)
+    qx = qx0 + dt * (fx - (FX[px + ix] - FX[px + ix - 1]) / dx - (FY[2 * py + iy] - FY[2 * py + iy - n_cols]) / dy)
+    qy = qy0 + dt * (fy - (FX[2 * px + ix] - FX[2 * px + ix - 1]) / dx - (FY[py + iy] - FY[py + iy - n_cols]) / dy)
+    qz = bx * qx0 + by * qy0 + dt * (
+        bx * fx + by * fy - (FX[3 * px + ix] - FX[3 * px + ix - 1]) / dx
+        - (FY[3 * py + iy] - FY[3 * py + iy - n_cols]) / dy
     )
     qx, qy = _onto_bed(qx, qy, qz, bx, by)
-    qx, qy = wall_reaction(qx, qy, status, r, c)
-    U[_MX, r, c] = qx
-    U[_MY, r, c] = qy
+    if (qx > 0.0 and status[i + 1] == _CLOSED) or (qx < 0.0 and status[i - 1] == _CLOSED):  # the walls' reaction
+        qx = 0.0
+    if (qy > 0.0 and status[i + n_cols] == _CLOSED) or (qy < 0.0 and status[i - n_cols] == _CLOSED):
+        qy = 0.0
+    U[_MX * plane + i] = qx
+    U[_MY * plane + i] = qy
 
 
 def advect_momentum(double[:, :, ::1] U, const double[:, :, ::1] T, const int8_t[:, ::1] status,
@@ -427,12 +453,19 @@ def advect_momentum(double[:, :, ::1] U, const double[:, :, ::1] T, const int8_t
                     const double[:, :, ::1] FY, double dt, double dx, double dy, int64_t[::1] box,
                     const int64_t[:, ::1] spans):
     """Momentum after the fluxes and the pressure force; cells at rest among cells at rest keep zero."""
+    cdef Py_ssize_t n_rows = U.shape[1], n_cols = U.shape[2]
     cdef Py_ssize_t r, c, r0 = box[0], r1 = box[1]
+    cdef double* u = &U[0, 0, 0]
+    cdef const double* t = &T[0, 0, 0]
+    cdef const int8_t* st = &status[0, 0]
+    cdef const int8_t* rs = &rest[0, 0]
+    cdef const double* fx = &FX[0, 0, 0]
+    cdef const double* fy = &FY[0, 0, 0]
     for r in prange(r0, r1, nogil=True, schedule="static"):
         for c in range(spans[r, 0], spans[r, 1]):
             if status[r, c] != _CORE or moving[r, c] == 0:
                 continue
-            _momentum_cell(U, T, status, rest, FX, FY, dt, dx, dy, r, c)
+            _momentum_cell(u, t, st, rs, fx, fy, n_rows, n_cols, dt, dx, dy, r, c)
 
 
 
@@ -450,7 +483,8 @@ def pressure_forces(const double[:, :, ::1] U, const double[:, :, ::1] T, const 
         for r in range(box[0], box[1]):
             for c in range(box[2], box[3]):
                 if status[r, c] == _CORE and U[_MASS, r, c] > 0.0 and moving[r, c] != 0:
-                    fx, fy = _pressure_force(U, T, status, rest, r, c, dx, dy)
+                    fx, fy = _pressure_force(&U[0, 0, 0], &T[0, 0, 0], &status[0, 0], &rest[0, 0], U.shape[1],
+                                             U.shape[2], r, c, dx, dy)
                     out[0, r, c] = fx
                     out[1, r, c] = fy
 
@@ -468,9 +502,9 @@ def wall_reaction_of(double qx, double qy, const int8_t[:, ::1] status, Py_ssize
 def pressure_force_at(const double[:, :, ::1] U, const double[:, :, ::1] T, const int8_t[:, ::1] status,
                       const int8_t[:, ::1] rest, Py_ssize_t r, Py_ssize_t c, double dx, double dy):
     """:func:`_pressure_force` from Python: the pressure force (fx, fy) on cell (r, c) (m2/s2)."""
-    return _pressure_force(U, T, status, rest, r, c, dx, dy)
+    return _pressure_force(&U[0, 0, 0], &T[0, 0, 0], &status[0, 0], &rest[0, 0], U.shape[1], U.shape[2], r, c, dx, dy)
 
 
 def pxy_at(const double[:, :, ::1] T, Py_ssize_t r, Py_ssize_t c):
     """:func:`_pxy` from Python: p_XY of cell (r, c)."""
-    return _pxy(T, r, c)
+    return _pxy(&T[0, 0, 0], T.shape[1] * T.shape[2], T.shape[2], r, c)
