@@ -123,7 +123,7 @@ def test_coefficients_accept_node_arrays_and_field_names():
     assert grid.at_node["avalanche__speed"][fast].min() > grid.at_node["avalanche__speed"][slow].max()
 
 
-@settings(max_examples=20, deadline=None)
+@settings(max_examples=20, deadline=None, derandomize=True)
 @given(
     law=st.sampled_from(["coulomb", "voellmy", "pouliquen_forterre"]),
     seed=st.integers(0, 2**31 - 1),

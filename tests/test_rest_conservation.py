@@ -129,7 +129,7 @@ def test_coulomb_avalanche_on_bounded_slope_comes_to_a_true_stop(earth_pressure)
         assert not np.any(grid.at_node[name])
 
 
-@settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.too_slow], derandomize=True)
 @given(
     seed=st.integers(0, 2**31 - 1),
     shape=st.tuples(st.integers(4, 12), st.integers(4, 12)),
