@@ -114,6 +114,24 @@ def _flat(shape):
     return np.full(shape, 0.5 * 9.81), np.full(shape, 0.5 * 9.81)
 
 
+def _assert_conserves_and_dissipates(H, QX, QY, dQX, dQY, dQZ, slope):
+    """Momentum kept to round-off, the exchanged 3D momentum tangent to the plane, the bed's kinetic energy not grown."""
+    wet = H > 0.0
+    scale = np.abs(QX).sum() + np.abs(QY).sum()
+    assert abs(dQX.sum()) <= 1e-12 * scale
+    assert abs(dQY.sum()) <= 1e-12 * scale
+    # the 3D momentum stays tangent to the plane: its vertical part is b_x Q^X + b_y Q^Y
+    np.testing.assert_allclose(dQZ, slope[0] * dQX + slope[1] * dQY, atol=1e-12 * scale)
+    # kinetic energy on the bed, |M|^2 / (2 H) with M = (Q^X, Q^Y, b_x Q^X + b_y Q^Y): never grows,
+    # even with a huge step and on a plane tilted to both axes (X and Y not orthogonal on the bed)
+
+    def energy(qx, qy):
+        qz = slope[0] * qx + slope[1] * qy
+        return np.sum((qx[wet] ** 2 + qy[wet] ** 2 + qz[wet] ** 2) / H[wet])
+
+    assert energy(QX + dQX, QY + dQY) <= energy(QX, QY) * (1.0 + 1e-14)
+
+
 @settings(max_examples=40, deadline=None, database=None, derandomize=True)
 @given(
     seed=st.integers(0, 2**32 - 1),
@@ -123,20 +141,8 @@ def _flat(shape):
 )
 def test_exchange_conserves_momentum_and_only_dissipates(seed, model, dt, slope):
     H, QX, QY, dQX, dQY, dQZ = _exchange(seed, model, dt, slope=slope)
-    wet = H > 0.0
     assert np.any(dQX != 0.0) and np.any(dQY != 0.0)  # the exchange acts
-    scale = np.abs(QX).sum() + np.abs(QY).sum()
-    assert abs(dQX.sum()) <= 1e-12 * scale
-    assert abs(dQY.sum()) <= 1e-12 * scale
-    # the 3D momentum stays tangent to the plane: its vertical part is b_x Q^X + b_y Q^Y
-    np.testing.assert_allclose(dQZ, slope[0] * dQX + slope[1] * dQY, atol=1e-12 * scale)
-    # kinetic energy on the bed, |M|^2 / (2 H) with M = (Q^X, Q^Y, b_x Q^X + b_y Q^Y): never grows,
-    # even with a huge step and on a plane tilted to both axes (X and Y not orthogonal on the bed)
-    def energy(qx, qy):
-        qz = slope[0] * qx + slope[1] * qy
-        return np.sum((qx[wet] ** 2 + qy[wet] ** 2 + qz[wet] ** 2) / H[wet])
-
-    assert energy(QX + dQX, QY + dQY) <= energy(QX, QY) * (1.0 + 1e-14)
+    _assert_conserves_and_dissipates(H, QX, QY, dQX, dQY, dQZ, slope)
 
 
 def test_uniform_motion_exchanges_nothing():
@@ -319,19 +325,9 @@ def _solved(seed, model, dt, drive, slope=(0.3, -0.2), shape=(9, 11), dx=2.0, dy
 )
 def test_solved_exchange_conserves_momentum_and_only_dissipates(seed, model, dt, slope, drive):
     H, QX, QY, dQX, dQY, dQZ, alpha, _ = _solved(seed, model, dt, drive, slope=slope)
-    wet = H > 0.0
     # the faces exchange something, unless the energy guard scaled every impulse to zero (alpha = 0)
     assert alpha == 0.0 or (np.any(dQX != 0.0) and np.any(dQY != 0.0))
-    scale = np.abs(QX).sum() + np.abs(QY).sum()
-    assert abs(dQX.sum()) <= 1e-12 * scale
-    assert abs(dQY.sum()) <= 1e-12 * scale
-    np.testing.assert_allclose(dQZ, slope[0] * dQX + slope[1] * dQY, atol=1e-12 * scale)
-
-    def energy(qx, qy):
-        qz = slope[0] * qx + slope[1] * qy
-        return np.sum((qx[wet] ** 2 + qy[wet] ** 2 + qz[wet] ** 2) / H[wet])
-
-    assert energy(QX + dQX, QY + dQY) <= energy(QX, QY) * (1.0 + 1e-14)
+    _assert_conserves_and_dissipates(H, QX, QY, dQX, dQY, dQZ, slope)
 
 
 @pytest.mark.parametrize("model", [1, 2], ids=["yield_criterion", "savage_hutter"])

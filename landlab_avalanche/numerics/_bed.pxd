@@ -1,4 +1,4 @@
-# Per-cell vector helpers of the compiled (Cython) kernels: the same arithmetic as numerics.cells.
+# Per-cell helpers of the compiled (Cython) kernels: bed-metric products, the walls' reaction, neighbours.
 cimport cython
 from libc.math cimport sqrt
 
@@ -18,16 +18,34 @@ cdef inline double bed_pull(double h, double g, double cos_beta) noexcept nogil:
     return -h * g * cos_beta * cos_beta
 
 
-@cython.boundscheck(False)
-@cython.wraparound(False)
-cdef inline (double, double) wall_reaction(double qx, double qy, const signed char[:, ::1] status, Py_ssize_t r,
-                                           Py_ssize_t c) noexcept nogil:
-    """A horizontal vector (momentum or force) of a cell less its components into closed faces (numerics.cells)."""
-    if (qx > 0.0 and status[r, c + 1] == 4) or (qx < 0.0 and status[r, c - 1] == 4):
+cdef enum:
+    #: Landlab's NodeStatus.CLOSED (codes.CLOSED; advection.pyx checks that they agree at import)
+    WALL = 4
+    #: Landlab's NodeStatus.CORE (codes.CORE, checked likewise)
+    CORE_NODE = 0
+
+
+cdef inline (double, double) wall_reaction(double qx, double qy, const signed char* status, Py_ssize_t n_cols,
+                                           Py_ssize_t i) noexcept nogil:
+    """A cell's horizontal vector (momentum or force) less its components into closed faces.
+
+    A wall (closed neighbour) takes up whatever a cell pushes or moves into
+    it: it can push back with any force but never pull, so the component
+    toward it is removed and the component away from it kept.  ``status``
+    points to the node states of a C-contiguous (rows, ``n_cols``) grid and
+    ``i = r * n_cols + c`` is the cell.
+    """
+    if (qx > 0.0 and status[i + 1] == WALL) or (qx < 0.0 and status[i - 1] == WALL):
         qx = 0.0
-    if (qy > 0.0 and status[r + 1, c] == 4) or (qy < 0.0 and status[r - 1, c] == 4):
+    if (qy > 0.0 and status[i + n_cols] == WALL) or (qy < 0.0 and status[i - n_cols] == WALL):
         qy = 0.0
     return qx, qy
+
+
+cdef inline double neighbour(const double* A, const signed char* status, Py_ssize_t n_cols, Py_ssize_t r,
+                             Py_ssize_t c, double own) noexcept nogil:
+    """A (a (rows, ``n_cols``) plane, C-contiguous) at a neighbour; a wall or open boundary node mirrors ``own``."""
+    return A[r * n_cols + c] if status[r * n_cols + c] == CORE_NODE else own
 
 
 @cython.boundscheck(False)

@@ -11,13 +11,16 @@ from cython.parallel cimport prange
 from libc.math cimport nextafterf, sqrt
 from libc.stdint cimport int8_t, int64_t
 
-from ._bed cimport larger, smaller, wall_reaction
+from ._bed cimport CORE_NODE, WALL, larger, neighbour, smaller, wall_reaction
 from .fluxes cimport central_upwind
 from .reconstruct cimport limited_slope
 
 from .codes import (
     AT_REST, B_X, B_Y, CLOSED, CORE, COS_BETA, IN_MOTION, MASS, MOMENTUM_X, MOMENTUM_Y, MOVING, P_XX, P_YY,
 )
+
+if CLOSED != WALL or CORE != CORE_NODE:  # the compiled helpers of _bed.pxd spell Landlab's codes out
+    raise ImportError(f"landlab_avalanche: NodeStatus CLOSED={CLOSED}, CORE={CORE}, the kernels expect {WALL}, {CORE_NODE}")
 
 cdef int8_t _CORE = CORE, _CLOSED = CLOSED, _MOVING = MOVING, _AT_REST = AT_REST, _IN_MOTION = IN_MOTION
 cdef Py_ssize_t _MASS = MASS, _MX = MOMENTUM_X, _MY = MOMENTUM_Y, _BX = B_X, _BY = B_Y, _COS = COS_BETA
@@ -311,12 +314,6 @@ def update_mass(double[:, :, ::1] U, const int8_t[:, ::1] status, const double[:
     return out
 
 
-cdef inline double _nb(const double* A, const int8_t* status, Py_ssize_t n_cols, Py_ssize_t r, Py_ssize_t c,
-                       double own) noexcept nogil:
-    """A (one part of a packed array, as a pointer to its plane) at a neighbour; a wall or open node mirrors ``own``."""
-    return A[r * n_cols + c] if status[r * n_cols + c] == _CORE else own
-
-
 cdef inline double _pxy(const double* T, Py_ssize_t plane, Py_ssize_t n_cols, Py_ssize_t r, Py_ssize_t c) noexcept nogil:
     """p_XY of a cell from its p_XX and p_YY: g^XY 0.5 (K_X + K_Y) with K_X = p_XX / g^XX (weights > 0)."""
     cdef Py_ssize_t i = r * n_cols + c
@@ -353,8 +350,8 @@ cdef inline double _difference(const double* H, const int8_t* status, const int8
         if closed_p and status[im] == _CORE:
             return (own - H[im]) / d
         return 0.0
-    a_m = _nb(H, status, n_cols, rm, cm, own)
-    a_p = _nb(H, status, n_cols, rp, cp, own)
+    a_m = neighbour(H, status, n_cols, rm, cm, own)
+    a_p = neighbour(H, status, n_cols, rp, cp, own)
     s_m = rest[im] if status[im] == _CORE else 0
     s_p = rest[ip] if status[ip] == _CORE else 0
     if s_m == _AT_REST and s_p == _IN_MOTION and a_m < own:
@@ -388,10 +385,10 @@ cdef inline (double, double) _pressure_force(const double* U, const double* T, c
     cdef double dh_y = _difference(H, status, rest, n_cols, r, c, r - 1, c, r + 1, c, dy)
     cdef double pxx = PXX[i]
     cdef double pyy = PYY[i]
-    cdef double pxx_e = _nb(PXX, status, n_cols, r, c + 1, pxx)
-    cdef double pxx_w = _nb(PXX, status, n_cols, r, c - 1, pxx)
-    cdef double pyy_n = _nb(PYY, status, n_cols, r + 1, c, pyy)
-    cdef double pyy_s = _nb(PYY, status, n_cols, r - 1, c, pyy)
+    cdef double pxx_e = neighbour(PXX, status, n_cols, r, c + 1, pxx)
+    cdef double pxx_w = neighbour(PXX, status, n_cols, r, c - 1, pxx)
+    cdef double pyy_n = neighbour(PYY, status, n_cols, r + 1, c, pyy)
+    cdef double pyy_s = neighbour(PYY, status, n_cols, r - 1, c, pyy)
     cdef double dpxx_x = (pxx_e - pxx_w) / (2.0 * dx)
     cdef double pxy_e = _pxy(T, plane, n_cols, r, c + 1) if status[i + 1] == _CORE else pxy
     cdef double pxy_w = _pxy(T, plane, n_cols, r, c - 1) if status[i - 1] == _CORE else pxy
@@ -440,10 +437,7 @@ cdef inline void _momentum_cell(double* U, const double* T, const int8_t* status
         - (FY[3 * py + iy] - FY[3 * py + iy - n_cols]) / dy
     )
     qx, qy = _onto_bed(qx, qy, qz, bx, by)
-    if (qx > 0.0 and status[i + 1] == _CLOSED) or (qx < 0.0 and status[i - 1] == _CLOSED):  # the walls' reaction
-        qx = 0.0
-    if (qy > 0.0 and status[i + n_cols] == _CLOSED) or (qy < 0.0 and status[i - n_cols] == _CLOSED):
-        qy = 0.0
+    qx, qy = wall_reaction(qx, qy, status, n_cols, i)
     U[_MX * plane + i] = qx
     U[_MY * plane + i] = qy
 
@@ -495,8 +489,8 @@ def onto_bed(double qx, double qy, double qz, double b_x, double b_y):
 
 
 def wall_reaction_of(double qx, double qy, const int8_t[:, ::1] status, Py_ssize_t r, Py_ssize_t c):
-    """``wall_reaction`` from Python: a cell's horizontal vector less its components into closed faces."""
-    return wall_reaction(qx, qy, status, r, c)
+    """``_bed.wall_reaction`` from Python: a cell's horizontal vector less its components into closed faces."""
+    return wall_reaction(qx, qy, &status[0, 0], status.shape[1], r * status.shape[1] + c)
 
 
 def pressure_force_at(const double[:, :, ::1] U, const double[:, :, ::1] T, const int8_t[:, ::1] status,

@@ -14,8 +14,3 @@ and for velocities next to a dry cell, the slope is zero (first order there).
 
 #: Limiter parameter theta of the generalized minmod slope.
 LIMITER_THETA = limiter_theta()
-
-
-def limited_slope_of(double q_minus, double q_center, double q_plus):
-    """:func:`limited_slope` from Python: the generalized minmod slope of three consecutive values."""
-    return limited_slope(q_minus, q_center, q_plus)

@@ -7,7 +7,7 @@ kernels were (in parallel it gained nothing at 5 m).
 from libc.stdint cimport int8_t, int64_t
 
 from ..physics._friction cimport basal_law
-from ._bed cimport bed_dot, bed_norm, bed_pull, larger, smaller
+from ._bed cimport bed_dot, bed_norm, bed_pull, larger, neighbour, smaller
 
 from .codes import (
     AT_REST, B_X, B_Y, CLOSED, CORE, COS_BETA, IN_MOTION, MASS, MOMENTUM_X, MOMENTUM_Y, MOVING, P_XX, P_YY, PUSHED,
@@ -34,12 +34,6 @@ def rest_state(const double[:, :, ::1] U, const int8_t[:, ::1] status, int8_t[:,
                     rest[r, c] = _IN_MOTION
 
 
-cdef inline double _neighbour(const double[:, :, ::1] U, const int8_t[:, ::1] status, Py_ssize_t r, Py_ssize_t c,
-                              double own) noexcept nogil:
-    """H at a neighbour; a wall or open boundary node mirrors the cell's own value."""
-    return U[_MASS, r, c] if status[r, c] == _CORE else own
-
-
 cdef inline double _held_norm(double fx, double fy, double bx, double by, bint east, bint west, bint north,
                               bint south) noexcept nogil:
     """Bed-metric magnitude of a force on a cell at rest once the walls beside it have taken their part."""
@@ -55,7 +49,7 @@ cdef inline double _least_drive(double gx, double gy, double fx, double fy, doub
     """Least bed-metric magnitude of gravity (gx, gy) plus K times the push (fx, fy) at K = 1, K in [k_lo, k_hi].
 
     Each candidate force is taken after the walls beside the cell
-    (closed east, west, north, south; see ``cells._wall_reaction``).
+    (closed east, west, north, south; see ``_bed.wall_reaction``).
     The candidates are the two bounds, K = 1 if it lies between them, and
     the K that minimises the magnitude without the walls.
     """
@@ -87,7 +81,7 @@ cdef inline double _resting_drive(const double[:, :, ::1] U, const double[:, :, 
     largest, over the choices of one push per axis (at a peak, a crest along
     both axes, one push at a time), of the force that remains after the
     walls beside the cell have taken what leans on them
-    (``cells._wall_reaction``) and after the material has taken the lateral
+    (``_bed.wall_reaction``) and after the material has taken the lateral
     stress that suits it best: at rest the earth-pressure coefficient may lie
     anywhere between ``k_lo`` (active) and ``k_hi`` (passive), 1 for the
     hydrostatic law (``_least_drive``).  So a hair-thin margin cell feels
@@ -96,6 +90,9 @@ cdef inline double _resting_drive(const double[:, :, ::1] U, const double[:, :, 
     held, and a wedge on a bed steeper than delta that thickens toward a
     wall or a deposit below it is held.
     """
+    cdef const double* H = &U[_MASS, 0, 0]
+    cdef const int8_t* st = &status[0, 0]
+    cdef Py_ssize_t n_cols = U.shape[2]
     cdef double h = U[_MASS, r, c]
     cdef double bx = T[_BX, r, c]
     cdef double by = T[_BY, r, c]
@@ -104,10 +101,10 @@ cdef inline double _resting_drive(const double[:, :, ::1] U, const double[:, :, 
     cdef double gy = pull * by
     cdef double two_h = 2.0 * h
     # pushes toward each neighbour
-    cdef double east = two_h * T[_PXX, r, c] * (h - _neighbour(U, status, r, c + 1, h)) / dx
-    cdef double west = two_h * T[_PXX, r, c] * (h - _neighbour(U, status, r, c - 1, h)) / dx
-    cdef double north = two_h * T[_PYY, r, c] * (h - _neighbour(U, status, r + 1, c, h)) / dy
-    cdef double south = two_h * T[_PYY, r, c] * (h - _neighbour(U, status, r - 1, c, h)) / dy
+    cdef double east = two_h * T[_PXX, r, c] * (h - neighbour(H, st, n_cols, r, c + 1, h)) / dx
+    cdef double west = two_h * T[_PXX, r, c] * (h - neighbour(H, st, n_cols, r, c - 1, h)) / dx
+    cdef double north = two_h * T[_PYY, r, c] * (h - neighbour(H, st, n_cols, r + 1, c, h)) / dy
+    cdef double south = two_h * T[_PYY, r, c] * (h - neighbour(H, st, n_cols, r - 1, c, h)) / dy
     cdef bint w_e = status[r, c + 1] == _CLOSED, w_w = status[r, c - 1] == _CLOSED
     cdef bint w_n = status[r + 1, c] == _CLOSED, w_s = status[r - 1, c] == _CLOSED
     cdef bint crest_x, crest_y

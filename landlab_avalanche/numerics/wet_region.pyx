@@ -6,6 +6,8 @@ Compiled with Cython at install (``setup.py``).
 from libc.math cimport fabs, sqrt
 from libc.stdint cimport int8_t, int64_t
 
+from ._bed cimport larger, smaller
+
 from .codes import CORE, COS_BETA, MASS, MOMENTUM_X, MOMENTUM_Y, P_XX, P_YY, WET_HALO
 
 cdef int8_t _CORE = CORE
@@ -30,16 +32,6 @@ cdef inline double _acceleration_rate(double cos_beta, double g, double cfl, dou
     cdef double s2 = 1.0 - cos_beta * cos_beta
     cdef double sin_beta = sqrt(s2 if s2 > 0.0 else 0.0)
     return sqrt(cfl * g * sin_beta / (dx if dx < dy else dy))
-
-
-cdef inline double _larger(double a, double b) noexcept nogil:
-    """``max(a, b)`` as Python (and numba) take it: ``b`` only if it is larger."""
-    return b if b > a else a
-
-
-cdef inline double _smaller(double a, double b) noexcept nogil:
-    """``min(a, b)`` as Python takes it: ``b`` only if it is smaller."""
-    return b if b < a else a
 
 
 def track_wet_region(const double[:, :, ::1] U, const double[:, :, ::1] T, const int8_t[:, ::1] status,
@@ -76,9 +68,9 @@ def track_wet_region(const double[:, :, ::1] U, const double[:, :, ::1] T, const
                         lo = c
                     if c > hi:
                         hi = c
-                    rate = _larger(rate, _wave_rate(U[_MASS, r, c], U[_MX, r, c], U[_MY, r, c], T[_PXX, r, c],
+                    rate = larger(rate, _wave_rate(U[_MASS, r, c], U[_MX, r, c], U[_MY, r, c], T[_PXX, r, c],
                                                     T[_PYY, r, c], k_sup, dx, dy))
-                    cos_min = _smaller(cos_min, T[_COS, r, c])
+                    cos_min = smaller(cos_min, T[_COS, r, c])
             row_wet[r, 0] = lo
             row_wet[r, 1] = hi
             if hi >= 0:
@@ -90,7 +82,7 @@ def track_wet_region(const double[:, :, ::1] U, const double[:, :, ::1] T, const
             n0 = 0
             n1 = 0
         else:
-            rate = _larger(rate, _acceleration_rate(cos_min, g, cfl, dx, dy))
+            rate = larger(rate, _acceleration_rate(cos_min, g, cfl, dx, dy))
             n0 = r_lo - _HALO if r_lo - _HALO > 0 else 0
             n1 = r_hi + 1 + _HALO if r_hi + 1 + _HALO < n_rows else n_rows
         first = (old_r0 if old_r0 < n0 else n0) if n1 > n0 else old_r0
@@ -167,10 +159,10 @@ def cfl_rate(const double[:, :, ::1] U, const double[:, :, ::1] T, const int8_t[
         for r in range(box[0], box[1]):
             for c in range(spans[r, 0], spans[r, 1]):
                 if status[r, c] == _CORE and U[_MASS, r, c] > 0.0:
-                    rate = _larger(rate, _wave_rate(U[_MASS, r, c], U[_MX, r, c], U[_MY, r, c], T[_PXX, r, c],
+                    rate = larger(rate, _wave_rate(U[_MASS, r, c], U[_MX, r, c], U[_MY, r, c], T[_PXX, r, c],
                                                     T[_PYY, r, c], k_sup, dx, dy))
-                    cos_min = _smaller(cos_min, T[_COS, r, c])
+                    cos_min = smaller(cos_min, T[_COS, r, c])
                     wet = True
     if wet:
-        return _larger(rate, _acceleration_rate(cos_min, g, cfl, dx, dy))
+        return larger(rate, _acceleration_rate(cos_min, g, cfl, dx, dy))
     return rate
