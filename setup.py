@@ -1,4 +1,4 @@
-"""Build of the compiled kernels: Cython modules in landlab_avalanche/numerics, compiled at install.
+"""Build of the compiled kernels: Cython modules of landlab_avalanche, compiled at install.
 
 OpenMP (``prange``) is used where the C compiler accepts ``-fopenmp``;
 elsewhere the same kernels compile serial (a ``prange`` without OpenMP
@@ -14,7 +14,11 @@ import tempfile
 from Cython.Build import cythonize
 from setuptools import Extension, setup
 
-MODULES = ("state", "wet_region", "sources", "rest", "reconstruct", "fluxes", "advection")
+MODULES = (
+    "physics._earth_pressure",
+    *(f"numerics.{name}" for name in ("state", "wet_region", "sources", "rest", "reconstruct", "fluxes", "advection",
+                                      "exchange")),
+)
 
 
 def openmp_flags():
@@ -42,8 +46,8 @@ def openmp_flags():
 flags = openmp_flags()
 extensions = [
     Extension(
-        f"landlab_avalanche.numerics.{name}",
-        [f"landlab_avalanche/numerics/{name}.pyx"],
+        f"landlab_avalanche.{name}",
+        [f"landlab_avalanche/{name.replace('.', '/')}.pyx"],
         extra_compile_args=flags,
         extra_link_args=flags,
     )

@@ -1,9 +1,10 @@
 """landlab_avalanche: rapid granular mass flows (avalanches, dry debris) as a Landlab component."""
 import os
 
-# The kernels run on numba's threads (prange).  OpenMP's default spin-waiting
-# makes two such processes on the same cores 30x slower; waiting passively
-# costs nothing measurable alone.  Set before numba loads its OpenMP pool.
+# The compiled kernels run their rows on OpenMP threads (prange; OMP_NUM_THREADS
+# sets how many).  OpenMP's default spin-waiting makes two such processes on
+# the same cores 30x slower; waiting passively costs nothing measurable alone.
+# Set before the OpenMP runtime starts.
 os.environ.setdefault("OMP_WAIT_POLICY", "PASSIVE")
 
 from . import analytic

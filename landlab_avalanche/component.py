@@ -73,8 +73,9 @@ class AvalancheFlow(Component):
     ``avalanche__arrival_time`` (s, NaN where the flow never came), all
     counted where the flow is at least ``peak_threshold`` thick.  The
     kernels work on the wet region plus a halo of three cells, so the cost
-    follows the area the flow covers; they run on numba's threads
-    (``NUMBA_NUM_THREADS``), with results independent of the thread count.
+    follows the area the flow covers; they are compiled at install and
+    run on OpenMP threads (``OMP_NUM_THREADS``), with results independent
+    of the thread count.
     :mod:`landlab_avalanche.io` records runs and writes netCDF and GIS
     rasters; :mod:`landlab_avalanche.coupling` puts avalanches into
     landscape-evolution loops.

@@ -80,7 +80,7 @@ def _bed_tensor_of_plane(theta, slope, grad, model):
     e = np.array([[math.cos(theta) * cb, math.sin(theta) * cb], [-math.sin(theta), math.cos(theta)]])  # rows: d, c
     ds_dx = np.array([[math.cos(theta) / cb, math.sin(theta) / cb], [-math.sin(theta), math.cos(theta)]])
     d = e.T @ grad @ ds_dx  # d u^j / d X^k
-    t_xx, t_yy, t_xy = exchange._deviatoric_tensor(
+    t_xx, t_yy, t_xy = exchange.deviatoric_tensor(
         d[0, 0], d[0, 1], d[1, 0], d[1, 1], b[0], b[1], model, TABLE, 1e-3, 0.05, 20.0, 0.0, 1.0, COS2_PHI, TAN_DELTA,
     )
     g = np.eye(2) + np.outer(b, b)

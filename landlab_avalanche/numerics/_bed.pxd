@@ -56,10 +56,10 @@ cdef inline double bed_dot(double p_n, double p_t, double q_n, double q_t, doubl
 
 
 cdef inline double larger(double a, double b) noexcept nogil:
-    """``max(a, b)`` as Python and numba take it: ``b`` only if it is larger."""
+    """``max(a, b)`` as Python takes it: ``b`` only if it is larger."""
     return b if b > a else a
 
 
 cdef inline double smaller(double a, double b) noexcept nogil:
-    """``min(a, b)`` as Python and numba take it: ``b`` only if it is smaller."""
+    """``min(a, b)`` as Python takes it: ``b`` only if it is smaller."""
     return b if b < a else a

@@ -403,7 +403,7 @@ cdef inline (double, double) _pressure_force(const double* U, const double* T, c
 
 
 cdef inline (double, double) _onto_bed(double qx, double qy, double qz, double b_x, double b_y) noexcept nogil:
-    """Horizontal components of the 3D momentum (qx, qy, qz) turned into the bed's tangent plane (``numerics.cells``)."""
+    """Horizontal components of the 3D momentum (qx, qy, qz) turned into the bed's tangent plane."""
     cdef double j2 = 1.0 + b_x * b_x + b_y * b_y
     cdef double normal = (qz - b_x * qx - b_y * qy) / j2  # (M . n) / |n| with n = (-b_x, -b_y, 1)
     cdef double tx = qx + normal * b_x

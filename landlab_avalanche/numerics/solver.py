@@ -55,7 +55,7 @@ fluxes are filling or draining a cell.
 Rest and walls
 --------------
 A wall (closed node) takes up whatever a cell pushes or moves into it
-(``cells._wall_reaction``): after each stage, with gravity in the sources, and in
+(``_bed.wall_reaction``): after each stage, with gravity in the sources, and in
 the rest test.  A cell at rest stays at rest, its momentum exactly zero and
 skipped by the sources, while the largest force on it
 (``rest._resting_drive``: gravity, the pressure from its surface slopes, one-sided
@@ -69,19 +69,20 @@ applied against gravity alone in the split half steps, cannot hold a cell
 that only the pressure of the deposit below keeps from sliding: on a bed
 steeper than delta a deposit against a wall would never reach zero speed.
 
-The heaviest kernels (pressure, fluxes, momentum, sources) run their rows
-in parallel on numba's threads (``prange``; ``numba.set_num_threads`` or
-``NUMBA_NUM_THREADS`` sets how many); each row writes only its own cells, so
-the results do not depend on the number of threads.
+The kernels are compiled with Cython at install; the heaviest (fluxes,
+exchange, momentum, sources) run their rows in parallel on OpenMP threads
+(``prange``; ``OMP_NUM_THREADS`` sets how many) where the compiler has
+OpenMP; each row writes only its own cells, so the results do not depend
+on the number of threads.
 
-The kernels work on the wet region only (``wet_region.track_wet_region``): the cells
-of a box around the wet cells with a halo of ``codes.WET_HALO`` dry cells, and the
-faces touching them.
+The kernels work on the wet region only (``wet_region.track_wet_region``): on each
+row, the span of columns holding its wet cells and those of the rows near it, with a
+halo of ``codes.WET_HALO`` dry cells, and the faces touching them.
 
 One flux stage (forward Euler):
 
 1. ``state.zero_thin_layers``: below the thin-layer depth the momentum is zero;
-   velocities u = Q / H are not stored but divided out where needed (``cells._u``).
+   velocities u = Q / H are not stored but divided out where needed.
 2. (once per terrain) the pressure-tensor coefficients ``p_ij = P^ij / H^2``
    of every cell at K = 1 (0 without lateral pressure): p_XX and p_YY are
    stored, p_XY follows from them.

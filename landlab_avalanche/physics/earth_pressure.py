@@ -52,14 +52,18 @@ K_x = K_y = 0, no lateral pressure at all (pressureless flow, used by the
 energy-line check).
 """
 import numpy as np
-from numba import njit
 
-from .yield_criteria import E3_TRIAXIAL_EXTENSION, cohesive_upsilon
+from ._earth_pressure import SH_DEAD_BAND  # noqa: F401  (re-exported: the dead band of savage_hutter_k)
+from ._earth_pressure import k_of_savage_hutter as savage_hutter_k
+from ._earth_pressure import k_of_yield_criterion as yield_criterion_k
+from ._earth_pressure import k_tensor_of_yield_criterion as yield_criterion_tensor
+from ._earth_pressure import savage_hutter_k_many, yield_k_many
 
 EARTH_PRESSURE_MODELS = ("yield_criterion", "savage_hutter", "hydrostatic", "none")
 
-#: Strain rates (1/s) smaller in magnitude than this count as zero (active state) in Savage-Hutter.
-SH_DEAD_BAND = 1e-9
+# The laws of one cell are compiled (``_earth_pressure.pxd``, inlined into the kernels):
+# ``yield_criterion_k(gd_xx, gd_yy, gd_xy, table, gamma0, k_min, k_max, cohesion_ratio=0, upsilon_max=1)``,
+# ``yield_criterion_tensor`` (same arguments) and ``savage_hutter_k(dudx, dvdy, cos2_phi, tan_delta)``.
 
 
 def check_k_bounds(k_min, k_max):
@@ -68,120 +72,6 @@ def check_k_bounds(k_min, k_max):
         raise ValueError(
             f"k_min, k_max: need 0 < k_min <= 1 <= k_max, finite (K = 1 at rest); got k_min={k_min}, k_max={k_max}"
         )
-
-
-@njit(cache=True)
-def _ratio(num, den, k_min, k_max):
-    if den <= 0.0:
-        return k_max
-    if num <= 0.0:
-        return k_min
-    return min(max(num / den, k_min), k_max)
-
-
-@njit(cache=True, inline="always")  # takes the upsilon table: inlined into the parallel kernel
-def _upsilon_of_shape(gd_xx, gd_yy, gd_xy, gd_zz, norm2, table, cohesion_ratio, upsilon_max):
-    """upsilon at the Lode angle of the strain-rate shape (``table`` uniform in it), with cohesion if any."""
-    det = gd_zz * (gd_xx * gd_yy - gd_xy * gd_xy)
-    e3 = det / (norm2 * np.sqrt(norm2))
-    n = table.shape[0]
-    lode = np.arcsin(min(max(e3 / E3_TRIAXIAL_EXTENSION, -1.0), 1.0)) / 3.0
-    pos = (lode / (np.pi / 6.0) + 1.0) * 0.5 * (n - 1)
-    i = min(int(pos), n - 2)
-    w = pos - i
-    upsilon = (1.0 - w) * table[i] + w * table[i + 1]
-    if cohesion_ratio > 0.0:
-        upsilon = cohesive_upsilon(upsilon, cohesion_ratio, upsilon_max)
-    return upsilon
-
-
-@njit(cache=True, inline="always")  # takes the upsilon table: inlined into the parallel kernel
-def yield_criterion_k(gd_xx, gd_yy, gd_xy, table, gamma0, k_min, k_max, cohesion_ratio=0.0, upsilon_max=1.0):
-    """K_x, K_y of the yield-criterion law for one cell (strain rates in 1/s).
-
-    ``cohesion_ratio`` is c cot(phi) / P (-) (see ``cohesive_upsilon``).
-    """
-    gd_zz = -(gd_xx + gd_yy)
-    norm2 = 0.5 * (gd_xx * gd_xx + gd_yy * gd_yy + gd_zz * gd_zz + 2.0 * gd_xy * gd_xy)
-    if norm2 <= 1e-12 * gamma0 * gamma0:
-        return 1.0, 1.0  # at rest to within the regularisation: gh_ij ~ 0
-    # strain-rate shape e3 from the unregularised normalised tensor
-    upsilon = _upsilon_of_shape(gd_xx, gd_yy, gd_xy, gd_zz, norm2, table, cohesion_ratio, upsilon_max)
-    scale = upsilon / np.sqrt(norm2 + gamma0 * gamma0)
-    den = 1.0 - scale * gd_zz
-    kx = _ratio(1.0 - scale * gd_xx, den, k_min, k_max)
-    ky = _ratio(1.0 - scale * gd_yy, den, k_min, k_max)
-    return kx, ky
-
-
-@njit(cache=True, inline="always")  # takes the upsilon table: inlined into the parallel kernel
-def yield_criterion_tensor(gd_xx, gd_yy, gd_xy, table, gamma0, k_min, k_max, cohesion_ratio=0.0, upsilon_max=1.0):
-    """The yield-criterion law as a tensor: (K_xx, K_yy, K_xy) in the frame of the strain rates (1/s).
-
-    ``K_ij = (delta_ij - upsilon gh_ij) / (1 - upsilon gh_zz)`` in any
-    orthonormal bed frame (x, y), shear included,
-    ``K_xy = -upsilon gh_xy / (1 - upsilon gh_zz)``: the law is isotropic, so
-    the tensor turns with the frame and its principal values do not depend
-    on it.  The clipping to ``[k_min, k_max]`` acts on the principal values
-    (a non-positive principal numerator gives k_min, a non-positive
-    denominator k_max for both), so it is frame-indifferent too; without
-    shear these are the clipped K_x, K_y of ``yield_criterion_k``.
-    """
-    gd_zz = -(gd_xx + gd_yy)
-    norm2 = 0.5 * (gd_xx * gd_xx + gd_yy * gd_yy + gd_zz * gd_zz + 2.0 * gd_xy * gd_xy)
-    if norm2 <= 1e-12 * gamma0 * gamma0:
-        return 1.0, 1.0, 0.0  # at rest to within the regularisation
-    upsilon = _upsilon_of_shape(gd_xx, gd_yy, gd_xy, gd_zz, norm2, table, cohesion_ratio, upsilon_max)
-    scale = upsilon / np.sqrt(norm2 + gamma0 * gamma0)
-    den = 1.0 - scale * gd_zz
-    if den <= 0.0:
-        return k_max, k_max, 0.0
-    a = 1.0 - scale * gd_xx  # the numerator tensor I - upsilon gh, in-plane
-    d = 1.0 - scale * gd_yy
-    c = -scale * gd_xy
-    mean = 0.5 * (a + d)
-    radius = np.sqrt(0.25 * (a - d) * (a - d) + c * c)
-    lo = mean - radius
-    hi = mean + radius
-    if lo > 0.0 and lo >= k_min * den and hi <= k_max * den:  # no clipping
-        return a / den, d / den, c / den
-    k_hi = _ratio(hi, den, k_min, k_max)
-    k_lo = _ratio(lo, den, k_min, k_max)
-    k_mean = 0.5 * (k_hi + k_lo)
-    if radius <= 0.0:
-        return k_mean, k_mean, 0.0
-    k_slope = (k_hi - k_lo) / (2.0 * radius)  # f(N) = k_mean I + k_slope (N - mean I) on the eigenvectors of N
-    return k_mean + k_slope * (a - mean), k_mean + k_slope * (d - mean), k_slope * c
-
-
-@njit(cache=True)
-def savage_hutter_k(dudx, dvdy, cos2_phi, tan_delta):
-    """Savage-Hutter K_x, K_y for one cell (active where the flow extends)."""
-    cos2_delta = 1.0 / (1.0 + tan_delta * tan_delta)
-    root = np.sqrt(max(1.0 - cos2_phi / cos2_delta, 0.0))
-    # a dead band of SH_DEAD_BAND (1/s) keeps round-off in a zero strain rate from flipping the state
-    if dudx >= -SH_DEAD_BAND:
-        kx = 2.0 / cos2_phi * (1.0 - root) - 1.0
-    else:
-        kx = 2.0 / cos2_phi * (1.0 + root) - 1.0
-    root_y = np.sqrt((kx - 1.0) ** 2 + 4.0 * tan_delta * tan_delta)
-    if dvdy >= -SH_DEAD_BAND:
-        ky = 0.5 * (kx + 1.0 - root_y)
-    else:
-        ky = 0.5 * (kx + 1.0 + root_y)
-    return kx, ky
-
-
-@njit(cache=True)
-def _yield_k_many(gxx, gyy, gxy, table, gamma0, k_min, k_max, ratio, upsilon_max, kx, ky):
-    for i in range(gxx.size):
-        kx[i], ky[i] = yield_criterion_k(gxx[i], gyy[i], gxy[i], table, gamma0, k_min, k_max, ratio, upsilon_max)
-
-
-@njit(cache=True)
-def _sh_k_many(dudx, dvdy, cos2_phi, tan_delta, kx, ky):
-    for i in range(dudx.size):
-        kx[i], ky[i] = savage_hutter_k(dudx[i], dvdy[i], cos2_phi, tan_delta[i])
 
 
 def largest_yield_criterion_k(table, k_min, k_max, upsilon_max=None, samples=400):
@@ -221,7 +111,7 @@ def largest_yield_criterion_k(table, k_min, k_max, upsilon_max=None, samples=400
     largest = 1.0
     ratios = (0.0,) if upsilon_max is None else (0.0, np.inf)
     for ratio in ratios:
-        _yield_k_many(
+        yield_k_many(
             gxx, gyy, gxy, table, 1e-150, float(k_min), float(k_max), ratio,
             1.0 if upsilon_max is None else float(upsilon_max), kx, ky,
         )
@@ -303,7 +193,7 @@ def earth_pressure_coefficients(
     ratio = 0.0
     if cohesion > 0.0:
         ratio = float(cohesion) / np.tan(np.radians(internal_friction_angle)) / float(mean_pressure)
-    _yield_k_many(
+    yield_k_many(
         gxx, gyy, gxy, table, float(strain_rate_regularization), float(k_min), float(k_max), ratio,
         float(upsilon_max), kx, ky,
     )
@@ -352,7 +242,7 @@ def savage_hutter_coefficients(internal_friction_angle, basal_friction_angle, du
     shape = a.shape
     kx = np.empty(a.size)
     ky = np.empty(a.size)
-    _sh_k_many(
+    savage_hutter_k_many(
         np.ascontiguousarray(a).ravel(),
         np.ascontiguousarray(b).ravel(),
         np.cos(np.radians(phi)) ** 2,

@@ -36,7 +36,6 @@ evaluated cell by cell from the current strain-rate shape; the compiled kernels
 use a table of upsilon(e3) built from :func:`generalized_friction_coefficient`.
 """
 import numpy as np
-from numba import vectorize
 
 #: Lode shape parameter of triaxial compression, plane strain and triaxial extension.
 E3_TRIAXIAL_COMPRESSION = -2.0 / (3.0 * np.sqrt(3.0))
@@ -129,10 +128,12 @@ def _cubic_root(a3, a2, a0, upper):
     return 0.5 * (lo + hi)
 
 
-@vectorize(["float64(float64, float64, float64)"], cache=True)
 def cohesive_upsilon(upsilon, cohesion_ratio, upsilon_max):
-    """upsilon (1 + c cot(phi) / P), capped at ``upsilon_max``; ``cohesion_ratio`` = c cot(phi) / P (-)."""
-    return min(upsilon * (1.0 + cohesion_ratio), upsilon_max)
+    """upsilon (1 + c cot(phi) / P), capped at ``upsilon_max``; ``cohesion_ratio`` = c cot(phi) / P (-).
+
+    The kernels take the same from ``_earth_pressure.pxd``.
+    """
+    return np.minimum(np.multiply(upsilon, 1.0 + np.asarray(cohesion_ratio, dtype=float)), upsilon_max)
 
 
 def generalized_friction_coefficient(
