@@ -416,6 +416,51 @@ def test_one_stage_of_fluxes_conserves_mass_and_stays_positive(seed):
     assert abs(H.sum() - case["H"].sum()) <= 1e-14 * case["H"].sum()
 
 
+@pytest.mark.parametrize("threads", [1, 2])
+@pytest.mark.parametrize("model", [0, 1, 2], ids=["no_exchange", "yield_criterion", "savage_hutter"])
+def test_fused_flux_stage_is_the_kernels_one_after_the_other(model, threads):
+    """advection.flux_stage (one parallel region) gives the same bits as the five kernels called in turn."""
+    from landlab_avalanche.numerics import exchange
+    from landlab_avalanche.physics.yield_criteria import upsilon_table
+
+    rng = np.random.default_rng(70 + model)
+    case = _random_case(rng, n_rows=40, n_cols=33, edge=1, walls=12, dry=0.2)  # open edges (FIXED_VALUE)
+    n_rows, n_cols = case["H"].shape
+    T = _T(case["b_x"], case["b_y"], PXX=case["PXX"], PYY=case["PYY"])
+    rest = rng.integers(0, 3, case["H"].shape).astype(np.int8)
+    mu = np.full(case["H"].shape, 0.5)
+    table = upsilon_table(35.0, "matsuoka_nakai")
+    law = (model, 1e-3, 0.05, 20.0, 0.0, 0.95, np.cos(np.radians(35.0)) ** 2)
+    box = np.array([2, n_rows - 3, 0, n_cols], dtype=np.int64)
+    spans = _spans(box, n_rows)
+    spans[box[0]:box[1], 0] = rng.integers(0, 6, box[1] - box[0])  # ragged rows, as a tracked flow gives
+    spans[box[0]:box[1], 1] = n_cols - rng.integers(0, 6, box[1] - box[0])
+    dt, dx, dy = 0.05, 2.0, 2.5
+    results = []
+    for fused in (False, True):
+        U, _, _, _ = _U(case["H"], case["QX"], case["QY"])
+        FX, FY = _fluxes(n_rows, n_cols)
+        factor = np.zeros(case["H"].shape, dtype=np.float32)
+        if fused:
+            out = advection.flux_stage(U, T, case["status"], case["moving"], rest, FX, FY, factor, mu, table, law,
+                                       model != 0, dt, dx, dy, box, spans, threads)
+        else:
+            advection.face_fluxes(U, T, case["status"], case["moving"], FX, FY, box, spans)
+            advection.limit_outflow(U, case["status"], FX, FY, factor, dt, dx, dy, box, spans)
+            if model:
+                exchange.deviatoric_exchange(U, T, case["status"], case["moving"], FX, FY, mu, table, law, dt, dx, dy,
+                                             box, spans)
+            advection.advect_momentum(U, T, case["status"], case["moving"], rest, FX, FY, dt, dx, dy, box, spans)
+            out = advection.update_mass(U, case["status"], FX, FY, dt, dx, dy, box, spans)
+        results.append((U, FX, FY, out))
+    (U0, FX0, FY0, out0), (U1, FX1, FY1, out1) = results
+    assert not np.array_equal(U0, _U(case["H"], case["QX"], case["QY"])[0])  # the stage did something
+    np.testing.assert_array_equal(U1, U0)
+    np.testing.assert_array_equal(FX1, FX0)
+    np.testing.assert_array_equal(FY1, FY0)
+    assert out1 == out0 != 0.0  # mass leaves by the open edges
+
+
 # ------------------------------------------------------------------ turn onto the bed
 def _onto_bed_reference(q, b):
     """NumPy: remove the component of q along the bed normal (-b_x, -b_y, 1), rescale to |q|."""

@@ -7,11 +7,12 @@ compiler has OpenMP, each row writing only its own faces and cells, so the
 results do not depend on the number of threads.  The pressure force of the
 cells (the K = 1 part of the earth pressure) is computed here too.
 """
-from cython.parallel cimport prange
+from cython.parallel cimport parallel, prange
 from libc.math cimport nextafterf, sqrt
 from libc.stdint cimport int8_t, int64_t
 
 from ._bed cimport CORE_NODE, WALL, larger, neighbour, smaller, wall_reaction
+from .exchange cimport Faces, Law, exchange_row, faces_of_state, law_of
 from .fluxes cimport central_upwind
 from .reconstruct cimport limited_slope
 
@@ -27,6 +28,17 @@ cdef Py_ssize_t _MASS = MASS, _MX = MOMENTUM_X, _MY = MOMENTUM_Y, _BX = B_X, _BY
 cdef Py_ssize_t _PXX = P_XX, _PYY = P_YY
 
 ctypedef (double, double, double, double) quad
+
+cdef extern from *:
+    """
+    #ifdef _OPENMP
+    #include <omp.h>
+    static int landlab_avalanche_max_threads(void) { return omp_get_max_threads(); }
+    #else
+    static int landlab_avalanche_max_threads(void) { return 1; }
+    #endif
+    """
+    int _max_threads "landlab_avalanche_max_threads" () nogil
 
 
 cdef inline (double, double, double) _velocity(double h, double qn, double qt, double bn, double bt) noexcept nogil:
@@ -190,6 +202,22 @@ cdef inline (Py_ssize_t, Py_ssize_t) _pair_span(const int64_t[:, ::1] spans, Py_
     return (a0 if a0 < b0 else b0), (a1 if a1 > b1 else b1)
 
 
+cdef inline void _faces_row(const double* u, const double* t, const int8_t* st, const int8_t* mv, double* fx,
+                            double* fy, Py_ssize_t n_rows, Py_ssize_t n_cols, const int64_t[:, ::1] spans,
+                            Py_ssize_t r, Py_ssize_t r0) noexcept nogil:
+    """``face_fluxes`` of row r: its X faces (if r >= r0, the first row of the region) and the Y faces to row r + 1."""
+    cdef Py_ssize_t c, c_lo, c_hi
+    if r >= r0:
+        c_lo = spans[r, 0] - 1 if spans[r, 0] - 1 > 0 else 0
+        c_hi = spans[r, 1] if spans[r, 1] < n_cols - 1 else n_cols - 1
+        for c in range(c_lo, c_hi):
+            _face(u, t, st, mv, fx, n_rows, n_cols, 0, r, c)
+    if r < n_rows - 1:
+        c_lo, c_hi = _pair_span(spans, r, r + 1)
+        for c in range(c_lo, c_hi):
+            _face(u, t, st, mv, fy, n_rows, n_cols, 1, r, c)
+
+
 def face_fluxes(const double[:, :, ::1] U, const double[:, :, ::1] T, const int8_t[:, ::1] status,
                 const int8_t[:, ::1] moving, double[:, :, ::1] FX, double[:, :, ::1] FY, int64_t[::1] box,
                 const int64_t[:, ::1] spans):
@@ -200,7 +228,7 @@ def face_fluxes(const double[:, :, ::1] U, const double[:, :, ::1] T, const int8
     acts as a force on each cell (``pressure_force``).
     """
     cdef Py_ssize_t n_rows = U.shape[1], n_cols = U.shape[2]
-    cdef Py_ssize_t r, c, c_lo, c_hi, r0 = box[0], r1 = box[1]
+    cdef Py_ssize_t r, r0 = box[0], r1 = box[1]
     cdef Py_ssize_t first = r0 - 1 if r0 - 1 > 0 else 0  # (prange takes its bounds from plain variables)
     cdef const double* u = &U[0, 0, 0]
     cdef const double* t = &T[0, 0, 0]
@@ -209,19 +237,52 @@ def face_fluxes(const double[:, :, ::1] U, const double[:, :, ::1] T, const int8
     cdef double* fx = &FX[0, 0, 0]
     cdef double* fy = &FY[0, 0, 0]
     for r in prange(first, r1, nogil=True, schedule="static"):
-        if r >= r0:  # X faces of row r
-            c_lo = spans[r, 0] - 1 if spans[r, 0] - 1 > 0 else 0
-            c_hi = spans[r, 1] if spans[r, 1] < n_cols - 1 else n_cols - 1
-            for c in range(c_lo, c_hi):
-                _face(u, t, st, mv, fx, n_rows, n_cols, 0, r, c)
-        if r < n_rows - 1:  # Y faces between rows r and r + 1
-            c_lo, c_hi = _pair_span(spans, r, r + 1)
-            for c in range(c_lo, c_hi):
-                _face(u, t, st, mv, fy, n_rows, n_cols, 1, r, c)
+        _faces_row(u, t, st, mv, fx, fy, n_rows, n_cols, spans, r, r0)
 
 
+cdef inline void _factor_row(const double* H, const int8_t* st, const double* fx, const double* fy, float* fac,
+                             Py_ssize_t n_rows, Py_ssize_t n_cols, double dt, double dx, double dy,
+                             const int64_t[:, ::1] spans, Py_ssize_t r) noexcept nogil:
+    """The outflow factors of the cells of row r (``limit_outflow``), from the unscaled fluxes."""
+    cdef Py_ssize_t c, nx = n_cols - 1
+    cdef double f, out
+    cdef float f32
+    for c in range(spans[r, 0], spans[r, 1]):
+        if st[r * n_cols + c] != _CORE:
+            f = 1.0
+        else:
+            out = (
+                larger(fx[r * nx + c], 0.0) / dx
+                + larger(-fx[r * nx + c - 1], 0.0) / dx
+                + larger(fy[r * n_cols + c], 0.0) / dy
+                + larger(-fy[(r - 1) * n_cols + c], 0.0) / dy
+            ) * dt
+            f = H[r * n_cols + c] / out if out > H[r * n_cols + c] else 1.0
+        f32 = <float> f
+        if f32 > f:
+            f32 = nextafterf(f32, 0.0)
+        fac[r * n_cols + c] = f32
 
 
+cdef inline void _scale_row(double* fx, double* fy, const float* fac, Py_ssize_t n_rows, Py_ssize_t n_cols,
+                            const int64_t[:, ::1] spans, Py_ssize_t r, Py_ssize_t r1) noexcept nogil:
+    """Scale the X faces of row r and the Y faces to row r + 1 by their donors' outflow factors."""
+    cdef Py_ssize_t c, k, lo, hi, nx = n_cols - 1
+    cdef Py_ssize_t sx = n_rows * nx, sy = (n_rows - 1) * n_cols  # the component strides of FX, FY
+    cdef float f32
+    for c in range(spans[r, 0], spans[r, 1] - 1):
+        f32 = fac[r * n_cols + c] if fx[r * nx + c] > 0.0 else fac[r * n_cols + c + 1]
+        if f32 < 1.0:
+            for k in range(4):
+                fx[k * sx + r * nx + c] *= f32
+    if r + 1 < r1:  # the faces between two cells of the region (a face with a cell outside carries nothing)
+        lo = spans[r, 0] if spans[r, 0] > spans[r + 1, 0] else spans[r + 1, 0]
+        hi = spans[r, 1] if spans[r, 1] < spans[r + 1, 1] else spans[r + 1, 1]
+        for c in range(lo, hi):
+            f32 = fac[r * n_cols + c] if fy[r * n_cols + c] > 0.0 else fac[(r + 1) * n_cols + c]
+            if f32 < 1.0:
+                for k in range(4):
+                    fy[k * sy + r * n_cols + c] *= f32
 
 
 def limit_outflow(const double[:, :, ::1] U, const int8_t[:, ::1] status, double[:, :, ::1] FX,
@@ -239,78 +300,67 @@ def limit_outflow(const double[:, :, ::1] U, const int8_t[:, ::1] status, double
     unscaled fluxes first, then each row scales its own faces (X faces of the
     row and Y faces to the next row), so rows run in parallel.
     """
-    cdef Py_ssize_t n_rows = U.shape[1], n_cols = U.shape[2], nx = n_cols - 1
-    cdef Py_ssize_t r, c, k, r0 = box[0], r1 = box[1], lo, hi
-    cdef double f, out, g
-    cdef float f32
+    cdef Py_ssize_t n_rows = U.shape[1], n_cols = U.shape[2]
+    cdef Py_ssize_t r, r0 = box[0], r1 = box[1]
     cdef const double* H = &U[_MASS, 0, 0]
     cdef double* fx = &FX[0, 0, 0]
     cdef double* fy = &FY[0, 0, 0]
     cdef float* fac = &factor[0, 0]
     cdef const int8_t* st = &status[0, 0]
-    cdef Py_ssize_t sx = n_rows * nx, sy = (n_rows - 1) * n_cols  # the component strides of FX, FY
     for r in prange(r0, r1, nogil=True, schedule="static"):
-        for c in range(spans[r, 0], spans[r, 1]):
-            if st[r * n_cols + c] != _CORE:
-                f = 1.0
-            else:
-                out = (
-                    larger(fx[r * nx + c], 0.0) / dx
-                    + larger(-fx[r * nx + c - 1], 0.0) / dx
-                    + larger(fy[r * n_cols + c], 0.0) / dy
-                    + larger(-fy[(r - 1) * n_cols + c], 0.0) / dy
-                ) * dt
-                f = H[r * n_cols + c] / out if out > H[r * n_cols + c] else 1.0
-            f32 = <float> f
-            if f32 > f:
-                f32 = nextafterf(f32, 0.0)
-            fac[r * n_cols + c] = f32
+        _factor_row(H, st, fx, fy, fac, n_rows, n_cols, dt, dx, dy, spans, r)
     for r in prange(r0, r1, nogil=True, schedule="static"):
-        for c in range(spans[r, 0], spans[r, 1] - 1):
-            f32 = fac[r * n_cols + c] if fx[r * nx + c] > 0.0 else fac[r * n_cols + c + 1]
-            if f32 < 1.0:
-                for k in range(4):
-                    fx[k * sx + r * nx + c] *= f32
-        if r + 1 < r1:  # the faces between two cells of the region (a face with a cell outside carries nothing)
-            lo = spans[r, 0] if spans[r, 0] > spans[r + 1, 0] else spans[r + 1, 0]
-            hi = spans[r, 1] if spans[r, 1] < spans[r + 1, 1] else spans[r + 1, 1]
-            for c in range(lo, hi):
-                f32 = fac[r * n_cols + c] if fy[r * n_cols + c] > 0.0 else fac[(r + 1) * n_cols + c]
-                if f32 < 1.0:
-                    for k in range(4):
-                        fy[k * sy + r * n_cols + c] *= f32
+        _scale_row(fx, fy, fac, n_rows, n_cols, spans, r, r1)
+
+
+cdef inline void _mass_row(double* U, const int8_t* st, const double* fx, const double* fy, Py_ssize_t n_rows,
+                           Py_ssize_t n_cols, double dt, double dx, double dy, const int64_t[:, ::1] spans,
+                           Py_ssize_t r) noexcept nogil:
+    """The conservative update of H on the core cells of row r."""
+    cdef Py_ssize_t c, i, nx = n_cols - 1
+    cdef double h
+    cdef double* H = U + _MASS * n_rows * n_cols
+    for c in range(spans[r, 0], spans[r, 1]):
+        i = r * n_cols + c
+        if st[i] == _CORE:
+            h = H[i] - dt * ((fx[r * nx + c] - fx[r * nx + c - 1]) / dx + (fy[i] - fy[i - n_cols]) / dy)
+            H[i] = h if h > 0.0 else 0.0
+
+
+cdef double _boundary_outflow(const int8_t[:, ::1] status, const double[:, :, ::1] FX, const double[:, :, ::1] FY,
+                              double dx, double dy, int64_t[::1] box, const int64_t[:, ::1] spans) noexcept nogil:
+    """The volume rate (m3/s) leaving through the open boundary faces of the region (serial: a fixed order)."""
+    cdef Py_ssize_t n_rows = status.shape[0], n_cols = status.shape[1], r, c, c_lo, c_hi
+    cdef double out = 0.0
+    for r in range(box[0], box[1]):
+        c_lo = spans[r, 0] - 1 if spans[r, 0] - 1 > 0 else 0
+        c_hi = spans[r, 1] if spans[r, 1] < n_cols - 1 else n_cols - 1
+        for c in range(c_lo, c_hi):
+            if status[r, c] != _CORE and status[r, c] != _CLOSED:
+                out -= FX[0, r, c] * dy
+            elif status[r, c + 1] != _CORE and status[r, c + 1] != _CLOSED:
+                out += FX[0, r, c] * dy
+    for r in range(box[0] - 1 if box[0] - 1 > 0 else 0, box[1] if box[1] < n_rows - 1 else n_rows - 1):
+        c_lo, c_hi = _pair_span(spans, r, r + 1)
+        for c in range(c_lo, c_hi):
+            if status[r, c] != _CORE and status[r, c] != _CLOSED:
+                out -= FY[0, r, c] * dx
+            elif status[r + 1, c] != _CORE and status[r + 1, c] != _CLOSED:
+                out += FY[0, r, c] * dx
+    return out
 
 
 def update_mass(double[:, :, ::1] U, const int8_t[:, ::1] status, const double[:, :, ::1] FX,
                 const double[:, :, ::1] FY, double dt, double dx, double dy, int64_t[::1] box,
                 const int64_t[:, ::1] spans):
     """Conservative update of H; returns the volume rate (m3/s) leaving through open boundaries."""
-    cdef Py_ssize_t n_rows = U.shape[1], n_cols = U.shape[2]
-    cdef Py_ssize_t r, c, c_lo, c_hi
-    cdef double h, out = 0.0
+    cdef Py_ssize_t r
+    cdef double out
     with nogil:
         for r in range(box[0], box[1]):
-            for c in range(spans[r, 0], spans[r, 1]):
-                if status[r, c] == _CORE:
-                    h = U[_MASS, r, c] - dt * (
-                        (FX[0, r, c] - FX[0, r, c - 1]) / dx + (FY[0, r, c] - FY[0, r - 1, c]) / dy
-                    )
-                    U[_MASS, r, c] = h if h > 0.0 else 0.0
-        for r in range(box[0], box[1]):
-            c_lo = spans[r, 0] - 1 if spans[r, 0] - 1 > 0 else 0
-            c_hi = spans[r, 1] if spans[r, 1] < n_cols - 1 else n_cols - 1
-            for c in range(c_lo, c_hi):
-                if status[r, c] != _CORE and status[r, c] != _CLOSED:
-                    out -= FX[0, r, c] * dy
-                elif status[r, c + 1] != _CORE and status[r, c + 1] != _CLOSED:
-                    out += FX[0, r, c] * dy
-        for r in range(box[0] - 1 if box[0] - 1 > 0 else 0, box[1] if box[1] < n_rows - 1 else n_rows - 1):
-            c_lo, c_hi = _pair_span(spans, r, r + 1)
-            for c in range(c_lo, c_hi):
-                if status[r, c] != _CORE and status[r, c] != _CLOSED:
-                    out -= FY[0, r, c] * dx
-                elif status[r + 1, c] != _CORE and status[r + 1, c] != _CLOSED:
-                    out += FY[0, r, c] * dx
+            _mass_row(&U[0, 0, 0], &status[0, 0], &FX[0, 0, 0], &FY[0, 0, 0], U.shape[1], U.shape[2], dt, dx, dy,
+                      spans, r)
+        out = _boundary_outflow(status, FX, FY, dx, dy, box, spans)
     return out
 
 
@@ -442,25 +492,84 @@ cdef inline void _momentum_cell(double* U, const double* T, const int8_t* status
     U[_MY * plane + i] = qy
 
 
+cdef inline void _momentum_row(double* u, const double* t, const int8_t* st, const int8_t* mv, const int8_t* rs,
+                               const double* fx, const double* fy, Py_ssize_t n_rows, Py_ssize_t n_cols, double dt,
+                               double dx, double dy, const int64_t[:, ::1] spans, Py_ssize_t r) noexcept nogil:
+    """``advect_momentum`` on the moving core cells of row r."""
+    cdef Py_ssize_t c
+    for c in range(spans[r, 0], spans[r, 1]):
+        if st[r * n_cols + c] != _CORE or mv[r * n_cols + c] == 0:
+            continue
+        _momentum_cell(u, t, st, rs, fx, fy, n_rows, n_cols, dt, dx, dy, r, c)
+
+
 def advect_momentum(double[:, :, ::1] U, const double[:, :, ::1] T, const int8_t[:, ::1] status,
                     const int8_t[:, ::1] moving, const int8_t[:, ::1] rest, const double[:, :, ::1] FX,
                     const double[:, :, ::1] FY, double dt, double dx, double dy, int64_t[::1] box,
                     const int64_t[:, ::1] spans):
     """Momentum after the fluxes and the pressure force; cells at rest among cells at rest keep zero."""
     cdef Py_ssize_t n_rows = U.shape[1], n_cols = U.shape[2]
-    cdef Py_ssize_t r, c, r0 = box[0], r1 = box[1]
+    cdef Py_ssize_t r, r0 = box[0], r1 = box[1]
+    cdef double* u = &U[0, 0, 0]
+    for r in prange(r0, r1, nogil=True, schedule="static"):
+        _momentum_row(u, &T[0, 0, 0], &status[0, 0], &moving[0, 0], &rest[0, 0], &FX[0, 0, 0], &FY[0, 0, 0],
+                      n_rows, n_cols, dt, dx, dy, spans, r)
+
+
+def flux_stage(double[:, :, ::1] U, const double[:, :, ::1] T, const int8_t[:, ::1] status,
+               const int8_t[:, ::1] moving, const int8_t[:, ::1] rest, double[:, :, ::1] FX, double[:, :, ::1] FY,
+               float[:, ::1] factor, const double[:, ::1] mu, table, tuple law, bint exchange, double dt, double dx,
+               double dy, int64_t[::1] box, const int64_t[:, ::1] spans, int threads):
+    """One forward-Euler stage of the fluxes and pressure, in place, in one parallel region; the outflow rate (m3/s).
+
+    The same work as ``face_fluxes``, ``limit_outflow``, the capped
+    ``exchange.deviatoric_exchange`` (if ``exchange``; ``law`` and
+    ``table`` as it takes them), ``advect_momentum`` and ``update_mass``
+    one after the other, with the same results: each is a loop over the
+    rows shared among ``threads`` OpenMP threads (1: serial), the next
+    starting when all rows of the last are done.  One team of threads for
+    the whole stage instead of one per kernel: waking the threads costs
+    more than the kernels' own work on a small flow.
+    """
+    cdef Law lw
+    cdef Faces ex, ey
+    cdef Py_ssize_t n_rows = U.shape[1], n_cols = U.shape[2]
+    cdef Py_ssize_t r, r0 = box[0], r1 = box[1]
+    cdef Py_ssize_t first = r0 - 1 if r0 - 1 > 0 else 0
     cdef double* u = &U[0, 0, 0]
     cdef const double* t = &T[0, 0, 0]
     cdef const int8_t* st = &status[0, 0]
+    cdef const int8_t* mv = &moving[0, 0]
     cdef const int8_t* rs = &rest[0, 0]
-    cdef const double* fx = &FX[0, 0, 0]
-    cdef const double* fy = &FY[0, 0, 0]
-    for r in prange(r0, r1, nogil=True, schedule="static"):
-        for c in range(spans[r, 0], spans[r, 1]):
-            if status[r, c] != _CORE or moving[r, c] == 0:
-                continue
-            _momentum_cell(u, t, st, rs, fx, fy, n_rows, n_cols, dt, dx, dy, r, c)
+    cdef double* fx = &FX[0, 0, 0]
+    cdef double* fy = &FY[0, 0, 0]
+    cdef float* fac = &factor[0, 0]
+    cdef const int64_t* sp = &spans[0, 0]
+    if exchange:
+        lw = law_of(law, table)
+        faces_of_state(u, t, &mu[0, 0], st, n_rows, n_cols, dx, dy, &ex, &ey)
+    if threads < 1:
+        threads = 1
+    with nogil, parallel(num_threads=threads):
+        for r in prange(first, r1, schedule="static"):
+            _faces_row(u, t, st, mv, fx, fy, n_rows, n_cols, spans, r, r0)
+        for r in prange(r0, r1, schedule="static"):
+            _factor_row(u + _MASS * n_rows * n_cols, st, fx, fy, fac, n_rows, n_cols, dt, dx, dy, spans, r)
+        for r in prange(r0, r1, schedule="static"):
+            _scale_row(fx, fy, fac, n_rows, n_cols, spans, r, r1)
+        if exchange:
+            for r in prange(r0, r1, schedule="static"):
+                exchange_row(&ex, &ey, &lw, mv, fx, fy, sp, n_rows, r, dt)
+        for r in prange(r0, r1, schedule="static"):
+            _momentum_row(u, t, st, mv, rs, fx, fy, n_rows, n_cols, dt, dx, dy, spans, r)
+        for r in prange(r0, r1, schedule="static"):
+            _mass_row(u, st, fx, fy, n_rows, n_cols, dt, dx, dy, spans, r)
+    return _boundary_outflow(status, FX, FY, dx, dy, box, spans)
 
+
+def max_threads():
+    """The OpenMP threads a parallel loop may use (``OMP_NUM_THREADS``; 1 where the kernels are built serial)."""
+    return _max_threads()
 
 
 def pressure_forces(const double[:, :, ::1] U, const double[:, :, ::1] T, const int8_t[:, ::1] status,

@@ -54,32 +54,7 @@ cdef double _RATE_FLOOR = 10.0, _JACOBI_DAMPING = 0.5, _SOLVE_TOLERANCE = 1e-10
 RATE_FLOOR, JACOBI_DAMPING, SOLVE_TOLERANCE = _RATE_FLOOR, _JACOBI_DAMPING, _SOLVE_TOLERANCE
 
 
-ctypedef struct Law:
-    # the earth-pressure law of the exchange (``FlowSolver.exchange_law``) and its upsilon table
-    int model  # EXCHANGE_MODELS code
-    double gamma0, k_min, k_max, cohesion_length, upsilon_max, cos2_phi
-    const double* table
-    Py_ssize_t n
-
-
-ctypedef struct Faces:
-    # the planes (rows, n_cols; C-contiguous) the faces of one axis read, named along that axis
-    const double* qn  # momentum normal to the faces (m2/s)
-    const double* qt  # and tangential to them
-    const double* h  # H (m)
-    const double* p_n  # pressure coefficient p_nn at K = 1 (m/s2)
-    const double* b_n  # bed gradient along the normal, and along the face
-    const double* b_t
-    const double* cos_beta
-    const double* mu  # tan(delta)
-    const int8_t* status
-    Py_ssize_t n_cols
-    Py_ssize_t along  # index offset to the next cell along the face (n_cols for X faces, 1 for Y faces)
-    double dn, dt_len  # spacing across the faces and along them (m)
-    bint x_face
-
-
-cdef Law _law(tuple law, table):
+cdef Law law_of(tuple law, table) except *:
     """The ``Law`` of a ``(model, gamma0, k_min, k_max, cohesion_length, upsilon_max, cos2_phi)`` tuple."""
     cdef Law out
     cdef const double[::1] values
@@ -252,7 +227,9 @@ cdef inline (double, double) _face_impulse(const Faces* f, const Law* law, Py_ss
     cdef double bn = 0.5 * (f.b_n[ia] + f.b_n[ib])
     cdef double bt = 0.5 * (f.b_t[ia] + f.b_t[ib])
     cdef double cos2 = 0.5 * (f.cos_beta[ia] * f.cos_beta[ia] + f.cos_beta[ib] * f.cos_beta[ib])
-    cdef double ratio = law.cohesion_length / (sqrt(h_a * h_b) * cos2) if law.model == 1 else 0.0
+    # c cot(phi) / P of the face (0 without cohesion: no square root then, the same 0)
+    cdef double ratio = (law.cohesion_length / (sqrt(h_a * h_b) * cos2)
+                         if law.model == 1 and law.cohesion_length != 0.0 else 0.0)
     cdef double tan_delta = 0.5 * (f.mu[ia] + f.mu[ib])
     if f.x_face:  # an X face: (n, t) = (X, Y)
         t_xx, t_yy, t_xy = _deviatoric_tensor(d_nn, d_nt, d_tn, d_tt, bn, bt, law, ratio, tan_delta)
@@ -313,9 +290,18 @@ cdef inline (Py_ssize_t, Py_ssize_t) _pair_span(const int64_t* spans, Py_ssize_t
     return (a0 if a0 < b0 else b0), (a1 if a1 > b1 else b1)
 
 
-cdef inline void _exchange_row(const Faces* fx, const Faces* fy, const Law* law, const int8_t* moving, double* FX,
-                               double* FY, const int64_t* spans, Py_ssize_t n_rows, Py_ssize_t r,
-                               double dt) noexcept nogil:
+cdef void faces_of_state(const double* u, const double* t, const double* mu, const int8_t* status, Py_ssize_t n_rows,
+                         Py_ssize_t n_cols, double dx, double dy, Faces* fx, Faces* fy) noexcept nogil:
+    """The ``Faces`` of the X and Y faces of a packed state ``u`` (parts, rows, cols) and terrain ``t``."""
+    cdef Py_ssize_t plane = n_rows * n_cols
+    fx[0] = _faces(u + _MX * plane, u + _MY * plane, u + _MASS * plane, t + _PXX * plane, t + _BX * plane,
+                   t + _BY * plane, t + _COS * plane, mu, status, n_cols, dx, dy, True)
+    fy[0] = _faces(u + _MY * plane, u + _MX * plane, u + _MASS * plane, t + _PYY * plane, t + _BY * plane,
+                   t + _BX * plane, t + _COS * plane, mu, status, n_cols, dy, dx, False)
+
+
+cdef void exchange_row(const Faces* fx, const Faces* fy, const Law* law, const int8_t* moving, double* FX, double* FY,
+                       const int64_t* spans, Py_ssize_t n_rows, Py_ssize_t r, double dt) noexcept nogil:
     """The capped exchange of the X faces of row r and the Y faces between rows r and r + 1."""
     cdef Py_ssize_t n_cols = fx.n_cols, c, c_lo, c_hi, ia
     cdef Py_ssize_t px = n_rows * (n_cols - 1), py = (n_rows - 1) * n_cols
@@ -367,21 +353,17 @@ def deviatoric_exchange(const double[:, :, ::1] U, const double[:, :, ::1] T, co
     (they give 0.5 g cos^2(beta)).  This is the one place where the law's K
     enters the scheme (the time step takes its largest value).
     """
-    cdef Law lw = _law(law, table)
-    cdef Py_ssize_t n_rows = U.shape[1], n_cols = U.shape[2], plane = n_rows * n_cols
+    cdef Law lw = law_of(law, table)
+    cdef Py_ssize_t n_rows = U.shape[1], n_cols = U.shape[2]
     cdef Py_ssize_t r, r0 = box[0], r1 = box[1]
-    cdef const double* u = &U[0, 0, 0]
-    cdef const double* t = &T[0, 0, 0]
-    cdef Faces fx = _faces(u + _MX * plane, u + _MY * plane, u + _MASS * plane, t + _PXX * plane, t + _BX * plane,
-                           t + _BY * plane, t + _COS * plane, &mu[0, 0], &status[0, 0], n_cols, dx, dy, True)
-    cdef Faces fy = _faces(u + _MY * plane, u + _MX * plane, u + _MASS * plane, t + _PYY * plane, t + _BY * plane,
-                           t + _BX * plane, t + _COS * plane, &mu[0, 0], &status[0, 0], n_cols, dy, dx, False)
+    cdef Faces fx, fy
+    faces_of_state(&U[0, 0, 0], &T[0, 0, 0], &mu[0, 0], &status[0, 0], n_rows, n_cols, dx, dy, &fx, &fy)
     cdef const int8_t* mv = &moving[0, 0]
     cdef double* fx_ = &FX[0, 0, 0]
     cdef double* fy_ = &FY[0, 0, 0]
     cdef const int64_t* sp = &spans[0, 0]
     for r in prange(r0, r1, nogil=True, schedule="static"):
-        _exchange_row(&fx, &fy, &lw, mv, fx_, fy_, sp, n_rows, r, dt)
+        exchange_row(&fx, &fy, &lw, mv, fx_, fy_, sp, n_rows, r, dt)
 
 
 cdef inline double _normal_gradient(const double[:, ::1] UN, const double[:, ::1] UT, const double[:, ::1] b_n,
@@ -458,7 +440,7 @@ def deviatoric_exchange_solved(const double[:, :, ::1] U, const double[:, :, ::1
     ``JX``, ``JY`` kept between calls).
     Returns (scale factor, faces in the law, faces sticking).
     """
-    cdef Law lw = _law(law, table)
+    cdef Law lw = law_of(law, table)
     cdef bint trial, warm, shear
     cdef int sweeps, drive, sweep, axis, k
     trial, sweeps, warm, shear, drive = options
@@ -626,5 +608,5 @@ def deviatoric_tensor(double d_xx, double d_xy, double d_yx, double d_yy, double
                       double gamma0, double k_min, double k_max, double cohesion_ratio, double upsilon_max,
                       double cos2_phi, double tan_delta):
     """:func:`_deviatoric_tensor` from Python: (T^XX, T^YY, T^XY) of the law's K - I at the velocity gradient d_jk."""
-    cdef Law lw = _law((model, gamma0, k_min, k_max, 0.0, upsilon_max, cos2_phi), table)
+    cdef Law lw = law_of((model, gamma0, k_min, k_max, 0.0, upsilon_max, cos2_phi), table)
     return _deviatoric_tensor(d_xx, d_xy, d_yx, d_yy, b_x, b_y, &lw, cohesion_ratio, tan_delta)

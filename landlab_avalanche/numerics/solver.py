@@ -109,13 +109,19 @@ import math
 import numpy as np
 
 from . import exchange
-from .advection import advect_momentum, face_fluxes, limit_outflow, pressure_forces, update_mass
+from .advection import (
+    advect_momentum, face_fluxes, flux_stage, limit_outflow, max_threads, pressure_forces, update_mass,
+)
 from .codes import Part, Terrain
-from .exchange import deviatoric_exchange, deviatoric_exchange_solved
+from .exchange import deviatoric_exchange_solved
 from .rest import classify_motion, rest_state
 from .sources import apply_sources_and_friction, entrain
 from .state import heun_average, save_state, zero_thin_layers
 from .wet_region import cfl_rate, track_wet_region
+
+#: Cells in the region (the rows' spans) below which the parallel kernels run on one thread:
+#: waking the OpenMP threads costs more than they gain on a small flow (benchmarks/threads.py).
+PARALLEL_MIN_CELLS = 10_000
 
 
 class FlowSolver:
@@ -159,6 +165,10 @@ class FlowSolver:
         self.spans[:, 1] = n_cols
         self._row_wet = np.zeros((n_rows, 2), dtype=np.int64)  # scratch of track_wet_region
         self.unzeroed = True  # the thin-layer rule is still to be applied to a loaded state
+        # OpenMP threads of the parallel kernels: all there are (OMP_NUM_THREADS) where the region has at
+        # least PARALLEL_MIN_CELLS cells, one below (``track`` sets it)
+        self.max_threads = max_threads()
+        self.threads = self.max_threads
         self._exchange_scratch = None
         # set by the owner
         self.status = None
@@ -220,6 +230,10 @@ class FlowSolver:
             self.U, self.T, self.status, self.moving, self.rest, self.FX, self.FY, self.g, self.k_sup, self.cfl,
             self.dx, self.dy, self.box, self.spans, self._row_wet,
         )
+        if wet and self.max_threads > 1:
+            rows = self.spans[self.box[0]:self.box[1]]
+            cells = int(np.maximum(rows[:, 1] - rows[:, 0], 0).sum())
+            self.threads = self.max_threads if cells >= PARALLEL_MIN_CELLS else 1
         return rate if wet else None
 
     def stable_step(self, rate=None):
@@ -243,31 +257,31 @@ class FlowSolver:
     def stage(self, dt):
         """One forward-Euler stage of the fluxes and pressure, in place; returns the outflow rate (m3/s)."""
         U, T, status, FX, FY, box, spans = self.U, self.T, self.status, self.FX, self.FY, self.box, self.spans
+        if not (self.exchange_model in exchange.EXCHANGE_SOLVED_MODELS and exchange.EXCHANGE_SWEEPS > 0):
+            return flux_stage(
+                U, T, status, self.moving, self.rest, FX, FY, self.factor, self.mu, self.upsilon, self.exchange_law,
+                self.exchange_model != 0, dt, self.dx, self.dy, box, spans, self.threads,
+            )
+        # the opt-in face solve of the exchange: kernel by kernel, the solve (serial) between them
         face_fluxes(U, T, status, self.moving, FX, FY, box, spans)
         limit_outflow(U, status, FX, FY, self.factor, dt, self.dx, self.dy, box, spans)
-        if self.exchange_model in exchange.EXCHANGE_SOLVED_MODELS and exchange.EXCHANGE_SWEEPS > 0:
-            scratch = self._exchange_scratch
-            if scratch is None:
-                n_rows, n_cols = self.shape
-                scratch = self._exchange_scratch = (
-                    *(np.zeros(self.shape) for _ in range(5)),
-                    *(np.zeros((2, n_rows, n_cols - 1)) if k % 2 == 0 else np.zeros((2, n_rows - 1, n_cols))
-                      for k in range(8)),
-                    np.zeros((2, n_rows, n_cols)),  # the cells' pressure forces (advection.pressure_forces)
-                )
-            options = (exchange.EXCHANGE_TRIAL, exchange.EXCHANGE_SWEEPS, exchange.EXCHANGE_WARM,
-                       exchange.EXCHANGE_SOLVE_SHEAR, exchange.EXCHANGE_DRIVE)
-            forces = scratch[-1]
-            pressure_forces(U, T, status, self.moving, self.rest, self.dx, self.dy, box, forces)
-            deviatoric_exchange_solved(
-                U, T, status, self.moving, self.rest, FX, FY, self.mu, self.upsilon, self.exchange_law, dt,
-                self.dx, self.dy, box, options, scratch[:-1], forces,
+        scratch = self._exchange_scratch
+        if scratch is None:
+            n_rows, n_cols = self.shape
+            scratch = self._exchange_scratch = (
+                *(np.zeros(self.shape) for _ in range(5)),
+                *(np.zeros((2, n_rows, n_cols - 1)) if k % 2 == 0 else np.zeros((2, n_rows - 1, n_cols))
+                  for k in range(8)),
+                np.zeros((2, n_rows, n_cols)),  # the cells' pressure forces (advection.pressure_forces)
             )
-        elif self.exchange_model:
-            deviatoric_exchange(
-                U, T, status, self.moving, FX, FY, self.mu, self.upsilon, self.exchange_law, dt, self.dx, self.dy, box,
-                spans,
-            )
+        options = (exchange.EXCHANGE_TRIAL, exchange.EXCHANGE_SWEEPS, exchange.EXCHANGE_WARM,
+                   exchange.EXCHANGE_SOLVE_SHEAR, exchange.EXCHANGE_DRIVE)
+        forces = scratch[-1]
+        pressure_forces(U, T, status, self.moving, self.rest, self.dx, self.dy, box, forces)
+        deviatoric_exchange_solved(
+            U, T, status, self.moving, self.rest, FX, FY, self.mu, self.upsilon, self.exchange_law, dt,
+            self.dx, self.dy, box, options, scratch[:-1], forces,
+        )
         advect_momentum(U, T, status, self.moving, self.rest, FX, FY, dt, self.dx, self.dy, box, spans)
         return update_mass(U, status, FX, FY, dt, self.dx, self.dy, box, spans)
 
@@ -275,7 +289,7 @@ class FlowSolver:
         """Gravity and friction over ``dt`` with the mass held fixed."""
         apply_sources_and_friction(
             self.U, self.T, self.C, self.status, self.moving, self.law, self.P, self.g, self.curvature,
-            self.thin_layer, dt, self.box, self.spans,
+            self.thin_layer, dt, self.box, self.spans, self.threads,
         )
 
     def substep(self, max_dt, erodible=None):

@@ -59,8 +59,8 @@ cdef inline void _source_cell(double[:, :, ::1] U, const double[:, :, ::1] T, co
 def apply_sources_and_friction(double[:, :, ::1] U, const double[:, :, ::1] T, const double[:, :, ::1] C,
                                const int8_t[:, ::1] status, const int8_t[:, ::1] moving, int law,
                                const double[:, :, ::1] P, double g, double curvature, double thin_layer, double dt,
-                               int64_t[::1] box, int64_t[:, ::1] spans):
-    """Gravity and basal friction over ``dt``, the mass held fixed.
+                               int64_t[::1] box, int64_t[:, ::1] spans, int threads=1):
+    """Gravity and basal friction over ``dt``, the mass held fixed, the rows shared among ``threads`` OpenMP threads.
 
     The momentum gains ``dt`` times the downslope pull of gravity; friction
     (the law with integer code ``law`` and coefficients ``P``, see
@@ -74,7 +74,9 @@ def apply_sources_and_friction(double[:, :, ::1] U, const double[:, :, ::1] T, c
     are within what friction holds.
     """
     cdef Py_ssize_t r, c, r0 = box[0], r1 = box[1]  # (prange takes its bounds from plain variables)
-    for r in prange(r0, r1, nogil=True, schedule="static"):
+    if threads < 1:
+        threads = 1
+    for r in prange(r0, r1, nogil=True, schedule="static", num_threads=threads):
         for c in range(spans[r, 0], spans[r, 1]):
             _source_cell(U, T, C, status, moving, law, P, g, curvature, thin_layer, dt, r, c)
 
