@@ -525,9 +525,10 @@ def flux_stage(double[:, :, ::1] U, const double[:, :, ::1] T, const int8_t[:, :
     The same work as ``face_fluxes``, ``limit_outflow``, the capped
     ``exchange.deviatoric_exchange`` (if ``exchange``; ``law`` and
     ``table`` as it takes them), ``advect_momentum`` and ``update_mass``
-    one after the other, with the same results: each is a loop over the
-    rows shared among ``threads`` OpenMP threads (1: serial), the next
-    starting when all rows of the last are done.  One team of threads for
+    one after the other, with the same results, in five loops over the
+    rows shared among ``threads`` OpenMP threads (1: serial), each starting
+    when all rows of the last are done: the faces; the outflow factors; the
+    scaling of each row's faces with their exchange; the momentum; the mass.  One team of threads for
     the whole stage instead of one per kernel: waking the threads costs
     more than the kernels' own work on a small flow.
     """
@@ -557,8 +558,7 @@ def flux_stage(double[:, :, ::1] U, const double[:, :, ::1] T, const int8_t[:, :
             _factor_row(u + _MASS * n_rows * n_cols, st, fx, fy, fac, n_rows, n_cols, dt, dx, dy, spans, r)
         for r in prange(r0, r1, schedule="static"):
             _scale_row(fx, fy, fac, n_rows, n_cols, spans, r, r1)
-        if exchange:
-            for r in prange(r0, r1, schedule="static"):
+            if exchange:  # on the faces row r has just scaled (it reads the state, not the fluxes)
                 exchange_row(&ex, &ey, &lw, mv, fx, fy, sp, n_rows, r, dt)
         for r in prange(r0, r1, schedule="static"):
             _momentum_row(u, t, st, mv, rs, fx, fy, n_rows, n_cols, dt, dx, dy, spans, r)

@@ -1,9 +1,10 @@
 # cython: language_level=3, boundscheck=False, wraparound=False, initializedcheck=False, cdivision=True
 """Rest and motion: which cells friction holds at the start of a sub-step (the rest rules).
 
-Compiled with Cython at install (``setup.py``); serial, as the numba
-kernels were (in parallel it gained nothing at 5 m).
+Compiled with Cython at install (``setup.py``); ``classify_motion`` shares
+its rows among OpenMP threads on large flows (``FlowSolver.threads``).
 """
+from cython.parallel cimport parallel, prange
 from libc.stdint cimport int8_t, int64_t
 
 from ..physics._friction cimport basal_law
@@ -143,10 +144,47 @@ cdef inline double _resting_drive(const double[:, :, ::1] U, const double[:, :, 
     )
 
 
+cdef inline void _classify_cell(double[:, :, ::1] U, const double[:, :, ::1] U0, const double[:, :, ::1] T,
+                                const int8_t[:, ::1] status, int8_t[:, ::1] moving, int law,
+                                const double[:, :, ::1] P, double g, double k_lo, double k_hi, double thin_layer,
+                                double dt, double dx, double dy, Py_ssize_t r, Py_ssize_t c) noexcept nogil:
+    """The first rule of ``classify_motion`` on cell (r, c): MOVING, or at rest (0) with its momentum zeroed."""
+    cdef double big_h, h, hold, c0, c2, momentum, drive, bx, by
+    cdef bint turned
+    if status[r, c] != _CORE:
+        moving[r, c] = 0
+        return
+    big_h = U[_MASS, r, c]
+    h = big_h * T[_COS, r, c]
+    if big_h <= 0.0 or h < thin_layer:
+        U[_MX, r, c] = 0.0
+        U[_MY, r, c] = 0.0
+        moving[r, c] = 0
+        return
+    c0, c2 = basal_law(law, P, r, c, h, 0.0, g, g * T[_COS, r, c])
+    hold = c0 * big_h  # per horizontal area, as the drive
+    momentum = bed_norm(U[_MX, r, c], U[_MY, r, c], T[_BX, r, c], T[_BY, r, c])
+    if momentum > dt * hold:  # too fast for friction to stop within the step
+        moving[r, c] = _MOVING
+        return
+    drive = _resting_drive(U, T, status, g, k_lo, k_hi, r, c, dx, dy)
+    bx = T[_BX, r, c]
+    by = T[_BY, r, c]
+    turned = bed_dot(U[_MX, r, c], U[_MY, r, c], U0[_MX, r, c], U0[_MY, r, c], bx, by) < 0.0
+    if drive > hold:
+        moving[r, c] = _MOVING
+    elif momentum > dt * (hold - drive) and not turned:
+        moving[r, c] = _MOVING
+    else:
+        U[_MX, r, c] = 0.0
+        U[_MY, r, c] = 0.0
+        moving[r, c] = 0
+
+
 def classify_motion(double[:, :, ::1] U, const double[:, :, ::1] U0, const double[:, :, ::1] T,
                     const int8_t[:, ::1] status, int8_t[:, ::1] moving, int law, const double[:, :, ::1] P, double g,
                     double k_lo, double k_hi, double thin_layer, double dt, double dx, double dy, int64_t[::1] box,
-                    int64_t[:, ::1] spans):
+                    int64_t[:, ::1] spans, int threads=1):
     """The state of motion of every cell at the start of a sub-step of ``dt`` seconds.
 
     ``moving`` is MOVING for a wet cell that has momentum or whose driving force
@@ -166,42 +204,19 @@ def classify_motion(double[:, :, ::1] U, const double[:, :, ::1] U0, const doubl
     the pressure of the flux stages; on a bed steeper than delta a cell held
     by the pressure of the deposit below it would otherwise never reach
     exactly zero speed, but swing about it.)
+
+    Each cell's rule reads the mass of its neighbours and writes only its
+    own state, so the rows are shared among ``threads`` OpenMP threads with
+    the same results.
     """
-    cdef Py_ssize_t r, c
-    cdef double big_h, h, hold, c0, c2, momentum, drive, bx, by
-    cdef bint turned
-    with nogil:
-        for r in range(box[0], box[1]):
+    cdef Py_ssize_t r, c, r0 = box[0], r1 = box[1]
+    if threads < 1:
+        threads = 1
+    with nogil, parallel(num_threads=threads):
+        for r in prange(r0, r1, schedule="static"):
             for c in range(spans[r, 0], spans[r, 1]):
-                if status[r, c] != _CORE:
-                    moving[r, c] = 0
-                    continue
-                big_h = U[_MASS, r, c]
-                h = big_h * T[_COS, r, c]
-                if big_h <= 0.0 or h < thin_layer:
-                    U[_MX, r, c] = 0.0
-                    U[_MY, r, c] = 0.0
-                    moving[r, c] = 0
-                    continue
-                c0, c2 = basal_law(law, P, r, c, h, 0.0, g, g * T[_COS, r, c])
-                hold = c0 * big_h  # per horizontal area, as the drive
-                momentum = bed_norm(U[_MX, r, c], U[_MY, r, c], T[_BX, r, c], T[_BY, r, c])
-                if momentum > dt * hold:  # too fast for friction to stop within the step
-                    moving[r, c] = _MOVING
-                    continue
-                drive = _resting_drive(U, T, status, g, k_lo, k_hi, r, c, dx, dy)
-                bx = T[_BX, r, c]
-                by = T[_BY, r, c]
-                turned = bed_dot(U[_MX, r, c], U[_MY, r, c], U0[_MX, r, c], U0[_MY, r, c], bx, by) < 0.0
-                if drive > hold:
-                    moving[r, c] = _MOVING
-                elif momentum > dt * (hold - drive) and not turned:
-                    moving[r, c] = _MOVING
-                else:
-                    U[_MX, r, c] = 0.0
-                    U[_MY, r, c] = 0.0
-                    moving[r, c] = 0
-        for r in range(box[0], box[1]):
+                _classify_cell(U, U0, T, status, moving, law, P, g, k_lo, k_hi, thin_layer, dt, dx, dy, r, c)
+        for r in prange(r0, r1, schedule="static"):
             for c in range(spans[r, 0], spans[r, 1]):
                 if status[r, c] == _CORE and moving[r, c] == 0 and (
                     moving[r, c + 1] == _MOVING or moving[r, c - 1] == _MOVING

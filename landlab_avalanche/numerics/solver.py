@@ -320,7 +320,7 @@ class FlowSolver:
         # in the second before friction (in the closing half step) has had its say
         classify_motion(
             self.U, self.U0, self.T, self.status, self.moving, self.law, self.P, self.g, self.k_rest[0],
-            self.k_rest[1], self.thin_layer, dt, self.dx, self.dy, self.box, self.spans,
+            self.k_rest[1], self.thin_layer, dt, self.dx, self.dy, self.box, self.spans, self.threads,
         )
         self.sources(0.5 * dt)
         save_state(self.U, self.U0, self.box, self.spans)
