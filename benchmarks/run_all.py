@@ -4,7 +4,8 @@ Usage: python benchmarks/run_all.py [--quick]   (--quick: smaller grids, for a s
 """
 import sys
 
-import compile_cost
+
+import cold_start
 import memory
 import reference_case
 import scaling
@@ -19,7 +20,7 @@ def main():
     reference_case.main(["--cells", "10", "--duration", "5"] if quick else [])
     scaling.main(["--cell", "10", "--duration", "5"] if quick else [])
     memory.main(["--size", "100"] if quick else [])
-    compile_cost.main(["--cells", "10", "--duration", "5"] if quick else [])
+    cold_start.main(["--cells", "10", "--duration", "5"] if quick else [])
     scheme_floor.main(["--sizes", "100", "200", "--steps", "2"] if quick else [])
     wet_paths.main(["--size", "200", "--duration", "10"] if quick else [])
 
