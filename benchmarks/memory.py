@@ -18,9 +18,9 @@ def main(argv=None):
     parser.add_argument("--size", type=int, default=400)
     args = parser.parse_args(argv)
     print(f"machine: {machine()}")
-    for ep in ("yield_criterion", "savage_hutter", "hydrostatic"):  # compile outside the measurement
+    for ep in ("yield_criterion", "savage_hutter", "hydrostatic"):  # first calls outside the measurement
         AvalancheFlow(wet_plane(20), earth_pressure=ep).run_one_step(0.1)
-    rows = []
+    rows, figures = [], {}
     for ep in ("yield_criterion", "savage_hutter", "hydrostatic"):
         grid = wet_plane(args.size)
         nodes = grid.number_of_nodes
@@ -36,9 +36,11 @@ def main(argv=None):
         after40 = tracemalloc.get_traced_memory()[0] - base
         tracemalloc.stop()
         rows.append((ep, nodes, built / nodes, built / nodes / 8.0, after10 / nodes, after40 / nodes))
+        figures[ep] = {"at_creation": built / nodes, "after_10": after10 / nodes, "after_40": after40 / nodes}
     table(f"Memory per node ({args.size}^2 grid)",
           ["earth pressure", "nodes", "bytes/node at creation", "float64 arrays", "bytes/node after 10 steps",
            "bytes/node after 40 steps"], rows)
+    return {"size": args.size, "bytes_per_node": figures}
 
 
 if __name__ == "__main__":

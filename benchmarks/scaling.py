@@ -37,8 +37,8 @@ def main(argv=None):
     args = parser.parse_args(argv)
     print(f"machine: {machine()}")
     warm = case(1, args.cell)
-    AvalancheFlow(warm, basal_friction_angle=REFERENCE_FRICTION).run_one_step(1.0)  # compile
-    rows, base = [], None
+    AvalancheFlow(warm, basal_friction_angle=REFERENCE_FRICTION).run_one_step(1.0)  # first calls, untimed
+    rows, base, figures = [], None, {}
     for factor in (1, 4, 16):
         grid = case(factor, args.cell)
         flow = AvalancheFlow(grid, basal_friction_angle=REFERENCE_FRICTION)
@@ -47,8 +47,10 @@ def main(argv=None):
         wall = time.perf_counter() - start
         base = base or wall
         rows.append((f"{factor}x", grid.number_of_nodes, flow.number_of_substeps, wall, wall / base))
+        figures[factor] = {"nodes": grid.number_of_nodes, "simulation": wall, "relative": wall / base}
     table(f"Scaling with domain size ({args.cell:g} m cells, {args.duration:g} s)",
           ["domain", "nodes", "sub-steps", "simulation (s)", "time / time at 1x"], rows)
+    return {"domains": figures}
 
 
 if __name__ == "__main__":

@@ -201,19 +201,23 @@ def main(argv=None):
     from throughput import overland_rate
 
     print(f"machine: {machine()}")
-    rows = []
+    rows, figures = [], {}
     for n in args.sizes:
         of_rate, _ = overland_rate(n, min(args.steps, 5))
+        figures[n] = {"overland": of_rate, "threads": {}}
         for threads in args.threads:
             numba.set_num_threads(min(threads, numba.config.NUMBA_NUM_THREADS))
             rate, step = floor_rate(n, args.steps)
             noisy, _ = floor_rate(n, args.steps, noisy=True)
             sourced, _ = floor_rate(n, args.steps, sources=True)
             rows.append((f"{n}^2", threads, rate, step, noisy, sourced, of_rate, rate / of_rate, sourced / of_rate))
+            figures[n]["threads"][threads] = {"smooth": rate, "noisy": noisy, "sources": sourced}
     table("Bare scheme (MUSCL + HLL + SSP-RK2, all wet), cell-updates per second",
           ["grid", "threads", "smooth state", "s per step", "noisy state", "+ gravity and Coulomb friction",
            "OverlandFlow", "ratio (smooth)", "ratio (+ sources)"], rows)
-    print(f"\ncold process (empty cache), imports + compiling the floor kernels + one step: {cold_process():.2f} s")
+    cold = cold_process()
+    print(f"\ncold process (empty cache), imports + compiling the floor kernels + one step: {cold:.2f} s")
+    return {"sizes": figures, "cold_process": cold}
 
 
 if __name__ == "__main__":

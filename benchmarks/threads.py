@@ -41,13 +41,15 @@ def main(argv=None):
     args = parser.parse_args(argv)
     threads = max_threads()
     print(f"machine: {machine()}; OpenMP threads: {threads}; PARALLEL_MIN_CELLS = {solver.PARALLEL_MIN_CELLS}")
-    rows = []
+    rows, figures = [], {}
     for n in args.sizes:
         one = min(per_substep(n, False, args.steps) for _ in range(3))
         many = min(per_substep(n, True, args.steps) for _ in range(3))
         rows.append((f"{n}^2", n * n, 1e3 * one, 1e3 * many, one / many))
+        figures[n] = {"one": one, "all": many, "speedup": one / many}
     table(f"Sub-step time on 1 and {threads} threads (best of 3)",
           ["grid", "cells", "1 thread (ms)", f"{threads} threads (ms)", "speed-up"], rows)
+    return {"threads": threads, "parallel_min_cells": solver.PARALLEL_MIN_CELLS, "sizes": figures}
 
 
 if __name__ == "__main__":
