@@ -1,28 +1,178 @@
-"""Run every benchmark and print its tables (the figures quoted in the README's performance section).
+"""Run every benchmark, print its tables, then the targets of issue 13 against the figures measured.
 
-Usage: python benchmarks/run_all.py [--quick]   (--quick: smaller grids, for a smoke test)
+Usage: python benchmarks/run_all.py [--quick]   (--quick: smaller grids and shorter runs, for a smoke test;
+its targets table is not comparable to the targets)
+
+Each benchmark's ``main`` prints its tables and returns its headline figures;
+a benchmark that fails is reported (traceback) and its targets read "error",
+the others still run. The wet-paths benchmark also measures the commit
+before the engine issue (``BASELINE``) in a temporary worktree.
 """
-import sys
-
+import argparse
+import time
+import traceback
 
 import cold_start
 import memory
 import reference_case
 import scaling
 import scheme_floor
+import threads
 import throughput
 import wet_paths
+from _common import machine, table
+
+BASELINE = "974ae70"  # the commit before the engine issue (issue 13)
+
+FULL = {
+    "throughput": [],
+    "reference_case": [],
+    "scaling": [],
+    "memory": [],
+    "cold_start": [],
+    "scheme_floor": [],
+    "wet_paths": ["--baseline", BASELINE],
+    "threads": [],
+}
+QUICK = {
+    "throughput": ["--sizes", "100", "200", "--steps", "2"],
+    "reference_case": ["--cells", "10", "--duration", "5"],
+    "scaling": ["--cell", "10", "--duration", "5"],
+    "memory": ["--size", "100"],
+    "cold_start": ["--imports", "3", "--processes", "2", "--cells", "10", "--duration", "5"],
+    "scheme_floor": ["--sizes", "100", "200", "--steps", "2"],
+    "wet_paths": ["--size", "200", "--duration", "10", "--baseline", BASELINE, "--baseline-repeats", "1"],
+    "threads": ["--sizes", "50", "100", "--steps", "5"],
+}
+MODULES = {"throughput": throughput, "reference_case": reference_case, "scaling": scaling, "memory": memory,
+           "cold_start": cold_start, "scheme_floor": scheme_floor, "wet_paths": wet_paths, "threads": threads}
 
 
-def main():
-    quick = "--quick" in sys.argv[1:]
-    throughput.main(["--sizes", "100", "200", "--steps", "2"] if quick else [])
-    reference_case.main(["--cells", "10", "--duration", "5"] if quick else [])
-    scaling.main(["--cell", "10", "--duration", "5"] if quick else [])
-    memory.main(["--size", "100"] if quick else [])
-    cold_start.main(["--cells", "10", "--duration", "5"] if quick else [])
-    scheme_floor.main(["--sizes", "100", "200", "--steps", "2"] if quick else [])
-    wet_paths.main(["--size", "200", "--duration", "10"] if quick else [])
+def _rate(value):
+    return f"{value / 1e6:.2f} M cell-updates/s"
+
+
+def _throughput_rows(figures):
+    """The 1000^2, 2-thread row (or the largest size and thread count measured) and its comparison rows."""
+    sizes = figures["sizes"]
+    n = 1000 if 1000 in sizes else max(sizes)
+    by_threads = sizes[n]["threads"]
+    t = 2 if 2 in by_threads else max(by_threads)
+    at = by_threads[t]
+    where = f"{n}^2, {t} thread{'s' if t > 1 else ''}"
+    floor = at["floor"]
+    return [
+        ("default physics at 1000^2 on 2 threads: >= 8 M cell-updates/s", f"{_rate(at['yield_criterion'])} ({where})",
+         at["yield_criterion"] >= 8e6),
+        ("beside the row above: Landlab's OverlandFlow, same grid (one thread)", f"{_rate(sizes[n]['overland'])} ({n}^2)", None),
+        ("beside the row above: the bare scheme (scheme_floor), same grid and threads",
+         throughput.NO_FLOOR if floor is None else f"{_rate(floor)} ({where})", None),
+    ]
+
+
+def _reference_rows(figures):
+    rows = []
+    for cell, limit in ((5.0, 0.3), (2.5, 2.0)):
+        target = f"reference case simulation at {cell:g} m: <= {limit:g} s"
+        if cell in figures["cells"]:
+            f = figures["cells"][cell]
+            rows.append((target, f"{f['simulation']:.3f} s ({f['substeps']} sub-steps)", f["simulation"] <= limit))
+        else:  # a quick run: the size it measured instead
+            other = min(figures["cells"])
+            f = figures["cells"][other]
+            rows.append((target, f"not measured ({other:g} m, {figures['duration']:g} s: {f['simulation']:.3f} s)",
+                         None))
+    return rows
+
+
+def _cold_rows(figures):
+    phases = figures["first_phases"]
+    return [
+        ("whole first process, 5 m reference case: < 4 s",
+         f"{figures['first_process']:.2f} s at {figures['cells']:g} m (imports {phases['imports']:.2f}, construction "
+         f"{phases['construction']:.2f}, simulation {phases['simulation']:.2f}); best {figures['best_process']:.2f} s",
+         figures["first_process"] < 4.0 if figures["cells"] == 5.0 else None),
+        ("import landlab_avalanche adds < 0.3 s to import landlab",
+         f"{figures['import_added_median']:.3f} s median, {figures['import_added_best']:.3f} s best "
+         f"(import landlab {figures['import_landlab_median']:.2f} s)", figures["import_added_median"] < 0.3),
+    ]
+
+
+def _wet_rows(figures):
+    rows = [("wet_paths: largest / smallest cost per wet cell <= 1.3", f"{figures['worst_ratio']:.2f}",
+             figures["worst_ratio"] <= 1.3)]
+    base = figures.get("baseline")
+    if base is None or isinstance(base, str):
+        rows.append((f"wet_paths gully: >= 5x faster than {BASELINE}", base or "not measured", None))
+        return rows
+    for kind, speedup in base["speedup"].items():
+        old, new = base["paths"][kind]["wall"], figures["paths"][kind]["wall"]
+        rows.append((f"wet_paths gully, {kind}: >= 5x faster than {BASELINE}",
+                     f"{speedup:.2f}x ({old:.2f} s -> {new:.2f} s)", speedup >= 5.0))
+    return rows
+
+
+def _memory_rows(figures):
+    created = figures["bytes_per_node"]["yield_criterion"]["at_creation"]
+    return [("memory: <= 240 bytes per node at creation (default physics)",
+             f"{created:.1f} bytes/node ({figures['size']}^2)", created <= 240.0)]
+
+
+TARGETS = [("cold_start", _cold_rows), ("throughput", _throughput_rows), ("reference_case", _reference_rows),
+           ("wet_paths", _wet_rows), ("memory", _memory_rows)]
+TARGET_NAMES = {  # the rows shown when a benchmark failed
+    "cold_start": ["whole first process, 5 m reference case: < 4 s",
+                   "import landlab_avalanche adds < 0.3 s to import landlab"],
+    "throughput": ["default physics at 1000^2 on 2 threads: >= 8 M cell-updates/s"],
+    "reference_case": ["reference case simulation at 5 m: <= 0.3 s", "reference case simulation at 2.5 m: <= 2 s"],
+    "wet_paths": ["wet_paths: largest / smallest cost per wet cell <= 1.3",
+                  f"wet_paths gully: >= 5x faster than {BASELINE}"],
+    "memory": ["memory: <= 240 bytes per node at creation (default physics)"],
+}
+
+
+def targets_table(results, quick):
+    rows = []
+    for name, make in TARGETS:
+        figures = results.get(name)
+        if isinstance(figures, dict):
+            try:
+                made = make(figures)
+            except Exception as error:  # noqa: BLE001 (a missing figure must not hide the other targets)
+                made = [(target, f"error reading the figures: {error!r}", None) for target in TARGET_NAMES[name]]
+        else:
+            made = [(target, f"error: {name} failed", None) for target in TARGET_NAMES[name]]
+        for target, measured, met in made:
+            verdict = "-" if met is None else ("yes" if met else "no")
+            if quick and met is not None:
+                verdict += " (quick run)"
+            rows.append((target, measured, verdict))
+    title = "Targets (issue 13)"
+    if quick:
+        title += ": figures from the --quick run (smaller grids, shorter runs), NOT comparable to the targets"
+    print(f"\nmachine: {machine()}")
+    table(title, ["target", "figure measured", "met"], rows)
+    return rows
+
+
+def main(argv=None):
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--quick", action="store_true", help="smaller grids and shorter runs (smoke test)")
+    args = parser.parse_args(argv)
+    plan = QUICK if args.quick else FULL
+    results, started = {}, time.perf_counter()
+    for name, module_args in plan.items():
+        print(f"\n## {name} {' '.join(module_args)}".rstrip(), flush=True)
+        start = time.perf_counter()
+        try:
+            results[name] = MODULES[name].main(module_args)
+        except Exception:  # noqa: BLE001 (report it and run the other benchmarks)
+            traceback.print_exc()
+            results[name] = None
+        print(f"\n({name}: {time.perf_counter() - start:.0f} s)", flush=True)
+    targets_table(results, args.quick)
+    print(f"\n(all benchmarks: {time.perf_counter() - started:.0f} s)")
+    return results
 
 
 if __name__ == "__main__":
