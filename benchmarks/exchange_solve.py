@@ -1,7 +1,7 @@
 """Measurements for the face-stress treatment of the earth-pressure laws (branch exchange-solve).
 
-    NUMBA_NUM_THREADS=1 python benchmarks/exchange_solve.py --v3 4 2 1
-    NUMBA_NUM_THREADS=1 python benchmarks/exchange_solve.py --rotation 2
+    OMP_NUM_THREADS=1 python benchmarks/exchange_solve.py --v3 4 2 1
+    OMP_NUM_THREADS=1 python benchmarks/exchange_solve.py --rotation 2
     ... --sweeps 0   (the face-by-face cap of before)    ... --drive 0 / 3   (other drive settings)
 
 V3: the one-dimensional parabolic cap under the yield criterion, a(5 s)

@@ -8,8 +8,8 @@ line, on the bed, and across it) about the centre of mass.  The rotation
 difference of a law at ``theta`` is the relative difference of its spread to
 the spread at theta = 0 on the same cell size.
 
-    NUMBA_NUM_THREADS=1 python benchmarks/frame_indifference.py [--cells 2 1] [--angles 0 30 45]
-    NUMBA_NUM_THREADS=1 python benchmarks/frame_indifference.py --convergence
+    OMP_NUM_THREADS=1 python benchmarks/frame_indifference.py [--cells 2 1] [--angles 0 30 45]
+    OMP_NUM_THREADS=1 python benchmarks/frame_indifference.py --convergence
 
 ``--convergence``: the self-convergence of the aligned cap at 4, 2, 1 and
 0.5 m cells (spreads, their changes per halving and the observed order

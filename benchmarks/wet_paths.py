@@ -176,7 +176,7 @@ def main(argv=None):
                 speedup[kind] = old["wall"] / new["wall"]
                 rows.append((kind, old["wall"], new["wall"], speedup[kind], old["substeps"], new["substeps"],
                              old["mean_wet"], new["mean_wet"]))
-            table(f"Against {a.baseline} ({base['sha'][:7]}), {title}; baseline best of {a.baseline_repeats}",
+            table(f"Against {a.baseline} ({base['sha'][:10]}), {title}; baseline best of {a.baseline_repeats}",
                   ("path", f"wall at {a.baseline} (s)", "wall here (s)", "speed-up (old / new)",
                    f"sub-steps at {a.baseline}", "sub-steps here", f"mean wet cells at {a.baseline}",
                    "mean wet cells here"), rows)
