@@ -9,17 +9,11 @@ the others still run. The wet-paths benchmark also measures the commit
 before the engine issue (``BASELINE``) in a temporary worktree.
 """
 import argparse
+import importlib
 import time
 import traceback
 
-import cold_start
-import memory
-import reference_case
-import scaling
-import scheme_floor
-import threads
 import throughput
-import wet_paths
 from _common import machine, table
 
 BASELINE = "974ae70"  # the commit before the engine issue (issue 13)
@@ -44,8 +38,6 @@ QUICK = {
     "wet_paths": ["--size", "200", "--duration", "10", "--baseline", BASELINE, "--baseline-repeats", "1"],
     "threads": ["--sizes", "50", "100", "--steps", "5"],
 }
-MODULES = {"throughput": throughput, "reference_case": reference_case, "scaling": scaling, "memory": memory,
-           "cold_start": cold_start, "scheme_floor": scheme_floor, "wet_paths": wet_paths, "threads": threads}
 
 
 def _rate(value):
@@ -141,7 +133,8 @@ def targets_table(results, quick):
             except Exception as error:  # noqa: BLE001 (a missing figure must not hide the other targets)
                 made = [(target, f"error reading the figures: {error!r}", None) for target in TARGET_NAMES[name]]
         else:
-            made = [(target, f"error: {name} failed", None) for target in TARGET_NAMES[name]]
+            why = f"error: {name} failed (see above)" if name in results else f"not run ({name})"
+            made = [(target, why, None) for target in TARGET_NAMES[name]]
         for target, measured, met in made:
             verdict = "-" if met is None else ("yes" if met else "no")
             if quick and met is not None:
@@ -164,8 +157,8 @@ def main(argv=None):
     for name, module_args in plan.items():
         print(f"\n## {name} {' '.join(module_args)}".rstrip(), flush=True)
         start = time.perf_counter()
-        try:
-            results[name] = MODULES[name].main(module_args)
+        try:  # imported here: scheme_floor needs numba, which only the bench extra installs
+            results[name] = importlib.import_module(name).main(module_args)
         except Exception:  # noqa: BLE001 (report it and run the other benchmarks)
             traceback.print_exc()
             results[name] = None

@@ -24,7 +24,6 @@ late is not counted; the speed-up is the baseline's wall time over this
 checkout's.
 """
 import argparse
-import importlib.util
 import json
 import os
 import shutil
@@ -114,7 +113,9 @@ def _git(*args, cwd):
 
 def measure_baseline(rev, size, cell, duration, repeats=2):
     """{path: figures} of commit ``rev`` in a child process, or a string saying why there are none."""
-    if importlib.util.find_spec("numba") is None:
+    try:
+        import numba  # noqa: F401  (the child needs it; this process only checks it is there)
+    except ImportError:
         return "n/a: the baseline needs numba (pip install .[bench])"
     root = _git("rev-parse", "--show-toplevel", cwd=HERE)
     sha = _git("rev-parse", "--verify", f"{rev}^{{commit}}", cwd=root)
