@@ -19,6 +19,7 @@ test: install
 	$(BIN)/python -m pytest -n 2 -m "slow or not slow"  # the default run plus the slow cases
 
 bench: install
+	$(BIN)/python -m pip install --quiet -e ".[test,bench]"
 	$(BIN)/python benchmarks/run_all.py  # prints the tables quoted in the README's performance section
 
 .PHONY: install example test bench

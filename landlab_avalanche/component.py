@@ -9,7 +9,7 @@ from ._validation import angle as _angle
 from ._validation import as_number, finite_positive as _finite_positive
 from .numerics.exchange import EXCHANGE_MODELS
 from .numerics.solver import FlowSolver
-from .numerics.state import any_momentum, checksum, fields_in_sync, momentum_energy, update_peaks
+from .numerics.state import any_momentum, checksum, fields_in_sync, momentum_energy, update_peaks, write_fields
 from .numerics.terrain import bed_geometry
 from .physics.earth_pressure import (
     EARTH_PRESSURE_MODELS,
@@ -667,6 +667,7 @@ class AvalancheFlow(Component):
         """Load the state from the fields if a user (or another component) changed them."""
         changed_bc = self._refresh_boundaries()
         self._refresh_terrain(force=changed_bc)
+        self._take_outputs()
         h = self._grid.at_node[_DEPTH]
         u = self._grid.at_node[_U]
         v = self._grid.at_node[_V]
@@ -720,33 +721,31 @@ class AvalancheFlow(Component):
 
     def _write_fields(self, state=True):
         """Write h, u, v from the state (unless ``state`` is False) and the speed derived from them."""
-        h = self._node2d(_DEPTH)
-        u = self._node2d(_U)
-        v = self._node2d(_V)
-        if state:
-            H = self._solver.H
-            h[:] = H * self._solver.cos_beta
-            wet = H > 0.0
-            np.divide(self._solver.QX, H, out=u, where=wet)
-            np.divide(self._solver.QY, H, out=v, where=wet)
-            u[~wet] = 0.0
-            v[~wet] = 0.0
-        uz = self._solver.b_x * u + self._solver.b_y * v
-        self._node2d(SPEED)[:] = np.sqrt(u * u + v * v + uz * uz)
+        write_fields(
+            self._solver.U, self._solver.T, self._node2d(_DEPTH), self._node2d(_U), self._node2d(_V),
+            self._node2d(SPEED), state,
+        )
         self._stale = False
+
+    def _take_outputs(self):
+        """The peak fields and the erodible depth as (rows, cols) views, for the sub-steps of one call.
+
+        Taken at the start of every call (a user may have replaced a field
+        since), so that a sub-step does not look the fields up on the grid.
+        """
+        self._peak_views = tuple(self._node2d(name) for name in (MAX_FLOW_DEPTH, MAX_SPEED, MAX_PRESSURE, ARRIVAL_TIME))
+        self._erodible_view = self._node2d(_ERODIBLE) if self._entrains else None
 
     def _update_outputs(self):
         """Outputs at creation: the inputs are left exactly as given, only derived fields are written."""
         self._write_fields(state=False)
+        self._take_outputs()
         self._update_peaks()
 
     def _update_peaks(self):
         update_peaks(
             self._solver.U, self._solver.T, self._status, self._density, self._peak_threshold, self._clock,
-            self._node2d(MAX_FLOW_DEPTH),
-            self._node2d(MAX_SPEED),
-            self._node2d(MAX_PRESSURE),
-            self._node2d(ARRIVAL_TIME), self._solver.box, self._solver.spans,
+            *self._peak_views, self._solver.box, self._solver.spans,
         )
 
     def reset_peaks(self):
@@ -779,8 +778,7 @@ class AvalancheFlow(Component):
 
     def _substep(self, max_dt):
         """One sub-step of the solver, at most ``max_dt`` seconds, and its bookkeeping; returns the step taken (s)."""
-        erodible = self._node2d(_ERODIBLE) if self._entrains else None
-        dt, out, taken = self._solver.substep(max_dt, erodible)
+        dt, out, taken = self._solver.substep(max_dt, self._erodible_view)
         if out is None:  # nothing to move: time passes
             self._clock += max_dt
             return max_dt

@@ -165,8 +165,8 @@ class FlowSolver:
         self.spans[:, 1] = n_cols
         self._row_wet = np.zeros((n_rows, 2), dtype=np.int64)  # scratch of track_wet_region
         self.unzeroed = True  # the thin-layer rule is still to be applied to a loaded state
-        # OpenMP threads of the parallel kernels: all there are (OMP_NUM_THREADS) where the region has at
-        # least PARALLEL_MIN_CELLS cells, one below (``track`` sets it)
+        # OpenMP threads of the parallel kernels: ``max_threads`` (all there are, OMP_NUM_THREADS; set it
+        # lower to use fewer) where the region has at least PARALLEL_MIN_CELLS cells, one below (``track``)
         self.max_threads = max_threads()
         self.threads = self.max_threads
         self._exchange_scratch = None
@@ -230,10 +230,13 @@ class FlowSolver:
             self.U, self.T, self.status, self.moving, self.rest, self.FX, self.FY, self.g, self.k_sup, self.cfl,
             self.dx, self.dy, self.box, self.spans, self._row_wet,
         )
-        if wet and self.max_threads > 1:
-            rows = self.spans[self.box[0]:self.box[1]]
-            cells = int(np.maximum(rows[:, 1] - rows[:, 0], 0).sum())
-            self.threads = self.max_threads if cells >= PARALLEL_MIN_CELLS else 1
+        if wet:
+            if self.max_threads > 1:
+                rows = self.spans[self.box[0]:self.box[1]]
+                cells = int(np.maximum(rows[:, 1] - rows[:, 0], 0).sum())
+                self.threads = self.max_threads if cells >= PARALLEL_MIN_CELLS else 1
+            else:
+                self.threads = 1
         return rate if wet else None
 
     def stable_step(self, rate=None):

@@ -150,3 +150,31 @@ def update_peaks(const double[:, :, ::1] U, const double[:, :, ::1] T, const int
                     max_speed[r, c] = sqrt(speed2)
                 if density * speed2 > max_pressure[r, c]:
                     max_pressure[r, c] = density * speed2
+
+
+def write_fields(const double[:, :, ::1] U, const double[:, :, ::1] T, double[:, :] h, double[:, :] u,
+                 double[:, :] v, double[:, :] speed, bint state=True):
+    """The fields from the state in one pass: h = H cos(beta) (m), u = Q / H (m/s, 0 where dry), and the speed.
+
+    The speed is that of the bed-parallel velocity, ``sqrt(u^2 + v^2 + u_z^2)``
+    with ``u_z = b_X u + b_Y v`` (m/s). Without ``state`` only the speed is
+    written, from the fields u and v as they are.
+    """
+    cdef Py_ssize_t r, c
+    cdef double H, ux, uy, uz
+    with nogil:
+        for r in range(U.shape[1]):
+            for c in range(U.shape[2]):
+                if state:
+                    H = U[_MASS, r, c]
+                    h[r, c] = H * T[_COS, r, c]
+                    if H > 0.0:
+                        u[r, c] = U[_MX, r, c] / H
+                        v[r, c] = U[_MY, r, c] / H
+                    else:
+                        u[r, c] = 0.0
+                        v[r, c] = 0.0
+                ux = u[r, c]
+                uy = v[r, c]
+                uz = T[_BX, r, c] * ux + T[_BY, r, c] * uy
+                speed[r, c] = sqrt(ux * ux + uy * uy + uz * uz)
