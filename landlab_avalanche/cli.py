@@ -1,10 +1,12 @@
-"""Command-line interface: ``landlab-avalanche example`` runs the built-in example, ``run`` a DEM and a release file."""
+"""Command-line interface: ``landlab-avalanche example``, ``run`` (a DEM and a release, or a run file) and ``init``."""
 import argparse
 import math
 import sys
 import time
 import warnings
 
+
+import numpy as np
 
 from ._validation import angle, finite_positive
 from .physics import EARTH_PRESSURE_MODELS
@@ -80,7 +82,7 @@ _angle = _argument(angle)
 
 def build_parser():
     """The argument parser of ``landlab-avalanche``."""
-    parser = argparse.ArgumentParser(
+    parser = _Parser(
         prog="landlab-avalanche",
         description="Rapid granular mass flows (avalanches, dry debris) with Landlab.",
     )
@@ -118,52 +120,87 @@ def build_parser():
 
     run = sub.add_parser(
         "run",
-        help="run a DEM file with a release file; write a netCDF of the run and GIS rasters of the peaks",
+        help="run a DEM with a release (or a run file, CONFIG.toml); write a netCDF of the run and GIS rasters",
         description=(
-            "Load a DEM (ESRI ASCII .asc, netCDF .nc or GeoTIFF .tif), release the material given by a "
-            "shapefile of polygons (.shp, thickness from an attribute or --release-thickness) or by a "
-            "thickness raster, run AvalancheFlow until the flow stops, and write OUT/run.nc (time slices, "
-            "peaks, arrival time, deposit, mass log) and the peak fields as rasters in the DEM's format."
+            "Either `run CONFIG.toml` (a run file; `landlab-avalanche init` writes a commented one) or "
+            "`run DEM [RELEASE]`: load a DEM (ESRI ASCII .asc, netCDF .nc or GeoTIFF .tif), release the "
+            "material given by polygons (.shp, thickness from an attribute or --release-thickness), a "
+            "thickness raster, a mask raster (--release-mask) or a slope rule (--release-slope), run "
+            "AvalancheFlow until the flow stops, and write OUT/run.nc (time slices, peaks, arrival time, "
+            "deposit, mass log), the peak fields as rasters in the DEM's format and OUT/config_used.toml "
+            "(the complete configuration, to repeat the run). Options given with a run file override it."
         ),
     )
-    run.add_argument("dem", help="DEM file (.asc, .nc, .tif)")
-    run.add_argument("release", help="release: polygons (.shp) or a thickness raster (.asc, .nc, .tif)")
-    run.add_argument("--out", default="avalanche_out", metavar="DIR",
-                     help="directory for the results (default avalanche_out)")
-    run.add_argument("--release-thickness", type=_number("m"), default=None, metavar="M",
-                     help="thickness of every polygon (m); default: the shapefile attribute 'thickness'")
-    run.add_argument("--thickness-measured", choices=("vertical", "bed_normal"), default="vertical",
-                     help="how the release thickness is measured (default vertical; converted with cos beta)")
-    run.add_argument("--friction-angle", type=_angle, default=30.0, metavar="DEG",
-                     help="basal friction angle delta (deg, default 30; Coulomb law)")
-    run.add_argument("--basal-friction", choices=("coulomb", "voellmy"), default="coulomb",
-                     help="basal friction law (default coulomb)")
-    run.add_argument("--voellmy-mu", type=_number("(-)"), default=0.155, metavar="MU",
-                     help="Voellmy dry-friction coefficient (-, default 0.155)")
-    run.add_argument("--voellmy-xi", type=_number("m/s2"), default=1000.0, metavar="XI",
-                     help="Voellmy turbulent coefficient (m/s2, default 1000)")
-    run.add_argument("--earth-pressure", choices=EARTH_PRESSURE_MODELS, default="yield_criterion",
-                     help="earth-pressure law (default yield_criterion)")
-    run.add_argument("--boundaries", choices=("open", "closed"), default="open",
-                     help="DEM edges: open (mass leaves, counted) or closed walls (default open)")
-    run.add_argument("--nodata-boundaries", choices=("open", "closed"), default="open",
-                     help="where nodata surrounds the DEM's data: open (the DEM ends there, mass leaves, "
-                          "counted) or closed walls (default open)")
-    run.add_argument("--max-time", type=_number("s"), default=300.0, metavar="S",
-                     help="longest time to simulate (s, default 300)")
-    run.add_argument("--stop-fraction", type=_fraction, default=STOP_FRACTION, metavar="F",
-                     help=f"the flow has stopped when its kinetic energy is below F times its peak "
-                          f"(-, default {STOP_FRACTION:g}; 0 waits for every velocity to be zero)")
-    run.add_argument("--thin-layer", type=_number("m"), default=RUN_THIN_LAYER, metavar="M",
-                     help=f"minimum flowing thickness: a layer thinner than M is deposited, its mass kept "
-                          f"(m, default {RUN_THIN_LAYER:g}; AvalancheFlow's own default 1e-6 keeps films flowing)")
-    run.add_argument("--output-interval", type=_number("s"), default=5.0, metavar="S",
-                     help="time between snapshots in run.nc (s, default 5)")
-    run.add_argument("--format", choices=("asc", "tif"), default=None,
-                     help="format of the peak rasters (default: the DEM's, asc for netCDF DEMs)")
-    run.add_argument("--progress", action=argparse.BooleanOptionalAction, default=None,
-                     help="show a progress bar on standard error (default: on if it is a terminal)")
+    run.add_argument("inputs", nargs="+", metavar="INPUT",
+                     help="CONFIG.toml (a run file), or DEM [RELEASE]: a DEM file (.asc, .nc, .tif) and a release: polygons (.shp) or a "
+                          "raster (.asc, .nc, .tif) of thickness (or of a mask, with --release-mask)")
+    g = run.add_argument_group("terrain and release")
+    g.add_argument("--boundaries", choices=("open", "closed"), default=None,
+                   help="DEM edges: open (mass leaves, counted) or closed walls (default open)")
+    g.add_argument("--nodata-boundaries", choices=("open", "closed"), default=None,
+                   help="where nodata surrounds the DEM's data: open (the DEM ends there, mass leaves, "
+                        "counted) or closed walls (default open)")
+    g.add_argument("--release-thickness", type=_number("m"), default=None, metavar="M",
+                   help="release thickness (m): of every polygon (default: the shapefile attribute "
+                        "'thickness'), of a mask or of the slope rule")
+    g.add_argument("--thickness-measured", choices=("vertical", "bed_normal"), default=None,
+                   help="how the release thickness is measured (default vertical; converted with cos beta)")
+    g.add_argument("--release-mask", action="store_true", default=None,
+                   help="RELEASE is a mask raster: released where nonzero, --release-thickness thick")
+    g.add_argument("--release-slope", type=_number("deg", allow_zero=True), nargs=2, default=None,
+                   metavar=("MIN", "MAX"),
+                   help="release the cells whose slope lies between MIN and MAX deg (no RELEASE file)")
+    g.add_argument("--release-min-elevation", type=float, default=None, metavar="Z",
+                   help="with --release-slope: only cells at or above Z m")
+    g.add_argument("--release-max-elevation", type=float, default=None, metavar="Z",
+                   help="with --release-slope: only cells at or below Z m")
+    g.add_argument("--clip-to-core", action="store_true", default=None,
+                   help="release nothing on the DEM's edge and nodata-edge nodes instead of refusing such a release")
+    g.add_argument("--erodible-depth", default=None, metavar="M_OR_RASTER",
+                   help="erodible bed thickness (m, or a raster of it) for --entrainment-coefficient")
+    p = run.add_argument_group("physics (the keywords of AvalancheFlow, with its defaults except the "
+                               "basal friction angle, 30 deg, and the thin layer, 0.01 m)")
+    p.add_argument("--friction-angle", dest="basal_friction_angle", type=float, default=None, metavar="DEG",
+                   help="basal friction angle delta of the Coulomb law (deg, default 30)")
+    choices = _physics_choices()
+    for key, default in _physics_defaults().items():
+        if key == "basal_friction_angle":
+            continue
+        flag = "--" + key.replace("_", "-")
+        units = _PHYSICS_UNITS.get(key, "")
+        if isinstance(default, bool):
+            p.add_argument(flag, dest=key, action=argparse.BooleanOptionalAction, default=None,
+                           help=f"{units} (default {'on' if default else 'off'})")
+        elif isinstance(default, str):
+            p.add_argument(flag, dest=key, choices=choices.get(key), default=None,
+                           help=f"{units} (default {default})")
+        else:
+            p.add_argument(flag, dest=key, type=float, default=None, metavar="X", help=f"{units} (default {default:g})")
+    o = run.add_argument_group("run and output")
+    o.add_argument("--max-time", type=_number("s"), default=None, metavar="S",
+                   help="longest time to simulate (s, default 300)")
+    o.add_argument("--stop-fraction", type=_fraction, default=None, metavar="F",
+                   help=f"the flow has stopped when its kinetic energy is below F times its peak "
+                        f"(-, default {STOP_FRACTION:g}; 0 waits for every velocity to be zero)")
+    o.add_argument("--output-interval", type=_number("s"), default=None, metavar="S",
+                   help="time between snapshots in run.nc (s, default 5)")
+    o.add_argument("--out", default=None, metavar="DIR", help="directory for the results (default avalanche_out)")
+    o.add_argument("--format", choices=("asc", "tif"), default=None,
+                   help="format of the peak rasters (default: the DEM's, asc for netCDF DEMs)")
+    o.add_argument("--plot", default=None, metavar="PNG",
+                   help="save maps of the peak depth, speed and pressure to PNG (in the results directory)")
+    o.add_argument("--progress", action=argparse.BooleanOptionalAction, default=None,
+                   help="show the progress on standard error (default: on if it is a terminal)")
+    o.add_argument("--quiet", action="store_true", help="no progress output")
     run.set_defaults(handler=_run)
+
+    init = sub.add_parser(
+        "init", help="write a commented example run file (avalanche.toml) to edit and run",
+        description="Write a commented example run file for `landlab-avalanche run CONFIG.toml`.",
+    )
+    init.add_argument("path", nargs="?", default="avalanche.toml", help="file to write (default avalanche.toml)")
+    init.add_argument("--force", action="store_true", help="overwrite the file if it exists")
+    init.set_defaults(handler=_init)
     return parser
 
 
@@ -359,12 +396,92 @@ def _example(args):
     return 0
 
 
+def run_config(config, progress=False):
+    """Run the checked configuration of a run (:func:`landlab_avalanche.config.check_config`) and write its results.
+
+    Loads the DEM, releases the material, runs AvalancheFlow until the flow
+    stops, and writes into ``output.directory``: ``run.nc`` (time slices,
+    peaks, arrival time, deposit, mass log), the peak rasters and
+    ``config_used.toml`` (the configuration, complete, to repeat the run),
+    and the maps if ``output.plot`` is set.
+
+    Returns
+    -------
+    dict
+        ``flow`` (the component), ``netcdf`` (path), ``rasters`` (paths),
+        ``config`` (path of config_used.toml), ``plot`` (path or None),
+        ``runout`` (:class:`~landlab_avalanche.runout.RunoutSummary`) and
+        ``stop_reason`` (``"stopped"``, ``"kinetic_energy"`` or ``"max_time"``;
+        also in the attributes of ``run.nc``).
+    """
+    import os
+
+    from . import io
+    from .component import AvalancheFlow
+    from .config import dump_config
+    from .fields import ERODIBLE_DEPTH
+    from .runout import runout
+
+    dem, rel, out = config["dem"], config["release"], config["output"]
+    grid = io.load_dem(dem["path"], boundaries=dem["boundaries"], nodata_boundaries=dem["nodata_boundaries"])
+    fmt = out["format"]
+    if fmt is None:  # the DEM's own format; ESRI ASCII holds square cells only
+        tif = os.path.splitext(dem["path"])[1].lower() in (".tif", ".tiff") or grid.dx != grid.dy
+        fmt = "tif" if tif else "asc"
+    elif fmt == "asc" and grid.dx != grid.dy:
+        raise ValueError(f"output.format: ESRI ASCII needs square cells (the DEM has dx={grid.dx:g}, "
+                         f"dy={grid.dy:g} m); use tif")
+    common = dict(measured=rel["measured"])
+    if rel["polygons"] is not None:
+        io.release_from_polygons(grid, rel["polygons"], thickness=rel["thickness"], clip_to_core=rel["clip_to_core"],
+                                 **common)
+        source = rel["polygons"]
+    elif rel["raster"] is not None:
+        io.release_from_raster(grid, rel["raster"], clip_to_core=rel["clip_to_core"], **common)
+        source = rel["raster"]
+    elif rel["mask"] is not None:
+        values = io.raster_on_grid(grid, rel["mask"])
+        io.release_from_mask(grid, ~np.isnan(values) & (values != 0.0), rel["thickness"],
+                             clip_to_core=rel["clip_to_core"], **common)
+        source = rel["mask"]
+    else:
+        slope = rel["slope"]
+        io.release_from_slope(grid, rel["thickness"], slope["min_angle"], slope["max_angle"],
+                              min_elevation=slope["min_elevation"], max_elevation=slope["max_elevation"], **common)
+        source = f"slopes of {slope['min_angle']:g}-{slope['max_angle']:g} deg"
+    erodible = config["bed"]["erodible_depth"]
+    if erodible is not None:
+        depth = io.raster_on_grid(grid, erodible) if isinstance(erodible, str) else np.full(grid.number_of_nodes,
+                                                                                           erodible)
+        grid.add_field(ERODIBLE_DEPTH, np.where(np.isnan(depth), 0.0, depth), at="node", clobber=True)
+    flow = AvalancheFlow(grid, **config["physics"])
+    if flow.initial_volume <= 0.0:
+        raise ValueError(f"release: {source} releases no mass on the DEM's core nodes")
+    os.makedirs(out["directory"], exist_ok=True)
+    used = os.path.join(out["directory"], "config_used.toml")
+    with open(used, "w") as f:
+        f.write(dump_config(config, header="The configuration of a landlab-avalanche run, complete: "
+                                           "`landlab-avalanche run config_used.toml` repeats it."))
+    recorder = io.Recorder(flow, interval=config["run"]["output_interval"])
+    recorder.run(config["run"]["max_time"], until_stopped=True, progress=progress,
+                 kinetic_energy_fraction=config["run"]["stop_fraction"])
+    netcdf = recorder.to_netcdf(os.path.join(out["directory"], "run.nc"))
+    rasters = io.write_peak_rasters(grid, out["directory"], fmt=fmt)
+    summary = runout(recorder.to_dataset(), thickness_threshold=RUNOUT_THRESHOLD, pressure_threshold=1.0)
+    plot = None
+    if out["plot"] is not None:
+        plot = out["plot"] if os.path.isabs(out["plot"]) else os.path.join(out["directory"], out["plot"])
+        _plot_peaks(grid, plot)
+    return {"flow": flow, "netcdf": netcdf, "rasters": rasters, "config": used, "plot": plot, "runout": summary,
+            "stop_reason": recorder.stop_reason}
+
+
 def run_files(
     dem, release, out="avalanche_out", release_thickness=None, thickness_measured="vertical",
     boundaries="open", max_time=300.0, output_interval=5.0, raster_format=None, progress=False,
     stop_fraction=STOP_FRACTION, nodata_boundaries="open", **parameters,
 ):
-    """From a DEM file and a release file to a netCDF of the run and GIS rasters of the peak fields.
+    """From a DEM file and a release file (polygons or a thickness raster) to the results of :func:`run_config`.
 
     Parameters
     ----------
@@ -374,7 +491,7 @@ def run_files(
         Polygons (.shp, :func:`~landlab_avalanche.io.release_from_polygons`) or a
         thickness raster on the DEM's grid (:func:`~landlab_avalanche.io.release_from_raster`).
     out : str or path-like
-        Directory for ``run.nc`` and the peak rasters (created if needed).
+        Directory of the results (created if needed).
     release_thickness : float, optional
         Thickness (m) of every polygon; default the shapefile's ``thickness`` attribute.
     thickness_measured : {"vertical", "bed_normal"}
@@ -382,86 +499,209 @@ def run_files(
     boundaries : {"open", "closed"}
         DEM edges: open (mass leaves and is counted in ``volume_out``) or walls.
     max_time : float
-        Longest time simulated (s); the run ends earlier when the flow has
-        stopped (see `stop_fraction`).
+        Longest time simulated (s); the run ends earlier when the flow has stopped.
     output_interval : float
         Time between snapshots (s).
     raster_format : {"asc", "tif"}, optional
         Format of the peak rasters; default the DEM's own (asc for netCDF).
     progress : bool
-        Show a progress bar on standard error.
+        Show the progress on standard error.
     stop_fraction : float
         The run ends when every velocity is zero or the kinetic energy is
-        below this fraction (-) of its peak (``Recorder.run(...,
-        until_stopped=True, kinetic_energy_fraction=stop_fraction)``);
-        0 waits for a true stop.
+        below this fraction (-) of its peak; 0 waits for a true stop.
     nodata_boundaries : {"open", "closed"}
-        Where nodata surrounds the data: open (the DEM ends there; mass leaves
-        and is counted) or walls (:func:`~landlab_avalanche.io.load_dem`).
+        Where nodata surrounds the data: open or walls (:func:`~landlab_avalanche.io.load_dem`).
     **parameters
-        Keywords of :class:`~landlab_avalanche.AvalancheFlow`.
+        Keywords of :class:`~landlab_avalanche.AvalancheFlow` (``thin_layer`` defaults to 0.01 m here).
 
     Returns
     -------
     dict
-        ``flow`` (the component), ``netcdf`` (path), ``rasters`` (paths),
-        ``runout`` (:class:`~landlab_avalanche.runout.RunoutSummary`) and
-        ``stop_reason`` (why the run ended: ``"stopped"``,
-        ``"kinetic_energy"`` or ``"max_time"``; also in the attributes of
-        ``run.nc``).
+        As :func:`run_config`.
     """
     import os
 
-    from . import io
-    from .component import AvalancheFlow
-    from .runout import runout
-    from .stop_rule import check_fraction
+    from .config import check_config
 
-    stop_fraction = check_fraction(stop_fraction, name="stop_fraction")
-    grid = io.load_dem(dem, boundaries=boundaries, nodata_boundaries=nodata_boundaries)
-    if raster_format is None:  # the DEM's own format; ESRI ASCII holds square cells only
-        tif = os.path.splitext(str(dem))[1].lower() in (".tif", ".tiff") or grid.dx != grid.dy
-        raster_format = "tif" if tif else "asc"
-    elif raster_format == "asc" and grid.dx != grid.dy:
-        raise ValueError(f"raster_format: ESRI ASCII needs square cells (the DEM has dx={grid.dx}, dy={grid.dy}); use 'tif'")
-    kind = os.path.splitext(str(release))[1].lower()
-    if kind == ".shp":
-        io.release_from_polygons(grid, release, thickness=release_thickness, measured=thickness_measured)
+    kind = "polygons" if os.path.splitext(str(release))[1].lower() == ".shp" else "raster"
+    if kind == "raster" and release_thickness is not None:
+        raise ValueError("release_thickness: only for polygon (.shp) releases; a raster gives its own thickness")
+    raw = {
+        "dem": {"path": os.fspath(dem), "boundaries": boundaries, "nodata_boundaries": nodata_boundaries},
+        "release": {kind: os.fspath(release), "measured": thickness_measured,
+                    **({} if release_thickness is None else {"thickness": release_thickness})},
+        "physics": parameters,
+        "run": {"max_time": max_time, "stop_fraction": stop_fraction, "output_interval": output_interval},
+        "output": {"directory": os.fspath(out), **({} if raster_format is None else {"format": raster_format})},
+    }
+    return run_config(check_config(_plain(raw), base=os.getcwd()), progress=progress)
+
+
+def _plain(raw):
+    """``raw`` with numpy numbers as Python numbers (a config holds TOML's types)."""
+    def plain(value):
+        if isinstance(value, dict):
+            return {k: plain(v) for k, v in value.items()}
+        if isinstance(value, np.generic):
+            return value.item()
+        return value
+
+    return plain(raw)
+
+
+def _physics_defaults():
+    from .config import physics_defaults
+
+    return physics_defaults()
+
+
+#: Units or meaning of the physics flags of ``run`` (the help of AvalancheFlow's keywords).
+_PHYSICS_UNITS = {
+    "internal_friction_angle": "internal friction angle phi (deg)",
+    "earth_pressure": "earth-pressure law",
+    "yield_criterion": "yield criterion of the earth-pressure law",
+    "density": "bulk density (kg/m3; snow 200-400, debris about 2000)",
+    "g": "gravity (m/s2)",
+    "cfl": "Courant number (-)",
+    "thin_layer": "minimum flowing thickness: thinner layers are deposited, their mass kept (m)",
+    "strain_rate_regularization": "regularisation of the state of rest (1/s)",
+    "k_min": "smallest earth-pressure coefficient (-)",
+    "k_max": "largest earth-pressure coefficient (-)",
+    "peak_threshold": "thickness from which speed and pressure count in the peak maps (m)",
+    "basal_friction": "basal friction law",
+    "voellmy_mu": "Voellmy dry-friction coefficient (-)",
+    "voellmy_xi": "Voellmy turbulent coefficient (m/s2)",
+    "yield_stress": "Voellmy-Salm yield stress (Pa)",
+    "pouliquen_delta1": "Pouliquen-Forterre delta1 (deg)",
+    "pouliquen_delta2": "Pouliquen-Forterre delta2 (deg)",
+    "pouliquen_beta": "Pouliquen-Forterre beta (-)",
+    "pouliquen_length": "Pouliquen-Forterre length L (m)",
+    "curvature": "centrifugal load of the bed's curvature in the friction",
+    "entrainment_coefficient": "entrainment coefficient (1/m; needs --erodible-depth)",
+    "cohesion": "cohesion of the yield criterion (Pa)",
+    "upsilon_max": "cap of the cohesive generalized friction coefficient (-)",
+}
+
+
+def _physics_choices():
+    from .config import _CHOICES
+
+    return {key: values for (table, key), values in _CHOICES.items() if table == "physics"}
+
+
+def _overrides(args):
+    """The configuration tables given by the options of ``run`` (paths absolute: they start from here)."""
+    import os
+
+    def path(value):
+        return None if value is None else os.path.abspath(value)
+
+    raw = {"dem": {}, "release": {}, "physics": {}, "bed": {}, "run": {}, "output": {}}
+    for key in ("boundaries", "nodata_boundaries"):
+        if getattr(args, key) is not None:
+            raw["dem"][key] = getattr(args, key)
+    if args.release_thickness is not None:
+        raw["release"]["thickness"] = args.release_thickness
+    if args.thickness_measured is not None:
+        raw["release"]["measured"] = args.thickness_measured
+    if args.clip_to_core:
+        raw["release"]["clip_to_core"] = True
+    if args.release_slope is not None:
+        slope = {"min_angle": args.release_slope[0], "max_angle": args.release_slope[1]}
+        if args.release_min_elevation is not None:
+            slope["min_elevation"] = args.release_min_elevation
+        if args.release_max_elevation is not None:
+            slope["max_elevation"] = args.release_max_elevation
+        raw["release"]["slope"] = slope
+    elif args.release_min_elevation is not None or args.release_max_elevation is not None:
+        raise ValueError("--release-min-elevation, --release-max-elevation: only with --release-slope MIN MAX")
+    if args.erodible_depth is not None:
+        try:
+            raw["bed"]["erodible_depth"] = float(args.erodible_depth)
+        except ValueError:
+            raw["bed"]["erodible_depth"] = path(args.erodible_depth)
+    for key in _physics_defaults():
+        if getattr(args, key, None) is not None:
+            raw["physics"][key] = getattr(args, key)
+    for key in ("max_time", "stop_fraction", "output_interval"):
+        if getattr(args, key) is not None:
+            raw["run"][key] = getattr(args, key)
+    if args.out is not None:
+        raw["output"]["directory"] = path(args.out)
+    if args.format is not None:
+        raw["output"]["format"] = args.format
+    if args.plot is not None:
+        raw["output"]["plot"] = args.plot
+    return raw
+
+
+def _configuration(args):
+    """The checked configuration of ``run``: the run file's (if one is given) with the options over it."""
+    import os
+    import tomllib
+
+    from .config import check_config
+
+    overrides = _overrides(args)
+    inputs = args.inputs
+    if len(inputs) == 1 and inputs[0].lower().endswith(".toml"):
+        if args.release_mask:
+            raise ValueError("--release-mask: the run file says what its release is (release.mask)")
+        path = inputs[0]
+        if not os.path.isfile(path):
+            raise ValueError(f"config: no such file: {path}")
+        try:
+            with open(path, "rb") as f:
+                raw = tomllib.load(f)
+        except tomllib.TOMLDecodeError as error:
+            raise ValueError(f"config: {path} is not valid TOML ({error})") from None
+        base = os.path.dirname(os.path.abspath(path))
+    elif len(inputs) <= 2:
+        raw = {"dem": {"path": os.path.abspath(inputs[0])}, "release": {}}
+        if len(inputs) == 2:
+            release = os.path.abspath(inputs[1])
+            if args.release_slope is not None:
+                raise ValueError(f"--release-slope: releases by the slope rule, not from {inputs[1]}; give one of them")
+            if release.lower().endswith(".shp"):
+                if args.release_mask:
+                    raise ValueError("--release-mask: RELEASE must then be a raster, not a shapefile")
+                raw["release"]["polygons"] = release
+            else:
+                raw["release"]["mask" if args.release_mask else "raster"] = release
+        elif args.release_slope is None:
+            raise ValueError("RELEASE: give a release file (polygons or a raster) or --release-slope MIN MAX")
+        base = os.getcwd()
     else:
-        if release_thickness is not None:
-            raise ValueError("release_thickness: only for polygon (.shp) releases; a raster gives its own thickness")
-        io.release_from_raster(grid, release, measured=thickness_measured)
-    flow = AvalancheFlow(grid, **parameters)
-    if flow.initial_volume <= 0.0:
-        raise ValueError(f"release: {release!r} releases no mass on the DEM's core nodes")
-    recorder = io.Recorder(flow, interval=output_interval)
-    recorder.run(max_time, until_stopped=True, progress=progress, kinetic_energy_fraction=stop_fraction)
-    os.makedirs(out, exist_ok=True)
-    netcdf = recorder.to_netcdf(os.path.join(out, "run.nc"))
-    rasters = io.write_peak_rasters(grid, out, fmt=raster_format)
-    summary = runout(recorder.to_dataset(), thickness_threshold=RUNOUT_THRESHOLD, pressure_threshold=1.0)
-    return {"flow": flow, "netcdf": netcdf, "rasters": rasters, "runout": summary, "stop_reason": recorder.stop_reason}
+        raise ValueError(f"inputs: give CONFIG.toml or DEM [RELEASE], got {len(inputs)} files")
+    for table, keys in overrides.items():
+        if keys:
+            merged = raw.setdefault(table, {})
+            if not isinstance(merged, dict):
+                raise ValueError(f"[{table}]: must be a table of keys, got {merged!r}")
+            if table == "release" and any(k in keys for k in ("slope",)):
+                for kind in ("polygons", "raster", "mask"):
+                    merged.pop(kind, None)
+            merged.update(keys)
+    return check_config(raw, base=base)
+
+
+def _plot_peaks(grid, path):
+    import matplotlib
+
+    matplotlib.use("Agg")
+    from .plot import plot_maps
+
+    plot_maps(grid, fields=(MAX_FLOW_DEPTH, MAX_SPEED, MAX_PRESSURE), path=path)
 
 
 def _run(args):
-    progress = sys.stderr.isatty() if args.progress is None else args.progress
-    parameters = {
-        "basal_friction": args.basal_friction, "earth_pressure": args.earth_pressure, "thin_layer": args.thin_layer,
-    }
-    if args.basal_friction == "coulomb":
-        parameters["basal_friction_angle"] = args.friction_angle
-    else:
-        parameters.update(voellmy_mu=args.voellmy_mu, voellmy_xi=args.voellmy_xi)
+    config = _configuration(args)
+    progress = False if args.quiet else (sys.stderr.isatty() if args.progress is None else args.progress)
     start = time.perf_counter()
-    result = run_files(
-        args.dem, args.release, out=args.out, release_thickness=args.release_thickness,
-        thickness_measured=args.thickness_measured, boundaries=args.boundaries, max_time=args.max_time,
-        output_interval=args.output_interval, raster_format=args.format, progress=progress,
-        stop_fraction=args.stop_fraction, nodata_boundaries=args.nodata_boundaries, **parameters,
-    )
+    result = run_config(config, progress=progress)
     flow, summary = result["flow"], result["runout"]
-    stopped = describe_stop(result["stop_reason"], args.stop_fraction)
-    print(f"landlab-avalanche run: {args.dem} with release {args.release}")
+    stopped = describe_stop(result["stop_reason"], config["run"]["stop_fraction"])
+    print(f"landlab-avalanche run: {config['dem']['path']}")
     print(f"simulated {flow.elapsed_time:.2f} s in {flow.number_of_substeps} sub-steps "
           f"({time.perf_counter() - start:.2f} s wall); flow stopped: {stopped}")
     print(f"released {flow.initial_volume:.1f} m3, in domain {flow.volume:.1f} m3, out {flow.volume_out:.1f} m3")
@@ -469,10 +709,35 @@ def _run(args):
           f"{summary.com_path_length:.1f} m, {summary.com_travel_angle:.2f} deg")
     print(f"reached area {summary.reached_area:.0f} m2 (peak depth > {RUNOUT_THRESHOLD:g} m), "
           f"{summary.pressure_area:.0f} m2 above 1 kPa")
-    print(f"wrote {result['netcdf']}")
-    for path in result["rasters"]:
-        print(f"wrote {path}")
+    for path in (result["netcdf"], *result["rasters"], result["config"], result["plot"]):
+        if path is not None:
+            print(f"wrote {path}")
     return 0
+
+
+def _init(args):
+    import os
+
+    from .config import EXAMPLE
+
+    if os.path.exists(args.path) and not args.force:
+        raise ValueError(f"init: {args.path} exists; pass --force to overwrite it")
+    with open(args.path, "w") as f:
+        f.write(EXAMPLE)
+    print(f"wrote {args.path}: edit dem.path and the release, then `landlab-avalanche run {args.path}`")
+    return 0
+
+
+class _Parser(argparse.ArgumentParser):
+    """argparse's parser with one-line errors and exit status 1, as every other error of the command."""
+
+    def error(self, message):
+        self.exit(1, f"{self.prog}: error: {message} (see {self.prog} --help)\n")
+
+
+def _one_line_warning(message, category, filename, lineno, file=None, line=None):
+    """Warnings as one line on standard error, without the source line."""
+    print(f"landlab-avalanche: warning: {message}", file=sys.stderr if file is None else file)
 
 
 def main(argv=None):
@@ -486,12 +751,24 @@ def main(argv=None):
     Returns
     -------
     int
-        0 on success, 2 if the input was rejected.
+        0 on success, 1 if the input was rejected (one line on standard
+        error names the option, key or file and what is allowed).
     """
     parser = build_parser()
     args = parser.parse_args(argv)
+    shown = warnings.showwarning
+    warnings.showwarning = _one_line_warning
     try:
         return args.handler(args)
-    except ValueError as error:
-        print(f"{parser.prog}: error: {error}", file=sys.stderr)
-        return 2
+    except (ValueError, OSError) as error:
+        message = str(error) if not isinstance(error, OSError) or not error.filename else (
+            f"{error.strerror or error}: {error.filename}")
+        print(f"{parser.prog}: error: {message}", file=sys.stderr)
+        return 1
+    except Exception as error:  # noqa: BLE001 - a reader's own exception (pyshp, netCDF4) as one line too
+        if type(error).__module__.startswith(("shapefile", "netCDF4", "rasterio")):
+            print(f"{parser.prog}: error: {type(error).__name__}: {error}", file=sys.stderr)
+            return 1
+        raise
+    finally:
+        warnings.showwarning = shown

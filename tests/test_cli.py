@@ -140,11 +140,11 @@ def test_plot_writes_png(capsys, tmp_path):
 def test_bad_input_is_rejected(capsys):
     with pytest.raises(SystemExit) as info:
         main(["example", "--cell-size", "-1"])
-    assert info.value.code == 2
+    assert info.value.code == 1
     assert "--cell-size" in capsys.readouterr().err
     # savage_hutter needs delta <= phi (35 deg): the component's message is shown
     status = main(["example", "--cell-size", "40", "--friction-angle", "40", "--earth-pressure", "savage_hutter"])
-    assert status == 2
+    assert status == 1
     assert "basal_friction_angle" in capsys.readouterr().err
 
 

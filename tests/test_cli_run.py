@@ -56,14 +56,14 @@ def test_run_writes_netcdf_and_peak_rasters_in_the_dem_format(capsys, tmp_path, 
 def test_run_rejects_a_release_that_misses_the_dem(capsys, tmp_path):
     _, dem = _dem(tmp_path)
     release = _polygon(tmp_path, 5000.0, 5100.0, 5000.0, 5100.0, 1.0)
-    assert main(["run", str(dem), str(release), "--out", str(tmp_path / "o"), "--no-progress"]) == 2
+    assert main(["run", str(dem), str(release), "--out", str(tmp_path / "o"), "--no-progress"]) == 1
     assert "error" in capsys.readouterr().err
 
 
 def test_a_release_on_the_dem_edge_is_refused_not_clipped(capsys, tmp_path):
     _, dem = _dem(tmp_path)
     release = _polygon(tmp_path, -20.0, 40.0, 75.0, 125.0, 1.0)  # reaches over the west edge
-    assert main(["run", str(dem), str(release), "--out", str(tmp_path / "o"), "--no-progress"]) == 2
+    assert main(["run", str(dem), str(release), "--out", str(tmp_path / "o"), "--no-progress"]) == 1
     err = capsys.readouterr().err
     assert "boundary" in err or "core" in err
 
@@ -137,9 +137,9 @@ def test_run_stop_fraction_and_nodata_boundaries_are_checked(capsys, tmp_path):
         assert option in err
     from landlab_avalanche.cli import run_files
 
-    with pytest.raises(ValueError, match=r"^stop_fraction: must lie in \[0, 1\)"):
+    with pytest.raises(ValueError, match=r"^run.stop_fraction: must lie in \[0, 1\)"):
         run_files(dem, release, out=tmp_path / "o", stop_fraction=2.0)
-    with pytest.raises(ValueError, match=r"^nodata_boundaries: "):
+    with pytest.raises(ValueError, match=r"^dem.nodata_boundaries: "):
         run_files(dem, release, out=tmp_path / "o", nodata_boundaries="walls")
 
 

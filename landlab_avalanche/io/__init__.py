@@ -3,7 +3,9 @@ from .checkpoint import read_checkpoint, write_checkpoint
 from .dem import get_crs_wkt, load_dem, read_raster_values, set_crs_wkt
 from .rasters import write_peak_rasters, write_raster
 from .recorder import Recorder
-from .release import nodes_in_polygon, release_from_mask, release_from_polygons, release_from_raster
+from .release import (
+    nodes_in_polygon, raster_on_grid, release_from_mask, release_from_polygons, release_from_raster, release_from_slope,
+)
 
 __all__ = [
     "Recorder",
@@ -12,9 +14,11 @@ __all__ = [
     "nodes_in_polygon",
     "read_checkpoint",
     "read_raster_values",
+    "raster_on_grid",
     "release_from_mask",
     "release_from_polygons",
     "release_from_raster",
+    "release_from_slope",
     "set_crs_wkt",
     "write_checkpoint",
     "write_peak_rasters",

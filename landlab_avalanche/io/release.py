@@ -11,9 +11,11 @@ from ..fields import FLOW_DEPTH, TOPOGRAPHY
 
 __all__ = [
     "nodes_in_polygon",
+    "raster_on_grid",
     "release_from_mask",
     "release_from_polygons",
     "release_from_raster",
+    "release_from_slope",
 ]
 
 _MEASURED = ("vertical", "bed_normal")
@@ -332,6 +334,117 @@ def release_from_raster(
         clip_to_core=clip_to_core,
         slope_angle=slope_angle,
     )
+
+
+def raster_on_grid(grid, path, *, fmt=None, variable=None, band=1, nodata=None):
+    """The values of a raster file at the grid's nodes (a node array; NaN where it has no data).
+
+    The raster is the grid's own (same shape, spacing and lower-left node)
+    or a window of it (same spacing, cell centres on its nodes); nodes
+    outside the window are NaN. ``fmt``, ``variable``, ``band``, ``nodata``
+    go to the reader (:func:`~landlab_avalanche.io.dem.read_raster_values`).
+
+    Examples
+    --------
+    >>> import pathlib, tempfile
+    >>> import numpy as np
+    >>> from landlab import RasterModelGrid
+    >>> from landlab_avalanche.io import write_raster
+    >>> from landlab_avalanche.io.release import raster_on_grid
+    >>> grid = RasterModelGrid((3, 4), xy_spacing=5.0)
+    >>> with tempfile.TemporaryDirectory() as tmp:
+    ...     path = write_raster(grid, np.arange(12.0), pathlib.Path(tmp) / "values.asc")
+    ...     values = raster_on_grid(grid, path)
+    >>> values.reshape(grid.shape)[1]
+    array([4., 5., 6., 7.])
+    """
+    info = read_raster_values(path, fmt=fmt, nodata=nodata, variable=variable, band=band)
+    return _onto_grid(grid, info, path)
+
+
+def release_from_slope(
+    grid,
+    thickness,
+    min_angle,
+    max_angle=90.0,
+    *,
+    min_elevation=-math.inf,
+    max_elevation=math.inf,
+    measured="vertical",
+    out=FLOW_DEPTH,
+    combine="replace",
+):
+    """Release a thickness on the core nodes whose bed inclination lies between two angles, within an elevation band.
+
+    The usual rule for potential release areas of snow avalanches: slopes
+    between about 28 and 60 deg above a given elevation. The inclination is
+    the one AvalancheFlow computes from ``topographic__elevation``
+    (``topographic__slope_angle``); only core nodes are released.
+
+    Parameters
+    ----------
+    grid : RasterModelGrid
+        Grid with ``topographic__elevation`` (m).
+    thickness : float
+        Release thickness (m), finite and > 0.
+    min_angle, max_angle : float
+        The released inclinations, ``min_angle <= beta <= max_angle`` (deg).
+    min_elevation, max_elevation : float, optional
+        The released elevations (m), inclusive.
+    measured, out, combine : optional
+        As :func:`release_from_mask`.
+
+    Returns
+    -------
+    ndarray of float
+        Bed-normal release thickness (m) at every node.
+
+    Examples
+    --------
+    A 30 deg plane above flat ground: only the plane's core nodes are released.
+
+    >>> import numpy as np
+    >>> from landlab import RasterModelGrid
+    >>> from landlab_avalanche.io.release import release_from_slope
+    >>> grid = RasterModelGrid((5, 10), xy_spacing=10.0)
+    >>> z = grid.add_field("topographic__elevation",
+    ...                    np.tan(np.radians(30.0)) * np.maximum(50.0 - grid.x_of_node, 0.0), at="node")
+    >>> h = release_from_slope(grid, 1.0, 28.0, 60.0)
+    >>> (h.reshape(grid.shape)[2] > 0).astype(int)
+    array([0, 1, 1, 1, 1, 0, 0, 0, 0, 0])
+    """
+    from landlab_avalanche.numerics.terrain import bed_geometry
+
+    try:
+        thickness = float(thickness)
+        lo, hi = float(min_angle), float(max_angle)
+        z_lo, z_hi = float(min_elevation), float(max_elevation)
+    except (TypeError, ValueError):
+        raise ValueError(
+            "thickness, min_angle, max_angle, min_elevation, max_elevation: must be numbers "
+            f"(got {thickness!r}, {min_angle!r}, {max_angle!r}, {min_elevation!r}, {max_elevation!r})"
+        ) from None
+    if not (math.isfinite(thickness) and thickness > 0.0):
+        raise ValueError(f"thickness: must be finite and > 0 m (got {thickness})")
+    if not 0.0 <= lo < hi <= 90.0:
+        raise ValueError(f"min_angle, max_angle: need 0 <= min_angle < max_angle <= 90 deg (got {lo}, {hi})")
+    if not z_lo <= z_hi:
+        raise ValueError(f"min_elevation, max_elevation: need min_elevation <= max_elevation m (got {z_lo}, {z_hi})")
+    if TOPOGRAPHY not in grid.at_node:
+        raise ValueError("grid: the slope rule needs the 'topographic__elevation' field")
+    z = np.asarray(grid.at_node[TOPOGRAPHY], dtype=float)
+    status = np.asarray(grid.status_at_node)
+    beta = np.degrees(bed_geometry(z.reshape(grid.shape), status.reshape(grid.shape), float(grid.dx),
+                                   float(grid.dy))["beta"].ravel())
+    core = status == grid.BC_NODE_IS_CORE
+    released = core & (beta >= lo) & (beta <= hi) & (z >= z_lo) & (z <= z_hi)
+    if not released.any():
+        raise ValueError(
+            f"release: no core node has a slope between {lo:g} and {hi:g} deg "
+            f"within elevations [{z_lo:g}, {z_hi:g}] m (slopes on the core nodes span "
+            f"{beta[core].min():.1f} to {beta[core].max():.1f} deg)"
+        )
+    return release_from_mask(grid, released, thickness, measured=measured, out=out, combine=combine)
 
 
 def _onto_grid(grid, info, path):

@@ -1,0 +1,345 @@
+"""Runs described in a TOML file: the keys, their checks and defaults, the commented example, and the record of a run.
+
+A run file has six tables (every key is optional unless marked)::
+
+    [dem]      path (required), boundaries, nodata_boundaries
+    [release]  one of polygons / raster / mask / slope; thickness, measured, clip_to_core
+    [physics]  any keyword of AvalancheFlow (density, basal_friction, voellmy_mu, ...)
+    [bed]      erodible_depth (m, or a raster), for entrainment
+    [run]      max_time, stop_fraction, output_interval
+    [output]   directory, format, plot
+
+Paths are relative to the file's own directory. :func:`load_config` checks
+every key (an unknown key, a wrong type, a missing file or a value out of
+range is a ValueError naming ``table.key``) and fills in the defaults;
+:func:`dump_config` writes the complete configuration a run used, so that it
+can be repeated exactly; :data:`EXAMPLE` is the commented file
+``landlab-avalanche init`` writes.
+"""
+import inspect
+import math
+import os
+import tomllib
+
+from .physics import EARTH_PRESSURE_MODELS, YIELD_CRITERIA
+from .physics.friction import FRICTION_LAWS
+
+#: Defaults of ``landlab-avalanche run`` that differ from AvalancheFlow's own: layers thinner than
+#: 1 cm are deposited (see cli.RUN_THIN_LAYER), and the Coulomb angle is 30 deg.
+RUN_DEFAULTS = {"thin_layer": 0.01, "basal_friction_angle": 30.0}
+
+_REQUIRED = object()
+_CHOICES = {
+    ("dem", "boundaries"): ("open", "closed"),
+    ("dem", "nodata_boundaries"): ("open", "closed"),
+    ("release", "measured"): ("vertical", "bed_normal"),
+    ("output", "format"): ("asc", "tif"),
+    ("physics", "earth_pressure"): EARTH_PRESSURE_MODELS,
+    ("physics", "yield_criterion"): YIELD_CRITERIA,
+    ("physics", "basal_friction"): tuple(FRICTION_LAWS),
+}
+#: Each key of the fixed tables: (kind, default, units or meaning). Kinds: "path" (an existing
+#: file), "out" (a path to write), "file" (a name kept as given), "str", "number", "fraction"
+#: ([0, 1)), "bool", "number_or_path", "slope" (a table).
+_TABLES = {
+    "dem": {
+        "path": ("path", _REQUIRED, "DEM file (.asc, .nc, .tif)"),
+        "boundaries": ("str", "open", "DEM edges: open (mass leaves, counted) or closed walls"),
+        "nodata_boundaries": ("str", "open", "where nodata surrounds the data: open or closed walls"),
+    },
+    "release": {
+        "polygons": ("path", None, "shapefile of release polygons (.shp)"),
+        "raster": ("path", None, "raster of release thickness (m) on the DEM's grid"),
+        "mask": ("path", None, "raster on the DEM's grid, released where nonzero (with thickness)"),
+        "slope": ("slope", None, "cells between two slope angles (deg), above an elevation (m)"),
+        "thickness": ("number", None, "release thickness (m); polygons default to their 'thickness' attribute"),
+        "measured": ("str", "vertical", "how the thickness is measured: vertical or bed_normal"),
+        "clip_to_core": ("bool", False, "set the release to 0 on boundary nodes instead of refusing it"),
+    },
+    "bed": {
+        "erodible_depth": ("number_or_path", None, "erodible bed thickness (m, or a raster of it), for entrainment"),
+    },
+    "run": {
+        "max_time": ("number", 300.0, "longest time simulated (s)"),
+        "stop_fraction": ("fraction", 0.01, "the flow has stopped below this fraction of its peak kinetic energy (-)"),
+        "output_interval": ("number", 5.0, "time between snapshots (s)"),
+    },
+    "output": {
+        "directory": ("out", "avalanche_out", "directory of the results"),
+        "format": ("str", None, "raster format of the peaks: asc or tif (default: the DEM's)"),
+        "plot": ("file", None, "PNG of the maps of the peaks (a path relative to the directory, or absolute)"),
+    },
+}
+_SLOPE_KEYS = {"min_angle": _REQUIRED, "max_angle": 90.0, "min_elevation": -math.inf, "max_elevation": math.inf}
+_RELEASE_KINDS = ("polygons", "raster", "mask", "slope")
+
+
+def physics_defaults():
+    """{keyword: default} of AvalancheFlow's physical parameters, with the defaults of ``run`` (RUN_DEFAULTS)."""
+    from .component import AvalancheFlow
+
+    defaults = {
+        name: p.default for name, p in inspect.signature(AvalancheFlow.__init__).parameters.items()
+        if name not in ("self", "grid")
+    }
+    defaults.update(RUN_DEFAULTS)
+    return defaults
+
+
+def _is_number(value):
+    return isinstance(value, (int, float)) and not isinstance(value, bool)
+
+
+def _check(table, key, kind, value, base):
+    """The value of ``table.key`` checked for its kind (paths made absolute against ``base``)."""
+    name = f"{table}.{key}"
+    if kind in ("path", "out"):
+        if not isinstance(value, str) or not value:
+            raise ValueError(f"{name}: must be a path (a string), got {value!r}")
+        path = value if os.path.isabs(value) else os.path.normpath(os.path.join(base, value))
+        if kind == "path" and not os.path.isfile(path):
+            raise ValueError(f"{name}: no such file: {path}")
+        return path
+    if kind == "file":
+        if not isinstance(value, str) or not value:
+            raise ValueError(f"{name}: must be a file name (a string), got {value!r}")
+        return value
+    if kind == "number_or_path":
+        if isinstance(value, str):
+            return _check(table, key, "path", value, base)
+        kind = "number"
+    if kind == "str":
+        if not isinstance(value, str):
+            raise ValueError(f"{name}: must be a string, got {value!r}")
+        choices = _CHOICES.get((table, key))
+        if choices and value not in choices:
+            raise ValueError(f"{name}: must be one of {', '.join(choices)} (got {value!r})")
+        return value
+    if kind == "bool":
+        if not isinstance(value, bool):
+            raise ValueError(f"{name}: must be true or false, got {value!r}")
+        return value
+    if kind in ("number", "fraction"):
+        if not _is_number(value):
+            shown = f"the string {value!r}" if isinstance(value, str) else repr(value)
+            raise ValueError(f"{name}: must be a number, got {shown}")
+        value = float(value)
+        if kind == "fraction" and not 0.0 <= value < 1.0:
+            raise ValueError(f"{name}: must lie in [0, 1) (got {value:g})")
+        if kind == "number" and not (math.isfinite(value) and value > 0.0):
+            raise ValueError(f"{name}: must be finite and > 0 (got {value:g})")
+        return value
+    if kind == "slope":
+        if not isinstance(value, dict):
+            raise ValueError(f"{name}: must be a table such as {{ min_angle = 28, max_angle = 60 }}, got {value!r}")
+        unknown = sorted(set(value) - set(_SLOPE_KEYS))
+        if unknown:
+            raise ValueError(f"{name}.{unknown[0]}: unknown key; known keys are {', '.join(_SLOPE_KEYS)}")
+        out = {}
+        for k, default in _SLOPE_KEYS.items():
+            if k not in value:
+                if default is _REQUIRED:
+                    raise ValueError(f"{name}.{k}: missing (the smallest slope angle released, deg)")
+                out[k] = default
+                continue
+            if not _is_number(value[k]):
+                raise ValueError(f"{name}.{k}: must be a number, got {value[k]!r}")
+            out[k] = float(value[k])
+        if not 0.0 <= out["min_angle"] < out["max_angle"] <= 90.0:
+            raise ValueError(
+                f"{name}: need 0 <= min_angle < max_angle <= 90 deg (got {out['min_angle']:g}, {out['max_angle']:g})"
+            )
+        return out
+    raise AssertionError(kind)
+
+
+def check_config(raw, base="."):
+    """The complete configuration of a run from a dict of tables (as TOML gives it), checked.
+
+    Parameters
+    ----------
+    raw : dict
+        {table: {key: value}}; missing keys take their defaults.
+    base : str
+        Directory that relative paths start from.
+
+    Returns
+    -------
+    dict
+        Every table with every key (None where a key has no value).
+
+    Examples
+    --------
+    >>> from landlab_avalanche.config import check_config
+    >>> check_config({"dem": {"path": "missing.asc"}})
+    Traceback (most recent call last):
+    ...
+    ValueError: dem.path: no such file: missing.asc
+    >>> check_config({"physics": {"densty": 300.0}})
+    Traceback (most recent call last):
+    ...
+    ValueError: physics.densty: unknown key; did you mean density?
+    """
+    import difflib
+
+    if not isinstance(raw, dict):
+        raise ValueError(f"configuration: must be a table of tables, got {type(raw).__name__}")
+    physics = physics_defaults()
+    known = set(_TABLES) | {"physics"}
+    for table in raw:
+        if table not in known:
+            raise ValueError(f"[{table}]: unknown table; the tables are {', '.join(sorted(known))}")
+        if not isinstance(raw[table], dict):
+            raise ValueError(f"[{table}]: must be a table of keys, got {raw[table]!r}")
+    for table, keys in raw.items():
+        allowed = physics if table == "physics" else _TABLES[table]
+        for key in keys:
+            if key not in allowed:
+                close = difflib.get_close_matches(key, list(allowed), n=1)
+                hint = f"did you mean {close[0]}?" if close else f"known keys are {', '.join(allowed)}"
+                raise ValueError(f"{table}.{key}: unknown key; {hint}")
+    out = {}
+    for table, keys in _TABLES.items():
+        given = raw.get(table, {})
+        out[table] = {}
+        for key, (kind, default, _) in keys.items():
+            if key in given:
+                out[table][key] = _check(table, key, kind, given[key], base)
+            elif default is _REQUIRED:
+                raise ValueError(f"{table}.{key}: missing ({keys[key][2]})")
+            else:
+                out[table][key] = default
+    out["physics"] = _check_physics(raw.get("physics", {}), physics)
+    kinds = [k for k in _RELEASE_KINDS if out["release"][k] is not None]
+    if len(kinds) != 1:
+        raise ValueError(
+            f"release: give exactly one of {', '.join('release.' + k for k in _RELEASE_KINDS)} "
+            f"(got {', '.join('release.' + k for k in kinds) or 'none'})"
+        )
+    if kinds[0] in ("mask", "slope") and out["release"]["thickness"] is None:
+        raise ValueError(f"release.thickness: needed with release.{kinds[0]} (m)")
+    if kinds[0] == "raster" and out["release"]["thickness"] is not None:
+        raise ValueError("release.thickness: a thickness raster gives its own thickness; remove one of them")
+    if out["physics"]["entrainment_coefficient"] and out["bed"]["erodible_depth"] is None:
+        raise ValueError("bed.erodible_depth: needed with physics.entrainment_coefficient > 0 (m, or a raster)")
+    return out
+
+
+def _check_physics(given, defaults):
+    """The physics table: defaults filled in, each given value of the kind of its default."""
+    out = dict(defaults)
+    for key, value in given.items():
+        default = defaults[key]
+        name = f"physics.{key}"
+        if isinstance(default, bool):
+            if not isinstance(value, bool):
+                raise ValueError(f"{name}: must be true or false, got {value!r}")
+        elif isinstance(default, str):
+            if not isinstance(value, str):
+                raise ValueError(f"{name}: must be a string, got {value!r}")
+            choices = _CHOICES.get(("physics", key))
+            if choices and value not in choices:
+                raise ValueError(f"{name}: must be one of {', '.join(choices)} (got {value!r})")
+        elif not _is_number(value):
+            shown = f"the string {value!r}" if isinstance(value, str) else repr(value)
+            raise ValueError(f"{name}: must be a number, got {shown}")
+        out[key] = float(value) if _is_number(value) else value
+    return out
+
+
+def load_config(path):
+    """Read and check the run file at ``path`` (TOML); see :func:`check_config`."""
+    path = os.fspath(path)
+    if not os.path.isfile(path):
+        raise ValueError(f"config: no such file: {path}")
+    try:
+        with open(path, "rb") as f:
+            raw = tomllib.load(f)
+    except tomllib.TOMLDecodeError as error:
+        raise ValueError(f"config: {path} is not valid TOML ({error})") from None
+    return check_config(raw, base=os.path.dirname(os.path.abspath(path)))
+
+
+def _toml_value(value):
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, (int, float)):
+        value = float(value)
+        if math.isinf(value):
+            return "inf" if value > 0 else "-inf"
+        return repr(value)
+    if isinstance(value, str):
+        return '"' + value.replace("\\", "\\\\").replace('"', '\\"') + '"'
+    if isinstance(value, dict):
+        return "{ " + ", ".join(f"{k} = {_toml_value(v)}" for k, v in value.items()) + " }"
+    raise TypeError(f"no TOML form for {value!r}")
+
+
+def dump_config(config, header=None):
+    """The configuration as TOML text: every key that has a value (the record of a run).
+
+    Examples
+    --------
+    >>> from landlab_avalanche.config import dump_config
+    >>> print(dump_config({"run": {"max_time": 60.0, "stop_fraction": 0.01}}))
+    [run]
+    max_time = 60.0
+    stop_fraction = 0.01
+    <BLANKLINE>
+    """
+    lines = [f"# {line}" for line in (header or "").splitlines()]
+    for table, keys in config.items():
+        lines.append(f"[{table}]")
+        lines.extend(f"{key} = {_toml_value(value)}" for key, value in keys.items() if value is not None)
+        lines.append("")
+    return "\n".join(lines)
+
+
+#: The commented example of ``landlab-avalanche init``.
+EXAMPLE = """\
+# landlab-avalanche run file: `landlab-avalanche run avalanche.toml`.
+# Paths are relative to this file. Every key but dem.path and one release key
+# has a default; the results directory receives config_used.toml, the complete
+# configuration of the run, to repeat it exactly.
+
+[dem]
+path = "dem.asc"              # DEM: ESRI ASCII (.asc), netCDF (.nc) or GeoTIFF (.tif), in metres
+boundaries = "open"           # DEM edges: "open" (mass leaves and is counted) or "closed" (walls)
+nodata_boundaries = "open"    # where nodata surrounds the data: "open" or "closed"
+
+[release]
+# exactly one of: polygons, raster, mask, slope
+polygons = "release.shp"      # shapefile of polygons; thickness from its 'thickness' attribute or below
+# raster = "thickness.asc"    # release thickness (m) on the DEM's grid
+# mask = "release_mask.asc"   # released where nonzero, with `thickness`
+# slope = { min_angle = 28.0, max_angle = 60.0, min_elevation = 1800.0 }  # deg, deg, m; with `thickness`
+thickness = 1.0               # m
+measured = "vertical"         # "vertical" or "bed_normal"
+clip_to_core = false          # true: release nothing on the DEM's edge nodes instead of refusing
+
+[physics]                     # any keyword of landlab_avalanche.AvalancheFlow
+density = 200.0               # kg/m3 (snow 200-400, rock and debris about 2000)
+basal_friction = "voellmy"    # "coulomb", "voellmy" or "pouliquen_forterre"
+voellmy_mu = 0.155            # Voellmy dry friction (-)
+voellmy_xi = 4000.0           # Voellmy turbulent friction (m/s2)
+# basal_friction_angle = 30.0 # Coulomb delta (deg)
+earth_pressure = "yield_criterion"  # "yield_criterion", "savage_hutter", "hydrostatic" or "none"
+yield_criterion = "matsuoka_nakai"
+internal_friction_angle = 35.0      # phi (deg)
+thin_layer = 0.01             # m: thinner layers are deposited (their mass is kept)
+curvature = false             # centrifugal load of the bed's curvature in the friction
+entrainment_coefficient = 0.0 # 1/m; > 0 needs bed.erodible_depth
+
+[bed]
+# erodible_depth = 0.5        # m, or a raster of it (entrainment only)
+
+[run]
+max_time = 300.0              # s
+stop_fraction = 0.01          # stop below 1 % of the peak kinetic energy (0: wait for a true stop)
+output_interval = 5.0         # s between snapshots in run.nc
+
+[output]
+directory = "avalanche_out"   # run.nc, the peak rasters and config_used.toml
+# format = "tif"              # "asc" or "tif"; default the DEM's own
+# plot = "maps.png"           # maps of the peaks over a hillshade, in the directory
+"""
