@@ -1,25 +1,39 @@
 # One-command set-up: `make example` installs and runs the built-in example,
 # `make test` installs with the test extras and runs the whole test suite,
 # `make bench` runs the benchmarks under benchmarks/.
+# The install steps run only when the environment is missing or what the package
+# is built from changed (pyproject.toml, setup.py, the Cython sources).
 PYTHON ?= python3
 VENV ?= .venv
 BIN = $(VENV)/bin
+SOURCES = pyproject.toml setup.py $(wildcard landlab_avalanche/*/*.pyx landlab_avalanche/*/*.pxd)
 
 $(BIN)/python:
 	$(PYTHON) -m venv $(VENV)
 	$(BIN)/python -m pip install --quiet --upgrade pip
 
-install: $(BIN)/python
-	$(BIN)/python -m pip install --quiet -e ".[test]"
+# stamps: the package as installed for the example, the tests and the benchmarks
+$(VENV)/.installed: $(SOURCES) | $(BIN)/python
+	$(BIN)/python -m pip install --quiet -e .
+	touch $@
 
-example: install
+$(VENV)/.installed-test: $(SOURCES) | $(BIN)/python
+	$(BIN)/python -m pip install --quiet -e ".[test]"
+	touch $@ $(VENV)/.installed
+
+$(VENV)/.installed-bench: $(SOURCES) | $(BIN)/python
+	$(BIN)/python -m pip install --quiet -e ".[test,bench]"
+	touch $@ $(VENV)/.installed-test $(VENV)/.installed
+
+install: $(VENV)/.installed-test
+
+example: $(VENV)/.installed
 	$(BIN)/landlab-avalanche example
 
-test: install
+test: $(VENV)/.installed-test
 	$(BIN)/python -m pytest -n 2 -m "slow or not slow"  # the default run plus the slow cases
 
-bench: install
-	$(BIN)/python -m pip install --quiet -e ".[test,bench]"
+bench: $(VENV)/.installed-bench
 	$(BIN)/python benchmarks/run_all.py  # prints the tables quoted in the README's performance section
 
 .PHONY: install example test bench
