@@ -1,15 +1,28 @@
 """When a run ends: the one stop rule of ``run_until_stopped``, ``Recorder.run`` and the command line."""
 import math
 
-from ._validation import as_number
+from ._validation import as_number, parse_number
 
 #: Why a run ended: every speed is exactly zero; the kinetic energy fell below
 #: the chosen fraction of its peak; the longest duration was reached.
 STOP_REASONS = ("stopped", "kinetic_energy", "max_time")
 
 
-def check_fraction(value, name="kinetic_energy_fraction"):
-    """A kinetic-energy fraction in [0, 1) (-), else a ValueError naming the parameter."""
+def fraction(value, name="kinetic_energy_fraction"):
+    """A kinetic-energy fraction in [0, 1) (-) as a float, else a ValueError naming the parameter.
+
+    The value must be a number (a string is refused: see :mod:`landlab_avalanche._validation`).
+
+    Examples
+    --------
+    >>> from landlab_avalanche.stop_rule import fraction
+    >>> fraction(0.01)
+    0.01
+    >>> fraction("0.01")
+    Traceback (most recent call last):
+    ...
+    ValueError: kinetic_energy_fraction: must be a number (-), got the string '0.01'
+    """
     value = as_number(name, value, "(-)")
     if not (math.isfinite(value) and 0.0 <= value < 1.0):
         raise ValueError(
@@ -17,6 +30,11 @@ def check_fraction(value, name="kinetic_energy_fraction"):
             f"the flow counts as stopped, 0 for a true stop (got {value})"
         )
     return value
+
+
+def check_fraction(value, name="kinetic_energy_fraction"):
+    """:func:`fraction` that also takes text, for the command line (``cli.py``); the Python API uses :func:`fraction`."""
+    return fraction(parse_number(name, value, "(-)"), name=name)
 
 
 class StopRule:
@@ -50,7 +68,7 @@ class StopRule:
     """
 
     def __init__(self, kinetic_energy_fraction=0.0):
-        self._fraction = check_fraction(kinetic_energy_fraction)
+        self._fraction = fraction(kinetic_energy_fraction)
         self._peak = None
         self._begun = False
 
