@@ -5,8 +5,8 @@ import sys
 import numpy as np
 from landlab import Component, RasterModelGrid
 
-from ._validation import angle as _angle
-from ._validation import as_number, finite_positive as _finite_positive
+from ._validation import acute_angle as _angle
+from ._validation import as_number, positive as _positive, real_array, show, warn_if_radians, warn_if_small_cells
 from .numerics.exchange import EXCHANGE_MODELS
 from .numerics.solver import FlowSolver
 from .numerics.state import any_momentum, checksum, fields_in_sync, momentum_energy, update_peaks, write_fields
@@ -182,6 +182,24 @@ class AvalancheFlow(Component):
 
     Notes
     -----
+    Numbers are numbers: every numeric parameter (and ``dt`` of
+    :meth:`run_one_step`, ``max_time`` and ``kinetic_energy_fraction`` of
+    :meth:`run_until_stopped`) takes an ``int``, a ``float`` or a NumPy
+    number, and refuses a string (``density="2000"`` is a ValueError, not
+    2000 kg/m3) and a bool.  A string is read only where a node field is
+    accepted, as the field's name: ``basal_friction_angle``, the Voellmy and
+    Pouliquen-Forterre coefficients and ``entrainment_coefficient``; a
+    missing field is a ValueError naming the parameter and the field.
+
+    Values that are legal but probably a mistake run, with a
+    ``UserWarning`` naming the parameter and the value: an angle parameter
+    (``internal_friction_angle``, ``basal_friction_angle``,
+    ``pouliquen_delta1``, ``pouliquen_delta2``) below 2 deg, which looks like
+    radians (every angle of (0, 90) deg written in radians lies below
+    pi / 2 = 1.571; a field warns once, with how many core nodes are below
+    and the smallest value), and a node spacing below 1 cm, which looks like
+    a DEM in degrees (:func:`~landlab_avalanche.io.load_dem` warns too).
+
     Unknowns: h (bed-normal, m) and the bed-parallel velocity (m/s).  In
     bed-parallel coordinates x, y (z normal to the bed, g_z = g cos beta)::
 
@@ -381,23 +399,25 @@ class AvalancheFlow(Component):
         self._shape = grid.shape
         self._dx = float(grid.dx)
         self._dy = float(grid.dy)
+        warn_if_small_cells(self._dx, self._dy)
         self._phi = _angle("internal_friction_angle", internal_friction_angle)
+        warn_if_radians("internal_friction_angle", self._phi)
         self._earth_pressure = self._choice("earth_pressure", earth_pressure, EARTH_PRESSURE_MODELS)
         self._cos2_phi = math.cos(math.radians(self._phi)) ** 2
         # laws whose K varies act through numerics.exchange.deviatoric_exchange (0: constant K, no exchange)
         self._exchange_model = EXCHANGE_MODELS.get(self._earth_pressure, 0)
         self._criterion = self._choice("yield_criterion", yield_criterion, YIELD_CRITERIA)
-        self._density = _finite_positive("density", density, "kg/m3")
-        self._g = _finite_positive("g", g, "m/s2")
+        self._density = _positive("density", density, "kg/m3")
+        self._g = _positive("g", g, "m/s2")
         self.cfl = cfl
-        self._thin_layer = _finite_positive("thin_layer", thin_layer, "m")
-        self._gamma0 = _finite_positive("strain_rate_regularization", strain_rate_regularization, "1/s")
-        self._k_min = _finite_positive("k_min", k_min, "(-)")
-        self._k_max = _finite_positive("k_max", k_max, "(-)")
+        self._thin_layer = _positive("thin_layer", thin_layer, "m")
+        self._gamma0 = _positive("strain_rate_regularization", strain_rate_regularization, "1/s")
+        self._k_min = _positive("k_min", k_min, "(-)")
+        self._k_max = _positive("k_max", k_max, "(-)")
         check_k_bounds(self._k_min, self._k_max)
-        self._peak_threshold = _finite_positive("peak_threshold", peak_threshold, "m", allow_zero=True)
+        self._peak_threshold = _positive("peak_threshold", peak_threshold, "m", allow_zero=True)
         self._upsilon = upsilon_table(self._phi, self._criterion)
-        cohesion = _finite_positive("cohesion", cohesion, "Pa", allow_zero=True)
+        cohesion = _positive("cohesion", cohesion, "Pa", allow_zero=True)
         self._upsilon_max = as_number("upsilon_max", upsilon_max, "(-)")
         if not 0.0 < self._upsilon_max <= 1.0:
             raise ValueError(f"upsilon_max: must lie in (0, 1] (got {upsilon_max})")
@@ -413,7 +433,7 @@ class AvalancheFlow(Component):
         self.basal_friction_angle = basal_friction_angle
         self._friction_name = self._choice("basal_friction", basal_friction, tuple(FRICTION_LAWS))
         if not isinstance(curvature, (bool, np.bool_)):
-            raise ValueError(f"curvature: must be True or False (got {curvature!r})")
+            raise ValueError(f"curvature: must be True or False (got {show(curvature)})")
         self._curvature = 1.0 if curvature else 0.0
         self._set_friction_law(
             {
@@ -442,8 +462,8 @@ class AvalancheFlow(Component):
     # ------------------------------------------------------------------ setup
     @staticmethod
     def _choice(name, value, allowed):
-        if value not in allowed:
-            raise ValueError(f"{name}: unknown value {value!r}; valid values are {', '.join(allowed)}")
+        if not isinstance(value, str) or value not in allowed:
+            raise ValueError(f"{name}: unknown value {show(value)}; valid values are {', '.join(allowed)}")
         return value
 
     def _allocate(self):
@@ -597,22 +617,38 @@ class AvalancheFlow(Component):
         return 1.0 if self._earth_pressure == "hydrostatic" else 0.0
 
     def _node_values(self, name, value, units, lower, upper, closed_lower=False):
-        """One value per node of a parameter given as a scalar, a node array or a field name.
+        """One value per node of a parameter given as a number, a node array or a field name.
 
-        Values at core nodes must be finite and lie in (lower, upper) ([lower,
-        upper) with ``closed_lower``); other nodes take a harmless in-range value.
+        A string is the name of a node field, never a number; an array must
+        hold numbers (not strings or bools).  Values at core nodes must be
+        finite and lie in (lower, upper) ([lower, upper) with
+        ``closed_lower``); other nodes take a harmless in-range value.  Angles
+        (``units`` "deg") below a few degrees are taken, with a warning
+        (:func:`~landlab_avalanche._validation.warn_if_radians`).
         """
+        allowed = f"a number in {units}, an array of one number per node or the name of a node field"
+        scalar = False
         if isinstance(value, str):
             if value not in self._grid.at_node:
-                raise ValueError(f"{name}: no node field named {value!r}")
-            values = np.asarray(self._grid.at_node[value], dtype=float)
+                try:
+                    float(value)
+                    hint = f"; give a number as a number ({value}), not as a string: a string names a node field"
+                except ValueError:
+                    hint = f"; the grid's node fields are {', '.join(sorted(self._grid.at_node))}"
+                raise ValueError(f"{name}: no node field named {value!r}{hint}")
+            values = np.asarray(self._grid.at_node[value])
+            if values.dtype.kind not in "iuf":
+                raise ValueError(f"{name}: node field {value!r} must hold numbers in {units} (dtype {values.dtype})")
+            values = values.astype(float)
         else:
             try:
-                values = np.asarray(value, dtype=float)
-            except (TypeError, ValueError):
-                raise ValueError(f"{name}: must be a number in {units}, a node array or a field name") from None
-            if values.ndim == 0:
-                values = np.full(self._grid.number_of_nodes, float(values))
+                scalar = np.ndim(value) == 0
+            except ValueError:  # a ragged list: real_array names it
+                scalar = False
+            if scalar:
+                values = np.full(self._grid.number_of_nodes, as_number(name, value, units))
+            else:
+                values = real_array(name, value, units, allowed=allowed)
         if values.shape != (self._grid.number_of_nodes,):
             raise ValueError(
                 f"{name}: expected a scalar or one value per node "
@@ -628,6 +664,8 @@ class AvalancheFlow(Component):
                 f"{name}: must lie in {bound}{lower}, {upper}) {units} at core nodes "
                 f"(got values from {v.min()} to {v.max()})"
             )
+        if units == "deg":
+            warn_if_radians(name, v[0] if scalar and v.size else v)
         fill = v.min() if v.size else (lower + 1.0 if np.isinf(upper) else 0.5 * (lower + upper))
         return np.where(core, values, fill)
 
@@ -797,7 +835,7 @@ class AvalancheFlow(Component):
         dt : float
             Duration (s), finite and > 0.
         """
-        dt = _finite_positive("dt", dt, "s")
+        dt = _positive("dt", dt, "s")
         self._read_fields()
         remaining = dt
         while remaining > 0.0:
@@ -848,7 +886,7 @@ class AvalancheFlow(Component):
         """
         from .stop_rule import StopRule
 
-        max_time = _finite_positive("max_time", max_time, "s")
+        max_time = _positive("max_time", max_time, "s")
         rule = StopRule(kinetic_energy_fraction)
         return self._run_until(max_time, rule, progress)
 
