@@ -63,6 +63,8 @@ import math
 
 import numpy as np
 
+from ._validation import real_array
+
 __all__ = [
     "sliding_mass_acceleration",
     "sliding_mass_position",
@@ -98,7 +100,7 @@ def _scalar_or_array(value):
 
 def _check_time(t):
     """Return ``t`` as a float array, raising if any time is negative."""
-    t = np.asarray(t, dtype=float)
+    t = real_array("t", t, "s")
     if np.any(t < 0.0):
         raise ValueError("time must be non-negative")
     return t
@@ -106,7 +108,7 @@ def _check_time(t):
 
 def _check_scalar_time(t):
     """Return ``t`` as a non-negative Python float."""
-    t_arr = np.asarray(t, dtype=float)
+    t_arr = real_array("t", t, "s")
     if t_arr.ndim != 0:
         raise ValueError("time must be a scalar")
     t = float(t_arr)
@@ -346,7 +348,7 @@ def dam_break(x, t, h0, slope_angle, friction_angle, K=1.0, g=9.81):
     [18.128, 20.776, 27.442, 0.0]
     """
     t = _check_scalar_time(t)
-    x = np.asarray(x, dtype=float)
+    x = real_array("x", x, "m")
     h = np.zeros_like(x)
     u = np.zeros_like(x)
     if t == 0.0:
@@ -501,7 +503,7 @@ def parabolic_cap_1d(
     [8.4227, 10.0831, 12.5737]
     """
     t = _check_scalar_time(t)
-    x = np.asarray(x, dtype=float)
+    x = real_array("x", x, "m")
     c = _cap_constant(a0, h0, slope_angle, K, g)
     s = float(_cap_stretch_parameter(t, a0, c))
     a = a0 * math.cosh(s) ** 2
@@ -831,7 +833,7 @@ def similarity_solution(
     [0.0, 0.2874]
     """
     t = _check_scalar_time(t)
-    x, y = np.broadcast_arrays(np.asarray(x, dtype=float), np.asarray(y, dtype=float))
+    x, y = np.broadcast_arrays(real_array("x", x, "m"), real_array("y", y, "m"))
     sc = similarity_scales(
         t, L_x, L_y, H, slope_angle, friction_angle, K_x=K_x, K_y=K_y, g=g
     )
@@ -880,10 +882,10 @@ def travel_angle(z0, z1, horizontal_distance):
     >>> round(travel_angle(500.0, 100.0, 1200.0), 4)
     18.4349
     """
-    distance = np.asarray(horizontal_distance, dtype=float)
+    distance = real_array("horizontal_distance", horizontal_distance, "m")
     if np.any(distance <= 0.0):
         raise ValueError("horizontal_distance must be positive")
-    drop = np.asarray(z0, dtype=float) - np.asarray(z1, dtype=float)
+    drop = real_array("z0", z0, "m") - real_array("z1", z1, "m")
     return _scalar_or_array(np.degrees(np.arctan(drop / distance)))
 
 
@@ -923,8 +925,8 @@ def energy_line_stop_distance(drop_height, friction_angle):
     >>> round(energy_line_stop_distance(300.0, 20.0), 3)
     824.243
     """
-    delta = np.asarray(friction_angle, dtype=float)
+    delta = real_array("friction_angle", friction_angle, "deg")
     if np.any((delta <= 0.0) | (delta >= 90.0)):
         raise ValueError("friction_angle must be between 0 and 90 deg")
-    drop = np.asarray(drop_height, dtype=float)
+    drop = real_array("drop_height", drop_height, "m")
     return _scalar_or_array(drop / np.tan(np.radians(delta)))

@@ -55,9 +55,9 @@ import math
 import numpy as np
 from landlab import Component, RasterModelGrid
 
-from ._validation import angle as _angle
-from ._validation import as_number
-from ._validation import finite_positive as _finite_positive
+from ._validation import acute_angle as _angle
+from ._validation import as_number, show, warn_if_radians
+from ._validation import positive as _positive
 from .component import _CITE_AS, AvalancheFlow, core_mask
 from .numerics.terrain import bed_geometry
 from .fields import ERODIBLE_DEPTH, FLOW_DEPTH, SOIL_DEPTH, SPEED, TOPOGRAPHY, X_VELOCITY, Y_VELOCITY
@@ -94,7 +94,7 @@ def _check_raster(grid, component):
 
 
 def _check_dt(dt):
-    return _finite_positive("dt", dt, "s")
+    return _positive("dt", dt, "s")
 
 
 def _field(grid, name, where, nonnegative=False):
@@ -259,6 +259,7 @@ class AvalancheRelease(Component):
     @critical_angle.setter
     def critical_angle(self, value):
         self._critical_angle = _angle("critical_angle", value)
+        warn_if_radians("critical_angle", self._critical_angle)
 
     @property
     def min_soil_depth(self):
@@ -267,7 +268,7 @@ class AvalancheRelease(Component):
 
     @min_soil_depth.setter
     def min_soil_depth(self, value):
-        self._min_soil_depth = _finite_positive("min_soil_depth", value, "m", allow_zero=True)
+        self._min_soil_depth = _positive("min_soil_depth", value, "m", allow_zero=True)
 
     @property
     def release_fraction(self):
@@ -457,7 +458,7 @@ class AvalancheDeposition(Component):
     @if_moving.setter
     def if_moving(self, value):
         if not isinstance(value, str) or value not in self._MOVING:
-            raise ValueError(f"if_moving: unknown value {value!r}; valid values are {', '.join(self._MOVING)}")
+            raise ValueError(f"if_moving: unknown value {show(value)}; valid values are {', '.join(self._MOVING)}")
         self._if_moving = value
 
     @property

@@ -9,8 +9,9 @@ import math
 import numpy as np
 from landlab import RasterModelGrid
 
-from ._validation import angle as _angle
-from ._validation import finite_positive as _positive
+from ._validation import acute_angle as _angle
+from ._validation import show
+from ._validation import positive as _positive
 from .component import core_mask
 from .fields import FLOW_DEPTH, TOPOGRAPHY
 
@@ -151,14 +152,12 @@ def inclined_plane_to_flat(
     width = _positive("width", width, "m")
     bend_radius = _positive("bend_radius", bend_radius, "m", allow_zero=True)
     release_thickness = _positive("release_thickness", release_thickness, "m")
-    try:
-        rel_length, rel_width = (float(v) for v in release_size)
-    except (TypeError, ValueError):
+    if not isinstance(release_size, (tuple, list, np.ndarray)) or len(release_size) != 2:
         raise ValueError(
-            f"release_size: must be two lengths (downslope, across) in m (got {release_size!r})"
-        ) from None
-    _positive("release_size[0]", rel_length, "m")
-    _positive("release_size[1]", rel_width, "m")
+            f"release_size: must be two lengths (downslope, across) in m (got {show(release_size)})"
+        )
+    rel_length = _positive("release_size[0]", release_size[0], "m")
+    rel_width = _positive("release_size[1]", release_size[1], "m")
     slope_angle = _angle("slope_angle", slope_angle)
     theta = math.radians(slope_angle)
 

@@ -2,6 +2,8 @@
 import shutil
 
 import numpy as np
+
+from ._validation import as_number, show
 from .fields import (
     ARRIVAL_TIME, DEPOSIT_DEPTH, FLOW_DEPTH, MAX_FLOW_DEPTH, MAX_PRESSURE, MAX_SPEED, SPEED,
     TOPOGRAPHY, X_VELOCITY, Y_VELOCITY,
@@ -206,8 +208,8 @@ def plot_maps(grid, fields=(MAX_FLOW_DEPTH, MAX_SPEED, MAX_PRESSURE,
         raise ValueError("fields: give at least one node field to map")
     for name in fields:
         if name not in grid.at_node:
-            raise ValueError(f"fields: the grid has no node field {name!r}")
-    threshold = float(threshold)
+            raise ValueError(f"fields: the grid has no node field {show(name)}")
+    threshold = as_number("threshold", threshold, "m")
     if not threshold >= 0.0:
         raise ValueError(f"threshold: must be a thickness >= 0 (m), got {threshold}")
     shape = grid.shape
@@ -346,6 +348,7 @@ def flow_path(dataset, threshold=0.01):
     start = dataset[FLOW_DEPTH].values[0] > 0.0
     if not start.any():
         raise ValueError("dataset: the first snapshot holds no mass, so the run has no release to start the path from")
+    threshold = as_number("threshold", threshold, "m")
     peak = dataset[MAX_FLOW_DEPTH].values
     reached = peak >= threshold
     xx, yy = np.meshgrid(xs, ys)
@@ -538,6 +541,9 @@ def animate(dataset, path, field=FLOW_DEPTH, fps=8, threshold=0.01, vmax=None, d
         writer = animation.FFMpegWriter(fps=fps)
     else:
         raise ValueError(f"path: {path!r} should end in .gif or .mp4")
+    threshold = as_number("threshold", threshold, "m")
+    if vmax is not None:
+        vmax = as_number("vmax", vmax, "the field's units")
     _require(dataset, (TOPOGRAPHY, FLOW_DEPTH))
     if field == SPEED:
         _require(dataset, (X_VELOCITY, Y_VELOCITY))
@@ -546,7 +552,7 @@ def animate(dataset, path, field=FLOW_DEPTH, fps=8, threshold=0.01, vmax=None, d
         _require(dataset, (field,))
         frames = np.asarray(dataset[field].values, dtype=float)
     if frames.ndim != 3:
-        raise ValueError(f"field: {field!r} is not a (time, y, x) variable of the dataset")
+        raise ValueError(f"field: {show(field)} is not a (time, y, x) variable of the dataset")
     depth = dataset[FLOW_DEPTH].values
     title, label, scale = MAP_FIELDS.get(field, (field, field, 1.0))
     if field == FLOW_DEPTH:

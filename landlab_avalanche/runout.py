@@ -5,7 +5,7 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 
-from ._validation import finite_positive
+from ._validation import positive
 from .fields import FLOW_DEPTH, MAX_FLOW_DEPTH, MAX_PRESSURE, TOPOGRAPHY
 
 
@@ -159,7 +159,7 @@ def runout(dataset, thickness_threshold=0.1, pressure_threshold=None):
     >>> round(summary.com_travel_angle, 1), summary.runout_length  # the sharp break of slope costs energy
     (20.7, 47.0)
     """
-    thickness_threshold = finite_positive("thickness_threshold", thickness_threshold, "m")
+    thickness_threshold = positive("thickness_threshold", thickness_threshold, "m")
     for name in ("centre_of_mass_x", "centre_of_mass_y", "centre_of_mass_z", FLOW_DEPTH,
                  TOPOGRAPHY, MAX_FLOW_DEPTH, "volume"):
         if name not in dataset:
@@ -188,7 +188,7 @@ def runout(dataset, thickness_threshold=0.1, pressure_threshold=None):
     cell = float(dataset.attrs.get("dx", abs(x[1] - x[0]))) * float(dataset.attrs.get("dy", abs(y[1] - y[0])))
     pressure_area = float("nan")
     if pressure_threshold is not None:
-        pressure_threshold = finite_positive("pressure_threshold", pressure_threshold, "kPa")
+        pressure_threshold = positive("pressure_threshold", pressure_threshold, "kPa")
         if MAX_PRESSURE not in dataset:
             raise ValueError("dataset: has no variable 'avalanche__max_pressure' for pressure_threshold")
         # only where the flow was reached (peak thickness above thickness_threshold): a film's pressure is not the flow's

@@ -4,7 +4,7 @@ import pathlib
 import numpy as np
 from landlab import RasterModelGrid
 
-from landlab_avalanche._validation import as_number
+from landlab_avalanche._validation import as_number, show
 from landlab_avalanche.io.dem import _import_rasterio, get_crs_wkt
 from ..fields import ARRIVAL_TIME, MAX_FLOW_DEPTH, MAX_PRESSURE, MAX_SPEED
 
@@ -35,7 +35,7 @@ def _write_format(path, fmt):
     try:
         return _FMT_ALIASES[str(fmt).lower().lstrip(".")]
     except KeyError:
-        raise ValueError(f"fmt: must be 'asc' (ESRI ASCII) or 'tif' (GeoTIFF) (got {fmt!r})") from None
+        raise ValueError(f"fmt: must be 'asc' (ESRI ASCII) or 'tif' (GeoTIFF) (got {show(fmt)})") from None
 
 
 def _node_values(grid, values_or_field_name):
@@ -262,10 +262,10 @@ def write_peak_rasters(grid, directory, *, fmt="asc", prefix=""):
     """
     key = str(fmt).lower().lstrip(".")
     if key not in _FMT_ALIASES:
-        raise ValueError(f"fmt: must be 'asc' (ESRI ASCII) or 'tif' (GeoTIFF) (got {fmt!r})")
+        raise ValueError(f"fmt: must be 'asc' (ESRI ASCII) or 'tif' (GeoTIFF) (got {show(fmt)})")
     kind = _FMT_ALIASES[key]
     if not isinstance(prefix, str):
-        raise ValueError(f"prefix: must be a string (got {prefix!r})")  # noqa: TRY004
+        raise ValueError(f"prefix: must be a string (got {show(prefix)})")  # noqa: TRY004
     missing = [f for f, _, _ in PEAK_RASTERS if f not in _OPTIONAL_PEAKS and f not in grid.at_node]
     if missing:
         raise ValueError(

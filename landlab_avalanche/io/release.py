@@ -6,6 +6,7 @@ import pathlib
 
 import numpy as np
 
+from landlab_avalanche._validation import as_number, show
 from landlab_avalanche.io.dem import read_raster_values
 from ..fields import FLOW_DEPTH, TOPOGRAPHY
 
@@ -25,7 +26,7 @@ _COMBINE = ("replace", "add")
 
 def _check_choice(name, value, allowed):
     if value not in allowed:
-        raise ValueError(f"{name}: must be one of {', '.join(repr(a) for a in allowed)} (got {value!r})")
+        raise ValueError(f"{name}: must be one of {', '.join(repr(a) for a in allowed)} (got {show(value)})")
 
 
 def _cos_beta(grid, slope_angle):
@@ -48,10 +49,7 @@ def _cos_beta(grid, slope_angle):
     else:
         beta = slope_angle
     if np.ndim(beta) == 0:
-        try:
-            beta = np.full(grid.number_of_nodes, float(beta))
-        except (TypeError, ValueError):
-            raise ValueError(f"slope_angle: must be a number in rad, a node array or a field name (got {beta!r})") from None
+        beta = np.full(grid.number_of_nodes, as_number("slope_angle", beta, "rad (or a node array or a field name)"))
     else:
         beta = _as_node_array(grid, beta, "slope_angle")
     return np.cos(beta)
@@ -107,7 +105,7 @@ def _finish(grid, depth, released, *, measured, out, combine, clip_to_core, slop
     depth = depth.astype(np.float64)
     if out is not None:
         if not isinstance(out, str) or not out:
-            raise ValueError(f"out: must be a node field name or None (got {out!r})")
+            raise ValueError(f"out: must be a node field name or None (got {show(out)})")
         if out in grid.at_node:
             current = grid.at_node[out]
             new = depth + np.asarray(current, dtype=np.float64) if combine == "add" else depth
@@ -210,11 +208,7 @@ def release_from_mask(
         raise ValueError(f"mask: must be a boolean array (got dtype {mask_arr.dtype})")
     released = _as_node_array(grid, mask_arr, "mask") != 0.0
     if np.ndim(thickness) == 0:
-        try:
-            value = float(thickness)
-        except (TypeError, ValueError):
-            raise ValueError(f"thickness: must be a number in m or a node array (got {thickness!r})") from None
-        depth = np.full(grid.number_of_nodes, value)
+        depth = np.full(grid.number_of_nodes, as_number("thickness", thickness, "m (or a node array)"))
     else:
         depth = _as_node_array(grid, thickness, "thickness").copy()
     return _finish(
@@ -415,15 +409,9 @@ def release_from_slope(
     """
     from landlab_avalanche.numerics.terrain import bed_geometry
 
-    try:
-        thickness = float(thickness)
-        lo, hi = float(min_angle), float(max_angle)
-        z_lo, z_hi = float(min_elevation), float(max_elevation)
-    except (TypeError, ValueError):
-        raise ValueError(
-            "thickness, min_angle, max_angle, min_elevation, max_elevation: must be numbers "
-            f"(got {thickness!r}, {min_angle!r}, {max_angle!r}, {min_elevation!r}, {max_elevation!r})"
-        ) from None
+    thickness = as_number("thickness", thickness, "m")
+    lo, hi = as_number("min_angle", min_angle, "deg"), as_number("max_angle", max_angle, "deg")
+    z_lo, z_hi = as_number("min_elevation", min_elevation, "m"), as_number("max_elevation", max_elevation, "m")
     if not (math.isfinite(thickness) and thickness > 0.0):
         raise ValueError(f"thickness: must be finite and > 0 m (got {thickness})")
     if not 0.0 <= lo < hi <= 90.0:
@@ -581,7 +569,7 @@ def _read_polygons(shapefile_path, thickness_field, thickness):
             if shape.shapeType == _NULL_TYPE or not shape.points:
                 continue
             if thickness is not None:
-                value = thickness
+                value = as_number("thickness", thickness, "m")
             else:
                 attrs = record.as_dict()
                 if thickness_field not in attrs:
@@ -597,7 +585,7 @@ def _read_polygons(shapefile_path, thickness_field, thickness):
                 value = math.nan
             if not (math.isfinite(value) and value >= 0.0):
                 what = "thickness" if thickness is not None else f"thickness_field {thickness_field!r} of polygon {index}"
-                raise ValueError(f"{what}: must be a finite number >= 0 m (got {raw!r})")
+                raise ValueError(f"{what}: must be a finite number >= 0 m (got {show(raw)})")
             points = np.asarray(shape.points, dtype=float)
             parts = list(shape.parts) + [len(points)]
             rings = [points[a:b] for a, b in itertools.pairwise(parts) if b - a >= 3]
@@ -699,7 +687,7 @@ def release_from_polygons(
            [0. , 0. , 0. , 0. , 0. ]])
     """
     if thickness is None and (not isinstance(thickness_field, str) or not thickness_field):
-        raise ValueError(f"thickness_field: must be an attribute name (got {thickness_field!r})")
+        raise ValueError(f"thickness_field: must be an attribute name (got {show(thickness_field)})")
     shp, polygons = _read_polygons(shapefile_path, thickness_field, thickness)
     depth = np.zeros(grid.number_of_nodes)
     owner = np.full(grid.number_of_nodes, -1)

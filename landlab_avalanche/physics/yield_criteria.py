@@ -37,6 +37,8 @@ use a table of upsilon(e3) built from :func:`generalized_friction_coefficient`.
 """
 import numpy as np
 
+from .._validation import show
+
 #: Lode shape parameter of triaxial compression, plane strain and triaxial extension.
 E3_TRIAXIAL_COMPRESSION = -2.0 / (3.0 * np.sqrt(3.0))
 E3_PLANE_STRAIN = 0.0
@@ -58,7 +60,7 @@ LODE_DEPENDENT = ("mohr_coulomb", "matsuoka_nakai", "lade_duncan")
 def _check_criterion(criterion):
     if criterion not in YIELD_CRITERIA:
         raise ValueError(
-            f"yield_criterion: unknown criterion {criterion!r}; "
+            f"yield_criterion: unknown criterion {show(criterion)}; "
             f"valid criteria are {', '.join(YIELD_CRITERIA)}"
         )
 
