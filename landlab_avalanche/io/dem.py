@@ -4,6 +4,8 @@ import re
 
 import numpy as np
 from landlab import RasterModelGrid
+
+from .._validation import SMALL_CELL, as_number, show, warn, warn_if_small_cells
 from ..fields import TOPOGRAPHY
 
 __all__ = ["get_crs_wkt", "load_dem", "nodata_margin", "read_raster_values", "set_crs_wkt"]
@@ -107,7 +109,7 @@ def set_crs_wkt(grid, wkt):
         wkt = wkt.decode("utf-8")
     if not isinstance(wkt, str):
         raise ValueError(  # noqa: TRY004 - the package reports all bad input as ValueError
-            f"wkt: must be a WKT string or None (got {type(wkt).__name__} {wkt!r})"
+            f"wkt: must be a WKT string or None (got {type(wkt).__name__} {show(wkt)})"
         )
     grid.at_grid[CRS_FIELD] = np.array(wkt.strip())
 
@@ -127,7 +129,7 @@ def _resolve_format(path, fmt):
         return _FMT_ALIASES[key]
     except KeyError:
         raise ValueError(
-            f"fmt: unknown raster format {fmt!r}; allowed: 'asc' (ESRI ASCII), 'nc' (netCDF), 'tif' (GeoTIFF)"
+            f"fmt: unknown raster format {show(fmt)}; allowed: 'asc' (ESRI ASCII), 'nc' (netCDF), 'tif' (GeoTIFF)"
         ) from None
 
 
@@ -190,7 +192,7 @@ def _pick_variable(candidates, variable, path, default=TOPOGRAPHY):
     if variable is not None:
         if variable not in candidates:
             raise ValueError(
-                f"variable: {variable!r} is not a 2-D raster variable of {str(path)!r}; "
+                f"variable: {show(variable)} is not a 2-D raster variable of {str(path)!r}; "
                 f"available: {sorted(candidates) or 'none'}"
             )
         return variable
@@ -490,6 +492,30 @@ def nodata_margin(values, missing=None):
 _READERS = {"asc": _read_asc, "nc": _read_nc, "tif": _read_tif}
 
 
+def _warn_if_degrees(grid, crs, path):
+    """Warn if a loaded DEM looks like one in degrees: cells below 1 cm (and, without a CRS, lon/lat coordinates).
+
+    A geographic CRS is refused before (:func:`_check_crs_units`); without a
+    CRS, node coordinates all within [-180, 180] x [-90, 90] and a cell size
+    below :data:`~landlab_avalanche._validation.SMALL_CELL` are taken for
+    longitude and latitude.  With a projected CRS only the cell size is told.
+    """
+    dx, dy = float(grid.dx), float(grid.dy)
+    if min(dx, dy) >= SMALL_CELL:
+        return
+    x, y = grid.x_of_node, grid.y_of_node
+    x_range, y_range = (float(x.min()), float(x.max())), (float(y.min()), float(y.max()))
+    if crs is None and -180.0 <= x_range[0] and x_range[1] <= 180.0 and -90.0 <= y_range[0] and y_range[1] <= 90.0:
+        warn(
+            f"path: {str(path)!r} has no CRS, cells of {dx} x {dy} and coordinates that look geographic "
+            f"(x from {x_range[0]} to {x_range[1]}, within [-180, 180]; y from {y_range[0]} to {y_range[1]}, "
+            "within [-90, 90]): degrees? Reproject it to a projected CRS in metres (AvalancheFlow takes "
+            "coordinates and elevations in m)"
+        )
+    else:
+        warn_if_small_cells(dx, dy, where=f"path: {str(path)!r}")
+
+
 def read_raster_values(path, *, fmt=None, nodata=None, variable=None, band=1):
     """Read a raster file into node-ordered values and its georeferencing.
 
@@ -545,8 +571,10 @@ def read_raster_values(path, *, fmt=None, nodata=None, variable=None, band=1):
     path = _existing_file(path)
     kind = _resolve_format(path, fmt)
     if isinstance(band, bool) or not isinstance(band, (int, np.integer)) or band < 1:
-        raise ValueError(f"band: must be a band number >= 1 (got {band!r})")
+        raise ValueError(f"band: must be a band number >= 1 (got {show(band)})")
     band = int(band)
+    if nodata is not None:
+        nodata = as_number("nodata", nodata, "m")
     info = _READERS[kind](path, band, variable)
     if info["crs"]:
         _check_crs_units(info["crs"], path)
@@ -651,6 +679,14 @@ def load_dem(
     ImportError
         If a GeoTIFF is read without rasterio installed.
 
+    Warns
+    -----
+    UserWarning
+        If the DEM is legal but probably in degrees: a cell size below
+        0.01 (1 cm); without a CRS, that and coordinates all within
+        [-180, 180] (x) and [-90, 90] (y) are named as probably longitude and
+        latitude. The grid is returned all the same.
+
     Examples
     --------
     >>> import pathlib, tempfile
@@ -687,11 +723,11 @@ def load_dem(
     (np.float64(nan), True)
     """
     if boundaries not in _BOUNDARIES:
-        raise ValueError(f"boundaries: must be None, 'open' or 'closed' (got {boundaries!r})")
+        raise ValueError(f"boundaries: must be None, 'open' or 'closed' (got {show(boundaries)})")
     if not isinstance(nodata_boundaries, str) or nodata_boundaries not in _NODATA_BOUNDARIES:
-        raise ValueError(f"nodata_boundaries: must be 'open' or 'closed' (got {nodata_boundaries!r})")
+        raise ValueError(f"nodata_boundaries: must be 'open' or 'closed' (got {show(nodata_boundaries)})")
     if not isinstance(name, str) or not name:
-        raise ValueError(f"name: must be a non-empty field name (got {name!r})")
+        raise ValueError(f"name: must be a non-empty field name (got {show(name)})")
     info = read_raster_values(path, fmt=fmt, nodata=nodata, variable=variable, band=band)
     values = info["values"]
     missing = np.isnan(values)
@@ -721,4 +757,5 @@ def load_dem(
     grid.add_field(name, values, at="node", clobber=True)
     if info["crs"]:
         set_crs_wkt(grid, info["crs"])
+    _warn_if_degrees(grid, info["crs"], path)
     return grid
