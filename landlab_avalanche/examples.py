@@ -3,6 +3,8 @@
 :func:`inclined_plane_to_flat` builds the classical avalanche test terrain: a
 planar slope joined to a horizontal run-out by a circular bend, with a release
 block near the top.  :func:`plane_to_flat_profile` is its elevation profile.
+:func:`mountain_path` is a DEM of the size and shape users bring: a gully
+oblique to the grid with nodata margins, as an array to write to a file.
 """
 import math
 
@@ -15,7 +17,7 @@ from ._validation import positive as _positive
 from .component import core_mask
 from .fields import FLOW_DEPTH, TOPOGRAPHY
 
-__all__ = ["inclined_plane_to_flat", "plane_to_flat_profile"]
+__all__ = ["inclined_plane_to_flat", "mountain_path", "plane_to_flat_profile"]
 
 
 def plane_to_flat_profile(x, slope_angle=35.0, slope_length=600.0, bend_radius=100.0):
@@ -198,3 +200,62 @@ def inclined_plane_to_flat(
     h[~core_mask(grid)] = 0.0
     grid.add_field(FLOW_DEPTH, np.asarray(h, dtype=np.float64), at="node")
     return grid
+
+
+def mountain_path(shape=(439, 517), cell_size=5.0, path_angle=30.0, relief=900.0):
+    """A synthetic avalanche path of real size: a concave mountain side with a gully, oblique to the grid.
+
+    The path falls along the direction ``path_angle`` (deg from the grid's x
+    axis) from the south-west corner: the slope is about 42 deg at the top
+    and flattens to a run-out zone of 0 to 5 deg (with the default size and relief), over a horizontal length of
+    0.8 of the DEM's diagonal and a drop of ``relief`` m. A gully 15 m deep
+    and 160 m wide follows the path's axis, and the ground rises by 20 % to
+    either side of it. Outside a ragged oval around the path the DEM has no
+    data (NaN), as clipped DEMs of real paths do; nodata therefore reaches
+    the grid's edges in most places.
+
+    Parameters
+    ----------
+    shape : (int, int)
+        Rows and columns of nodes (default the size of a 5 m Tyrolean path DEM).
+    cell_size : float
+        Node spacing (m).
+    path_angle : float
+        Direction of the fall line (deg from the x axis, counter-clockwise).
+    relief : float
+        Drop from the top of the path to the run-out zone (m).
+
+    Returns
+    -------
+    ndarray of float, shape ``shape``
+        Elevation (m), rows from south to north; NaN where there is no data.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from landlab_avalanche.examples import mountain_path
+    >>> z = mountain_path(shape=(44, 52), cell_size=50.0)
+    >>> z.shape, bool(np.isnan(z).any()), bool(np.isnan(z).all())
+    ((44, 52), True, False)
+    >>> round(float(np.nanmax(z) - np.nanmin(z)))  # the relief, the rise above the path's top, the gully sides
+    1138
+    """
+    n_rows, n_cols = (int(v) for v in shape)
+    cell = _positive("cell_size", cell_size, "m")
+    theta = math.radians(float(path_angle))
+    y, x = np.mgrid[0:n_rows, 0:n_cols] * cell
+    extent_x, extent_y = (n_cols - 1) * cell, (n_rows - 1) * cell
+    x0, y0 = 0.1 * extent_x, 0.1 * extent_y
+    s = (x - x0) * math.cos(theta) + (y - y0) * math.sin(theta)  # along the path
+    n = -(x - x0) * math.sin(theta) + (y - y0) * math.cos(theta)  # across it
+    length = 0.8 * math.hypot(extent_x, extent_y)
+    # concave profile: z = relief (1 - s / L)^2.5 on [0, L] (slope 2.5 relief / L at the top), 0 beyond
+    t = np.clip(s / length, 0.0, 1.0)
+    z = relief * (1.0 - t) ** 2.5 + np.where(s < 0.0, -2.5 * relief / length * s, 0.0)
+    z += 0.2 * np.abs(n) - 15.0 * np.clip(1.0 - (n / 80.0) ** 2, 0.0, None)
+    # a ragged oval around the path; no data outside it
+    centre = 0.5 * length
+    angle = np.arctan2(n, s - centre)
+    ragged = 1.0 + 0.08 * np.sin(5.0 * angle) + 0.05 * np.sin(11.0 * angle + 1.0)
+    inside = ((s - centre) / (0.62 * length)) ** 2 + (n / (0.22 * length)) ** 2 <= ragged**2
+    return np.where(inside, z, np.nan)
