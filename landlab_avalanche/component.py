@@ -1,6 +1,5 @@
 """AvalancheFlow: the Landlab component that advances a rapid granular mass flow over a DEM."""
 import math
-import sys
 
 import numpy as np
 from landlab import Component, RasterModelGrid
@@ -19,6 +18,7 @@ from .physics.earth_pressure import (
 )
 from .physics.friction import FRICTION_LAWS
 from .physics.yield_criteria import YIELD_CRITERIA, upsilon_table
+from .progress import progress_bar
 from .fields import (
     ARRIVAL_TIME, ERODIBLE_DEPTH, FLOW_DEPTH, MAX_FLOW_DEPTH, MAX_PRESSURE, MAX_SPEED, SLOPE_ANGLE,
     SPEED, TOPOGRAPHY, X_VELOCITY, Y_VELOCITY,
@@ -862,8 +862,12 @@ class AvalancheFlow(Component):
             Fraction (-) in [0, 1) of the peak kinetic energy below which the
             flow counts as stopped; 0 (default) waits for a true stop.
             AvaFrame's default is 0.01.
-        progress : bool, optional
-            Print a progress bar to standard error.
+        progress : bool or text stream, optional
+            Show the progress (:class:`~landlab_avalanche.progress.Progress`:
+            model time, wall time, volume and kinetic energy) on standard
+            error (True) or on the text stream given: a rich progress bar
+            in a terminal, a plain line every 10 % of ``max_time`` or 30 s
+            of wall time elsewhere. False (default) prints nothing.
 
         Returns
         -------
@@ -901,19 +905,25 @@ class AvalancheFlow(Component):
             rule.begin(self._kinetic_energy)
         run = 0.0
         reason = "max_time"
-        bar = _Progress(max_time) if progress else None
-        while run < max_time:
-            taken = self._substep(max_time - run)
-            run = run + taken if taken < max_time - run else max_time
-            if bar is not None:
-                bar.update(run)
-            # the energy test costs a pass over the wet region: the rule asks for it only when needed
-            ended = rule.reason(any_momentum(self._solver.U, self._solver.box, self._solver.spans), self._kinetic_energy)
-            if ended is not None:
-                reason = ended
-                break
-        if bar is not None:
-            bar.close()
+        # progress: False, True, a stream, or the Progress of a caller (a Recorder), which closes it
+        bar = progress_bar(progress, max_time, lambda: (self.volume, self._kinetic_energy()), self._elapsed)
+        finished = False
+        try:
+            while run < max_time:
+                taken = self._substep(max_time - run)
+                run = run + taken if taken < max_time - run else max_time
+                if bar is not None:
+                    bar.update(self._elapsed + run)
+                # the energy test costs a pass over the wet region: the rule asks for it only when needed
+                ended = rule.reason(any_momentum(self._solver.U, self._solver.box, self._solver.spans),
+                                    self._kinetic_energy)
+                if ended is not None:
+                    reason = ended
+                    break
+            finished = True
+        finally:
+            if bar is not None and bar is not progress:
+                bar.close(f"ended: {reason}" if finished else None)
         self._elapsed += run
         self._clock = self._elapsed
         self._stop_reason = reason
@@ -1082,24 +1092,3 @@ class AvalancheFlow(Component):
     def slope_angle_y(self):
         """Angle theta of the bed-parallel y axis to the horizontal at nodes (rad), positive downhill."""
         return np.arcsin(-self._solver.b_y * self._solver.cos_beta / np.sqrt(1.0 + self._solver.b_x**2)).ravel()
-
-
-class _Progress:
-    """A minimal text progress bar on standard error."""
-
-    def __init__(self, total, width=40):
-        self._total = total
-        self._width = width
-        self._shown = -1
-
-    def update(self, done):
-        filled = int(self._width * min(done / self._total, 1.0))
-        if filled != self._shown:
-            self._shown = filled
-            bar = "#" * filled + "-" * (self._width - filled)
-            sys.stderr.write(f"\r[{bar}] {done:8.2f} / {self._total:.2f} s")
-            sys.stderr.flush()
-
-    def close(self):
-        sys.stderr.write("\n")
-        sys.stderr.flush()

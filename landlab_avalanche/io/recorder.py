@@ -5,6 +5,7 @@ import numpy as np
 import xarray as xr
 
 from .._validation import finite_positive
+from ..progress import progress_bar
 from .dem import get_crs_wkt
 from ..fields import (
     ARRIVAL_TIME, DEPOSIT_DEPTH, ERODIBLE_DEPTH, FLOW_DEPTH, MAX_FLOW_DEPTH, MAX_PRESSURE,
@@ -195,8 +196,13 @@ class Recorder:
             (:class:`~landlab_avalanche.stop_rule.StopRule`): every velocity
             is zero, or the kinetic energy is below
             ``kinetic_energy_fraction`` times its peak during this call.
-        progress : bool, optional
-            Print a progress bar to standard error.
+        progress : bool or text stream, optional
+            Show the progress over ``duration``
+            (:class:`~landlab_avalanche.progress.Progress`: model time, wall
+            time, volume and kinetic energy) on standard error (True) or on
+            the text stream given: a rich progress bar in a terminal, a
+            plain line every 10 % of ``duration`` or 30 s of wall time
+            elsewhere. False (default) prints nothing.
         kinetic_energy_fraction : float, optional
             Fraction (-) in [0, 1) of the peak kinetic energy below which the
             flow counts as stopped (``until_stopped`` only); 0 (default) waits
@@ -241,29 +247,33 @@ class Recorder:
         end = start + duration
         tol = self._tolerance()
         reason = "max_time"
-        bar = _progress(duration) if progress else None
-        while flow.elapsed_time < end - tol:
-            now = flow.elapsed_time
-            target = self._next_time(now)
-            label = target
-            if target >= end - tol:  # the end of the run (an output time if within round-off of one)
-                target, label = end, (target if abs(target - end) <= tol else None)
-            stopped = False
-            if until_stopped:
-                flow._run_until(target - now, rule)
-                stopped = flow.stop_reason != "max_time"
-            else:
-                flow.run_one_step(target - now)
-            if bar is not None:
-                bar.update(flow.elapsed_time - start)
-            if stopped:
-                reason = flow.stop_reason
-                break
-            if label is not None:
-                self.record(label)
-        self.record()
-        if bar is not None:
-            bar.close()
+        bar = progress_bar(progress, duration, lambda: (flow.volume, flow.kinetic_energy), start)
+        finished = False
+        try:
+            while flow.elapsed_time < end - tol:
+                now = flow.elapsed_time
+                target = self._next_time(now)
+                label = target
+                if target >= end - tol:  # the end of the run (an output time if within round-off of one)
+                    target, label = end, (target if abs(target - end) <= tol else None)
+                stopped = False
+                if until_stopped:
+                    flow._run_until(target - now, rule, bar)  # the bar follows every sub-step
+                    stopped = flow.stop_reason != "max_time"
+                else:
+                    flow.run_one_step(target - now)
+                if bar is not None:
+                    bar.update(flow.elapsed_time)
+                if stopped:
+                    reason = flow.stop_reason
+                    break
+                if label is not None:
+                    self.record(label)
+            self.record()
+            finished = True
+        finally:
+            if bar is not None and bar is not progress:
+                bar.close(f"ended: {reason}" if finished else None)
         self._stop_reason = reason
         self._stop_fraction = fraction if until_stopped else None
         return flow.elapsed_time - start
@@ -349,8 +359,3 @@ class Recorder:
         ds.to_netcdf(path, engine="netcdf4", format="NETCDF4", encoding=encoding)
         return path
 
-
-def _progress(total):
-    from ..component import _Progress
-
-    return _Progress(total)
