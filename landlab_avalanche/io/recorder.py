@@ -1,5 +1,7 @@
-"""Recording a run at chosen times into an xarray Dataset with CF attributes, written as netCDF4."""
+"""Recording a run at chosen times into an xarray Dataset with CF attributes, in memory or streamed to netCDF4."""
 import math
+import os
+import shutil
 
 import numpy as np
 import xarray as xr
@@ -41,6 +43,16 @@ _LOG = {
 }
 
 
+#: The fields of every snapshot, on (time, y, x).
+_SNAPSHOT_FIELDS = (FLOW_DEPTH, X_VELOCITY, Y_VELOCITY)
+#: The fields written once, as they are when the recording is finished, on (y, x).
+_FINAL_FIELDS = (TOPOGRAPHY, MAX_FLOW_DEPTH, MAX_SPEED, MAX_PRESSURE, ARRIVAL_TIME, ERODIBLE_DEPTH)
+#: Compression of the variables of two or more dimensions, in memory (to_netcdf) and streamed alike.
+_COMPRESSION = {"zlib": True, "complevel": 4}
+#: Length of a chunk of the time and mass-log variables of a streamed file (records).
+_LOG_CHUNK = 1024
+
+
 class Recorder:
     """Snapshots of an :class:`~landlab_avalanche.AvalancheFlow` run at chosen times, as an xarray Dataset.
 
@@ -48,9 +60,23 @@ class Recorder:
     on (time, y, x); every record also appends a row to the mass log
     (volume, flowing volume, volume out, volume entrained, kinetic energy
     and centre of mass). The Dataset also holds the terrain, the peak
-    fields, the first-arrival time and the deposit (the thickness at the
-    last record), with CF attributes and a ``crs`` grid mapping when the
-    grid carries a CRS in ``grid.at_grid["crs__wkt"]``.
+    fields, the first-arrival time, the deposit (the thickness at the
+    last record) and the erodible depth left, with CF attributes and a
+    ``crs`` grid mapping when the grid carries a CRS in
+    ``grid.at_grid["crs__wkt"]``.
+
+    Without ``path`` the snapshots are kept in memory (three float64 arrays
+    of the grid's size per record). With ``path`` each snapshot and each
+    row of the mass log is appended to that netCDF4 file as it is taken
+    (``time`` and ``log_time`` are unlimited dimensions), so memory does not
+    grow with the number of records; the terrain, the peak fields, the
+    arrival time, the deposit and the run's attributes (``stop_reason``)
+    are written when the recording is finished: at the end of every
+    :meth:`run`, by :meth:`close` (or leaving a ``with`` block) and by
+    :meth:`to_dataset` and :meth:`to_netcdf`. The file is then complete
+    and closed, readable by any netCDF4 reader; records taken after it
+    (another :meth:`run`, or :meth:`record` by hand) reopen it and append.
+    Either way the dataset is the same, variable for variable.
 
     Parameters
     ----------
@@ -61,6 +87,12 @@ class Recorder:
         :meth:`run` records. The time of creation is always recorded.
     interval : float, optional
         Record every ``interval`` seconds instead of at ``times``.
+    path : str or os.PathLike, optional
+        netCDF4 file to stream the recording to. A new file: an existing
+        one is refused (a ValueError) unless ``overwrite`` is true; a
+        recording never appends to a file it did not create.
+    overwrite : bool, optional
+        With ``path``: replace a file that exists there. Default False.
 
     Examples
     --------
@@ -68,12 +100,13 @@ class Recorder:
     >>> from landlab import RasterModelGrid
     >>> from landlab_avalanche import AvalancheFlow
     >>> from landlab_avalanche.io import Recorder
-    >>> grid = RasterModelGrid((5, 8), xy_spacing=2.0)
-    >>> z = grid.add_field("topographic__elevation", -0.7 * grid.x_of_node, at="node")
-    >>> h = grid.add_zeros("avalanche__flow_depth", at="node")
-    >>> h[grid.core_nodes[:3]] = 1.0
-    >>> flow = AvalancheFlow(grid, basal_friction_angle=30.0)
-    >>> recorder = Recorder(flow, interval=0.5)
+    >>> def released():
+    ...     grid = RasterModelGrid((5, 8), xy_spacing=2.0)
+    ...     _ = grid.add_field("topographic__elevation", -0.7 * grid.x_of_node, at="node")
+    ...     h = grid.add_zeros("avalanche__flow_depth", at="node")
+    ...     h[grid.core_nodes[:3]] = 1.0
+    ...     return AvalancheFlow(grid, basal_friction_angle=30.0)
+    >>> recorder = Recorder(released(), interval=0.5)
     >>> recorder.run(2.0)
     2.0
     >>> ds = recorder.to_dataset()
@@ -81,9 +114,26 @@ class Recorder:
     (('time', 'y', 'x'), 5)
     >>> [float(t) for t in ds["time"]]
     [0.0, 0.5, 1.0, 1.5, 2.0]
+
+    Streamed to a file, the same recording; the file is complete when
+    :meth:`run` returns, and ``to_dataset`` reads it back lazily:
+
+    >>> import os, tempfile
+    >>> folder = tempfile.mkdtemp()
+    >>> path = os.path.join(folder, "run.nc")
+    >>> with Recorder(released(), interval=0.5, path=path) as streamed:
+    ...     streamed.run(2.0)
+    2.0
+    >>> with streamed.to_dataset() as back:
+    ...     back.load().identical(ds)
+    True
+    >>> Recorder(released(), interval=0.5, path=path)
+    Traceback (most recent call last):
+    ...
+    ValueError: path: ... exists already; a recording writes a new file (remove it, choose another path, or pass overwrite=True)
     """
 
-    def __init__(self, flow, times=None, interval=None):
+    def __init__(self, flow, times=None, interval=None, path=None, overwrite=False):
         from ..component import AvalancheFlow
 
         if not isinstance(flow, AvalancheFlow):
@@ -111,12 +161,23 @@ class Recorder:
         self._time, self._h, self._u, self._v = [], [], [], []
         self._log = {name: [] for name in _LOG}
         self._log_time = []
+        self._path = None if path is None else _new_file(path, overwrite)
+        self._nc = None  # the streamed file while it is open for writing
+        self._readers = []  # the stores of the datasets to_dataset opened on the streamed file
+        self._last_h = None  # streaming: the thickness of the last record (the deposit)
+        if self._path is not None:
+            self._create_file()
         self.record()
 
     @property
     def flow(self):
         """The component recorded."""
         return self._flow
+
+    @property
+    def path(self):
+        """The netCDF4 file the recording is streamed to (None: kept in memory)."""
+        return self._path
 
     @property
     def times(self):
@@ -142,10 +203,19 @@ class Recorder:
         t = self._flow.elapsed_time if time is None else float(time)
         if self._time and abs(t - self._time[-1]) <= self._tolerance():
             return
-        self._time.append(t)
-        for name, store in ((FLOW_DEPTH, self._h), (X_VELOCITY, self._u),
-                            (Y_VELOCITY, self._v)):
-            store.append(grid.at_node[name].reshape(self._shape).copy())
+        if self._path is None:
+            self._time.append(t)
+            for name, store in ((FLOW_DEPTH, self._h), (X_VELOCITY, self._u),
+                                (Y_VELOCITY, self._v)):
+                store.append(grid.at_node[name].reshape(self._shape).copy())
+        else:
+            nc = self._writer()
+            k = len(self._time)
+            for name in _SNAPSHOT_FIELDS:
+                nc[name][k, :, :] = grid.at_node[name].reshape(self._shape)
+            nc["time"][k] = t  # last: a record is in the file once its time is
+            self._time.append(t)
+            self._last_h = grid.at_node[FLOW_DEPTH].reshape(self._shape).copy()
         self.log(t)
 
     def log(self, time=None):
@@ -154,7 +224,6 @@ class Recorder:
         t = flow.elapsed_time if time is None else float(time)
         if self._log_time and abs(t - self._log_time[-1]) <= self._tolerance():
             return
-        self._log_time.append(t)
         com = flow.centre_of_mass
         values = {
             "volume": flow.volume,
@@ -166,8 +235,17 @@ class Recorder:
             "centre_of_mass_y": com[1],
             "centre_of_mass_z": com[2],
         }
-        for name, value in values.items():
-            self._log[name].append(value)
+        if self._path is None:
+            self._log_time.append(t)
+            for name, value in values.items():
+                self._log[name].append(value)
+        else:
+            nc = self._writer()
+            k = len(self._log_time)
+            for name, value in values.items():
+                nc[name][k] = value
+            nc["log_time"][k] = t
+            self._log_time.append(t)
 
     def _next_time(self, now):
         """The first output time later than ``now`` by more than round-off (inf if none)."""
@@ -184,6 +262,9 @@ class Recorder:
 
     def run(self, duration, until_stopped=False, progress=False, kinetic_energy_fraction=0.0):
         """Run the flow for ``duration`` seconds, recording at the chosen times and at the end.
+
+        A streamed recording (``path``) is finished when this returns: the
+        file holds every record and the final fields, and is closed.
 
         Parameters
         ----------
@@ -272,10 +353,16 @@ class Recorder:
             self.record()
             finished = True
         finally:
-            if bar is not None and bar is not progress:
-                bar.close(f"ended: {reason}" if finished else None)
+            try:
+                if bar is not None and bar is not progress:
+                    bar.close(f"ended: {reason}" if finished else None)
+            finally:
+                if not finished and self._path is not None:
+                    self._finish_after_error()
         self._stop_reason = reason
         self._stop_fraction = fraction if until_stopped else None
+        if self._path is not None:
+            self._finish()
         return flow.elapsed_time - start
 
     _stop_reason = None
@@ -291,50 +378,107 @@ class Recorder:
         """
         return self._stop_reason
 
+    def close(self):
+        """Finish the recording: a streamed file gets the final fields and is closed (nothing to do in memory).
+
+        :meth:`run` does this at its end already; call it (or use the
+        recorder in a ``with`` block) after records taken by hand with
+        :meth:`record`. Records taken later reopen the file and append.
+        """
+        if self._path is not None:
+            self._finish()
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.close()
+
     def to_dataset(self):
-        """The recording as an :class:`xarray.Dataset` with dimensions (time, y, x) and CF attributes."""
+        """The recording as an :class:`xarray.Dataset` with dimensions (time, y, x) and CF attributes.
+
+        Streamed (``path``), the recording is finished first and the dataset
+        reads the file lazily: a view of the recording as it is now, to be
+        closed (or used in a ``with`` block) when done with it; the next
+        record closes it, and a new call sees the later records.
+        """
+        if self._path is not None:
+            self._finish()
+            store = xr.backends.NetCDF4DataStore.open(self._path, mode="r")
+            self._readers.append(store)
+            return xr.open_dataset(store)
         grid = self._flow.grid
-        n_cols = self._shape[1]
-        x = grid.x_of_node[:n_cols].copy()
-        y = grid.y_of_node[::n_cols].copy()
-        crs = get_crs_wkt(grid)
-        coords = {
-            "time": ("time", np.array(self._time), {"units": "s", "long_name": "time since the component was created",
-                                                   "axis": "T"}),
-            "y": ("y", y, {"units": "m", "axis": "Y", "long_name": "y coordinate of node (cell centre)",
-                           "standard_name": "projection_y_coordinate"}),
-            "x": ("x", x, {"units": "m", "axis": "X", "long_name": "x coordinate of node (cell centre)",
-                           "standard_name": "projection_x_coordinate"}),
-            "log_time": ("log_time", np.array(self._log_time), {"units": "s", "long_name": "time of the mass-log row"}),
-        }
         data = {}
-
-        def add(name, dims, values):
-            units, long_name, standard = _VARIABLES[name]
-            attrs = {"units": units, "long_name": long_name}
-            if standard:
-                attrs["standard_name"] = standard
-            if crs is not None and dims[-2:] == ("y", "x"):
-                attrs["grid_mapping"] = "crs"
-            data[name] = (dims, values, attrs)
-
-        add(FLOW_DEPTH, ("time", "y", "x"), np.stack(self._h))
-        add(X_VELOCITY, ("time", "y", "x"), np.stack(self._u))
-        add(Y_VELOCITY, ("time", "y", "x"), np.stack(self._v))
-        for name in (TOPOGRAPHY, MAX_FLOW_DEPTH, MAX_SPEED,
-                     MAX_PRESSURE, ARRIVAL_TIME, ERODIBLE_DEPTH):
-            if name in grid.at_node:
-                add(name, ("y", "x"), grid.at_node[name].reshape(self._shape).copy())
-        add(DEPOSIT_DEPTH, ("y", "x"), self._h[-1].copy())
+        for name, values in ((FLOW_DEPTH, self._h), (X_VELOCITY, self._u), (Y_VELOCITY, self._v)):
+            data[name] = (("time", "y", "x"), np.stack(values), self._attrs(name))
+        for name in self._final_names():
+            data[name] = (("y", "x"), grid.at_node[name].reshape(self._shape).copy(), self._attrs(name))
+        data[DEPOSIT_DEPTH] = (("y", "x"), self._h[-1].copy(), self._attrs(DEPOSIT_DEPTH))
         for name, (units, long_name) in _LOG.items():
             data[name] = ("log_time", np.array(self._log[name]), {"units": units, "long_name": long_name})
-        status = np.asarray(grid.status_at_node).reshape(self._shape).astype(np.int8)
-        data["node_status"] = (("y", "x"), status, {
-            "long_name": "Landlab node status", "flag_values": np.array([0, 1, 2, 3, 4], dtype=np.int8),
-            "flag_meanings": "core fixed_value fixed_gradient looped closed"})
+        status, status_attrs = self._node_status()
+        data["node_status"] = (("y", "x"), status, status_attrs)
+        crs = get_crs_wkt(grid)
         if crs is not None:
             data["crs"] = ((), np.int32(0), {"crs_wkt": crs, "spatial_ref": crs})
-        attrs = {
+        x, y = self._xy()
+        coords = {
+            "time": ("time", np.array(self._time), _COORDINATES["time"]),
+            "y": ("y", y, _COORDINATES["y"]),
+            "x": ("x", x, _COORDINATES["x"]),
+            "log_time": ("log_time", np.array(self._log_time), _COORDINATES["log_time"]),
+        }
+        return xr.Dataset(data, coords=coords, attrs={**self._file_attrs(), **self._run_attrs()})
+
+    def to_netcdf(self, path):
+        """Write :meth:`to_dataset` to a netCDF4 file at ``path`` (compressed); returns the path.
+
+        A streamed recording is finished and its file copied to ``path``
+        (nothing is copied when ``path`` is that file).
+        """
+        if self._path is not None:
+            self._finish()
+            if not (os.path.exists(path) and os.path.samefile(path, self._path)):
+                shutil.copyfile(self._path, path)
+            return path
+        ds = self.to_dataset()
+        encoding = {name: dict(_COMPRESSION) for name, var in ds.data_vars.items() if var.ndim >= 2}
+        for name in (ARRIVAL_TIME,):
+            if name in ds:
+                encoding.setdefault(name, {})["_FillValue"] = np.nan
+        ds.to_netcdf(path, engine="netcdf4", format="NETCDF4", encoding=encoding)
+        return path
+
+    # ------------------------------------------------------- what both modes write
+    def _final_names(self):
+        """The fields written once: those the grid has."""
+        at_node = self._flow.grid.at_node
+        return [name for name in _FINAL_FIELDS if name in at_node]
+
+    def _attrs(self, name):
+        """CF attributes of the variable ``name`` on (y, x) or (time, y, x)."""
+        units, long_name, standard = _VARIABLES[name]
+        attrs = {"units": units, "long_name": long_name}
+        if standard:
+            attrs["standard_name"] = standard
+        if get_crs_wkt(self._flow.grid) is not None:
+            attrs["grid_mapping"] = "crs"
+        return attrs
+
+    def _xy(self):
+        grid = self._flow.grid
+        n_cols = self._shape[1]
+        return grid.x_of_node[:n_cols].copy(), grid.y_of_node[::n_cols].copy()
+
+    def _node_status(self):
+        status = np.asarray(self._flow.grid.status_at_node).reshape(self._shape).astype(np.int8)
+        return status, {
+            "long_name": "Landlab node status", "flag_values": np.array([0, 1, 2, 3, 4], dtype=np.int8),
+            "flag_meanings": "core fixed_value fixed_gradient looped closed"}
+
+    def _file_attrs(self):
+        grid = self._flow.grid
+        return {
             "Conventions": _CF_VERSION,
             "title": "landlab_avalanche run",
             "source": "landlab_avalanche AvalancheFlow",
@@ -343,19 +487,131 @@ class Recorder:
             "density": float(self._flow.density),  # kg/m3: turns kinetic energy into the energy head
             "g": float(self._flow._g),
         }
+
+    def _run_attrs(self):
+        """Why the last run() ended (stop_rule.STOP_REASONS) and its energy fraction; empty before a run."""
+        attrs = {}
         if self._stop_reason is not None:
-            attrs["stop_reason"] = self._stop_reason  # why the last run() ended (stop_rule.STOP_REASONS)
+            attrs["stop_reason"] = self._stop_reason
             if self._stop_fraction is not None:
                 attrs["stop_kinetic_energy_fraction"] = self._stop_fraction
-        return xr.Dataset(data, coords=coords, attrs=attrs)
+        return attrs
 
-    def to_netcdf(self, path):
-        """Write :meth:`to_dataset` to a netCDF4 file at ``path`` (compressed); returns the path."""
-        ds = self.to_dataset()
-        encoding = {name: {"zlib": True, "complevel": 4} for name, var in ds.data_vars.items() if var.ndim >= 2}
-        for name in (ARRIVAL_TIME,):
-            if name in ds:
-                encoding.setdefault(name, {})["_FillValue"] = np.nan
-        ds.to_netcdf(path, engine="netcdf4", format="NETCDF4", encoding=encoding)
-        return path
+    # ------------------------------------------------------------------ streaming
+    def _create_file(self):
+        """Make the streamed file: dimensions, coordinates, node status, CRS and empty variables."""
+        import netCDF4
 
+        ny, nx = self._shape
+        x, y = self._xy()
+        nc = netCDF4.Dataset(self._path, "w", format="NETCDF4")
+        try:
+            nc.createDimension("time", None)
+            nc.createDimension("y", ny)
+            nc.createDimension("x", nx)
+            nc.createDimension("log_time", None)
+            for name in _SNAPSHOT_FIELDS:
+                self._variable(nc, name, ("time", "y", "x"), self._attrs(name), chunksizes=(1, ny, nx),
+                               **_COMPRESSION)
+            for name in self._final_names() + [DEPOSIT_DEPTH]:
+                self._variable(nc, name, ("y", "x"), self._attrs(name), **_COMPRESSION)
+            for name, (units, long_name) in _LOG.items():
+                self._variable(nc, name, ("log_time",), {"units": units, "long_name": long_name},
+                               chunksizes=(_LOG_CHUNK,))
+            status, status_attrs = self._node_status()
+            var = nc.createVariable("node_status", "i1", ("y", "x"), **_COMPRESSION)
+            var.setncatts(status_attrs)
+            var[:] = status
+            crs = get_crs_wkt(self._flow.grid)
+            if crs is not None:
+                var = nc.createVariable("crs", "i4", ())
+                var.setncatts({"crs_wkt": crs, "spatial_ref": crs})
+                var.assignValue(0)
+            self._variable(nc, "time", ("time",), _COORDINATES["time"], chunksizes=(_LOG_CHUNK,))
+            self._variable(nc, "y", ("y",), _COORDINATES["y"])[:] = y
+            self._variable(nc, "x", ("x",), _COORDINATES["x"])[:] = x
+            self._variable(nc, "log_time", ("log_time",), _COORDINATES["log_time"], chunksizes=(_LOG_CHUNK,))
+            nc.setncatts(self._file_attrs())
+        except BaseException:
+            nc.close()
+            raise
+        self._nc = nc
+
+    @staticmethod
+    def _variable(nc, name, dims, attrs, **kw):
+        """A float64 variable with a NaN fill value (as xarray writes them) and ``attrs``."""
+        var = nc.createVariable(name, "f8", dims, fill_value=np.nan, **kw)
+        var.setncatts(attrs)
+        return var
+
+    def _writer(self):
+        """The streamed file, open for writing (reopened to append, the datasets read from it closed first)."""
+        if self._nc is None:
+            import netCDF4
+
+            for store in self._readers:  # HDF5 will not open for writing a file this process reads
+                store.close()
+            try:
+                self._nc = netCDF4.Dataset(self._path, "a")
+            except OSError as error:
+                raise ValueError(
+                    f"path: cannot reopen {self._path!r} to append to it ({error}); is it open elsewhere?"
+                ) from error
+        return self._nc
+
+    def _finish(self):
+        """Write the final fields, the deposit and the run's attributes to the streamed file, and close it."""
+        grid = self._flow.grid
+        nc = self._writer()
+        try:
+            for name in self._final_names():
+                if name not in nc.variables:
+                    self._variable(nc, name, ("y", "x"), self._attrs(name), **_COMPRESSION)
+                nc[name][:, :] = grid.at_node[name].reshape(self._shape)
+            nc[DEPOSIT_DEPTH][:, :] = self._last_h
+            run_attrs = self._run_attrs()
+            for key in ("stop_reason", "stop_kinetic_energy_fraction"):
+                if key in run_attrs:
+                    nc.setncattr(key, run_attrs[key])
+                elif key in nc.ncattrs():
+                    nc.delncattr(key)
+        finally:
+            nc.close()
+            self._nc = None
+
+    def _finish_after_error(self):
+        """After a run that raised: leave the file closed and readable with the records taken, if it can be."""
+        try:
+            self._finish()
+        except Exception:  # the run's own error is the one to see
+            self._nc = None
+
+
+#: Attributes of the coordinates.
+_COORDINATES = {
+    "time": {"units": "s", "long_name": "time since the component was created", "axis": "T"},
+    "y": {"units": "m", "axis": "Y", "long_name": "y coordinate of node (cell centre)",
+          "standard_name": "projection_y_coordinate"},
+    "x": {"units": "m", "axis": "X", "long_name": "x coordinate of node (cell centre)",
+          "standard_name": "projection_x_coordinate"},
+    "log_time": {"units": "s", "long_name": "time of the mass-log row"},
+}
+
+
+def _new_file(path, overwrite):
+    """``path`` as a str, checked to be a new file (or one to replace with ``overwrite``) in a folder that exists."""
+    try:
+        path = os.fsdecode(os.fspath(path))
+    except TypeError:
+        raise ValueError(f"path: must be a file path, a str or os.PathLike (got {path!r})") from None
+    if os.path.isdir(path):
+        raise ValueError(f"path: {path!r} is a folder; give the netCDF file's name, e.g. run.nc")
+    if os.path.exists(path) and not overwrite:
+        raise ValueError(
+            f"path: {path!r} exists already; a recording writes a new file "
+            "(remove it, choose another path, or pass overwrite=True)"
+        )
+    folder = os.path.dirname(os.path.abspath(path))
+    if not os.path.isdir(folder):
+        raise ValueError(f"path: the folder {folder!r} of {path!r} does not exist")
+    return path
