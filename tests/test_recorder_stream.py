@@ -168,6 +168,24 @@ def test_bad_paths_are_named(where, match, tmp_path):
         Recorder(_flow(), interval=1.0, path=path)
 
 
+@pytest.mark.parametrize("streamed", [True, False])
+def test_erodible_depth_is_recorded_only_when_the_component_entrains(streamed, tmp_path):
+    for entrain in (False, True):
+        flow = _flow(entrain=entrain)
+        path = tmp_path / f"run{entrain}.nc" if streamed else None
+        recorder = Recorder(flow, interval=0.5, path=path)
+        recorder.run(1.0)
+        with recorder.to_dataset() as ds:
+            assert ("avalanche__erodible_depth" in ds) is entrain
+            if entrain:
+                left = flow.grid.at_node["avalanche__erodible_depth"].reshape(flow.grid.shape)
+                np.testing.assert_array_equal(ds["avalanche__erodible_depth"].values, left)
+                assert left[2, 5] < 0.2  # some was taken up
+        if streamed:
+            with netCDF4.Dataset(path) as nc:
+                assert ("avalanche__erodible_depth" in nc.variables) is entrain
+
+
 def test_recording_goes_on_after_to_dataset_and_by_hand_then_close(tmp_path):
     flow = _flow()
     recorder = Recorder(flow, interval=0.5, path=tmp_path / "run.nc")

@@ -45,7 +45,7 @@ _LOG = {
 
 #: The fields of every snapshot, on (time, y, x).
 _SNAPSHOT_FIELDS = (FLOW_DEPTH, X_VELOCITY, Y_VELOCITY)
-#: The fields written once, as they are when the recording is finished, on (y, x).
+#: The fields written once, as they are when the recording is finished, on (y, x) (erodible depth: with entrainment).
 _FINAL_FIELDS = (TOPOGRAPHY, MAX_FLOW_DEPTH, MAX_SPEED, MAX_PRESSURE, ARRIVAL_TIME, ERODIBLE_DEPTH)
 #: Compression of the variables of two or more dimensions, in memory (to_netcdf) and streamed alike.
 _COMPRESSION = {"zlib": True, "complevel": 4}
@@ -61,8 +61,9 @@ class Recorder:
     (volume, flowing volume, volume out, volume entrained, kinetic energy
     and centre of mass). The Dataset also holds the terrain, the peak
     fields, the first-arrival time, the deposit (the thickness at the
-    last record) and the erodible depth left, with CF attributes and a
-    ``crs`` grid mapping when the grid carries a CRS in
+    last record) and, when the component entrains (an entrainment
+    coefficient > 0 somewhere), the erodible depth left, with CF
+    attributes and a ``crs`` grid mapping when the grid carries a CRS in
     ``grid.at_grid["crs__wkt"]``.
 
     Without ``path`` the snapshots are kept in memory (three float64 arrays
@@ -451,9 +452,10 @@ class Recorder:
 
     # ------------------------------------------------------- what both modes write
     def _final_names(self):
-        """The fields written once: those the grid has."""
+        """The fields written once: those the grid has, the erodible depth only if the component entrains."""
         at_node = self._flow.grid.at_node
-        return [name for name in _FINAL_FIELDS if name in at_node]
+        return [name for name in _FINAL_FIELDS
+                if name in at_node and (name != ERODIBLE_DEPTH or self._flow._entrains)]
 
     def _attrs(self, name):
         """CF attributes of the variable ``name`` on (y, x) or (time, y, x)."""
