@@ -1,4 +1,4 @@
-"""The recorder streamed to netCDF4: the same dataset as in memory, memory that does not grow, a file any reader takes."""
+"""The recorder streamed to netCDF4: the dataset of the in-memory recorder, memory that does not grow, a valid file."""
 import os
 import subprocess
 import sys
@@ -142,7 +142,7 @@ def test_the_file_is_complete_and_closed_for_a_plain_netcdf4_reader_in_another_p
     rows, cols = flow.grid.shape
     assert out[0] == "True True 5"
     assert out[1] == "s m crs EPSG:32632 max_time"
-    assert out[2] == f"('time', 'y', 'x') True 4 [1, {rows}, {cols}]"
+    assert out[2] == f"('time', 'y', 'x') True 4 [1, {rows}, {cols}]"  # one record a chunk
     h_sum, deposit_sum, volume = map(float, out[3].split())
     assert h_sum == deposit_sum == pytest.approx(float(np.sum(flow.grid.at_node["avalanche__flow_depth"])))
     assert volume == pytest.approx(flow.volume, rel=1e-15)
@@ -237,3 +237,15 @@ def test_an_interrupted_run_leaves_a_readable_file_with_the_records_taken(tmp_pa
         np.testing.assert_allclose(ds["time"].values, recorder.times)
         assert ds.sizes["time"] >= 2 and "stop_reason" not in ds.attrs
         np.testing.assert_array_equal(ds["avalanche__deposit_depth"].values, ds["avalanche__flow_depth"].values[-1])
+
+
+def test_a_long_grid_is_chunked_in_tiles_of_at_most_512_nodes_a_side(tmp_path):
+    grid, s = inclined_strip(1.0, 35.0, -550.0, 547.0, rows=5)
+    set_release(grid, np.where(s < -540.0, 1.0, 0.0))
+    assert grid.shape == (5, 1100)
+    recorder = Recorder(AvalancheFlow(grid, basal_friction_angle=25.0), interval=0.5, path=tmp_path / "run.nc")
+    recorder.run(1.0)
+    with netCDF4.Dataset(recorder.path) as nc:
+        assert nc["avalanche__flow_depth"].chunking() == [1, 5, 367]  # 1100 columns in 3 near-equal tiles
+        u = grid.at_node["avalanche__x_velocity"].reshape(5, 1100)
+        np.testing.assert_array_equal(nc["avalanche__x_velocity"][-1], u)

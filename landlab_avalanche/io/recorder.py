@@ -51,6 +51,9 @@ _FINAL_FIELDS = (TOPOGRAPHY, MAX_FLOW_DEPTH, MAX_SPEED, MAX_PRESSURE, ARRIVAL_TI
 _COMPRESSION = {"zlib": True, "complevel": 4}
 #: Length of a chunk of the time and mass-log variables of a streamed file (records).
 _LOG_CHUNK = 1024
+#: Largest number of rows (columns) of a snapshot's chunk in a streamed file: one record, tiles of at most
+#: 512 x 512 nodes (2 MB), so that a reader of a small window does not unpack a whole large grid.
+_TILE = 512
 
 
 class Recorder:
@@ -120,8 +123,8 @@ class Recorder:
     :meth:`run` returns, and ``to_dataset`` reads it back lazily:
 
     >>> import os, tempfile
-    >>> folder = tempfile.mkdtemp()
-    >>> path = os.path.join(folder, "run.nc")
+    >>> folder = tempfile.TemporaryDirectory()
+    >>> path = os.path.join(folder.name, "run.nc")
     >>> with Recorder(released(), interval=0.5, path=path) as streamed:
     ...     streamed.run(2.0)
     2.0
@@ -131,7 +134,8 @@ class Recorder:
     >>> Recorder(released(), interval=0.5, path=path)
     Traceback (most recent call last):
     ...
-    ValueError: path: ... exists already; a recording writes a new file (remove it, choose another path, or pass overwrite=True)
+    ValueError: path: ... exists already; a recording writes a new file (remove it, ... or pass overwrite=True)
+    >>> folder.cleanup()
     """
 
     def __init__(self, flow, times=None, interval=None, path=None, overwrite=False):
@@ -513,8 +517,9 @@ class Recorder:
             nc.createDimension("x", nx)
             nc.createDimension("log_time", None)
             for name in _SNAPSHOT_FIELDS:
-                self._variable(nc, name, ("time", "y", "x"), self._attrs(name), chunksizes=(1, ny, nx),
+                self._variable(nc, name, ("time", "y", "x"), self._attrs(name), chunksizes=self._chunks(),
                                **_COMPRESSION)
+            self._limit_cache(nc)
             for name in self._final_names() + [DEPOSIT_DEPTH]:
                 self._variable(nc, name, ("y", "x"), self._attrs(name), **_COMPRESSION)
             for name, (units, long_name) in _LOG.items():
@@ -539,6 +544,17 @@ class Recorder:
             raise
         self._nc = nc
 
+    def _chunks(self):
+        """The chunk of a snapshot variable: one record, the grid in near-equal tiles of at most _TILE nodes a side."""
+        return (1, *(math.ceil(n / math.ceil(n / _TILE)) for n in self._shape))
+
+    def _limit_cache(self, nc):
+        """A chunk cache of two chunks per snapshot variable (the library's default, 64 MB each, would fill
+        with written chunks): every record writes whole chunks, which need no cache."""
+        size = 2 * 8 * math.prod(self._chunks())
+        for name in _SNAPSHOT_FIELDS:
+            nc[name].set_var_chunk_cache(size=size)
+
     @staticmethod
     def _variable(nc, name, dims, attrs, **kw):
         """A float64 variable with a NaN fill value (as xarray writes them) and ``attrs``."""
@@ -554,11 +570,13 @@ class Recorder:
             for store in self._readers:  # HDF5 will not open for writing a file this process reads
                 store.close()
             try:
-                self._nc = netCDF4.Dataset(self._path, "a")
+                nc = netCDF4.Dataset(self._path, "a")
             except OSError as error:
                 raise ValueError(
                     f"path: cannot reopen {self._path!r} to append to it ({error}); is it open elsewhere?"
                 ) from error
+            self._limit_cache(nc)
+            self._nc = nc
         return self._nc
 
     def _finish(self):
