@@ -1,12 +1,14 @@
 """Benchmark 9: peak memory of a recorded practitioner's run, the recording streamed to netCDF or kept in memory.
 
-A real-size synthetic case: a DEM of 439 x 517 nodes at 5 m (a 35 deg slope
-that eases into a flat runout zone, in a shallow tilted trough), a release of about
-16 000 nodes 1 m thick, Voellmy friction (mu 0.155, xi 4000 m/s2), density
-200 kg/m3, a snapshot every second for 150 s (151 snapshots). Each mode runs
-in a fresh child process, which reports its peak resident memory (VmHWM of
-/proc/self/status) after building the component, after the run and after the
-file is written:
+A real-size synthetic case, as a practitioner brings it: the DEM of
+``examples.mountain_path`` (439 x 517 nodes at 5 m, a concave slope with a
+gully into a run-out zone, nodata margins) written as an ESRI ASCII file with
+a UTM .prj and read with ``load_dem``; a release of 1 m (measured vertically)
+on its 16 000 highest core nodes; Voellmy friction (mu 0.155, xi 4000 m/s2),
+density 200 kg/m3; a snapshot every second for at most 150 s (151 snapshots
+if the flow has not stopped). Each mode runs in a fresh child process, which
+reports its peak resident memory (VmHWM of /proc/self/status) after building
+the component, after the run and after the file is written:
 
 - stream: ``Recorder(flow, interval=1, path=...)``; the file is complete when
   ``run`` returns;
@@ -14,7 +16,8 @@ file is written:
 
 The figures also give the size of the snapshots in memory (3 float64 arrays
 per snapshot) and of the netCDF files. Linux only (/proc). Usage:
-    python benchmarks/recorder_memory.py [--rows 439] [--cols 517] [--cell 5] [--interval 1] [--duration 150]
+    python benchmarks/recorder_memory.py [--rows 439] [--cols 517] [--cell 5] [--release-nodes 16000]
+        [--interval 1] [--duration 150]
 """
 import argparse
 import json
@@ -26,7 +29,6 @@ import tempfile
 import time
 
 HERE = os.path.dirname(os.path.abspath(__file__))
-RELEASE_NODES = 16000
 
 
 def _vm(key):
@@ -38,40 +40,42 @@ def _vm(key):
     return math.nan
 
 
-def practitioner_case(rows, cols, cell):
-    """The grid: a 35 deg slope easing into flat ground along +x, a shallow trough across, a square release."""
-    import numpy as np
+def write_dem(path, rows, cols, cell):
+    """The mountain path's DEM as an ESRI ASCII file at ``path`` (nodata -9999), with a UTM zone 32N .prj."""
     from landlab import RasterModelGrid
 
-    grid = RasterModelGrid((rows, cols), xy_spacing=cell)
-    grid.set_closed_boundaries_at_grid_edges(False, True, True, True)  # open east edge, walls elsewhere
-    x, y = grid.x_of_node, grid.y_of_node
-    length, width = (cols - 1) * cell, (rows - 1) * cell
-    toe, ease = 0.55 * length, 0.06 * length  # where the slope eases out, and over how far
-    # dz/dx = -tan(35 deg) (1 - tanh((x - toe) / ease)) / 2, integrated: steep above the toe, flat below
-    u = (x - toe) / ease
-    log_cosh = np.abs(u) + np.log1p(np.exp(-2.0 * np.abs(u))) - math.log(2.0)
-    z = 0.5 * math.tan(math.radians(35.0)) * (length - x + ease * log_cosh)
-    # a shallow trough (100 m up at 1 km off its axis) tilted across by 3 deg, and a release off its axis:
-    # no mirror symmetry, which real terrain lacks and which would flatter the compression
-    z = z - z.min() + 0.0005 * (y - 0.5 * width) ** 2 / cell + math.tan(math.radians(3.0)) * y
-    grid.add_field("topographic__elevation", z, at="node")
-    h = grid.add_zeros("avalanche__flow_depth", at="node")
-    side = math.sqrt(RELEASE_NODES) * cell
-    x0 = 0.12 * length
-    inside = (x >= x0) & (x < x0 + side) & (np.abs(y - 0.6 * width) < 0.5 * side)
-    h[inside & (grid.status_at_node == grid.BC_NODE_IS_CORE)] = 1.0
+    from landlab_avalanche.examples import mountain_path
+    from landlab_avalanche.io import write_raster
+
+    grid = RasterModelGrid((rows, cols), xy_spacing=cell, xy_of_lower_left=(650000.0, 5200000.0))
+    grid.at_grid["crs__wkt"] = "EPSG:32632"
+    write_raster(grid, mountain_path(shape=(rows, cols), cell_size=cell).ravel(), path, fmt="asc")
+    return path
+
+
+def practitioner_case(dem, release_nodes):
+    """The grid of ``dem`` (load_dem) with 1 m, measured vertically, on its ``release_nodes`` highest core nodes."""
+    import numpy as np
+
+    from landlab_avalanche.io import load_dem, release_from_mask
+
+    grid = load_dem(dem)
+    z = grid.at_node["topographic__elevation"]
+    core = grid.core_nodes
+    mask = np.zeros(grid.number_of_nodes, dtype=bool)
+    mask[core[np.argsort(-z[core], kind="stable")[:release_nodes]]] = True
+    release_from_mask(grid, mask, 1.0, measured="vertical")
     return grid
 
 
-def _child(mode, rows, cols, cell, interval, duration, path):
+def _child(mode, dem, release_nodes, interval, duration, path):
     start = time.perf_counter()
     import netCDF4  # noqa: F401  (both modes write with it: its libraries count before the recording)
 
     from landlab_avalanche import AvalancheFlow
     from landlab_avalanche.io import Recorder
 
-    grid = practitioner_case(rows, cols, cell)
+    grid = practitioner_case(dem, release_nodes)
     flow = AvalancheFlow(grid, basal_friction="voellmy", voellmy_mu=0.155, voellmy_xi=4000.0, density=200.0)
     released = int((grid.at_node["avalanche__flow_depth"] > 0.0).sum())
     built = _vm("VmHWM")
@@ -92,11 +96,11 @@ def _child(mode, rows, cols, cell, interval, duration, path):
     }))
 
 
-def _run_child(mode, args, path):
+def _run_child(mode, args, dem, path):
     out = subprocess.run(
-        [sys.executable, os.path.join(HERE, "recorder_memory.py"), "--child", mode, "--rows", str(args.rows),
-         "--cols", str(args.cols), "--cell", str(args.cell), "--interval", str(args.interval),
-         "--duration", str(args.duration), "--path", path],
+        [sys.executable, os.path.join(HERE, "recorder_memory.py"), "--child", mode, "--dem", dem,
+         "--release-nodes", str(args.release_nodes),
+         "--interval", str(args.interval), "--duration", str(args.duration), "--path", path],
         check=True, capture_output=True, text=True).stdout
     return json.loads(out.strip().splitlines()[-1])
 
@@ -106,19 +110,23 @@ def main(argv=None):
     parser.add_argument("--rows", type=int, default=439)
     parser.add_argument("--cols", type=int, default=517)
     parser.add_argument("--cell", type=float, default=5.0)
+    parser.add_argument("--release-nodes", type=int, default=16000, help="the highest data nodes released")
     parser.add_argument("--interval", type=float, default=1.0, help="model seconds between snapshots")
     parser.add_argument("--duration", type=float, default=150.0, help="longest run (s); it ends if the flow stops")
     parser.add_argument("--child", choices=("stream", "memory"), help=argparse.SUPPRESS)
+    parser.add_argument("--dem", help=argparse.SUPPRESS)
     parser.add_argument("--path", help=argparse.SUPPRESS)
     args = parser.parse_args(argv)
     if args.child:
-        _child(args.child, args.rows, args.cols, args.cell, args.interval, args.duration, args.path)
+        _child(args.child, args.dem, args.release_nodes, args.interval, args.duration, args.path)
         return None
     from _common import machine, table
 
     print(f"machine: {machine()}")
     with tempfile.TemporaryDirectory() as folder:
-        figures = {mode: _run_child(mode, args, os.path.join(folder, f"{mode}.nc")) for mode in ("stream", "memory")}
+        dem = write_dem(os.path.join(folder, "dem.asc"), args.rows, args.cols, args.cell)
+        figures = {mode: _run_child(mode, args, dem, os.path.join(folder, f"{mode}.nc"))
+                   for mode in ("stream", "memory")}
     first = figures["stream"]
     snapshot_mb = 3 * first["nodes"] * 8 / 1e6
     print(f"\n{first['nodes']} nodes at {args.cell:g} m, {first['released_nodes']} released, "
