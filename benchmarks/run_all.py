@@ -27,6 +27,8 @@ FULL = {
     "scheme_floor": [],
     "wet_paths": ["--baseline", BASELINE],
     "threads": [],
+    "recorder_memory": [],
+    "cli_memory": [],
 }
 QUICK = {
     "throughput": ["--sizes", "100", "200", "--steps", "2"],
@@ -37,6 +39,8 @@ QUICK = {
     "scheme_floor": ["--sizes", "100", "200", "--steps", "2"],
     "wet_paths": ["--size", "200", "--duration", "10", "--baseline", BASELINE, "--baseline-repeats", "1"],
     "threads": ["--sizes", "50", "100", "--steps", "5"],
+    "recorder_memory": ["--rows", "150", "--cols", "180", "--cell", "15", "--release-nodes", "2000", "--duration", "20"],
+    "cli_memory": ["--max-time", "10", "--min-elevation", "1000"],
 }
 
 

@@ -113,7 +113,9 @@ def build_parser():
                     help=f"thickness above which a node counts as reached / deposited "
                          f"(m, default {RUNOUT_THRESHOLD:g})")
     ex.add_argument("--progress", action=argparse.BooleanOptionalAction, default=None,
-                    help="show a progress bar on standard error (default: on if it is a terminal)")
+                    help="show the progress on standard error: a bar in a terminal, a line every 10 %% of the "
+                         "model time elsewhere (default on)")
+    ex.add_argument("--quiet", action="store_true", help="no progress output")
     ex.add_argument("--plot", metavar="PATH", default=None,
                     help="save a PNG map of the deposit and the peak speed to PATH")
     ex.set_defaults(handler=_example)
@@ -190,7 +192,8 @@ def build_parser():
     o.add_argument("--plot", default=None, metavar="PNG",
                    help="save maps of the peak depth, speed and pressure to PNG (in the results directory)")
     o.add_argument("--progress", action=argparse.BooleanOptionalAction, default=None,
-                   help="show the progress on standard error (default: on if it is a terminal)")
+                   help="show the progress on standard error: a bar in a terminal, a line every 10 %% of the "
+                        "model time (or 30 s of wall time) elsewhere (default on; --no-progress is --quiet)")
     o.add_argument("--quiet", action="store_true", help="no progress output")
     run.set_defaults(handler=_run)
 
@@ -362,7 +365,7 @@ def _plot(grid, path):
 
 
 def _example(args):
-    progress = sys.stderr.isatty() if args.progress is None else args.progress
+    progress = not args.quiet and args.progress is not False
     results, grid = run_example(
         cell_size=args.cell_size,
         friction_angle=args.friction_angle,
@@ -462,10 +465,11 @@ def run_config(config, progress=False):
     with open(used, "w") as f:
         f.write(dump_config(config, header="The configuration of a landlab-avalanche run, complete: "
                                            "`landlab-avalanche run config_used.toml` repeats it."))
-    recorder = io.Recorder(flow, interval=config["run"]["output_interval"])
+    netcdf = os.path.join(out["directory"], "run.nc")
+    # the snapshots are streamed to run.nc as they are taken: memory does not grow with their number
+    recorder = io.Recorder(flow, interval=config["run"]["output_interval"], path=netcdf, overwrite=True)
     recorder.run(config["run"]["max_time"], until_stopped=True, progress=progress,
                  kinetic_energy_fraction=config["run"]["stop_fraction"])
-    netcdf = recorder.to_netcdf(os.path.join(out["directory"], "run.nc"))
     rasters = io.write_peak_rasters(grid, out["directory"], fmt=fmt)
     summary = runout(recorder.to_dataset(), thickness_threshold=RUNOUT_THRESHOLD, pressure_threshold=1.0)
     plot = None
@@ -696,7 +700,8 @@ def _plot_peaks(grid, path):
 
 def _run(args):
     config = _configuration(args)
-    progress = False if args.quiet else (sys.stderr.isatty() if args.progress is None else args.progress)
+    # a bar in a terminal, a line every 10 % of the model time (or 30 s) elsewhere; --quiet: nothing
+    progress = not args.quiet and args.progress is not False
     start = time.perf_counter()
     result = run_config(config, progress=progress)
     flow, summary = result["flow"], result["runout"]
