@@ -345,14 +345,14 @@ def flow_path(dataset, threshold=0.01):
     _require(dataset, (FLOW_DEPTH, MAX_FLOW_DEPTH, TOPOGRAPHY))
     xs, ys = dataset["x"].values, dataset["y"].values
     z = dataset[TOPOGRAPHY].values
-    start = dataset[FLOW_DEPTH].values[0] > 0.0
+    start = dataset[FLOW_DEPTH].isel(time=0).values > 0.0
     if not start.any():
         raise ValueError("dataset: the first snapshot holds no mass, so the run has no release to start the path from")
     threshold = as_number("threshold", threshold, "m")
     peak = dataset[MAX_FLOW_DEPTH].values
     reached = peak >= threshold
     xx, yy = np.meshgrid(xs, ys)
-    weight = dataset[FLOW_DEPTH].values[0]
+    weight = dataset[FLOW_DEPTH].isel(time=0).values
     cx, cy = (weight * xx).sum() / weight.sum(), (weight * yy).sum() / weight.sum()
     r, c = np.unravel_index(np.argmin(np.where(start, np.hypot(xx - cx, yy - cy), np.inf)), z.shape)
     x0, y0 = xs[c], ys[r]

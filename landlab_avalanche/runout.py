@@ -178,7 +178,7 @@ def runout(dataset, thickness_threshold=0.1, pressure_threshold=None):
     y = dataset["y"].values
     X, Y = np.meshgrid(x, y)
     z = dataset[TOPOGRAPHY].values
-    released = dataset[FLOW_DEPTH].values[0] >= thickness_threshold
+    released = dataset[FLOW_DEPTH].isel(time=0).values >= thickness_threshold  # one record read, not all
     if not np.any(released):
         raise ValueError(
             f"thickness_threshold: no node of the first record is {thickness_threshold} m thick; lower it"
