@@ -1,0 +1,771 @@
+"""Ensembles for hazard maps: one run file under many parameter sets, run on dask.distributed, as probabilities."""
+import math
+import os
+import sys
+import time
+
+import numpy as np
+
+from .fields import FLOW_DEPTH, MAX_FLOW_DEPTH, MAX_PRESSURE, MAX_SPEED, TOPOGRAPHY
+
+#: The ``[vary]`` key of the release thickness (m); every other key is a physics keyword.
+RELEASE_THICKNESS = "release_thickness"
+#: The named distributions of random draws and their keys.
+DISTRIBUTIONS = {
+    "uniform": ("low", "high"),
+    "normal": ("mean", "std"),
+    "truncated_normal": ("mean", "std", "low", "high"),
+}
+#: The ways lists and ranges combine: every combination, or element by element.
+COMBINATIONS = ("product", "zip")
+#: Default peak pressures (kPa) whose exceedance is mapped: the Swiss hazard-zone limits.
+PRESSURE_THRESHOLDS = (3.0, 30.0)
+#: Default percentiles (%) of peak depth and peak speed.
+PERCENTILES = (5.0, 50.0, 95.0)
+#: Per-member figures of the member table: (units, long name).
+_MEMBER_FIGURES = {
+    "runout_length": ("m", "horizontal distance from the top of the release to the farthest node reached"),
+    "travel_angle": ("degree", "atan(drop / runout_length) from the top of the release to the farthest node"),
+    "reached_area": ("m2", "horizontal area where the peak thickness reached the reach threshold"),
+    "released_volume": ("m3", "volume released"),
+    "volume_in_domain": ("m3", "volume in the domain at the end"),
+    "volume_out": ("m3", "volume that left through open boundaries"),
+    "volume_balance_error": ("1", "(volume in domain + volume out - released volume) / released volume"),
+    "simulated_time": ("s", "time simulated until the flow stopped or max_time"),
+    "substeps": ("1", "number of sub-steps (-1 where the member failed)"),
+    "wall_time": ("s", "wall-clock time of the member's run, where it ran"),
+}
+_MISSING_EXTRA = "the dask scheduler needs dask and distributed: pip install 'landlab_avalanche[ensemble]'"
+
+
+def _is_number(value):
+    return isinstance(value, (int, float)) and not isinstance(value, bool)
+
+
+def _values_of(key, spec, kind):
+    """The values of one list or range of ``[vary]`` (None for a random draw)."""
+    name = f"vary.{key}"
+    if isinstance(spec, list):
+        if not spec:
+            raise ValueError(f"{name}: an empty list; give one value or more")
+        for value in spec:
+            _check_kind(name, value, kind)
+        return [float(v) if kind == "number" else v for v in spec]
+    if isinstance(spec, dict) and "range" in spec:
+        if kind != "number":
+            raise ValueError(f"{name}: a range needs a numeric parameter; give a list of {kind} values")
+        unknown = sorted(set(spec) - {"range", "count"})
+        if unknown:
+            raise ValueError(f"{name}.{unknown[0]}: unknown key; a range has the keys range, count")
+        bounds, count = spec["range"], spec.get("count")
+        if not (isinstance(bounds, list) and len(bounds) == 2 and all(_is_number(b) for b in bounds)):
+            raise ValueError(f"{name}.range: must be [first, last] (two numbers), got {bounds!r}")
+        if not (isinstance(count, int) and not isinstance(count, bool) and count >= 2):
+            raise ValueError(f"{name}.count: must be an integer >= 2 (values from first to last), got {count!r}")
+        return [float(v) for v in np.linspace(float(bounds[0]), float(bounds[1]), count)]
+    if isinstance(spec, dict) and "distribution" in spec:
+        if kind != "number":
+            raise ValueError(f"{name}: a distribution needs a numeric parameter; give a list of {kind} values")
+        _check_distribution(name, spec)
+        return None
+    raise ValueError(
+        f"{name}: must be a list of values, {{ range = [first, last], count = N }} or "
+        f"{{ distribution = \"uniform\" | \"normal\" | \"truncated_normal\", ... }}, got {spec!r}"
+    )
+
+
+def _check_kind(name, value, kind):
+    if kind == "number" and not _is_number(value):
+        shown = f"the string {value!r}" if isinstance(value, str) else repr(value)
+        raise ValueError(f"{name}: values must be numbers, got {shown}")
+    if kind == "bool" and not isinstance(value, bool):
+        raise ValueError(f"{name}: values must be true or false, got {value!r}")
+    if kind == "str" and not isinstance(value, str):
+        raise ValueError(f"{name}: values must be strings, got {value!r}")
+
+
+def _check_distribution(name, spec):
+    law = spec["distribution"]
+    if law not in DISTRIBUTIONS:
+        raise ValueError(f"{name}.distribution: must be one of {', '.join(DISTRIBUTIONS)} (got {law!r})")
+    keys = DISTRIBUTIONS[law]
+    unknown = sorted(set(spec) - {"distribution", *keys})
+    if unknown:
+        raise ValueError(f"{name}.{unknown[0]}: unknown key; {law} has the keys {', '.join(keys)}")
+    for key in keys:
+        if key not in spec:
+            raise ValueError(f"{name}.{key}: missing ({law} needs {', '.join(keys)})")
+        if not _is_number(spec[key]) or not math.isfinite(spec[key]):
+            raise ValueError(f"{name}.{key}: must be a finite number, got {spec[key]!r}")
+    if "std" in spec and not spec["std"] > 0.0:
+        raise ValueError(f"{name}.std: must be > 0 (got {spec['std']:g})")
+    if "low" in spec and not spec["low"] < spec["high"]:
+        raise ValueError(f"{name}: need low < high (got {spec['low']:g}, {spec['high']:g})")
+    if law == "truncated_normal":
+        mass = _normal_mass(spec)
+        if mass < 1e-3:
+            raise ValueError(f"{name}: [low, high] holds only {mass:.2g} of the normal's probability; "
+                             "move the bounds toward the mean (at least 0.001 is needed)")
+
+
+def _normal_mass(spec):
+    """The probability of [low, high] under the normal of mean and std."""
+    def cdf(x):
+        return 0.5 * (1.0 + math.erf((x - spec["mean"]) / (spec["std"] * math.sqrt(2.0))))
+
+    return cdf(spec["high"]) - cdf(spec["low"])
+
+
+def _draw(spec, rng, n):
+    """``n`` draws of one distribution of ``[vary]`` (truncated normal: by rejection)."""
+    law = spec["distribution"]
+    if law == "uniform":
+        return rng.uniform(spec["low"], spec["high"], n)
+    if law == "normal":
+        return rng.normal(spec["mean"], spec["std"], n)
+    out = np.empty(n)
+    todo = np.arange(n)
+    while todo.size:
+        value = rng.normal(spec["mean"], spec["std"], todo.size)
+        inside = (value >= spec["low"]) & (value <= spec["high"])
+        out[todo[inside]] = value[inside]
+        todo = todo[~inside]
+    return out
+
+
+def members_of(vary, config):
+    """The parameter sets of an ensemble from a ``[vary]`` table: a list of {key: value}.
+
+    Parameters
+    ----------
+    vary : dict
+        The ``[vary]`` table. Each key is a keyword of AvalancheFlow (the
+        ``[physics]`` table, its units) or ``release_thickness`` (m), with
+        one of:
+
+        - a list of values: ``voellmy_mu = [0.15, 0.2, 0.25]`` (strings and
+          booleans too: ``yield_criterion = ["matsuoka_nakai", "drucker_prager"]``);
+        - a range of evenly spaced values, both ends included:
+          ``voellmy_xi = { range = [1000, 4000], count = 4 }``;
+        - a random draw: ``{ distribution = "uniform", low = .., high = .. }``,
+          ``{ distribution = "normal", mean = .., std = .. }`` or
+          ``{ distribution = "truncated_normal", mean = .., std = .., low = .., high = .. }``.
+
+        Three keys are not parameters: ``combine`` (``"product"``, the
+        default: every combination of the lists and ranges; ``"zip"``: their
+        first values together, then their second values, ..., all of one
+        length), ``members`` (the number of random draws, default 1; needed
+        with a distribution) and ``seed`` (an integer, needed with a
+        distribution). The ensemble is every combination of the lists and
+        ranges, each with ``members`` random draws (combinations outer,
+        draws inner); the draws are made with ``numpy.random.default_rng(seed)``,
+        all draws of one key at once, keys in alphabetical order.
+    config : dict
+        The checked run configuration (:func:`landlab_avalanche.config.check_config`):
+        ``release_thickness`` needs a release that takes a thickness (polygons, mask, slope).
+
+    Returns
+    -------
+    list of dict
+        One {key: value} per member, every key of ``vary`` in each.
+
+    Examples
+    --------
+    >>> from landlab_avalanche.ensemble import members_of
+    >>> config = {"physics": {"voellmy_mu": 0.155, "voellmy_xi": 4000.0}, "release": {"raster": None}}
+    >>> members_of({"voellmy_mu": [0.2, 0.3], "voellmy_xi": {"range": [1000, 2000], "count": 2}}, config)
+    [{'voellmy_mu': 0.2, 'voellmy_xi': 1000.0}, {'voellmy_mu': 0.2, 'voellmy_xi': 2000.0}, {'voellmy_mu': 0.3, 'voellmy_xi': 1000.0}, {'voellmy_mu': 0.3, 'voellmy_xi': 2000.0}]
+    >>> members_of({"voellmy_mu": [0.2, 0.3], "voellmy_xi": [1000, 2000], "combine": "zip"}, config)
+    [{'voellmy_mu': 0.2, 'voellmy_xi': 1000.0}, {'voellmy_mu': 0.3, 'voellmy_xi': 2000.0}]
+    >>> members_of({"voellmy_mu": {"distribution": "uniform", "low": 0.1, "high": 0.3}}, config)
+    Traceback (most recent call last):
+    ...
+    ValueError: vary.members: needed with a distribution (the number of random draws, an integer >= 1)
+    """
+    import itertools
+
+    if not isinstance(vary, dict) or not vary:
+        raise ValueError(f"[vary]: must be a table of the parameters to vary, got {vary!r}")
+    vary = dict(vary)
+    combine = vary.pop("combine", "product")
+    draws = vary.pop("members", None)
+    seed = vary.pop("seed", None)
+    if combine not in COMBINATIONS:
+        raise ValueError(f"vary.combine: must be one of {', '.join(COMBINATIONS)} (got {combine!r})")
+    if not vary:
+        raise ValueError("[vary]: names no parameter to vary (give e.g. voellmy_mu = [0.15, 0.2])")
+    physics = config["physics"]
+    grid_axes, random = {}, {}
+    for key, spec in vary.items():
+        if key == RELEASE_THICKNESS:
+            if config["release"].get("raster") is not None:
+                raise ValueError("vary.release_thickness: a thickness raster gives its own thickness; release by "
+                                 "polygons, a mask or the slope rule to vary it")
+            kind = "number"
+        elif key in physics:
+            default = physics[key]
+            kind = "bool" if isinstance(default, bool) else "str" if isinstance(default, str) else "number"
+        else:
+            import difflib
+
+            known = [*physics, RELEASE_THICKNESS]
+            close = difflib.get_close_matches(key, known, n=1)
+            hint = f"did you mean {close[0]}?" if close else "vary a keyword of AvalancheFlow or release_thickness"
+            raise ValueError(f"vary.{key}: unknown parameter; {hint}")
+        values = _values_of(key, spec, kind)
+        if values is None:
+            random[key] = spec
+        else:
+            grid_axes[key] = values
+    if random:
+        if not (isinstance(draws, int) and not isinstance(draws, bool) and draws >= 1):
+            raise ValueError(f"vary.members: needed with a distribution (the number of random draws, an integer >= 1)"
+                             + ("" if draws is None else f"; got {draws!r}"))
+        if not (isinstance(seed, int) and not isinstance(seed, bool) and seed >= 0):
+            raise ValueError("vary.seed: needed with a distribution (an integer >= 0, so that the draws repeat)"
+                             + ("" if seed is None else f"; got {seed!r}"))
+    elif draws is not None or seed is not None:
+        raise ValueError(f"vary.{'members' if draws is not None else 'seed'}: only with a distribution "
+                         "(lists and ranges give the members themselves)")
+    keys = list(grid_axes)
+    if combine == "zip" and keys:
+        lengths = {k: len(v) for k, v in grid_axes.items()}
+        if len(set(lengths.values())) > 1:
+            raise ValueError("vary.combine: \"zip\" needs lists and ranges of one length, got "
+                             + ", ".join(f"{k} {n}" for k, n in lengths.items()))
+        combos = [dict(zip(keys, values)) for values in zip(*grid_axes.values())]
+    else:
+        combos = [dict(zip(keys, values)) for values in itertools.product(*grid_axes.values())]
+    draws = draws or 1
+    members = [dict(combo) for combo in combos for _ in range(draws)]
+    if random:
+        rng = np.random.default_rng(seed)
+        for key in sorted(random):
+            values = _draw(random[key], rng, len(members))
+            for member, value in zip(members, values):
+                member[key] = float(value)
+    return [{key: member[key] for key in vary} for member in members]
+
+
+def load_ensemble(path):
+    """Read an ensemble file: a run file (:func:`landlab_avalanche.config.load_config`) with a ``[vary]`` table.
+
+    Returns
+    -------
+    config : dict
+        The checked run configuration (without ``[vary]``).
+    members : list of dict
+        The parameter sets, from :func:`members_of`.
+    vary : dict
+        The ``[vary]`` table as written.
+    """
+    import tomllib
+
+    from .config import check_config
+
+    path = os.fspath(path)
+    if not os.path.isfile(path):
+        raise ValueError(f"config: no such file: {path}")
+    try:
+        with open(path, "rb") as f:
+            raw = tomllib.load(f)
+    except tomllib.TOMLDecodeError as error:
+        raise ValueError(f"config: {path} is not valid TOML ({error})") from None
+    if "vary" not in raw:
+        raise ValueError(f"[vary]: {path} has no [vary] table; it names the parameters to vary "
+                         "(e.g. voellmy_mu = [0.15, 0.2, 0.25])")
+    vary = raw.pop("vary")
+    config = check_config(raw, base=os.path.dirname(os.path.abspath(path)))
+    return config, members_of(vary, config), vary
+
+
+def member_config(config, parameters):
+    """The run configuration of one member: ``config`` with the member's ``parameters`` set."""
+    out = {table: dict(keys) for table, keys in config.items()}
+    for key, value in parameters.items():
+        if key == RELEASE_THICKNESS:
+            out["release"]["thickness"] = value
+        else:
+            out["physics"][key] = value
+    return out
+
+
+def build_flow(config):
+    """The grid with its release and the AvalancheFlow of a checked run configuration (the first part of a run).
+
+    Loads the DEM, releases the material and adds the erodible bed as
+    :func:`landlab_avalanche.cli.run_config` does; writes nothing.
+
+    Returns
+    -------
+    AvalancheFlow
+        The component (its grid is ``flow.grid``).
+    """
+    from . import io
+    from .component import AvalancheFlow
+    from .fields import ERODIBLE_DEPTH
+
+    dem, rel = config["dem"], config["release"]
+    grid = io.load_dem(dem["path"], boundaries=dem["boundaries"], nodata_boundaries=dem["nodata_boundaries"])
+    common = dict(measured=rel["measured"])
+    if rel["polygons"] is not None:
+        io.release_from_polygons(grid, rel["polygons"], thickness=rel["thickness"], clip_to_core=rel["clip_to_core"],
+                                 **common)
+        source = rel["polygons"]
+    elif rel["raster"] is not None:
+        io.release_from_raster(grid, rel["raster"], clip_to_core=rel["clip_to_core"], **common)
+        source = rel["raster"]
+    elif rel["mask"] is not None:
+        values = io.raster_on_grid(grid, rel["mask"])
+        io.release_from_mask(grid, ~np.isnan(values) & (values != 0.0), rel["thickness"],
+                             clip_to_core=rel["clip_to_core"], **common)
+        source = rel["mask"]
+    else:
+        slope = rel["slope"]
+        io.release_from_slope(grid, rel["thickness"], slope["min_angle"], slope["max_angle"],
+                              min_elevation=slope["min_elevation"], max_elevation=slope["max_elevation"], **common)
+        source = f"slopes of {slope['min_angle']:g}-{slope['max_angle']:g} deg"
+    erodible = config["bed"]["erodible_depth"]
+    if erodible is not None:
+        depth = (io.raster_on_grid(grid, erodible) if isinstance(erodible, str)
+                 else np.full(grid.number_of_nodes, erodible))
+        grid.add_field(ERODIBLE_DEPTH, np.where(np.isnan(depth), 0.0, depth), at="node", clobber=True)
+    flow = AvalancheFlow(grid, **config["physics"])
+    if flow.initial_volume <= 0.0:
+        raise ValueError(f"release: {source} releases no mass on the DEM's core nodes")
+    return flow
+
+
+def run_member(config, parameters, reach_threshold):
+    """Run one member to rest and return its peak fields and figures (never raises for bad parameters).
+
+    Parameters
+    ----------
+    config : dict
+        The checked run configuration of the ensemble.
+    parameters : dict
+        The member's parameters ({key of ``[vary]``: value}).
+    reach_threshold : float
+        Peak thickness (m) from which a node counts as reached (and a node of
+        the initial thickness as released) for the runout.
+
+    Returns
+    -------
+    dict
+        ``error`` (None, or the message of the error that stopped the member),
+        the peak fields ``max_flow_depth`` (m), ``max_speed`` (m/s) and
+        ``max_pressure`` (Pa) as 1-d arrays over the nodes, and the figures
+        of the member table (runout, volumes, times).
+    """
+    import warnings
+
+    from .runout import reach
+
+    start = time.perf_counter()
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", UserWarning)
+            flow = build_flow(member_config(config, parameters))
+            grid = flow.grid
+            released = grid.at_node[FLOW_DEPTH] >= reach_threshold
+            flow.run_until_stopped(config["run"]["max_time"], kinetic_energy_fraction=config["run"]["stop_fraction"])
+    except Exception as error:  # noqa: BLE001 - a member's failure is reported, not raised
+        return {"error": f"{type(error).__name__}: {error}", "wall_time": time.perf_counter() - start}
+    depth = grid.at_node[MAX_FLOW_DEPTH].copy()
+    reached = depth >= reach_threshold
+    _, _, length, fall = reach(grid.x_of_node, grid.y_of_node, grid.at_node[TOPOGRAPHY], released, reached)
+    released_volume = flow.initial_volume
+    return {
+        "error": None,
+        "max_flow_depth": depth,
+        "max_speed": grid.at_node[MAX_SPEED].copy(),
+        "max_pressure": grid.at_node[MAX_PRESSURE].copy(),
+        "stop_reason": flow.stop_reason,
+        "runout_length": length,
+        "travel_angle": math.degrees(math.atan2(fall, length)) if length > 0.0 else math.nan,
+        "reached_area": float(np.count_nonzero(reached)) * grid.dx * grid.dy,
+        "released_volume": released_volume,
+        "volume_in_domain": flow.volume,
+        "volume_out": flow.volume_out,
+        "volume_balance_error": (flow.volume + flow.volume_out - released_volume) / released_volume,
+        "simulated_time": flow.elapsed_time,
+        "substeps": flow.number_of_substeps,
+        "wall_time": time.perf_counter() - start,
+    }
+
+
+class _Bar:
+    """A text progress bar over members on standard error."""
+
+    def __init__(self, total, width=30):
+        self._total, self._width, self._failed = total, width, 0
+
+    def update(self, done, failed):
+        filled = int(self._width * done / self._total)
+        note = f", {failed} failed" if failed else ""
+        sys.stderr.write(f"\r[{'#' * filled}{'-' * (self._width - filled)}] {done} / {self._total} members{note}")
+        sys.stderr.flush()
+
+    def close(self):
+        sys.stderr.write("\n")
+        sys.stderr.flush()
+
+
+def _client(scheduler, n_workers):
+    """(client, things to close) for a scheduler: "local", an address, or a distributed.Client."""
+    try:
+        import distributed
+    except ImportError:
+        raise ValueError(f"scheduler: {scheduler!r} needs dask and distributed, which are not installed; "
+                         "pip install 'landlab_avalanche[ensemble]', or use scheduler=\"serial\"") from None
+    if isinstance(scheduler, distributed.Client):
+        return scheduler, []
+    if scheduler == "local":
+        workers = (os.cpu_count() or 1) if n_workers is None else n_workers
+        if not (isinstance(workers, int) and workers >= 1):
+            raise ValueError(f"n_workers: must be an integer >= 1, got {n_workers!r}")
+        cluster = distributed.LocalCluster(
+            n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=None,
+            env={"OMP_NUM_THREADS": "1"},  # one member per core: no OpenMP threads on top
+        )
+        client = distributed.Client(cluster)
+        return client, [client, cluster]
+    client = distributed.Client(scheduler)
+    return client, [client]
+
+
+def run_ensemble(
+    config, members, scheduler="local", n_workers=None, progress=False, reach_threshold=None,
+    pressure_thresholds=PRESSURE_THRESHOLDS, percentiles=PERCENTILES,
+):
+    """Run every member of an ensemble and map how often each cell is reached.
+
+    Parameters
+    ----------
+    config : dict
+        Checked run configuration (:func:`landlab_avalanche.config.check_config`);
+        its ``[run]`` table gives each member's ``max_time`` (s) and ``stop_fraction`` (-).
+    members : list of dict
+        Parameter sets (:func:`members_of`), one per member.
+    scheduler : {"local", "serial"} or str or distributed.Client
+        ``"local"`` (default): a dask ``LocalCluster`` of ``n_workers``
+        processes of one thread each (OMP_NUM_THREADS=1 in them);
+        ``"serial"``: one member after the other in this process, without
+        dask; an address (``"tcp://host:8786"``): an existing scheduler; or a
+        ``distributed.Client`` to use (left open).
+    n_workers : int, optional
+        Workers of the local cluster (default: the number of CPUs).
+    progress : bool
+        Show a progress bar over members on standard error.
+    reach_threshold : float, optional
+        Peak thickness (m) from which a node counts as reached
+        (default :data:`landlab_avalanche.cli.RUNOUT_THRESHOLD`, 0.01 m).
+    pressure_thresholds : sequence of float
+        Peak pressures (kPa) whose exceedance probability is mapped.
+    percentiles : sequence of float
+        Percentiles (%, in [0, 100]) of peak depth and peak speed mapped.
+
+    Returns
+    -------
+    xarray.Dataset
+        See :func:`aggregate`. Members that failed are in the member table
+        with their parameters and error (``error``), and count in no map.
+
+    Examples
+    --------
+    >>> from landlab_avalanche.ensemble import run_ensemble
+    >>> run_ensemble({}, [], scheduler="serial")
+    Traceback (most recent call last):
+    ...
+    ValueError: members: the ensemble has no member
+    """
+    import warnings
+
+    from ._validation import positive
+
+    if not members:
+        raise ValueError("members: the ensemble has no member")
+    if reach_threshold is None:
+        from .cli import RUNOUT_THRESHOLD
+
+        reach_threshold = RUNOUT_THRESHOLD
+    reach_threshold = positive("reach_threshold", reach_threshold, "m")
+    pressure_thresholds = [positive("pressure_thresholds", p, "kPa") for p in pressure_thresholds]
+    percentiles = [float(q) for q in percentiles]
+    if any(not 0.0 <= q <= 100.0 for q in percentiles):
+        raise ValueError(f"percentiles: must lie in [0, 100] (%), got {percentiles}")
+    start = time.perf_counter()
+    bar = _Bar(len(members)) if progress else None
+    results = [None] * len(members)
+    failed = 0
+
+    def done(index, result):
+        nonlocal failed
+        results[index] = result
+        failed += result["error"] is not None
+        if bar is not None:
+            bar.update(sum(r is not None for r in results), failed)
+
+    if bar is not None:
+        bar.update(0, 0)
+    try:
+        if scheduler == "serial":
+            for index, parameters in enumerate(members):
+                done(index, run_member(config, parameters, reach_threshold))
+        else:
+            _run_on_dask(scheduler, n_workers, config, members, reach_threshold, done)
+    finally:
+        if bar is not None:
+            bar.close()
+    for index, result in enumerate(results):
+        if result["error"] is not None:
+            warnings.warn(f"ensemble: member {index} ({_plain_parameters(members[index])}) failed: {result['error']}",
+                          stacklevel=2)
+    ds = aggregate(config, members, results, reach_threshold, pressure_thresholds, percentiles)
+    ds.attrs["ensemble_wall_time"] = time.perf_counter() - start  # s, the whole ensemble, where it was called
+    return ds
+
+
+def _plain_parameters(parameters):
+    """``key = value, ...`` of a member's parameters."""
+    return ", ".join(f"{k} = {v:g}" if _is_number(v) else f"{k} = {v!r}" for k, v in parameters.items())
+
+
+def _run_on_dask(scheduler, n_workers, config, members, reach_threshold, done):
+    """Submit one task per member and hand each result to ``done(index, result)`` as it arrives."""
+    import uuid
+
+    client, closing = _client(scheduler, n_workers)
+    try:
+        import distributed
+
+        token = uuid.uuid4().hex[:8]
+        config_future = client.scatter(config, broadcast=True)
+        futures, index_of = [], {}
+        for index, parameters in enumerate(members):
+            future = client.submit(run_member, config_future, parameters, reach_threshold,
+                                   key=f"avalanche-member-{index}-{token}", pure=False)
+            futures.append(future)
+            index_of[future.key] = index
+        for future in distributed.as_completed(futures):
+            index = index_of[future.key]
+            try:
+                result = future.result()
+            except Exception as error:  # noqa: BLE001 - e.g. KilledWorker: the member failed, not the ensemble
+                result = {"error": f"{type(error).__name__}: {error}", "wall_time": math.nan}
+            done(index, result)
+            future.release()
+    finally:
+        for thing in closing:
+            thing.close()
+
+
+def aggregate(config, members, results, reach_threshold, pressure_thresholds=PRESSURE_THRESHOLDS,
+              percentiles=PERCENTILES):
+    """The maps and the member table of an ensemble from its members' results, in member order.
+
+    Parameters
+    ----------
+    config : dict
+        The run configuration (its DEM gives the grid and coordinates).
+    members : list of dict
+        Parameter sets, one per member.
+    results : list of dict
+        :func:`run_member`'s results, in the order of ``members``.
+    reach_threshold : float
+        Peak thickness (m) from which a node counts as reached.
+    pressure_thresholds : sequence of float
+        Peak pressures (kPa) whose exceedance is mapped.
+    percentiles : sequence of float
+        Percentiles (%) of peak depth and speed.
+
+    Returns
+    -------
+    xarray.Dataset
+        On (y, x), the DEM's node coordinates (m): ``reach_probability``
+        (fraction of the members that succeeded whose peak thickness reached
+        ``reach_threshold``), ``pressure_exceedance_probability``
+        (pressure_threshold, y, x), ``max_flow_depth_percentile`` and
+        ``max_speed_percentile`` (percentile, y, x), ``topographic__elevation``;
+        on ``member``: each varied parameter, ``error`` (empty when the member
+        ran), ``stop_reason`` and the figures (runout length, travel angle,
+        reached area, volumes, volume balance error, times). CF attributes.
+    """
+    import xarray as xr
+
+    from . import io
+    from .io.recorder import _CF_VERSION
+
+    dem = config["dem"]
+    grid = io.load_dem(dem["path"], boundaries=dem["boundaries"], nodata_boundaries=dem["nodata_boundaries"])
+    shape = grid.shape
+    ok = [i for i, r in enumerate(results) if r["error"] is None]
+    if not ok:
+        first = results[0]["error"]
+        raise ValueError(f"members: every member failed; the first with {members[0]}: {first}")
+    n_ok = len(ok)
+    depth = np.stack([results[i]["max_flow_depth"] for i in ok])
+    speed = np.stack([results[i]["max_speed"] for i in ok])
+    pressure = np.stack([results[i]["max_pressure"] for i in ok])
+    reach_p = np.count_nonzero(depth >= reach_threshold, axis=0) / n_ok
+    # pressure counts only where the flow was reached, as runout's pressure area
+    pressure_p = np.stack([np.count_nonzero((pressure >= 1e3 * p) & (depth >= reach_threshold), axis=0) / n_ok
+                           for p in pressure_thresholds])
+    depth_q = np.percentile(depth, percentiles, axis=0)
+    speed_q = np.percentile(speed, percentiles, axis=0)
+
+    n_cols = shape[1]
+    x = grid.x_of_node[:n_cols].copy()
+    y = grid.y_of_node[::n_cols].copy()
+    crs = io.get_crs_wkt(grid)
+    mapped = {"grid_mapping": "crs"} if crs is not None else {}
+
+    def field(values):
+        return np.asarray(values).reshape(values.shape[:-1] + shape)
+
+    data = {
+        "reach_probability": (("y", "x"), field(reach_p), {
+            "units": "1", "long_name": f"fraction of members whose peak thickness reached {reach_threshold:g} m",
+            **mapped}),
+        "pressure_exceedance_probability": (("pressure_threshold", "y", "x"), field(pressure_p), {
+            "units": "1", "long_name": "fraction of members whose peak dynamic pressure reached the threshold "
+                                       "where the flow was reached", **mapped}),
+        "max_flow_depth_percentile": (("percentile", "y", "x"), field(depth_q), {
+            "units": "m", "long_name": "percentile over members of the peak bed-normal flow thickness", **mapped}),
+        "max_speed_percentile": (("percentile", "y", "x"), field(speed_q), {
+            "units": "m s-1", "long_name": "percentile over members of the peak flow speed", **mapped}),
+        TOPOGRAPHY: (("y", "x"), grid.at_node[TOPOGRAPHY].reshape(shape).copy(), {
+            "units": "m", "long_name": "land surface topographic elevation", "standard_name": "surface_altitude",
+            **mapped}),
+        "node_status": (("y", "x"), np.asarray(grid.status_at_node).reshape(shape).astype(np.int8), {
+            "long_name": "Landlab node status", "flag_values": np.array([0, 1, 2, 3, 4], dtype=np.int8),
+            "flag_meanings": "core fixed_value fixed_gradient looped closed"}),
+    }
+    physics_units = _physics_units()
+    for key in members[0]:
+        values = [m[key] for m in members]
+        units = "m" if key == RELEASE_THICKNESS else physics_units.get(key)
+        attrs = {"long_name": f"member parameter {key}" + (" (release.thickness)" if key == RELEASE_THICKNESS else "")}
+        if units is not None:
+            attrs["units"] = units
+        data[f"parameter_{key}"] = ("member", np.array(values), attrs)
+    data["error"] = ("member", np.array([r["error"] or "" for r in results], dtype=object),
+                     {"long_name": "why the member failed (empty when it ran)"})
+    data["stop_reason"] = ("member", np.array([r.get("stop_reason", "") for r in results], dtype=object),
+                           {"long_name": "why the member's run ended: stopped, kinetic_energy or max_time"})
+    for key, (units, long_name) in _MEMBER_FIGURES.items():
+        if key == "substeps":
+            values = np.array([r.get(key, -1) for r in results], dtype=np.int64)
+        else:
+            values = np.array([float(r.get(key, math.nan)) for r in results])
+        data[key] = ("member", values, {"units": units, "long_name": long_name})
+    coords = {
+        "x": ("x", x, {"units": "m", "axis": "X", "long_name": "x coordinate of node (cell centre)",
+                       "standard_name": "projection_x_coordinate"}),
+        "y": ("y", y, {"units": "m", "axis": "Y", "long_name": "y coordinate of node (cell centre)",
+                       "standard_name": "projection_y_coordinate"}),
+        "member": ("member", np.arange(len(members)), {"long_name": "member index"}),
+        "pressure_threshold": ("pressure_threshold", np.array(pressure_thresholds, dtype=float),
+                               {"units": "kPa", "long_name": "peak dynamic pressure threshold"}),
+        "percentile": ("percentile", np.array(percentiles, dtype=float), {"units": "%", "long_name": "percentile"}),
+    }
+    if crs is not None:
+        data["crs"] = ((), np.int32(0), {"crs_wkt": crs, "spatial_ref": crs})
+    attrs = {
+        "Conventions": _CF_VERSION,
+        "title": "landlab_avalanche ensemble",
+        "source": "landlab_avalanche AvalancheFlow, landlab_avalanche.ensemble",
+        "dem": dem["path"],
+        "members": len(members),
+        "members_failed": len(members) - n_ok,
+        "reach_threshold": float(reach_threshold),
+        "dx": float(grid.dx),
+        "dy": float(grid.dy),
+    }
+    return xr.Dataset(data, coords=coords, attrs=attrs)
+
+
+def _physics_units():
+    """Units of the physics keywords, from the help of ``run`` (the text in parentheses)."""
+    import re
+
+    from .cli import _PHYSICS_UNITS
+
+    out = {"basal_friction_angle": "degree"}
+    for key, text in _PHYSICS_UNITS.items():
+        found = re.search(r"\(([^;)]*)", text)
+        if found and found.group(1).strip() in ("-", "deg", "m", "Pa", "1/m", "m/s2", "1/s", "kg/m3", "m/s2"):
+            out[key] = {"-": "1", "deg": "degree", "1/m": "m-1", "m/s2": "m s-2", "1/s": "s-1",
+                        "kg/m3": "kg m-3"}.get(found.group(1).strip(), found.group(1).strip())
+    return out
+
+
+def write_netcdf(ds, path):
+    """Write an ensemble Dataset to netCDF4 (maps compressed); returns the path."""
+    encoding = {name: {"zlib": True, "complevel": 4} for name, var in ds.data_vars.items() if var.ndim >= 2}
+    for name in ("error", "stop_reason"):
+        if name in ds:
+            encoding[name] = {"dtype": str}
+    path = os.fspath(path)
+    directory = os.path.dirname(os.path.abspath(path))
+    os.makedirs(directory, exist_ok=True)
+    ds.to_netcdf(path, engine="netcdf4", format="NETCDF4", encoding=encoding)
+    return path
+
+
+def plot_probability(ds, path=None, pressure_threshold=None, title=None):
+    """Map the reach probability (or a pressure exceedance probability) of an ensemble over a hillshade.
+
+    Parameters
+    ----------
+    ds : xarray.Dataset
+        An ensemble Dataset (:func:`run_ensemble`).
+    path : str, optional
+        PNG to write; None returns the figure.
+    pressure_threshold : float, optional
+        Map the probability of peak pressure above this threshold (kPa, one of
+        ``ds.pressure_threshold``) instead of the reach probability.
+    title : str, optional
+        Title of the map (default: what is mapped and the number of members).
+
+    Returns
+    -------
+    matplotlib.figure.Figure or None
+    """
+    import matplotlib.pyplot as plt
+
+    from .plot import _shade_and_nodata, _show_or_save
+
+    if pressure_threshold is None:
+        p = ds["reach_probability"].values
+        what = f"Probability of being reached (peak thickness >= {ds.attrs['reach_threshold']:g} m)"
+    else:
+        thresholds = ds["pressure_threshold"].values
+        match = np.flatnonzero(np.isclose(thresholds, float(pressure_threshold)))
+        if not match.size:
+            raise ValueError(f"pressure_threshold: {pressure_threshold!r} kPa is not mapped; the thresholds are "
+                             f"{', '.join(f'{t:g}' for t in thresholds)} kPa")
+        p = ds["pressure_exceedance_probability"].values[match[0]]
+        what = f"Probability of peak pressure >= {thresholds[match[0]]:g} kPa"
+    x, y = ds["x"].values, ds["y"].values
+    dx, dy = float(ds.attrs["dx"]), float(ds.attrs["dy"])
+    extent = (x[0] - dx / 2, x[-1] + dx / 2, y[0] - dy / 2, y[-1] + dy / 2)
+    closed = ds["node_status"].values == 4 if "node_status" in ds else None
+    ok = int(ds.attrs["members"]) - int(ds.attrs["members_failed"])
+    width = 9.0
+    height = max(3.0, min(9.0, width * (extent[3] - extent[2]) / (extent[1] - extent[0]) + 1.2))
+    fig, ax = plt.subplots(figsize=(width, height), layout="constrained")
+    _shade_and_nodata(ax, ds[TOPOGRAPHY].values, closed, dx, dy, extent)
+    shown = np.ma.masked_less_equal(p, 0.0)
+    image = ax.imshow(shown, origin="lower", extent=extent, cmap="magma_r", vmin=0.0, vmax=1.0, alpha=0.85,
+                      interpolation="nearest")
+    if np.any(p > 0.0) and np.ptp(p) > 0.0:
+        xx, yy = np.meshgrid(x, y)
+        lines = ax.contour(xx, yy, p, levels=[0.1, 0.5, 0.9], colors="k", linewidths=0.7)
+        ax.clabel(lines, fmt="%.1f", fontsize=7)
+    fig.colorbar(image, ax=ax, label="probability (-)", shrink=0.9)
+    ax.set_title(title or f"{what}, {ok} members")
+    ax.set_xlabel("x (m)")
+    ax.set_ylabel("y (m)")
+    ax.set_aspect("equal")
+    return _show_or_save(fig, path)
