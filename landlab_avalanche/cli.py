@@ -201,6 +201,37 @@ def build_parser():
     init.add_argument("path", nargs="?", default="avalanche.toml", help="file to write (default avalanche.toml)")
     init.add_argument("--force", action="store_true", help="overwrite the file if it exists")
     init.set_defaults(handler=_init)
+
+    ens = sub.add_parser(
+        "ensemble",
+        help="run a run file under many parameter sets (its [vary] table) and map how often each cell is reached",
+        description=(
+            "Run CONFIG.toml (a run file of `run`) once per parameter set of its [vary] table, on "
+            "dask.distributed (a local cluster by default, or --scheduler ADDRESS; --scheduler serial needs "
+            "no dask), and write a netCDF of the per-cell probability of being reached and of peak pressure "
+            "above thresholds, percentiles of peak depth and speed, and the table of members (parameters, "
+            "runout, volume balance, run time). See landlab_avalanche.ensemble.members_of for [vary]."
+        ),
+    )
+    ens.add_argument("config", metavar="CONFIG.toml", help="run file with a [vary] table")
+    ens.add_argument("--scheduler", default="local", metavar="WHERE",
+                     help="local (a LocalCluster of one-thread processes, default), serial (this process, "
+                          "no dask) or the address of a running dask scheduler (tcp://host:8786)")
+    ens.add_argument("--workers", type=int, default=None, metavar="N",
+                     help="workers of the local cluster (default: the number of CPUs)")
+    ens.add_argument("--out", default=None, metavar="NC",
+                     help="netCDF to write (default ensemble.nc in the run file's output.directory)")
+    ens.add_argument("--reach-threshold", type=_number("m"), default=RUNOUT_THRESHOLD, metavar="M",
+                     help=f"peak thickness from which a cell counts as reached (m, default {RUNOUT_THRESHOLD:g})")
+    ens.add_argument("--pressure-thresholds", type=_number("kPa"), nargs="+", default=None, metavar="KPA",
+                     help="peak pressures whose exceedance probability is mapped (kPa, default 3 30)")
+    ens.add_argument("--percentiles", type=float, nargs="+", default=None, metavar="P",
+                     help="percentiles of peak depth and speed (%%, default 5 50 95)")
+    ens.add_argument("--plot", default=None, metavar="PNG",
+                     help="save the map of the reach probability to PNG (beside the netCDF if relative)")
+    ens.add_argument("--progress", action=argparse.BooleanOptionalAction, default=None,
+                     help="show a progress bar over members on standard error (default: on if it is a terminal)")
+    ens.set_defaults(handler=_ensemble)
     return parser
 
 
@@ -772,3 +803,46 @@ def main(argv=None):
         raise
     finally:
         warnings.showwarning = shown
+
+
+def _ensemble(args):
+    """``landlab-avalanche ensemble CONFIG.toml``: the members of [vary], run, aggregated and written."""
+    import os
+
+    from . import ensemble
+
+    config, members, _ = ensemble.load_ensemble(args.config)
+    if args.workers is not None and args.workers < 1:
+        raise ValueError(f"--workers: must be an integer >= 1, got {args.workers}")
+    progress = sys.stderr.isatty() if args.progress is None else args.progress
+    out = args.out or os.path.join(config["output"]["directory"], "ensemble.nc")
+    options = {}
+    if args.pressure_thresholds is not None:
+        options["pressure_thresholds"] = args.pressure_thresholds
+    if args.percentiles is not None:
+        options["percentiles"] = args.percentiles
+    ds = ensemble.run_ensemble(config, members, scheduler=args.scheduler, n_workers=args.workers,
+                               progress=progress, reach_threshold=args.reach_threshold, **options)
+    path = ensemble.write_netcdf(ds, out)
+    ok = ds["error"].values == ""
+    wall = ds.attrs["ensemble_wall_time"]
+    print(f"landlab-avalanche ensemble: {args.config}")
+    print(f"{ds.attrs['members']} members ({ds.attrs['members_failed']} failed) in {wall:.1f} s "
+          f"({60.0 * ds.attrs['members'] / wall:.1f} members/min) on {args.scheduler}")
+    runout = ds["runout_length"].values[ok]
+    print(f"runout {runout.min():.1f} to {runout.max():.1f} m (median {np.median(runout):.1f} m); largest volume "
+          f"balance error {np.abs(ds['volume_balance_error'].values[ok]).max():.1e}")
+    reached = ds["reach_probability"].values
+    cell = ds.attrs["dx"] * ds.attrs["dy"]
+    print(f"reached by any member {np.count_nonzero(reached > 0) * cell:.0f} m2, by half of them "
+          f"{np.count_nonzero(reached >= 0.5) * cell:.0f} m2, by all {np.count_nonzero(reached >= 1.0) * cell:.0f} m2")
+    print(f"wrote {path}")
+    if args.plot is not None:
+        import matplotlib
+
+        matplotlib.use("Agg")
+        plot = args.plot if os.path.isabs(args.plot) else os.path.join(os.path.dirname(os.path.abspath(path)),
+                                                                       args.plot)
+        ensemble.plot_probability(ds, plot)
+        print(f"wrote {plot}")
+    return 0
