@@ -425,7 +425,7 @@ def _client(scheduler, n_workers):
         if not (isinstance(workers, int) and workers >= 1):
             raise ValueError(f"n_workers: must be an integer >= 1, got {n_workers!r}")
         cluster = distributed.LocalCluster(
-            n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=None,
+            n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=":0",
             env={"OMP_NUM_THREADS": "1"},  # one member per core: no OpenMP threads on top
         )
         client = distributed.Client(cluster)
