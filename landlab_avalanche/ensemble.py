@@ -430,6 +430,9 @@ def _client(scheduler, n_workers):
         )
         client = distributed.Client(cluster)
         return client, [client, cluster]
+    if not (isinstance(scheduler, str) and ":" in scheduler):
+        raise ValueError(f"scheduler: must be \"local\", \"serial\", the address of a dask scheduler "
+                         f"(tcp://host:8786) or a distributed.Client, got {scheduler!r}")
     client = distributed.Client(scheduler)
     return client, [client]
 
@@ -451,8 +454,12 @@ def run_ensemble(
         ``"local"`` (default): a dask ``LocalCluster`` of ``n_workers``
         processes of one thread each (OMP_NUM_THREADS=1 in them);
         ``"serial"``: one member after the other in this process, without
-        dask; an address (``"tcp://host:8786"``): an existing scheduler; or a
-        ``distributed.Client`` to use (left open).
+        dask; an address (``"tcp://host:8786"``): an existing scheduler, whose
+        workers must read the run file's paths (DEM, release) as given; or a
+        ``distributed.Client`` to use (left open). Each member is one task; a
+        worker that dies is replaced (by its nanny) and its members run again
+        elsewhere (dask's ``distributed.scheduler.allowed-failures``, 3, bounds
+        how often; past it the member is reported as failed).
     n_workers : int, optional
         Workers of the local cluster (default: the number of CPUs).
     progress : bool
@@ -478,6 +485,13 @@ def run_ensemble(
     Traceback (most recent call last):
     ...
     ValueError: members: the ensemble has no member
+
+    Notes
+    -----
+    Results are put in member order before any sum, so the maps do not
+    depend on the order in which members finish: the same members (the same
+    seed) give the same Dataset on any scheduler, to the last bit, but for the
+    wall times.
     """
     import warnings
 
@@ -752,12 +766,12 @@ def plot_probability(ds, path=None, pressure_threshold=None, title=None):
     extent = (x[0] - dx / 2, x[-1] + dx / 2, y[0] - dy / 2, y[-1] + dy / 2)
     closed = ds["node_status"].values == 4 if "node_status" in ds else None
     ok = int(ds.attrs["members"]) - int(ds.attrs["members_failed"])
-    width = 9.0
-    height = max(3.0, min(9.0, width * (extent[3] - extent[2]) / (extent[1] - extent[0]) + 1.2))
+    width = 9.0  # the map takes about 7 in of it, the colour bar the rest
+    height = max(3.0, min(10.0, 7.0 * (extent[3] - extent[2]) / (extent[1] - extent[0]) + 0.9))
     fig, ax = plt.subplots(figsize=(width, height), layout="constrained")
     _shade_and_nodata(ax, ds[TOPOGRAPHY].values, closed, dx, dy, extent)
     shown = np.ma.masked_less_equal(p, 0.0)
-    image = ax.imshow(shown, origin="lower", extent=extent, cmap="magma_r", vmin=0.0, vmax=1.0, alpha=0.85,
+    image = ax.imshow(shown, origin="lower", extent=extent, cmap="YlOrRd", vmin=0.0, vmax=1.0, alpha=0.85,
                       interpolation="nearest")
     if np.any(p > 0.0) and np.ptp(p) > 0.0:
         xx, yy = np.meshgrid(x, y)

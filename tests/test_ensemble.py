@@ -300,3 +300,23 @@ def test_the_ensemble_command_writes_the_maps(tmp_path, capsys, case):
     (tmp_path / "bad.toml").write_text(dump_config(raw) + "\n[vary]\nvoellmy_mu = \"0.2\"\n")
     assert main(["ensemble", str(tmp_path / "bad.toml"), "--scheduler", "serial"]) == 1
     assert "vary.voellmy_mu: must be a list of values" in capsys.readouterr().err
+
+
+def test_the_command_on_its_own_local_cluster(tmp_path, capsys, serial, case):
+    """The default scheduler: a LocalCluster started and closed by the command (one worker here)."""
+    _files(tmp_path)
+    raw = _raw(tmp_path)
+    (tmp_path / "e.toml").write_text(dump_config(raw) + "\n[vary]\nvoellmy_mu = [0.25, 0.35]\n")
+    assert main(["ensemble", str(tmp_path / "e.toml"), "--workers", "1", "--out", str(tmp_path / "e.nc")]) == 0
+    assert "2 members (0 failed)" in capsys.readouterr().out
+    config, _, _ = case
+    alone = ensemble.run_ensemble(config, [{"voellmy_mu": 0.25}, {"voellmy_mu": 0.35}], scheduler="serial")
+    with xr.open_dataset(tmp_path / "e.nc") as ds:
+        np.testing.assert_array_equal(ds["reach_probability"].values, alone["reach_probability"].values)
+
+
+def test_a_scheduler_that_is_no_address_is_refused(case):
+    pytest.importorskip("distributed")
+    config, members, _ = case
+    with pytest.raises(ValueError, match="scheduler: must be \"local\", \"serial\", the address"):
+        ensemble.run_ensemble(config, members[:1], scheduler="lcoal")
