@@ -394,21 +394,100 @@ def run_member(config, parameters, reach_threshold):
     }
 
 
-class _Bar:
-    """A text progress bar over members on standard error."""
+class MemberProgress:
+    """Progress over the members of an ensemble: a rich bar in a terminal, plain lines elsewhere.
 
-    def __init__(self, total, width=30):
-        self._total, self._width, self._failed = total, width, 0
+    As :class:`landlab_avalanche.progress.Progress` does for model time: in a
+    terminal a bar with the members done, those failed and the wall time;
+    elsewhere one line whenever another ``line_fraction`` of the members is
+    done or ``line_interval`` s of wall time have passed, and at :meth:`close`
+    the final state if no line showed it yet; the lines hold no control characters.
 
-    def update(self, done, failed):
-        filled = int(self._width * done / self._total)
-        note = f", {failed} failed" if failed else ""
-        sys.stderr.write(f"\r[{'#' * filled}{'-' * (self._width - filled)}] {done} / {self._total} members{note}")
-        sys.stderr.flush()
+    Parameters
+    ----------
+    total : int
+        Number of members.
+    stream : text stream, optional
+        Where to write (default ``sys.stderr``).
+    terminal : bool, optional
+        Draw the rich bar (True) or write lines (False); default whether
+        ``stream`` is a terminal.
+    line_fraction : float, optional
+        Fraction (-) of the members between two plain lines (default 0.1).
+    line_interval : float, optional
+        Wall time (s) after which a plain line is written anyway (default 30).
+
+    Examples
+    --------
+    >>> import io
+    >>> out = io.StringIO()
+    >>> bar = MemberProgress(4, stream=out, line_fraction=0.5)
+    >>> for done in range(1, 5):
+    ...     bar.update(done, failed=int(done > 2))
+    >>> bar.close()
+    >>> for line in out.getvalue().splitlines():
+    ...     print(line[:line.index(", wall")])
+    members 2 / 4 done
+    members 4 / 4 done, 1 failed
+    """
+
+    def __init__(self, total, stream=None, terminal=None, line_fraction=0.1, line_interval=30.0):
+        from .progress import _is_terminal
+
+        self._total = int(total)
+        self._stream = sys.stderr if stream is None else stream
+        self._terminal = _is_terminal(self._stream) if terminal is None else bool(terminal)
+        self._fraction, self._interval = float(line_fraction), float(line_interval)
+        self._began = self._shown = time.perf_counter()
+        self._next = self._fraction
+        self._done = self._failed = 0
+        self._closed = False
+        if self._terminal:
+            from rich.console import Console
+            from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn
+
+            console = Console(file=self._stream, force_terminal=True)
+            self._bar = Progress(TextColumn("members"), BarColumn(bar_width=20), MofNCompleteColumn(),
+                                 TextColumn("{task.fields[status]}", markup=False), console=console,
+                                 auto_refresh=False, redirect_stdout=False, redirect_stderr=False)
+            self._task = self._bar.add_task("", total=self._total, status="")
+            self._bar.start()
+
+    def _status(self, now):
+        failed = f", {self._failed} failed" if self._failed else ""
+        return failed, f"wall {now - self._began:.1f} s"
+
+    def update(self, done, failed=0):
+        """Tell the progress how many members are done (and how many of them failed)."""
+        if self._closed:
+            return
+        self._done, self._failed = int(done), int(failed)
+        now = time.perf_counter()
+        if self._terminal:
+            failed, wall = self._status(now)
+            self._bar.update(self._task, completed=self._done, status=f"{failed.lstrip(', ')}  {wall}", refresh=True)
+            return
+        fraction = self._done / self._total
+        if fraction >= self._next * (1.0 - 1e-12) or now - self._shown >= self._interval:
+            self._line(now)
+            self._next = (math.floor(fraction / self._fraction * (1.0 + 1e-12)) + 1) * self._fraction
+
+    def _line(self, now):
+        failed, wall = self._status(now)
+        self._stream.write(f"members {self._done} / {self._total} done{failed}, {wall}\n")
+        self._stream.flush()
+        self._shown = now
+        self._written = (self._done, self._failed)
 
     def close(self):
-        sys.stderr.write("\n")
-        sys.stderr.flush()
+        """Show the final state and end the progress."""
+        if self._closed:
+            return
+        self._closed = True
+        if self._terminal:
+            self._bar.stop()
+        elif getattr(self, "_written", None) != (self._done, self._failed):
+            self._line(time.perf_counter())
 
 
 def _client(scheduler, n_workers):
@@ -462,8 +541,9 @@ def run_ensemble(
         how often; past it the member is reported as failed).
     n_workers : int, optional
         Workers of the local cluster (default: the number of CPUs).
-    progress : bool
-        Show a progress bar over members on standard error.
+    progress : bool or text stream
+        Show the progress over members (:class:`MemberProgress`) on standard
+        error (True) or on the stream given.
     reach_threshold : float, optional
         Peak thickness (m) from which a node counts as reached
         (default :data:`landlab_avalanche.cli.RUNOUT_THRESHOLD`, 0.01 m).
@@ -509,7 +589,14 @@ def run_ensemble(
     if any(not 0.0 <= q <= 100.0 for q in percentiles):
         raise ValueError(f"percentiles: must lie in [0, 100] (%), got {percentiles}")
     start = time.perf_counter()
-    bar = _Bar(len(members)) if progress else None
+    if progress is True:
+        bar = MemberProgress(len(members))
+    elif progress is False or progress is None:
+        bar = None
+    elif callable(getattr(progress, "write", None)):
+        bar = MemberProgress(len(members), stream=progress)
+    else:
+        raise ValueError(f"progress: must be True, False or a text stream to write to (got {progress!r})")
     results = [None] * len(members)
     failed = 0
 
@@ -520,8 +607,6 @@ def run_ensemble(
         if bar is not None:
             bar.update(sum(r is not None for r in results), failed)
 
-    if bar is not None:
-        bar.update(0, 0)
     try:
         if scheduler == "serial":
             for index, parameters in enumerate(members):

@@ -320,3 +320,17 @@ def test_a_scheduler_that_is_no_address_is_refused(case):
     config, members, _ = case
     with pytest.raises(ValueError, match="scheduler: must be \"local\", \"serial\", the address"):
         ensemble.run_ensemble(config, members[:1], scheduler="lcoal")
+
+
+def test_the_progress_counts_the_members_and_the_failures(case):
+    import io
+
+    config, _, _ = case
+    out = io.StringIO()
+    with pytest.warns(UserWarning, match="member 1"):
+        ensemble.run_ensemble(config, [{"voellmy_mu": 0.3}, {"voellmy_mu": -1.0}], scheduler="serial", progress=out)
+    lines = out.getvalue().splitlines()
+    assert [line[:line.index(", wall")] for line in lines] == ["members 1 / 2 done", "members 2 / 2 done, 1 failed"]
+    assert "\r" not in out.getvalue() and "\x1b" not in out.getvalue()
+    with pytest.raises(ValueError, match="progress: must be True, False or a text stream"):
+        ensemble.run_ensemble(config, [{"voellmy_mu": 0.3}], scheduler="serial", progress="yes")
