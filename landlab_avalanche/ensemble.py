@@ -35,7 +35,6 @@ _MEMBER_FIGURES = {
     "substeps": ("1", "number of sub-steps (-1 where the member failed)"),
     "wall_time": ("s", "wall-clock time of the member's run, where it ran"),
 }
-_MISSING_EXTRA = "the dask scheduler needs dask and distributed: pip install 'landlab_avalanche[ensemble]'"
 
 
 def _is_number(value):
@@ -250,6 +249,11 @@ def members_of(vary, config):
 def load_ensemble(path):
     """Read an ensemble file: a run file (:func:`landlab_avalanche.config.load_config`) with a ``[vary]`` table.
 
+    Parameters
+    ----------
+    path : str or path-like
+        The TOML file; its relative paths start from its own directory.
+
     Returns
     -------
     config : dict
@@ -280,7 +284,28 @@ def load_ensemble(path):
 
 
 def member_config(config, parameters):
-    """The run configuration of one member: ``config`` with the member's ``parameters`` set."""
+    """The run configuration of one member: ``config`` with the member's ``parameters`` set.
+
+    Parameters
+    ----------
+    config : dict
+        A checked run configuration (left unchanged).
+    parameters : dict
+        {physics keyword (its units): value} and ``release_thickness`` (m),
+        which becomes ``release.thickness``.
+
+    Returns
+    -------
+    dict
+
+    Examples
+    --------
+    >>> from landlab_avalanche.ensemble import member_config
+    >>> one = member_config({"physics": {"voellmy_mu": 0.155}, "release": {"thickness": None}},
+    ...                     {"voellmy_mu": 0.3, "release_thickness": 1.5})
+    >>> one["physics"]["voellmy_mu"], one["release"]["thickness"]
+    (0.3, 1.5)
+    """
     out = {table: dict(keys) for table, keys in config.items()}
     for key, value in parameters.items():
         if key == RELEASE_THICKNESS:
@@ -295,6 +320,13 @@ def build_flow(config):
 
     Loads the DEM, releases the material and adds the erodible bed as
     :func:`landlab_avalanche.cli.run_config` does; writes nothing.
+
+    Parameters
+    ----------
+    config : dict
+        A checked run configuration (:func:`landlab_avalanche.config.check_config`):
+        its ``dem``, ``release``, ``bed`` and ``physics`` tables (paths to
+        files, thicknesses in m, the physics keywords in their units).
 
     Returns
     -------
@@ -496,7 +528,7 @@ def _client(scheduler, n_workers):
         import distributed
     except ImportError:
         raise ValueError(f"scheduler: {scheduler!r} needs dask and distributed, which are not installed; "
-                         "pip install 'landlab_avalanche[ensemble]', or use scheduler=\"serial\"") from None
+                         "pip install 'landlab_avalanche[ensemble]', or use scheduler=\"serial\" (--scheduler serial)") from None
     if isinstance(scheduler, distributed.Client):
         return scheduler, []
     if scheduler == "local":
@@ -800,7 +832,15 @@ def _physics_units():
 
 
 def write_netcdf(ds, path):
-    """Write an ensemble Dataset to netCDF4 (maps compressed); returns the path."""
+    """Write an ensemble Dataset to netCDF4 (maps compressed); returns the path.
+
+    Parameters
+    ----------
+    ds : xarray.Dataset
+        From :func:`run_ensemble`.
+    path : str or path-like
+        The file to write (its directory is made if needed).
+    """
     encoding = {name: {"zlib": True, "complevel": 4} for name, var in ds.data_vars.items() if var.ndim >= 2}
     for name in ("error", "stop_reason"):
         if name in ds:

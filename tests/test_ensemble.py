@@ -1,7 +1,6 @@
 """Ensembles: the [vary] table, members run serially and on a two-worker dask cluster, a killed worker, the maps."""
 import math
 import os
-import warnings
 
 import numpy as np
 import pytest
