@@ -720,11 +720,13 @@ def aggregate(config, members, results, reach_threshold, pressure_thresholds=PRE
         ``max_speed_percentile`` (percentile, y, x), ``topographic__elevation``;
         on ``member``: each varied parameter, ``error`` (empty when the member
         ran), ``stop_reason`` and the figures (runout length, travel angle,
-        reached area, volumes, volume balance error, times). CF attributes.
+        reached area, volumes, volume balance error, times). CF attributes;
+        ``run_configuration`` holds the run configuration as TOML.
     """
     import xarray as xr
 
     from . import io
+    from .config import dump_config
     from .io.recorder import _CF_VERSION
 
     dem = config["dem"]
@@ -810,6 +812,7 @@ def aggregate(config, members, results, reach_threshold, pressure_thresholds=PRE
         "members": len(members),
         "members_failed": len(members) - n_ok,
         "reach_threshold": float(reach_threshold),
+        "run_configuration": dump_config(config),  # TOML: with the member table, what repeats the ensemble
         "dx": float(grid.dx),
         "dy": float(grid.dy),
     }

@@ -1,6 +1,7 @@
 """Ensembles: the [vary] table, members run serially and on a two-worker dask cluster, a killed worker, the maps."""
 import math
 import os
+import tomllib
 
 import numpy as np
 import pytest
@@ -225,6 +226,27 @@ def test_a_two_worker_cluster_gives_the_serial_result(case, serial, client):
     assert client.run(lambda: os.environ.get("OMP_NUM_THREADS")) == {w: "1" for w in client.scheduler_info()["workers"]}
     ds = ensemble.run_ensemble(config, members, scheduler=client)
     xr.testing.assert_identical(_without_times(ds), _without_times(serial))
+
+
+def test_the_command_on_a_running_scheduler_by_its_address(case, serial, client, tmp_path, capsys):
+    config, members, directory = case
+    toml = tmp_path / "e.toml"
+    raw = _raw(directory)
+    raw["dem"]["path"] = str(directory / "dem.asc")
+    raw["release"]["polygons"] = str(directory / "release.shp")
+    raw["output"]["directory"] = str(directory / "out")
+    lines = [f"{k} = {v!r}" for k, v in VARY.items() if not isinstance(v, dict)]
+    lines.append('release_thickness = { distribution = "truncated_normal", mean = 1.0, std = 0.3, low = 0.3, '
+                 'high = 2.0 }')
+    toml.write_text(dump_config(raw) + "\n[vary]\n" + "\n".join(lines) + "\n")
+    address = client.scheduler.address
+    assert main(["ensemble", str(toml), "--scheduler", address, "--out", str(tmp_path / "e.nc")]) == 0
+    assert "12 members (0 failed)" in capsys.readouterr().out
+    with xr.open_dataset(tmp_path / "e.nc") as ds:
+        np.testing.assert_array_equal(ds["reach_probability"].values, serial["reach_probability"].values)
+        np.testing.assert_array_equal(ds["parameter_release_thickness"].values,
+                                      serial["parameter_release_thickness"].values)
+        assert check_config(tomllib.loads(ds.attrs["run_configuration"])) == config
 
 
 def test_a_failing_member_is_reported_and_the_others_still_count(case, client):
