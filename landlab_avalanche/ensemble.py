@@ -583,6 +583,9 @@ def run_ensemble(
         Peak pressures (kPa) whose exceedance probability is mapped.
     percentiles : sequence of float
         Percentiles (%, in [0, 100]) of peak depth and peak speed mapped.
+        They need every member's peak depth and speed in memory until the
+        end (16 bytes per node and member); with none (``()``) the client
+        holds a few integers per node, whatever the number of members.
 
     Returns
     -------
@@ -629,15 +632,12 @@ def run_ensemble(
         bar = MemberProgress(len(members), stream=progress)
     else:
         raise ValueError(f"progress: must be True, False or a text stream to write to (got {progress!r})")
-    results = [None] * len(members)
-    failed = 0
+    tally = _Tally(len(members), reach_threshold, pressure_thresholds, percentiles)
 
     def done(index, result):
-        nonlocal failed
-        results[index] = result
-        failed += result["error"] is not None
+        tally.add(index, result)
         if bar is not None:
-            bar.update(sum(r is not None for r in results), failed)
+            bar.update(tally.done, tally.failed)
 
     try:
         if scheduler == "serial":
@@ -648,11 +648,11 @@ def run_ensemble(
     finally:
         if bar is not None:
             bar.close()
-    for index, result in enumerate(results):
+    for index, result in enumerate(tally.results):
         if result["error"] is not None:
             warnings.warn(f"ensemble: member {index} ({_plain_parameters(members[index])}) failed: {result['error']}",
                           stacklevel=2)
-    ds = aggregate(config, members, results, reach_threshold, pressure_thresholds, percentiles)
+    ds = _dataset(config, members, tally)
     ds.attrs["ensemble_wall_time"] = time.perf_counter() - start  # s, the whole ensemble, where it was called
     return ds
 
@@ -723,29 +723,81 @@ def aggregate(config, members, results, reach_threshold, pressure_thresholds=PRE
         reached area, volumes, volume balance error, times). CF attributes;
         ``run_configuration`` holds the run configuration as TOML.
     """
+    tally = _Tally(len(members), reach_threshold, pressure_thresholds, percentiles)
+    for index, result in enumerate(results):
+        tally.add(index, result)
+    return _dataset(config, members, tally)
+
+
+class _Tally:
+    """What the maps take of each member's peak fields, taken as the results arrive; the fields are then dropped.
+
+    Counts of reached nodes and of nodes above each pressure are integers (their
+    sum is the same in any order); the peak depth and speed that the
+    percentiles need are kept in rows indexed by member (none without
+    percentiles: 16 bytes per node and member otherwise).
+    """
+
+    def __init__(self, n_members, reach_threshold, pressure_thresholds, percentiles):
+        self.results = [None] * n_members
+        self.reach_threshold = float(reach_threshold)
+        self.pressure_thresholds = [float(p) for p in pressure_thresholds]
+        self.percentiles = [float(q) for q in percentiles]
+        self.reached = self.above = self.depth = self.speed = None
+
+    def add(self, index, result):
+        result = dict(result)
+        if result["error"] is None:
+            depth, speed, pressure = (result.pop(k) for k in ("max_flow_depth", "max_speed", "max_pressure"))
+            if self.reached is None:
+                n = depth.size
+                self.reached = np.zeros(n, dtype=np.int64)
+                self.above = np.zeros((len(self.pressure_thresholds), n), dtype=np.int64)
+                if self.percentiles:
+                    self.depth = np.full((len(self.results), n), np.nan)
+                    self.speed = np.full((len(self.results), n), np.nan)
+            reached = depth >= self.reach_threshold
+            self.reached += reached
+            for k, p in enumerate(self.pressure_thresholds):  # only where reached, as runout's pressure area
+                self.above[k] += (pressure >= 1e3 * p) & reached
+            if self.depth is not None:
+                self.depth[index] = depth
+                self.speed[index] = speed
+        self.results[index] = result
+
+    @property
+    def done(self):
+        return sum(r is not None for r in self.results)
+
+    @property
+    def failed(self):
+        return sum(r is not None and r["error"] is not None for r in self.results)
+
+
+def _dataset(config, members, tally):
+    """The ensemble's Dataset from its tally (see :func:`aggregate`)."""
     import xarray as xr
 
     from . import io
     from .config import dump_config
     from .io.recorder import _CF_VERSION
 
+    results = tally.results
+    reach_threshold, pressure_thresholds, percentiles = tally.reach_threshold, tally.pressure_thresholds, \
+        tally.percentiles
     dem = config["dem"]
     grid = io.load_dem(dem["path"], boundaries=dem["boundaries"], nodata_boundaries=dem["nodata_boundaries"])
     shape = grid.shape
     ok = [i for i, r in enumerate(results) if r["error"] is None]
     if not ok:
-        first = results[0]["error"]
-        raise ValueError(f"members: every member failed; the first with {members[0]}: {first}")
+        raise ValueError(f"members: every member failed; the first ({_plain_parameters(members[0])}): "
+                         f"{results[0]['error']}")
     n_ok = len(ok)
-    depth = np.stack([results[i]["max_flow_depth"] for i in ok])
-    speed = np.stack([results[i]["max_speed"] for i in ok])
-    pressure = np.stack([results[i]["max_pressure"] for i in ok])
-    reach_p = np.count_nonzero(depth >= reach_threshold, axis=0) / n_ok
-    # pressure counts only where the flow was reached, as runout's pressure area
-    pressure_p = np.stack([np.count_nonzero((pressure >= 1e3 * p) & (depth >= reach_threshold), axis=0) / n_ok
-                           for p in pressure_thresholds])
-    depth_q = np.percentile(depth, percentiles, axis=0)
-    speed_q = np.percentile(speed, percentiles, axis=0)
+    reach_p = tally.reached / n_ok
+    pressure_p = tally.above / n_ok
+    if percentiles:
+        depth_q = np.percentile(tally.depth[ok], percentiles, axis=0)
+        speed_q = np.percentile(tally.speed[ok], percentiles, axis=0)
 
     n_cols = shape[1]
     x = grid.x_of_node[:n_cols].copy()
@@ -763,10 +815,6 @@ def aggregate(config, members, results, reach_threshold, pressure_thresholds=PRE
         "pressure_exceedance_probability": (("pressure_threshold", "y", "x"), field(pressure_p), {
             "units": "1", "long_name": "fraction of members whose peak dynamic pressure reached the threshold "
                                        "where the flow was reached", **mapped}),
-        "max_flow_depth_percentile": (("percentile", "y", "x"), field(depth_q), {
-            "units": "m", "long_name": "percentile over members of the peak bed-normal flow thickness", **mapped}),
-        "max_speed_percentile": (("percentile", "y", "x"), field(speed_q), {
-            "units": "m s-1", "long_name": "percentile over members of the peak flow speed", **mapped}),
         TOPOGRAPHY: (("y", "x"), grid.at_node[TOPOGRAPHY].reshape(shape).copy(), {
             "units": "m", "long_name": "land surface topographic elevation", "standard_name": "surface_altitude",
             **mapped}),
@@ -774,6 +822,11 @@ def aggregate(config, members, results, reach_threshold, pressure_thresholds=PRE
             "long_name": "Landlab node status", "flag_values": np.array([0, 1, 2, 3, 4], dtype=np.int8),
             "flag_meanings": "core fixed_value fixed_gradient looped closed"}),
     }
+    if percentiles:
+        data["max_flow_depth_percentile"] = (("percentile", "y", "x"), field(depth_q), {
+            "units": "m", "long_name": "percentile over members of the peak bed-normal flow thickness", **mapped})
+        data["max_speed_percentile"] = (("percentile", "y", "x"), field(speed_q), {
+            "units": "m s-1", "long_name": "percentile over members of the peak flow speed", **mapped})
     physics_units = _physics_units()
     for key in members[0]:
         values = [m[key] for m in members]
@@ -800,8 +853,10 @@ def aggregate(config, members, results, reach_threshold, pressure_thresholds=PRE
         "member": ("member", np.arange(len(members)), {"long_name": "member index"}),
         "pressure_threshold": ("pressure_threshold", np.array(pressure_thresholds, dtype=float),
                                {"units": "kPa", "long_name": "peak dynamic pressure threshold"}),
-        "percentile": ("percentile", np.array(percentiles, dtype=float), {"units": "%", "long_name": "percentile"}),
     }
+    if percentiles:
+        coords["percentile"] = ("percentile", np.array(percentiles, dtype=float),
+                                {"units": "%", "long_name": "percentile"})
     if crs is not None:
         data["crs"] = ((), np.int32(0), {"crs_wkt": crs, "spatial_ref": crs})
     attrs = {

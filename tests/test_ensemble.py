@@ -355,3 +355,20 @@ def test_the_progress_counts_the_members_and_the_failures(case):
     assert "\r" not in out.getvalue() and "\x1b" not in out.getvalue()
     with pytest.raises(ValueError, match="progress: must be True, False or a text stream"):
         ensemble.run_ensemble(config, [{"voellmy_mu": 0.3}], scheduler="serial", progress="yes")
+
+
+def test_the_maps_do_not_depend_on_the_order_members_finish(case, serial):
+    config, members, _ = case
+    results = [ensemble.run_member(config, m, RUNOUT_THRESHOLD) for m in members]
+    in_order = ensemble.aggregate(config, members, results, RUNOUT_THRESHOLD)
+    order = np.random.default_rng(0).permutation(len(members))
+    tally = ensemble._Tally(len(members), RUNOUT_THRESHOLD, ensemble.PRESSURE_THRESHOLDS, ensemble.PERCENTILES)
+    for index in order:  # as they might arrive from the workers
+        tally.add(int(index), results[index])
+    shuffled = ensemble._dataset(config, members, tally)
+    xr.testing.assert_identical(shuffled, in_order)
+    xr.testing.assert_identical(in_order.drop_vars("wall_time"), _without_times(serial))
+    # without percentiles: the same probabilities, no percentile maps
+    lean = ensemble.aggregate(config, members, results, RUNOUT_THRESHOLD, percentiles=())
+    assert "max_flow_depth_percentile" not in lean and "percentile" not in lean.coords
+    xr.testing.assert_identical(lean["pressure_exceedance_probability"], in_order["pressure_exceedance_probability"])
