@@ -29,6 +29,7 @@ FULL = {
     "threads": [],
     "recorder_memory": [],
     "cli_memory": [],
+    "ensemble": [],
 }
 QUICK = {
     "throughput": ["--sizes", "100", "200", "--steps", "2"],
@@ -41,6 +42,7 @@ QUICK = {
     "threads": ["--sizes", "50", "100", "--steps", "5"],
     "recorder_memory": ["--rows", "150", "--cols", "180", "--cell", "15", "--release-nodes", "2000", "--duration", "20"],
     "cli_memory": ["--max-time", "10", "--min-elevation", "1000"],
+    "ensemble": ["--members", "2", "--cell", "10"],
 }
 
 

@@ -451,13 +451,11 @@ def run_config(config, progress=False):
     import os
 
     from . import io
-    from .component import AvalancheFlow
-    from .config import dump_config
-    from .fields import ERODIBLE_DEPTH
+    from .config import build_flow, dump_config
     from .runout import runout
 
-    dem, rel, out = config["dem"], config["release"], config["output"]
-    grid = io.load_dem(dem["path"], boundaries=dem["boundaries"], nodata_boundaries=dem["nodata_boundaries"])
+    flow = build_flow(config)
+    grid, dem, out = flow.grid, config["dem"], config["output"]
     fmt = out["format"]
     if fmt is None:  # the DEM's own format; ESRI ASCII holds square cells only
         tif = os.path.splitext(dem["path"])[1].lower() in (".tif", ".tiff") or grid.dx != grid.dy
@@ -465,32 +463,6 @@ def run_config(config, progress=False):
     elif fmt == "asc" and grid.dx != grid.dy:
         raise ValueError(f"output.format: ESRI ASCII needs square cells (the DEM has dx={grid.dx:g}, "
                          f"dy={grid.dy:g} m); use tif")
-    common = dict(measured=rel["measured"])
-    if rel["polygons"] is not None:
-        io.release_from_polygons(grid, rel["polygons"], thickness=rel["thickness"], clip_to_core=rel["clip_to_core"],
-                                 **common)
-        source = rel["polygons"]
-    elif rel["raster"] is not None:
-        io.release_from_raster(grid, rel["raster"], clip_to_core=rel["clip_to_core"], **common)
-        source = rel["raster"]
-    elif rel["mask"] is not None:
-        values = io.raster_on_grid(grid, rel["mask"])
-        io.release_from_mask(grid, ~np.isnan(values) & (values != 0.0), rel["thickness"],
-                             clip_to_core=rel["clip_to_core"], **common)
-        source = rel["mask"]
-    else:
-        slope = rel["slope"]
-        io.release_from_slope(grid, rel["thickness"], slope["min_angle"], slope["max_angle"],
-                              min_elevation=slope["min_elevation"], max_elevation=slope["max_elevation"], **common)
-        source = f"slopes of {slope['min_angle']:g}-{slope['max_angle']:g} deg"
-    erodible = config["bed"]["erodible_depth"]
-    if erodible is not None:
-        depth = io.raster_on_grid(grid, erodible) if isinstance(erodible, str) else np.full(grid.number_of_nodes,
-                                                                                           erodible)
-        grid.add_field(ERODIBLE_DEPTH, np.where(np.isnan(depth), 0.0, depth), at="node", clobber=True)
-    flow = AvalancheFlow(grid, **config["physics"])
-    if flow.initial_volume <= 0.0:
-        raise ValueError(f"release: {source} releases no mass on the DEM's core nodes")
     os.makedirs(out["directory"], exist_ok=True)
     used = os.path.join(out["directory"], "config_used.toml")
     with open(used, "w") as f:
@@ -673,24 +645,15 @@ def _overrides(args):
 def _configuration(args):
     """The checked configuration of ``run``: the run file's (if one is given) with the options over it."""
     import os
-    import tomllib
 
-    from .config import check_config
+    from .config import check_config, read_toml
 
     overrides = _overrides(args)
     inputs = args.inputs
     if len(inputs) == 1 and inputs[0].lower().endswith(".toml"):
         if args.release_mask:
             raise ValueError("--release-mask: the run file says what its release is (release.mask)")
-        path = inputs[0]
-        if not os.path.isfile(path):
-            raise ValueError(f"config: no such file: {path}")
-        try:
-            with open(path, "rb") as f:
-                raw = tomllib.load(f)
-        except tomllib.TOMLDecodeError as error:
-            raise ValueError(f"config: {path} is not valid TOML ({error})") from None
-        base = os.path.dirname(os.path.abspath(path))
+        raw, base = read_toml(inputs[0])
     elif len(inputs) <= 2:
         raw = {"dem": {"path": os.path.abspath(inputs[0])}, "release": {}}
         if len(inputs) == 2:

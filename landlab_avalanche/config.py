@@ -247,8 +247,8 @@ def _check_physics(given, defaults):
     return out
 
 
-def load_config(path):
-    """Read and check the run file at ``path`` (TOML); see :func:`check_config`."""
+def read_toml(path):
+    """The tables of the TOML file at ``path``, unchecked, and the directory its paths start from."""
     path = os.fspath(path)
     if not os.path.isfile(path):
         raise ValueError(f"config: no such file: {path}")
@@ -257,7 +257,13 @@ def load_config(path):
             raw = tomllib.load(f)
     except tomllib.TOMLDecodeError as error:
         raise ValueError(f"config: {path} is not valid TOML ({error})") from None
-    return check_config(raw, base=os.path.dirname(os.path.abspath(path)))
+    return raw, os.path.dirname(os.path.abspath(path))
+
+
+def load_config(path):
+    """Read and check the run file at ``path`` (TOML); see :func:`check_config`."""
+    raw, base = read_toml(path)
+    return check_config(raw, base=base)
 
 
 def _toml_value(value):
@@ -343,3 +349,59 @@ directory = "avalanche_out"   # run.nc, the peak rasters and config_used.toml
 # format = "tif"              # "asc" or "tif"; default the DEM's own
 # plot = "maps.png"           # maps of the peaks over a hillshade, in the directory
 """
+
+
+def build_flow(config):
+    """The grid with its release and the AvalancheFlow of a checked run configuration (the first part of a run).
+
+    Loads the DEM, releases the material and adds the erodible bed as
+    every run does (:func:`landlab_avalanche.cli.run_config`, the members of
+    :mod:`landlab_avalanche.ensemble`); writes nothing.
+
+    Parameters
+    ----------
+    config : dict
+        A checked run configuration (:func:`landlab_avalanche.config.check_config`):
+        its ``dem``, ``release``, ``bed`` and ``physics`` tables (paths to
+        files, thicknesses in m, the physics keywords in their units).
+
+    Returns
+    -------
+    AvalancheFlow
+        The component (its grid is ``flow.grid``).
+    """
+    import numpy as np
+
+    from . import io
+    from .component import AvalancheFlow
+    from .fields import ERODIBLE_DEPTH
+
+    dem, rel = config["dem"], config["release"]
+    grid = io.load_dem(dem["path"], boundaries=dem["boundaries"], nodata_boundaries=dem["nodata_boundaries"])
+    common = dict(measured=rel["measured"])
+    if rel["polygons"] is not None:
+        io.release_from_polygons(grid, rel["polygons"], thickness=rel["thickness"], clip_to_core=rel["clip_to_core"],
+                                 **common)
+        source = rel["polygons"]
+    elif rel["raster"] is not None:
+        io.release_from_raster(grid, rel["raster"], clip_to_core=rel["clip_to_core"], **common)
+        source = rel["raster"]
+    elif rel["mask"] is not None:
+        values = io.raster_on_grid(grid, rel["mask"])
+        io.release_from_mask(grid, ~np.isnan(values) & (values != 0.0), rel["thickness"],
+                             clip_to_core=rel["clip_to_core"], **common)
+        source = rel["mask"]
+    else:
+        slope = rel["slope"]
+        io.release_from_slope(grid, rel["thickness"], slope["min_angle"], slope["max_angle"],
+                              min_elevation=slope["min_elevation"], max_elevation=slope["max_elevation"], **common)
+        source = f"slopes of {slope['min_angle']:g}-{slope['max_angle']:g} deg"
+    erodible = config["bed"]["erodible_depth"]
+    if erodible is not None:
+        depth = (io.raster_on_grid(grid, erodible) if isinstance(erodible, str)
+                 else np.full(grid.number_of_nodes, erodible))
+        grid.add_field(ERODIBLE_DEPTH, np.where(np.isnan(depth), 0.0, depth), at="node", clobber=True)
+    flow = AvalancheFlow(grid, **config["physics"])
+    if flow.initial_volume <= 0.0:
+        raise ValueError(f"release: {source} releases no mass on the DEM's core nodes")
+    return flow

@@ -6,6 +6,7 @@ import time
 
 import numpy as np
 
+from .config import build_flow  # noqa: F401 (also ensemble.build_flow, as documented)
 from .fields import FLOW_DEPTH, MAX_FLOW_DEPTH, MAX_PRESSURE, MAX_SPEED, TOPOGRAPHY
 
 #: The ``[vary]`` key of the release thickness (m); every other key is a physics keyword.
@@ -263,23 +264,15 @@ def load_ensemble(path):
     vary : dict
         The ``[vary]`` table as written.
     """
-    import tomllib
-
-    from .config import check_config
+    from .config import check_config, read_toml
 
     path = os.fspath(path)
-    if not os.path.isfile(path):
-        raise ValueError(f"config: no such file: {path}")
-    try:
-        with open(path, "rb") as f:
-            raw = tomllib.load(f)
-    except tomllib.TOMLDecodeError as error:
-        raise ValueError(f"config: {path} is not valid TOML ({error})") from None
+    raw, base = read_toml(path)
     if "vary" not in raw:
         raise ValueError(f"[vary]: {path} has no [vary] table; it names the parameters to vary "
                          "(e.g. voellmy_mu = [0.15, 0.2, 0.25])")
     vary = raw.pop("vary")
-    config = check_config(raw, base=os.path.dirname(os.path.abspath(path)))
+    config = check_config(raw, base=base)
     return config, members_of(vary, config), vary
 
 
@@ -313,59 +306,6 @@ def member_config(config, parameters):
         else:
             out["physics"][key] = value
     return out
-
-
-def build_flow(config):
-    """The grid with its release and the AvalancheFlow of a checked run configuration (the first part of a run).
-
-    Loads the DEM, releases the material and adds the erodible bed as
-    :func:`landlab_avalanche.cli.run_config` does; writes nothing.
-
-    Parameters
-    ----------
-    config : dict
-        A checked run configuration (:func:`landlab_avalanche.config.check_config`):
-        its ``dem``, ``release``, ``bed`` and ``physics`` tables (paths to
-        files, thicknesses in m, the physics keywords in their units).
-
-    Returns
-    -------
-    AvalancheFlow
-        The component (its grid is ``flow.grid``).
-    """
-    from . import io
-    from .component import AvalancheFlow
-    from .fields import ERODIBLE_DEPTH
-
-    dem, rel = config["dem"], config["release"]
-    grid = io.load_dem(dem["path"], boundaries=dem["boundaries"], nodata_boundaries=dem["nodata_boundaries"])
-    common = dict(measured=rel["measured"])
-    if rel["polygons"] is not None:
-        io.release_from_polygons(grid, rel["polygons"], thickness=rel["thickness"], clip_to_core=rel["clip_to_core"],
-                                 **common)
-        source = rel["polygons"]
-    elif rel["raster"] is not None:
-        io.release_from_raster(grid, rel["raster"], clip_to_core=rel["clip_to_core"], **common)
-        source = rel["raster"]
-    elif rel["mask"] is not None:
-        values = io.raster_on_grid(grid, rel["mask"])
-        io.release_from_mask(grid, ~np.isnan(values) & (values != 0.0), rel["thickness"],
-                             clip_to_core=rel["clip_to_core"], **common)
-        source = rel["mask"]
-    else:
-        slope = rel["slope"]
-        io.release_from_slope(grid, rel["thickness"], slope["min_angle"], slope["max_angle"],
-                              min_elevation=slope["min_elevation"], max_elevation=slope["max_elevation"], **common)
-        source = f"slopes of {slope['min_angle']:g}-{slope['max_angle']:g} deg"
-    erodible = config["bed"]["erodible_depth"]
-    if erodible is not None:
-        depth = (io.raster_on_grid(grid, erodible) if isinstance(erodible, str)
-                 else np.full(grid.number_of_nodes, erodible))
-        grid.add_field(ERODIBLE_DEPTH, np.where(np.isnan(depth), 0.0, depth), at="node", clobber=True)
-    flow = AvalancheFlow(grid, **config["physics"])
-    if flow.initial_volume <= 0.0:
-        raise ValueError(f"release: {source} releases no mass on the DEM's core nodes")
-    return flow
 
 
 def run_member(config, parameters, reach_threshold):
