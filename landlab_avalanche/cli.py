@@ -762,6 +762,8 @@ def main(argv=None):
     except (ValueError, OSError) as error:
         message = str(error) if not isinstance(error, OSError) or not error.filename else (
             f"{error.strerror or error}: {error.filename}")
+        # the library's advice in the command line's words
+        message = message.replace("pass clip_to_core=True", "pass --clip-to-core (clip_to_core = true in [release])")
         print(f"{parser.prog}: error: {message}", file=sys.stderr)
         return 1
     except Exception as error:  # noqa: BLE001 - a reader's own exception (pyshp, netCDF4) as one line too

@@ -177,7 +177,8 @@ def test_release_by_the_slope_rule_and_by_a_mask(capsys, tmp_path):
 def test_clip_to_core_and_plot(capsys, tmp_path):
     _, dem = _dem(tmp_path)
     release = _polygon(tmp_path, -20.0, 30.0, 42.0, 73.0, 1.0)  # over the west edge
-    assert "clip_to_core" in _error(capsys, ["run", str(dem), str(release), "--out", str(tmp_path / "o"), "--quiet"])
+    line = _error(capsys, ["run", str(dem), str(release), "--out", str(tmp_path / "o"), "--quiet"])
+    assert "pass --clip-to-core" in line and "clip_to_core=True" not in line
     out = tmp_path / "clipped"
     assert main(["run", str(dem), str(release), "--clip-to-core", "--out", str(out), "--max-time", "2",
                  "--plot", "maps.png", "--quiet"]) == 0
