@@ -6,7 +6,7 @@
 PYTHON ?= python3
 VENV ?= .venv
 BIN = $(VENV)/bin
-SOURCES = pyproject.toml setup.py $(wildcard landlab_avalanche/*/*.pyx landlab_avalanche/*/*.pxd)
+SOURCES = pyproject.toml setup.py $(wildcard landlab_avalanche/*.pxd landlab_avalanche/*/*.pyx landlab_avalanche/*/*.pxd)
 
 $(BIN)/python:
 	$(PYTHON) -m venv $(VENV)

@@ -1,6 +1,7 @@
-# Per-cell helpers of the compiled (Cython) kernels: bed-metric products, the walls' reaction, neighbours.
+# Per-cell helpers of the compiled (Cython) kernels: bed-metric products, the walls' reaction, neighbours, spans.
 cimport cython
 from libc.math cimport sqrt
+from libc.stdint cimport int64_t
 
 
 @cython.boundscheck(False)
@@ -55,11 +56,18 @@ cdef inline double bed_dot(double p_n, double p_t, double q_n, double q_t, doubl
     return p_n * q_n + p_t * q_t + (b_n * p_n + b_t * p_t) * (b_n * q_n + b_t * q_t)
 
 
-cdef inline double larger(double a, double b) noexcept nogil:
-    """``max(a, b)`` as Python takes it: ``b`` only if it is larger."""
-    return b if b > a else a
+cdef inline (Py_ssize_t, Py_ssize_t) pair_span(const int64_t* spans, Py_ssize_t n_rows, Py_ssize_t r) noexcept nogil:
+    """Columns [c0, c1) of the faces between rows r and r + 1: the union of their spans (one may be empty).
 
-
-cdef inline double smaller(double a, double b) noexcept nogil:
-    """``min(a, b)`` as Python takes it: ``b`` only if it is smaller."""
-    return b if b < a else a
+    ``spans`` points to the (rows, 2) int64 spans [c0, c1) of the rows, C-contiguous.
+    """
+    cdef Py_ssize_t a0 = spans[2 * r], a1 = spans[2 * r + 1], b0, b1
+    if r + 1 >= n_rows:
+        return a0, a1
+    b0 = spans[2 * r + 2]
+    b1 = spans[2 * r + 3]
+    if a1 <= a0:
+        return b0, b1
+    if b1 <= b0:
+        return a0, a1
+    return (a0 if a0 < b0 else b0), (a1 if a1 > b1 else b1)

@@ -11,7 +11,8 @@ from cython.parallel cimport parallel, prange
 from libc.math cimport nextafterf, sqrt
 from libc.stdint cimport int8_t, int64_t
 
-from ._bed cimport CORE_NODE, WALL, larger, neighbour, smaller, wall_reaction
+from .._compare cimport larger, smaller
+from ._bed cimport CORE_NODE, WALL, neighbour, pair_span, wall_reaction
 from .exchange cimport Faces, Law, exchange_row, faces_of_state, law_of
 from .fluxes cimport central_upwind
 from .reconstruct cimport limited_slope
@@ -187,21 +188,6 @@ cdef inline void _face(const double* U, const double* T, const int8_t* status, c
     F[3 * f_plane + i_f] = f[3]
 
 
-cdef inline (Py_ssize_t, Py_ssize_t) _pair_span(const int64_t[:, ::1] spans, Py_ssize_t r,
-                                                Py_ssize_t r1) noexcept nogil:
-    """Columns [c0, c1) of the faces between rows r and r1 = r + 1: the union of their spans (one may be empty)."""
-    cdef Py_ssize_t a0 = spans[r, 0], a1 = spans[r, 1], b0, b1
-    if r1 >= spans.shape[0]:
-        return a0, a1
-    b0 = spans[r1, 0]
-    b1 = spans[r1, 1]
-    if a1 <= a0:
-        return b0, b1
-    if b1 <= b0:
-        return a0, a1
-    return (a0 if a0 < b0 else b0), (a1 if a1 > b1 else b1)
-
-
 cdef inline void _faces_row(const double* u, const double* t, const int8_t* st, const int8_t* mv, double* fx,
                             double* fy, Py_ssize_t n_rows, Py_ssize_t n_cols, const int64_t[:, ::1] spans,
                             Py_ssize_t r, Py_ssize_t r0) noexcept nogil:
@@ -213,7 +199,7 @@ cdef inline void _faces_row(const double* u, const double* t, const int8_t* st, 
         for c in range(c_lo, c_hi):
             _face(u, t, st, mv, fx, n_rows, n_cols, 0, r, c)
     if r < n_rows - 1:
-        c_lo, c_hi = _pair_span(spans, r, r + 1)
+        c_lo, c_hi = pair_span(&spans[0, 0], spans.shape[0], r)
         for c in range(c_lo, c_hi):
             _face(u, t, st, mv, fy, n_rows, n_cols, 1, r, c)
 
@@ -341,7 +327,7 @@ cdef double _boundary_outflow(const int8_t[:, ::1] status, const double[:, :, ::
             elif status[r, c + 1] != _CORE and status[r, c + 1] != _CLOSED:
                 out += FX[0, r, c] * dy
     for r in range(box[0] - 1 if box[0] - 1 > 0 else 0, box[1] if box[1] < n_rows - 1 else n_rows - 1):
-        c_lo, c_hi = _pair_span(spans, r, r + 1)
+        c_lo, c_hi = pair_span(&spans[0, 0], spans.shape[0], r)
         for c in range(c_lo, c_hi):
             if status[r, c] != _CORE and status[r, c] != _CLOSED:
                 out -= FY[0, r, c] * dx

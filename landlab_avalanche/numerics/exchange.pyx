@@ -12,7 +12,8 @@ from libc.math cimport fabs, sqrt
 from libc.stdint cimport int8_t, int64_t
 
 from ..physics._earth_pressure cimport savage_hutter_k, yield_criterion_tensor
-from ._bed cimport bed_dot, larger, smaller
+from .._compare cimport larger, smaller
+from ._bed cimport bed_dot, pair_span
 
 from .codes import B_X, B_Y, CORE, COS_BETA, MASS, MOMENTUM_X, MOMENTUM_Y, P_XX, P_YY
 
@@ -276,20 +277,6 @@ cdef inline void _add_impulse(double* F, Py_ssize_t plane, Py_ssize_t i_f, const
     F[3 * plane + i_f] += 0.5 * (f.b_n[ia] + f.b_n[ib]) * flux_n + 0.5 * (f.b_t[ia] + f.b_t[ib]) * flux_t
 
 
-cdef inline (Py_ssize_t, Py_ssize_t) _pair_span(const int64_t* spans, Py_ssize_t n_rows, Py_ssize_t r) noexcept nogil:
-    """Columns [c0, c1) of the faces between rows r and r + 1: the union of their spans (one may be empty)."""
-    cdef Py_ssize_t a0 = spans[2 * r], a1 = spans[2 * r + 1], b0, b1
-    if r + 1 >= n_rows:
-        return a0, a1
-    b0 = spans[2 * r + 2]
-    b1 = spans[2 * r + 3]
-    if a1 <= a0:
-        return b0, b1
-    if b1 <= b0:
-        return a0, a1
-    return (a0 if a0 < b0 else b0), (a1 if a1 > b1 else b1)
-
-
 cdef void faces_of_state(const double* u, const double* t, const double* mu, const int8_t* status, Py_ssize_t n_rows,
                          Py_ssize_t n_cols, double dx, double dy, Faces* fx, Faces* fy) noexcept nogil:
     """The ``Faces`` of the X and Y faces of a packed state ``u`` (parts, rows, cols) and terrain ``t``."""
@@ -316,7 +303,7 @@ cdef void exchange_row(const Faces* fx, const Faces* fy, const Law* law, const i
                 _add_impulse(FX, px, r * (n_cols - 1) + c, fx, ia, ia + 1, j_n, j_t, dt)
     if r + 1 >= n_rows:
         return
-    c_lo, c_hi = _pair_span(spans, n_rows, r)
+    c_lo, c_hi = pair_span(spans, n_rows, r)
     for c in range(c_lo, c_hi):
         ia = r * n_cols + c
         if _exchanging(fy.status, moving, fy.h, ia, ia + n_cols):

@@ -1,5 +1,5 @@
 # The central-upwind flux for the compiled kernels (fluxes.pyx documents it and wraps it for Python).
-from ._bed cimport larger, smaller
+from .._compare cimport larger, smaller
 
 
 cdef inline (double, double, double, double) central_upwind(

@@ -1,5 +1,5 @@
 # The limited reconstruction for the compiled kernels (see reconstruct.pyx for the Python-level functions).
-from ._bed cimport larger, smaller
+from .._compare cimport larger, smaller
 
 cdef inline double limiter_theta() noexcept nogil:
     """Limiter parameter theta of the generalized minmod slope (reconstruct.LIMITER_THETA)."""

@@ -8,7 +8,8 @@ from cython.parallel cimport parallel, prange
 from libc.stdint cimport int8_t, int64_t
 
 from ..physics._friction cimport basal_law
-from ._bed cimport bed_dot, bed_norm, bed_pull, larger, neighbour, smaller
+from .._compare cimport larger, smaller
+from ._bed cimport bed_dot, bed_norm, bed_pull, neighbour
 
 from .codes import (
     AT_REST, B_X, B_Y, CLOSED, CORE, COS_BETA, IN_MOTION, MASS, MOMENTUM_X, MOMENTUM_Y, MOVING, P_XX, P_YY, PUSHED,

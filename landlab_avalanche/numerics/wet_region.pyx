@@ -6,7 +6,7 @@ Compiled with Cython at install (``setup.py``).
 from libc.math cimport fabs, sqrt
 from libc.stdint cimport int8_t, int64_t
 
-from ._bed cimport larger, smaller
+from .._compare cimport larger, smaller
 
 from .codes import CORE, COS_BETA, MASS, MOMENTUM_X, MOMENTUM_Y, P_XX, P_YY, WET_HALO
 

@@ -2,6 +2,8 @@
 cimport cython
 from libc.math cimport M_PI, asin, sqrt
 
+from .._compare cimport larger, smaller
+
 cdef extern from *:
     """
     #define LANDLAB_AVALANCHE_SH_DEAD_BAND 1e-9
@@ -11,28 +13,18 @@ cdef extern from *:
     const double SAVAGE_HUTTER_DEAD_BAND "LANDLAB_AVALANCHE_SH_DEAD_BAND"
 
 
-cdef inline double _larger(double a, double b) noexcept nogil:
-    """``max(a, b)`` as Python takes it: ``b`` only if it is larger."""
-    return b if b > a else a
-
-
-cdef inline double _smaller(double a, double b) noexcept nogil:
-    """``min(a, b)`` as Python takes it: ``b`` only if it is smaller."""
-    return b if b < a else a
-
-
 cdef inline double ratio_k(double num, double den, double k_min, double k_max) noexcept nogil:
     """num / den clipped to [k_min, k_max]; k_max where den <= 0, k_min where num <= 0."""
     if den <= 0.0:
         return k_max
     if num <= 0.0:
         return k_min
-    return _smaller(_larger(num / den, k_min), k_max)
+    return smaller(larger(num / den, k_min), k_max)
 
 
 cdef inline double cohesive_upsilon(double upsilon, double cohesion_ratio, double upsilon_max) noexcept nogil:
     """upsilon (1 + c cot(phi) / P), capped at ``upsilon_max``; ``cohesion_ratio`` = c cot(phi) / P (-)."""
-    return _smaller(upsilon * (1.0 + cohesion_ratio), upsilon_max)
+    return smaller(upsilon * (1.0 + cohesion_ratio), upsilon_max)
 
 
 @cython.boundscheck(False)
@@ -43,7 +35,7 @@ cdef inline double upsilon_of_shape(double gd_xx, double gd_yy, double gd_xy, do
     """upsilon at the Lode angle of the strain-rate shape (``table``, ``n`` values uniform in it), with cohesion."""
     cdef double det = gd_zz * (gd_xx * gd_yy - gd_xy * gd_xy)
     cdef double e3 = det / (norm2 * sqrt(norm2))
-    cdef double lode = asin(_smaller(_larger(e3 / (2.0 / (3.0 * sqrt(3.0))), -1.0), 1.0)) / 3.0
+    cdef double lode = asin(smaller(larger(e3 / (2.0 / (3.0 * sqrt(3.0))), -1.0), 1.0)) / 3.0
     cdef double pos = (lode / (M_PI / 6.0) + 1.0) * 0.5 * (n - 1)
     cdef Py_ssize_t i = <Py_ssize_t> pos
     cdef double w, upsilon
@@ -108,7 +100,7 @@ cdef inline (double, double) savage_hutter_k(double dudx, double dvdy, double co
                                              double tan_delta) noexcept nogil:
     """Savage-Hutter K_x, K_y for one cell (active where the flow extends, within ``SAVAGE_HUTTER_DEAD_BAND``)."""
     cdef double cos2_delta = 1.0 / (1.0 + tan_delta * tan_delta)
-    cdef double root = sqrt(_larger(1.0 - cos2_phi / cos2_delta, 0.0))
+    cdef double root = sqrt(larger(1.0 - cos2_phi / cos2_delta, 0.0))
     cdef double kx, ky, root_y
     if dudx >= -SAVAGE_HUTTER_DEAD_BAND:
         kx = 2.0 / cos2_phi * (1.0 - root) - 1.0
