@@ -396,6 +396,14 @@ cdef double _energy(const double[:, ::1] HS, const double[:, ::1] UX, const doub
     return e
 
 
+cdef inline (Py_ssize_t, Py_ssize_t, Py_ssize_t, Py_ssize_t) _face_range(
+        Py_ssize_t r0, Py_ssize_t r1, Py_ssize_t c0, Py_ssize_t c1, Py_ssize_t n_rows, Py_ssize_t n_cols,
+        Py_ssize_t dr, Py_ssize_t dc) noexcept nogil:
+    """The faces (rows [fr0, fr1), columns [fc0, fc1)) along (dr, dc) that touch the cells of the box [r0, r1) x [c0, c1)."""
+    return (r0 - dr if r0 > 0 else r0, r1 if r1 < n_rows - dr else n_rows - dr,
+            c0 - dc if c0 > 0 else c0, c1 if c1 < n_cols - dc else n_cols - dc)
+
+
 def deviatoric_exchange_solved(const double[:, :, ::1] U, const double[:, :, ::1] T, const int8_t[:, ::1] status,
                                const int8_t[:, ::1] moving, const int8_t[:, ::1] rest, double[:, :, ::1] FX,
                                double[:, :, ::1] FY, const double[:, ::1] mu, table, tuple law, double dt, double dx,
@@ -437,10 +445,10 @@ def deviatoric_exchange_solved(const double[:, :, ::1] U, const double[:, :, ::1
     cdef const double[:, ::1] H = U[_MASS], QX = U[_MX], QY = U[_MY]
     cdef const double[:, ::1] b_x = T[_BX], b_y = T[_BY], cos_beta = T[_COS], PXX = T[_PXX], PYY = T[_PYY]
     cdef Py_ssize_t n_rows = H.shape[0], n_cols = H.shape[1]
-    cdef Py_ssize_t r0 = box[0], r1 = box[1], c0 = box[2], c1 = box[3], r, c, rb, cb, dr, dc
+    cdef Py_ssize_t r0 = box[0], r1 = box[1], c0 = box[2], c1 = box[3], r, c, rb, cb, dr, dc, fr0, fr1, fc0, fc1
     cdef double qx, qy, h, fx, fy, e0, e1, du, du_t, rate, rate_ext, j_ext, t_ext, j_cmp, t_cmp
     cdef double lo, hi, j, lo_t, hi_t, j_t, law_t, bn, bt, change, grad, curv, j_old, alpha, lin, quad
-    cdef double us, vs, ddx, ddy, flux_n, flux_t, dn
+    cdef double us, vs, ddx, ddy, dn
     cdef Py_ssize_t n_law = 0, n_stick = 0
     cdef Faces faces
     cdef double[:, ::1] QN, QT, UN, UT
@@ -475,8 +483,9 @@ def deviatoric_exchange_solved(const double[:, :, ::1] U, const double[:, :, ::1
             QN, QT, UN, UT, b_n, b_t, J, L, Hi, dn, dr, dc = QSY, QSX, UY, UX, b_y, b_x, JY, LY, HY, dy, 1, 0
             faces = _faces(&QSY[0, 0], &QSX[0, 0], &H[0, 0], &PYY[0, 0], &b_y[0, 0], &b_x[0, 0], &cos_beta[0, 0],
                            &mu[0, 0], &status[0, 0], n_cols, dy, dx, False)
-        for r in range(r0 - dr if r0 > 0 else r0, r1 if r1 < n_rows - dr else n_rows - dr):
-            for c in range(c0 - dc if c0 > 0 else c0, c1 if c1 < n_cols - dc else n_cols - dc):
+        fr0, fr1, fc0, fc1 = _face_range(r0, r1, c0, c1, n_rows, n_cols, dr, dc)
+        for r in range(fr0, fr1):
+            for c in range(fc0, fc1):
                 rb, cb = r + dr, c + dc
                 lo, hi, j, lo_t, hi_t, j_t = 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
                 if (status[r, c] == _CORE and status[rb, cb] == _CORE and HS[r, c] > 0.0 and HS[rb, cb] > 0.0
@@ -518,8 +527,9 @@ def deviatoric_exchange_solved(const double[:, :, ::1] U, const double[:, :, ::1
                 UN, UT, b_n, b_t, L, Hi, D, dr, dc = UX, UY, b_x, b_y, LX, HX, DX, 0, 1
             else:
                 UN, UT, b_n, b_t, L, Hi, D, dr, dc = UY, UX, b_y, b_x, LY, HY, DY, 1, 0
-            for r in range(r0 - dr if r0 > 0 else r0, r1 if r1 < n_rows - dr else n_rows - dr):
-                for c in range(c0 - dc if c0 > 0 else c0, c1 if c1 < n_cols - dc else n_cols - dc):
+            fr0, fr1, fc0, fc1 = _face_range(r0, r1, c0, c1, n_rows, n_cols, dr, dc)
+            for r in range(fr0, fr1):
+                for c in range(fc0, fc1):
                     rb, cb = r + dr, c + dc
                     for k in range(2):
                         D[k, r, c] = 0.0
@@ -537,8 +547,9 @@ def deviatoric_exchange_solved(const double[:, :, ::1] U, const double[:, :, ::1
                 J, L, Hi, D, dr, dc = JX, LX, HX, DX, 0, 1
             else:
                 J, L, Hi, D, dr, dc = JY, LY, HY, DY, 1, 0
-            for r in range(r0 - dr if r0 > 0 else r0, r1 if r1 < n_rows - dr else n_rows - dr):
-                for c in range(c0 - dc if c0 > 0 else c0, c1 if c1 < n_cols - dc else n_cols - dc):
+            fr0, fr1, fc0, fc1 = _face_range(r0, r1, c0, c1, n_rows, n_cols, dr, dc)
+            for r in range(fr0, fr1):
+                for c in range(fc0, fc1):
                     for k in range(2):
                         lo, hi = L[k, r, c], Hi[k, r, c]
                         if lo == hi:
@@ -567,11 +578,16 @@ def deviatoric_exchange_solved(const double[:, :, ::1] U, const double[:, :, ::1
         alpha = smaller(larger(-lin / quad, 0.0), 1.0) if quad > 0.0 else 0.0
     for axis in range(2):
         if axis == 0:
-            b_n, b_t, J, L, Hi, F, dn, dr, dc = b_x, b_y, JX, LX, HX, FX, dx, 0, 1
+            J, L, Hi, F, dr, dc = JX, LX, HX, FX, 0, 1
+            faces = _faces(&QSX[0, 0], &QSY[0, 0], &H[0, 0], &PXX[0, 0], &b_x[0, 0], &b_y[0, 0], &cos_beta[0, 0],
+                           &mu[0, 0], &status[0, 0], n_cols, dx, dy, True)
         else:
-            b_n, b_t, J, L, Hi, F, dn, dr, dc = b_y, b_x, JY, LY, HY, FY, dy, 1, 0
-        for r in range(r0 - dr if r0 > 0 else r0, r1 if r1 < n_rows - dr else n_rows - dr):
-            for c in range(c0 - dc if c0 > 0 else c0, c1 if c1 < n_cols - dc else n_cols - dc):
+            J, L, Hi, F, dr, dc = JY, LY, HY, FY, 1, 0
+            faces = _faces(&QSY[0, 0], &QSX[0, 0], &H[0, 0], &PYY[0, 0], &b_y[0, 0], &b_x[0, 0], &cos_beta[0, 0],
+                           &mu[0, 0], &status[0, 0], n_cols, dy, dx, False)
+        fr0, fr1, fc0, fc1 = _face_range(r0, r1, c0, c1, n_rows, n_cols, dr, dc)
+        for r in range(fr0, fr1):
+            for c in range(fc0, fc1):
                 if L[0, r, c] != Hi[0, r, c]:
                     n_law += 1
                     if L[0, r, c] < J[0, r, c] < Hi[0, r, c]:
@@ -579,14 +595,8 @@ def deviatoric_exchange_solved(const double[:, :, ::1] U, const double[:, :, ::1
                 j = alpha * J[0, r, c]
                 j_t = alpha * J[1, r, c]
                 if j != 0.0 or j_t != 0.0:
-                    flux_n = j * dn / dt
-                    flux_t = j_t * dn / dt
-                    F[1, r, c] += flux_n
-                    F[2, r, c] += flux_t
-                    F[3, r, c] += (
-                        0.5 * (b_n[r, c] + b_n[r + dr, c + dc]) * flux_n
-                        + 0.5 * (b_t[r, c] + b_t[r + dr, c + dc]) * flux_t
-                    )
+                    _add_impulse(&F[0, 0, 0], F.shape[1] * F.shape[2], r * F.shape[2] + c, &faces, r * n_cols + c,
+                                 (r + dr) * n_cols + c + dc, j, j_t, dt)
     return alpha, n_law, n_stick
 
 
