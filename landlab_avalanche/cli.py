@@ -80,6 +80,19 @@ def _number(kind, allow_zero=False):
 _angle = _argument(angle)
 
 
+def _progress_options(parser):
+    """--progress / --no-progress and --quiet, as ``example`` and ``run`` take them (see :func:`_progress_of`)."""
+    parser.add_argument("--progress", action=argparse.BooleanOptionalAction, default=None,
+                        help="show the progress on standard error: a bar in a terminal, a line every 10 %% of the "
+                             "model time (or 30 s of wall time) elsewhere (default on; --no-progress is --quiet)")
+    parser.add_argument("--quiet", action="store_true", help="no progress output")
+
+
+def _progress_of(args):
+    """Whether to show the progress: on unless --quiet or --no-progress."""
+    return not args.quiet and args.progress is not False
+
+
 def build_parser():
     """The argument parser of ``landlab-avalanche``."""
     parser = _Parser(
@@ -112,10 +125,7 @@ def build_parser():
     ex.add_argument("--runout-threshold", type=_number("m"), default=RUNOUT_THRESHOLD, metavar="M",
                     help=f"thickness above which a node counts as reached / deposited "
                          f"(m, default {RUNOUT_THRESHOLD:g})")
-    ex.add_argument("--progress", action=argparse.BooleanOptionalAction, default=None,
-                    help="show the progress on standard error: a bar in a terminal, a line every 10 %% of the "
-                         "model time elsewhere (default on)")
-    ex.add_argument("--quiet", action="store_true", help="no progress output")
+    _progress_options(ex)
     ex.add_argument("--plot", metavar="PATH", default=None,
                     help="save a PNG map of the deposit and the peak speed to PATH")
     ex.set_defaults(handler=_example)
@@ -191,10 +201,7 @@ def build_parser():
                    help="format of the peak rasters (default: the DEM's, asc for netCDF DEMs)")
     o.add_argument("--plot", default=None, metavar="PNG",
                    help="save maps of the peak depth, speed and pressure to PNG (in the results directory)")
-    o.add_argument("--progress", action=argparse.BooleanOptionalAction, default=None,
-                   help="show the progress on standard error: a bar in a terminal, a line every 10 %% of the "
-                        "model time (or 30 s of wall time) elsewhere (default on; --no-progress is --quiet)")
-    o.add_argument("--quiet", action="store_true", help="no progress output")
+    _progress_options(o)
     run.set_defaults(handler=_run)
 
     init = sub.add_parser(
@@ -386,17 +393,18 @@ def format_results(results):
     return "\n".join(f"{label:<{w_label}}  {value:>{w_value}}  {unit}".rstrip() for label, value, unit in cells)
 
 
-def _plot(grid, path):
+def _plot(grid, path, fields=(FLOW_DEPTH, MAX_SPEED)):
+    """Save maps of ``fields`` (the deposit and peak speed by default) over a hillshade to ``path`` (PNG)."""
     import matplotlib
 
     matplotlib.use("Agg")
     from .plot import plot_maps
 
-    plot_maps(grid, fields=(FLOW_DEPTH, MAX_SPEED), path=path)
+    plot_maps(grid, fields=fields, path=path)
 
 
 def _example(args):
-    progress = not args.quiet and args.progress is not False
+    progress = _progress_of(args)
     results, grid = run_example(
         cell_size=args.cell_size,
         friction_angle=args.friction_angle,
@@ -478,7 +486,7 @@ def run_config(config, progress=False):
     plot = None
     if out["plot"] is not None:
         plot = out["plot"] if os.path.isabs(out["plot"]) else os.path.join(out["directory"], out["plot"])
-        _plot_peaks(grid, plot)
+        _plot(grid, plot, fields=(MAX_FLOW_DEPTH, MAX_SPEED, MAX_PRESSURE))
     return {"flow": flow, "netcdf": netcdf, "rasters": rasters, "config": used, "plot": plot, "runout": summary,
             "stop_reason": recorder.stop_reason}
 
@@ -676,26 +684,17 @@ def _configuration(args):
             merged = raw.setdefault(table, {})
             if not isinstance(merged, dict):
                 raise ValueError(f"[{table}]: must be a table of keys, got {merged!r}")
-            if table == "release" and any(k in keys for k in ("slope",)):
+            if table == "release" and "slope" in keys:  # the slope rule given here replaces the file's release
                 for kind in ("polygons", "raster", "mask"):
                     merged.pop(kind, None)
             merged.update(keys)
     return check_config(raw, base=base)
 
 
-def _plot_peaks(grid, path):
-    import matplotlib
-
-    matplotlib.use("Agg")
-    from .plot import plot_maps
-
-    plot_maps(grid, fields=(MAX_FLOW_DEPTH, MAX_SPEED, MAX_PRESSURE), path=path)
-
 
 def _run(args):
     config = _configuration(args)
-    # a bar in a terminal, a line every 10 % of the model time (or 30 s) elsewhere; --quiet: nothing
-    progress = not args.quiet and args.progress is not False
+    progress = _progress_of(args)
     start = time.perf_counter()
     result = run_config(config, progress=progress)
     flow, summary = result["flow"], result["runout"]

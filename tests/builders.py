@@ -33,3 +33,15 @@ def set_release(grid, h):
 def bed_speed(grid):
     """The along-bed speed field (m/s)."""
     return grid.at_node["avalanche__speed"]
+
+
+def write_polygon(directory, x0, x1, y0, y1, thickness):
+    """A shapefile ``directory/release.shp`` of one rectangle [x0, x1] x [y0, y1] (m) with a ``thickness`` attribute (m)."""
+    import shapefile
+
+    path = directory / "release.shp"
+    with shapefile.Writer(str(path), shapeType=shapefile.POLYGON) as w:
+        w.field("thickness", "N", decimal=3)
+        w.poly([[(x0, y0), (x0, y1), (x1, y1), (x1, y0), (x0, y0)]])
+        w.record(thickness)
+    return path

@@ -7,8 +7,8 @@ import tomllib
 
 import numpy as np
 import pytest
-import shapefile
 import xarray as xr
+from builders import write_polygon
 from landlab import RasterModelGrid
 
 from landlab_avalanche.cli import main
@@ -27,19 +27,12 @@ def _dem(tmp_path):
     return grid, write_raster(grid, "topographic__elevation", tmp_path / "dem.asc")
 
 
-def _polygon(tmp_path, x0, x1, y0, y1, thickness):
-    path = tmp_path / "release.shp"
-    with shapefile.Writer(str(path), shapeType=shapefile.POLYGON) as w:
-        w.field("thickness", "N", decimal=3)
-        w.poly([[(x0, y0), (x0, y1), (x1, y1), (x1, y0), (x0, y0)]])
-        w.record(thickness)
-    return path
 
 
 def _config(tmp_path, **tables):
     """A run file in tmp_path: the DEM and a polygon release (relative paths), and ``tables`` over them."""
     _dem(tmp_path)
-    _polygon(tmp_path, 22.0, 48.0, 42.0, 73.0, 1.0)  # 5 x 6 nodes
+    write_polygon(tmp_path, 22.0, 48.0, 42.0, 73.0, 1.0)  # 5 x 6 nodes
     config = {
         "dem": {"path": "dem.asc"},
         "release": {"polygons": "release.shp"},
@@ -122,7 +115,7 @@ def test_init_writes_a_commented_example_that_runs_once_its_paths_are_set(capsys
     assert raw["physics"]["density"] == 200.0 and raw["physics"]["basal_friction"] == "voellmy"
     # the example's keys are all known; with files that exist it is a valid configuration
     _dem(tmp_path)
-    _polygon(tmp_path, 22.0, 48.0, 42.0, 73.0, 1.0)
+    write_polygon(tmp_path, 22.0, 48.0, 42.0, 73.0, 1.0)
     config = check_config(raw, base=str(tmp_path))
     assert config["release"]["polygons"] == str(tmp_path / "release.shp")
     # it runs (shortened)
@@ -137,7 +130,7 @@ def test_init_writes_a_commented_example_that_runs_once_its_paths_are_set(capsys
 # ------------------------------------------------------------------ the options of run
 def test_density_scales_the_pressure_and_nothing_else(capsys, tmp_path):
     grid, dem = _dem(tmp_path)
-    release = _polygon(tmp_path, 22.0, 48.0, 42.0, 73.0, 1.0)
+    release = write_polygon(tmp_path, 22.0, 48.0, 42.0, 73.0, 1.0)
     peaks = {}
     for density in (300.0, 2000.0):
         out = tmp_path / f"rho{density:g}"
@@ -176,7 +169,7 @@ def test_release_by_the_slope_rule_and_by_a_mask(capsys, tmp_path):
 
 def test_clip_to_core_and_plot(capsys, tmp_path):
     _, dem = _dem(tmp_path)
-    release = _polygon(tmp_path, -20.0, 30.0, 42.0, 73.0, 1.0)  # over the west edge
+    release = write_polygon(tmp_path, -20.0, 30.0, 42.0, 73.0, 1.0)  # over the west edge
     line = _error(capsys, ["run", str(dem), str(release), "--out", str(tmp_path / "o"), "--quiet"])
     assert "pass --clip-to-core" in line and "clip_to_core=True" not in line
     out = tmp_path / "clipped"
@@ -188,7 +181,7 @@ def test_clip_to_core_and_plot(capsys, tmp_path):
 
 def test_entrainment_from_the_command_line(capsys, tmp_path):
     _, dem = _dem(tmp_path)
-    release = _polygon(tmp_path, 22.0, 48.0, 42.0, 73.0, 1.0)
+    release = write_polygon(tmp_path, 22.0, 48.0, 42.0, 73.0, 1.0)
     assert "bed.erodible_depth" in _error(
         capsys, ["run", str(dem), str(release), "--entrainment-coefficient", "0.01", "--quiet"])
     out = tmp_path / "e"
@@ -223,7 +216,7 @@ def test_warnings_are_one_line(capsys, tmp_path):
     grid = RasterModelGrid((12, 30), xy_spacing=CELL)
     grid.add_field("topographic__elevation", 300.0 - math.tan(math.radians(SLOPE)) * grid.x_of_node, at="node")
     dem = write_raster(grid, "topographic__elevation", tmp_path / "dem.asc")
-    release = _polygon(tmp_path, 92.0, 118.0, 17.0, 38.0, 1.0)
+    release = write_polygon(tmp_path, 92.0, 118.0, 17.0, 38.0, 1.0)
     assert main(["run", str(dem), str(release), "--basal-friction", "voellmy", "--out", str(tmp_path / "o"),
                  "--quiet"]) == 0
     err = capsys.readouterr().err

@@ -1,8 +1,8 @@
 """``landlab-avalanche run``: from a DEM file and a release file to a netCDF of the run and GIS rasters."""
 import numpy as np
 import pytest
-import shapefile
 import xarray as xr
+from builders import write_polygon
 
 from landlab_avalanche.cli import main
 from landlab_avalanche.examples import inclined_plane_to_flat
@@ -18,20 +18,13 @@ def _dem(tmp_path, fmt="asc"):
     return grid, path
 
 
-def _polygon(tmp_path, x0, x1, y0, y1, thickness):
-    path = tmp_path / "release.shp"
-    with shapefile.Writer(str(path), shapeType=shapefile.POLYGON) as w:
-        w.field("thickness", "N", decimal=3)
-        w.poly([[(x0, y0), (x0, y1), (x1, y1), (x1, y0), (x0, y0)]])
-        w.record(thickness)
-    return path
 
 
 @pytest.mark.parametrize("fmt", ["asc", "tif"])
 def test_run_writes_netcdf_and_peak_rasters_in_the_dem_format(capsys, tmp_path, fmt):
     grid, dem = _dem(tmp_path, fmt)
     # a polygon whose edges fall between nodes: it covers exactly 5 x 5 nodes
-    release = _polygon(tmp_path, 45.0, 95.0, 75.0, 125.0, 2.0)
+    release = write_polygon(tmp_path, 45.0, 95.0, 75.0, 125.0, 2.0)
     out = tmp_path / "out"
     assert main(["run", str(dem), str(release), "--out", str(out), "--max-time", "120",
                  "--output-interval", "2", "--no-progress"]) == 0
@@ -55,14 +48,14 @@ def test_run_writes_netcdf_and_peak_rasters_in_the_dem_format(capsys, tmp_path, 
 
 def test_run_rejects_a_release_that_misses_the_dem(capsys, tmp_path):
     _, dem = _dem(tmp_path)
-    release = _polygon(tmp_path, 5000.0, 5100.0, 5000.0, 5100.0, 1.0)
+    release = write_polygon(tmp_path, 5000.0, 5100.0, 5000.0, 5100.0, 1.0)
     assert main(["run", str(dem), str(release), "--out", str(tmp_path / "o"), "--no-progress"]) == 1
     assert "error" in capsys.readouterr().err
 
 
 def test_a_release_on_the_dem_edge_is_refused_not_clipped(capsys, tmp_path):
     _, dem = _dem(tmp_path)
-    release = _polygon(tmp_path, -20.0, 40.0, 75.0, 125.0, 1.0)  # reaches over the west edge
+    release = write_polygon(tmp_path, -20.0, 40.0, 75.0, 125.0, 1.0)  # reaches over the west edge
     assert main(["run", str(dem), str(release), "--out", str(tmp_path / "o"), "--no-progress"]) == 1
     err = capsys.readouterr().err
     assert "boundary" in err or "core" in err
@@ -74,7 +67,7 @@ def test_rectangular_cells_get_geotiff_rasters(capsys, tmp_path):
     X, _ = np.meshgrid(x, y)
     z = 0.7 * np.maximum(300.0 - X, 0.0)
     xr.Dataset({"elevation": (("y", "x"), z)}, coords={"x": x, "y": y}).to_netcdf(tmp_path / "dem.nc")
-    release = _polygon(tmp_path, 45.0, 95.0, 70.0, 130.0, 1.0)
+    release = write_polygon(tmp_path, 45.0, 95.0, 70.0, 130.0, 1.0)
     out = tmp_path / "out"
     assert main(["run", str(tmp_path / "dem.nc"), str(release), "--out", str(out), "--max-time", "30",
                  "--no-progress"]) == 0
@@ -106,7 +99,7 @@ def _slope_dem(tmp_path, angle):
 )
 def test_run_stops_for_the_stated_reason_and_records_it(capsys, tmp_path, angle, args, reason, line):
     dem = _slope_dem(tmp_path, angle)
-    release = _polygon(tmp_path, 42.0, 68.0, 17.0, 38.0, 1.0)
+    release = write_polygon(tmp_path, 42.0, 68.0, 17.0, 38.0, 1.0)
     out = tmp_path / "out"
     assert main(["run", str(dem), str(release), "--out", str(out), "--output-interval", "1", "--no-progress",
                  *args]) == 0
@@ -129,7 +122,7 @@ def test_run_stops_for_the_stated_reason_and_records_it(capsys, tmp_path, angle,
 
 def test_run_stop_fraction_and_nodata_boundaries_are_checked(capsys, tmp_path):
     dem = _slope_dem(tmp_path, 30.0)
-    release = _polygon(tmp_path, 42.0, 68.0, 17.0, 38.0, 1.0)
+    release = write_polygon(tmp_path, 42.0, 68.0, 17.0, 38.0, 1.0)
     for option, bad in (("--stop-fraction", "1.5"), ("--stop-fraction", "-1"), ("--nodata-boundaries", "walls")):
         with pytest.raises(SystemExit):
             main(["run", str(dem), str(release), option, bad])
@@ -154,7 +147,7 @@ def test_run_nodata_boundaries(capsys, tmp_path, choice):
     z[cols > 28 + (rows % 3)] = np.nan  # a ragged end of the data, well inside the raster
     grid.add_field("topographic__elevation", z, at="node")
     dem = write_raster(grid, "topographic__elevation", tmp_path / "dem.asc")
-    release = _polygon(tmp_path, 42.0, 68.0, 17.0, 38.0, 1.0)
+    release = write_polygon(tmp_path, 42.0, 68.0, 17.0, 38.0, 1.0)
     out = tmp_path / "out"
     # walls at the raster's edges: the end of the data is the only way out
     args = ["run", str(dem), str(release), "--out", str(out), "--max-time", "30", "--no-progress",
@@ -178,7 +171,7 @@ def test_run_nodata_boundaries(capsys, tmp_path, choice):
 def test_run_deposits_layers_thinner_than_the_thin_layer(capsys, tmp_path):
     """--thin-layer is the minimum flowing thickness: no snapshot shows a thinner layer moving."""
     _, dem = _dem(tmp_path)
-    release = _polygon(tmp_path, 45.0, 95.0, 75.0, 125.0, 2.0)
+    release = write_polygon(tmp_path, 45.0, 95.0, 75.0, 125.0, 2.0)
     moving_films = {}
     for thin in ("0.05", "1e-6"):
         out = tmp_path / f"out{thin}"
