@@ -39,8 +39,8 @@ _CHOICES = {
     ("physics", "basal_friction"): tuple(FRICTION_LAWS),
 }
 #: Each key of the fixed tables: (kind, default, units or meaning). Kinds: "path" (an existing
-#: file), "out" (a path to write), "file" (a name kept as given), "str", "number", "fraction"
-#: ([0, 1)), "bool", "number_or_path", "slope" (a table).
+#: file), "out" (a path to write), "file" (a name kept as given), "str", "number" (> 0), "real"
+#: (any number), "fraction" ([0, 1)), "bool", "number_or_path", "slope" (a table).
 _TABLES = {
     "dem": {
         "path": ("path", _REQUIRED, "DEM file (.asc, .nc, .tif)"),
@@ -119,7 +119,7 @@ def _check(table, key, kind, value, base):
         if not isinstance(value, bool):
             raise ValueError(f"{name}: must be true or false, got {value!r}")
         return value
-    if kind in ("number", "fraction"):
+    if kind in ("number", "fraction", "real"):
         if not _is_number(value):
             shown = f"the string {value!r}" if isinstance(value, str) else repr(value)
             raise ValueError(f"{name}: must be a number, got {shown}")
@@ -226,24 +226,12 @@ def check_config(raw, base="."):
 
 
 def _check_physics(given, defaults):
-    """The physics table: defaults filled in, each given value of the kind of its default."""
+    """The physics table: defaults filled in, each given value of the kind of its default (the component checks its range)."""
     out = dict(defaults)
     for key, value in given.items():
         default = defaults[key]
-        name = f"physics.{key}"
-        if isinstance(default, bool):
-            if not isinstance(value, bool):
-                raise ValueError(f"{name}: must be true or false, got {value!r}")
-        elif isinstance(default, str):
-            if not isinstance(value, str):
-                raise ValueError(f"{name}: must be a string, got {value!r}")
-            choices = _CHOICES.get(("physics", key))
-            if choices and value not in choices:
-                raise ValueError(f"{name}: must be one of {', '.join(choices)} (got {value!r})")
-        elif not _is_number(value):
-            shown = f"the string {value!r}" if isinstance(value, str) else repr(value)
-            raise ValueError(f"{name}: must be a number, got {shown}")
-        out[key] = float(value) if _is_number(value) else value
+        kind = "bool" if isinstance(default, bool) else "str" if isinstance(default, str) else "real"
+        out[key] = _check("physics", key, kind, value, ".")
     return out
 
 
