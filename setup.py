@@ -16,6 +16,7 @@ from setuptools import Extension, setup
 
 MODULES = (
     "physics._earth_pressure",
+    "physics._yield_set",
     *(f"numerics.{name}" for name in ("state", "wet_region", "sources", "rest", "reconstruct", "fluxes", "advection",
                                       "exchange")),
 )

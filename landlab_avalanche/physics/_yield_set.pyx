@@ -1,0 +1,71 @@
+# cython: language_level=3, boundscheck=False, wraparound=False, initializedcheck=False, cdivision=True
+"""Python entry points to the compiled yield-set functions of ``_yield_set.pxd``, on arrays.
+
+``physics.yield_set`` exports them (``project``, ``project_pair``, ``support``);
+the kernels cimport the functions of the ``.pxd`` themselves.  Each takes a
+table of ``yield_set.yield_set_table`` and numbers or 1-D arrays (broadcast
+together) and returns float64 arrays of their common shape.
+"""
+import numpy as np
+
+
+def _table(table):
+    return np.ascontiguousarray(table, dtype=np.float64)
+
+
+def _columns(name, *values):
+    arrays = np.broadcast_arrays(*(np.atleast_1d(np.asarray(v, dtype=np.float64)) for v in values))
+    if arrays[0].ndim != 1:
+        raise ValueError(f"{name}: must be numbers or 1-D arrays, got shape {arrays[0].shape}")
+    return [np.ascontiguousarray(v) for v in arrays]
+
+
+def project(table, kxx, kyy, kxy):
+    """Frobenius-nearest tensors of the set to K = (kxx, kyy, kxy) (-), as three arrays (xx, yy, xy).
+
+    A tensor inside the set is returned unchanged.
+    """
+    cdef const double[:, ::1] t = _table(table)
+    cdef YieldSet s = yield_set_of(t)
+    xx, yy, xy = _columns("kxx, kyy, kxy", kxx, kyy, kxy)
+    out_xx, out_yy, out_xy = np.empty_like(xx), np.empty_like(xx), np.empty_like(xx)
+    cdef const double[::1] a = xx, b = yy, c = xy
+    cdef double[::1] oa = out_xx, ob = out_yy, oc = out_xy
+    cdef Py_ssize_t i
+    with nogil:
+        for i in range(a.shape[0]):
+            oa[i], ob[i], oc[i] = project_tensor(&s, a[i], b[i], c[i])
+    return out_xx, out_yy, out_xy
+
+
+def project_pair(table, k1, k2):
+    """Euclidean nearest points of the set to the eigenvalue pairs (k1, k2) (-), in the order given (two arrays)."""
+    cdef const double[:, ::1] t = _table(table)
+    cdef YieldSet s = yield_set_of(t)
+    first, second = _columns("k1, k2", k1, k2)
+    out_1, out_2 = np.empty_like(first), np.empty_like(first)
+    cdef const double[::1] a = first, b = second
+    cdef double[::1] oa = out_1, ob = out_2
+    cdef Py_ssize_t i
+    with nogil:
+        for i in range(a.shape[0]):
+            oa[i], ob[i] = pair_projection(&s, a[i], b[i])
+    return out_1, out_2
+
+
+def support(table, dxx, dyy, dxy):
+    """argmin over K in the set of K : D for the strain rates D = (dxx, dyy, dxy) (any units), as (xx, yy, xy).
+
+    Coaxial with D, the smaller eigenvalue of K on the larger of D; D = 0 gives K = I.
+    """
+    cdef const double[:, ::1] t = _table(table)
+    cdef YieldSet s = yield_set_of(t)
+    xx, yy, xy = _columns("dxx, dyy, dxy", dxx, dyy, dxy)
+    out_xx, out_yy, out_xy = np.empty_like(xx), np.empty_like(xx), np.empty_like(xx)
+    cdef const double[::1] a = xx, b = yy, c = xy
+    cdef double[::1] oa = out_xx, ob = out_yy, oc = out_xy
+    cdef Py_ssize_t i
+    with nogil:
+        for i in range(a.shape[0]):
+            oa[i], ob[i], oc[i] = support_tensor(&s, a[i], b[i], c[i])
+    return out_xx, out_yy, out_xy
