@@ -18,7 +18,7 @@ MODULES = (
     "physics._earth_pressure",
     "physics._yield_set",
     *(f"numerics.{name}" for name in ("state", "wet_region", "sources", "rest", "reconstruct", "fluxes", "advection",
-                                      "exchange")),
+                                      "exchange", "plastic")),
 )
 
 

@@ -595,6 +595,7 @@ _PHYSICS_UNITS = {
     "entrainment_coefficient": "entrainment coefficient (1/m; needs --erodible-depth)",
     "cohesion": "cohesion of the yield criterion (Pa)",
     "upsilon_max": "cap of the cohesive generalized friction coefficient (-)",
+    "stress_solve": "how the yield criterion is solved: its yield set implicitly, or the pointwise law capped",
 }
 
 

@@ -11,6 +11,7 @@ from .numerics.solver import FlowSolver
 from .numerics.state import any_momentum, checksum, fields_in_sync, momentum_energy, update_peaks, write_fields
 from .numerics.terrain import bed_geometry
 from .physics.earth_pressure import (
+    STRESS_SOLVES,
     EARTH_PRESSURE_MODELS,
     check_k_bounds,
     largest_savage_hutter_k,
@@ -18,6 +19,7 @@ from .physics.earth_pressure import (
 )
 from .physics.friction import FRICTION_LAWS
 from .physics.yield_criteria import YIELD_CRITERIA, upsilon_table
+from .physics.yield_set import yield_set_table
 from .progress import progress_bar
 from .fields import (
     ARRIVAL_TIME, ERODIBLE_DEPTH, FLOW_DEPTH, MAX_FLOW_DEPTH, MAX_PRESSURE, MAX_SPEED, SLOPE_ANGLE,
@@ -142,6 +144,18 @@ class AvalancheFlow(Component):
         at ``upsilon_max`` where P -> 0.
     upsilon_max : float, optional
         Cap (-) in (0, 1] of the cohesive generalized friction coefficient.
+    stress_solve : {"implicit", "capped"}, optional
+        How the yield-criterion law is solved.  ``"implicit"`` (default):
+        the associated law on the criterion's yield set (the criterion cut
+        at the lithostatic normal stress, eigenvalues clipped to
+        [k_min, k_max]; :mod:`landlab_avalanche.physics.yield_set`), its full
+        in-plane stress tensor solved on the faces in every Runge-Kutta stage
+        (:mod:`landlab_avalanche.numerics.plastic`): frame-indifferent,
+        energy-safe, converging with the cells.  ``"capped"``: the pointwise
+        law K(strain rate), capped face by face (the earlier scheme, kept for
+        comparison and for cohesion, which the yield set does not take yet).
+        Savage-Hutter is always capped (its K are per-axis switches, not a
+        yield set).
     entrainment_coefficient : float, array_like or str, optional
         Entrainment coefficient k_e (-), >= 0: the flow erodes the bed-normal
         thickness ``avalanche__erodible_depth`` at the rate ``k_e |u|`` (m/s),
@@ -381,6 +395,7 @@ class AvalancheFlow(Component):
         entrainment_coefficient=0.0,
         cohesion=0.0,
         upsilon_max=0.95,
+        stress_solve="implicit",
     ):
         # the constructor's keywords, kept for checkpoints (see landlab_avalanche.io.checkpoint)
         self._parameters = {k: v for k, v in locals().items() if k not in ("self", "grid", "__class__")}
@@ -422,6 +437,16 @@ class AvalancheFlow(Component):
         if not 0.0 < self._upsilon_max <= 1.0:
             raise ValueError(f"upsilon_max: must lie in (0, 1] (got {upsilon_max})")
         self._cohesion_length = 2.0 * cohesion / math.tan(math.radians(self._phi)) / (self._density * self._g)
+        self._stress_solve = self._choice("stress_solve", stress_solve, STRESS_SOLVES)
+        self._yield_table = None
+        if self._earth_pressure == "yield_criterion" and self._stress_solve == "implicit":
+            if cohesion > 0.0:
+                raise ValueError(
+                    f"cohesion: the implicit yield-set solve is cohesionless (got {show(cohesion)} Pa); "
+                    "use stress_solve='capped' for a cohesive yield criterion"
+                )
+            self._yield_table = yield_set_table(self._criterion, self._phi, self._k_min, self._k_max)
+            self._exchange_model = 0  # no capped exchange: the stress is solved
 
         self._elapsed = 0.0
         self._clock = 0.0  # time within the current call, sub-step by sub-step (s)
@@ -478,6 +503,7 @@ class AvalancheFlow(Component):
         s.k_sup, s.k_rest = self._k_sup, (self._k_rest_lo, self._k_rest_hi)
         s.entrainment = self._entrainment if self._entrains else np.zeros((1, 1))
         s.exchange_model, s.upsilon = self._exchange_model, self._upsilon
+        s.set_yield_set(self._yield_table)
         s.exchange_law = (
             self._exchange_model, self._gamma0, self._k_min, self._k_max, self._cohesion_length,
             self._upsilon_max, self._cos2_phi,
@@ -600,7 +626,8 @@ class AvalancheFlow(Component):
         if self._earth_pressure == "savage_hutter" or not hasattr(self, "_k_sup"):  # only S-H's depends on delta
             self._k_sup = self._largest_k()
             # at rest a law whose K varies may hold the mass with K in [1 / K_r, K_r] (numerics.rest.classify_motion)
-            k_rest = min(self._k_sup, REST_K_RANGE) if self._exchange_model else 1.0
+            varies = self._exchange_model or self._yield_table is not None
+            k_rest = min(self._k_sup, REST_K_RANGE) if varies else 1.0
             self._k_rest_lo, self._k_rest_hi = (1.0 / k_rest, k_rest) if self._k_sup > 0.0 else (0.0, 0.0)
         if hasattr(self, "_law"):
             self._configure_solver()

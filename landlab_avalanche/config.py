@@ -21,7 +21,7 @@ import math
 import os
 import tomllib
 
-from .physics import EARTH_PRESSURE_MODELS, YIELD_CRITERIA
+from .physics import EARTH_PRESSURE_MODELS, STRESS_SOLVES, YIELD_CRITERIA
 from .physics.friction import FRICTION_LAWS
 
 #: Defaults of ``landlab-avalanche run`` that differ from AvalancheFlow's own: layers thinner than
@@ -36,6 +36,7 @@ _CHOICES = {
     ("output", "format"): ("asc", "tif"),
     ("physics", "earth_pressure"): EARTH_PRESSURE_MODELS,
     ("physics", "yield_criterion"): YIELD_CRITERIA,
+    ("physics", "stress_solve"): STRESS_SOLVES,
     ("physics", "basal_friction"): tuple(FRICTION_LAWS),
 }
 #: Each key of the fixed tables: (kind, default, units or meaning). Kinds: "path" (an existing

@@ -64,3 +64,68 @@ class Terrain(IntEnum):
 
 MASS, MOMENTUM_X, MOMENTUM_Y = int(Part.MASS), int(Part.MOMENTUM_X), int(Part.MOMENTUM_Y)
 B_X, B_Y, COS_BETA, P_XX, P_YY = (int(t) for t in Terrain)
+
+
+class FacePart(IntEnum):
+    """The parts of the packed face arrays of the plastic solve (``plastic.plastic_solve``), one plane each.
+
+    S_*: the face's stress tensor (kept between stages: the warm start), Z_*:
+    the projected gradient step, Y_*: FISTA's extrapolated point, all in the
+    face's orthonormal bed frame (m3/s2, deviatoric pressure per unit length
+    over density); TN_*/TT_*: the face's traction on the velocities' normal and
+    tangential derivatives; STEP: its FISTA step; SCALE: 0.5 g cos^2(beta) H_f^2
+    (the yield set's scale, m3/s2); WEIGHT: its share of the cell area (-);
+    A_*, E_*: the face's bed frame (E, rows e1, e2) and E G (G the bed metric),
+    fixed by the terrain.
+    """
+
+    S_XX = 0
+    S_YY = 1
+    S_XY = 2
+    Z_XX = 3
+    Z_YY = 4
+    Z_XY = 5
+    Y_XX = 6
+    Y_YY = 7
+    Y_XY = 8
+    TN_X = 9
+    TN_Y = 10
+    TT_X = 11
+    TT_Y = 12
+    STEP = 13
+    SCALE = 14
+    WEIGHT = 15
+    A_11 = 16
+    A_12 = 17
+    A_21 = 18
+    A_22 = 19
+    E_11 = 20
+    E_12 = 21
+    E_21 = 22
+    E_22 = 23
+
+
+class CellPart(IntEnum):
+    """The parts of the packed cell arrays of the plastic solve, one plane each (velocities m/s, loads m3/s2).
+
+    USTAR_*: the velocity after the explicit stage; VS_*: the velocity the
+    current stress gives; VZ_*: the one the trial stress gives; UY_*: the
+    velocity at FISTA's extrapolated point (after the walls); LX_*, LY_*: half
+    the tangential tractions of the cell's X and Y faces (the adjoint's
+    tangential loads); RHO: the sum of the stencil weights into the cell
+    (the Gershgorin bound of the step sizes).
+    """
+
+    USTAR_X = 0
+    USTAR_Y = 1
+    VS_X = 2
+    VS_Y = 3
+    VZ_X = 4
+    VZ_Y = 5
+    UY_X = 6
+    UY_Y = 7
+    LX_X = 8
+    LX_Y = 9
+    LY_X = 10
+    LY_Y = 11
+    RHO = 12

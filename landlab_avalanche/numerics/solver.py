@@ -114,6 +114,7 @@ from .advection import (
 )
 from .codes import Part, Terrain
 from .exchange import deviatoric_exchange_solved
+from .plastic import N_CELL_PARTS, N_FACE_PARTS, face_frames, plastic_solve, snap_to_rest
 from .rest import classify_motion, rest_state
 from .sources import apply_sources_and_friction, entrain
 from .state import heun_average, save_state, zero_thin_layers
@@ -122,6 +123,41 @@ from .wet_region import cfl_rate, track_wet_region
 #: Cells in the region (the rows' spans) below which the parallel kernels run on one thread:
 #: waking the OpenMP threads costs more than they gain on a small flow (benchmarks/threads.py).
 PARALLEL_MIN_CELLS = 10_000
+
+#: The plastic solve's iteration budget per stage (PLASTIC.md 3.6: below 5 the truncation shows), the velocity
+#: change that ends it earlier (m/s), and the exact-rest threshold: a cell slower than this fraction of one
+#: step's friction (mu g cos(beta) dt) after a solve or the Heun average stops (PLASTIC.md 3.5).
+PLASTIC_ITERATIONS = 10
+PLASTIC_TOLERANCE = 1e-6
+PLASTIC_SNAP = 1e-3
+#: Cells thinner than this (m; or than thin_layer if thicker) carry no stress in the solve: the face stress of a
+#: thick neighbour would otherwise give a film a force of order S_f / dx on a tiny mass (PLASTIC.md 8.2).
+PLASTIC_LAYER = 0.01
+
+
+class PlasticStats:
+    """What the plastic solves did since the last ``reset``: solves, iterations (total, largest), energy ratio."""
+
+    def __init__(self):
+        self.reset()
+
+    def reset(self):
+        self.solves = 0
+        self.iterations = 0
+        self.max_iterations = 0
+        self.energy_start = 0.0
+        self.energy_end = 0.0
+
+    def add(self, iterations, e_start, e_end):
+        self.solves += 1
+        self.iterations += iterations
+        self.max_iterations = max(self.max_iterations, iterations)
+        self.energy_start += e_start
+        self.energy_end += e_end
+
+    @property
+    def mean_iterations(self):
+        return self.iterations / self.solves if self.solves else 0.0
 
 
 class FlowSolver:
@@ -184,6 +220,16 @@ class FlowSolver:
         # the earth-pressure law as the exchange kernels take it:
         # (model, gamma0, k_min, k_max, cohesion_length, upsilon_max, cos2_phi)
         self.exchange_law = (0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
+        # the implicit stress of a yield set (``plastic.plastic_solve``): its table (None: no solve), its
+        # arrays (``plastic_work``), its iteration budget, the velocity change that ends it (m/s), the
+        # exact-rest fraction of one step's friction; and what the last solves did (``plastic_stats``)
+        self.yield_set = None
+        self.plastic_work = None
+        self.plastic_iterations = PLASTIC_ITERATIONS
+        self.plastic_tolerance = PLASTIC_TOLERANCE
+        self.plastic_snap = PLASTIC_SNAP
+        self.plastic_layer = PLASTIC_LAYER
+        self.plastic_stats = PlasticStats()
 
     # ------------------------------------------------------------ set-up
     def set_terrain(self, status, b_x, b_y, cos_beta, b_xx=None, b_xy=None, b_yy=None, pressure=1.0):
@@ -204,6 +250,30 @@ class FlowSolver:
         cos2 = cos_beta * cos_beta
         self.PXX[:] = pressure * 0.5 * self.g * cos2 * (1.0 - b_x * b_x * cos2)
         self.PYY[:] = pressure * 0.5 * self.g * cos2 * (1.0 - b_y * b_y * cos2)
+        if self.plastic_work is not None:
+            face_frames(self.b_x, self.b_y, self.plastic_work[2], self.plastic_work[3])
+
+    def set_yield_set(self, table):
+        """Solve the deviatoric stress in the yield set of ``table`` (``physics.yield_set``) in every stage; None: no solve.
+
+        Its arrays (cell parts ``codes.CellPart``, face parts ``codes.FacePart``)
+        are allocated here, once; the face stress they keep is the warm start
+        of the next solve, zero at first.
+        """
+        if table is None:
+            self.yield_set, self.plastic_work = None, None
+            return
+        self.yield_set = np.ascontiguousarray(table, dtype=float)
+        if self.plastic_work is None:
+            n_rows, n_cols = self.shape
+            self.plastic_work = (
+                np.zeros(self.shape, dtype=np.int8),
+                np.zeros((N_CELL_PARTS, n_rows, n_cols)),
+                np.zeros((N_FACE_PARTS, n_rows, n_cols - 1)),
+                np.zeros((N_FACE_PARTS, n_rows - 1, n_cols)),
+                np.zeros(n_rows),
+            )
+            face_frames(self.b_x, self.b_y, self.plastic_work[2], self.plastic_work[3])
 
     def set_friction(self, law, P, mu):
         """The friction law's code (``physics.friction.FRICTION_LAWS``), its coefficients P and tan(delta) per cell."""
@@ -260,6 +330,18 @@ class FlowSolver:
     def stage(self, dt):
         """One forward-Euler stage of the fluxes and pressure, in place; returns the outflow rate (m3/s)."""
         U, T, status, FX, FY, box, spans = self.U, self.T, self.status, self.FX, self.FY, self.box, self.spans
+        if self.yield_set is not None:  # the explicit stage at K = 1, then the stress solved in the yield set
+            out = flux_stage(
+                U, T, status, self.moving, self.rest, FX, FY, self.factor, self.mu, self.upsilon, self.exchange_law,
+                False, dt, self.dx, self.dy, box, spans, self.threads,
+            )
+            iterations, e_start, e_end = plastic_solve(
+                U, T, status, self.moving, self.mu, self.yield_set, self.plastic_work,
+                (self.g, self.dx, self.dy, max(self.thin_layer, self.plastic_layer), dt, self.plastic_iterations, self.plastic_tolerance,
+                 self.plastic_snap), box, self.threads,
+            )
+            self.plastic_stats.add(iterations, e_start, e_end)
+            return out
         if not (self.exchange_model in exchange.EXCHANGE_SOLVED_MODELS and exchange.EXCHANGE_SWEEPS > 0):
             return flux_stage(
                 U, T, status, self.moving, self.rest, FX, FY, self.factor, self.mu, self.upsilon, self.exchange_law,
@@ -331,6 +413,8 @@ class FlowSolver:
         self.zero_thin_layers()
         out2 = self.stage(dt)
         heun_average(self.U, self.U0, self.status, self.box, self.spans)
+        if self.yield_set is not None:  # a cell the second stage held keeps no half speed from the first
+            snap_to_rest(self.U, self.T, self.status, self.mu, self.g, self.plastic_snap * dt, self.box)
         self.sources(0.5 * dt)  # applies the thin-layer rule
         taken = 0.0
         if erodible is not None:

@@ -1,6 +1,7 @@
 """Constitutive laws of the flowing mass: yield criteria, earth pressure and basal friction."""
 from .earth_pressure import (
     EARTH_PRESSURE_MODELS,
+    STRESS_SOLVES,
     earth_pressure_coefficients,
     savage_hutter_coefficients,
 )
@@ -13,6 +14,7 @@ from .yield_criteria import (
 
 __all__ = [
     "EARTH_PRESSURE_MODELS",
+    "STRESS_SOLVES",
     "YIELD_CRITERIA",
     "coulomb_friction_deceleration",
     "earth_pressure_coefficients",

@@ -61,6 +61,10 @@ from ._earth_pressure import savage_hutter_k_many, yield_k_many
 
 EARTH_PRESSURE_MODELS = ("yield_criterion", "savage_hutter", "hydrostatic", "none")
 
+#: How the yield-criterion law is solved (AvalancheFlow's ``stress_solve``): the associated law on its
+#: yield set, implicitly (numerics.plastic), or the pointwise law capped face by face (numerics.exchange).
+STRESS_SOLVES = ("implicit", "capped")
+
 # The laws of one cell are compiled (``_earth_pressure.pxd``, inlined into the kernels):
 # ``yield_criterion_k(gd_xx, gd_yy, gd_xy, table, gamma0, k_min, k_max, cohesion_ratio=0, upsilon_max=1)``,
 # ``yield_criterion_tensor`` (same arguments) and ``savage_hutter_k(dudx, dvdy, cos2_phi, tan_delta)``.
