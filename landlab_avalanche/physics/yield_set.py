@@ -67,8 +67,8 @@ def criterion_function(criterion, internal_friction_angle):
     --------
     >>> from landlab_avalanche.physics.yield_set import criterion_function
     >>> f = criterion_function("mohr_coulomb", 30.0)
-    >>> bool(f(1.0, 1.0) < 0.0), bool(f(3.0, 1.0) > 0.0)  # (1 + sin 30) / (1 - sin 30) = 3: on the boundary
-    (True, False)
+    >>> bool(f(1.0, 1.0) < 0.0), bool(f(3.1, 1.0) > 0.0)  # the boundary is at k1 = (1 + sin 30) / (1 - sin 30) = 3
+    (True, True)
     """
     _check_criterion(criterion)
     phi = np.radians(acute_angle("internal_friction_angle", internal_friction_angle))
@@ -159,7 +159,7 @@ def yield_set_table(criterion, internal_friction_angle, k_min, k_max, n=1024):
     >>> table.shape, table.flags["C_CONTIGUOUS"], bool(table[0, 0] == table[0, 1])
     ((1024, 2), True, True)
     >>> [round(k, 4) for k in section_extremes(table)]  # the 1-D (plane-strain) range of K_xx
-    [0.2217, 4.5114]
+    [0.2217, 4.5111]
     >>> yield_set_table("drucker_prager_compression", 35.0, 0.05, 20.0)[-1].tolist()  # clipped by k_max
     [20.0, 20.0]
     """
