@@ -140,10 +140,11 @@ def yield_set_table(criterion, internal_friction_angle, k_min, k_max, n=1024):
         -3 pi / 4 (isotropic extension, k1 = k2 smallest) to pi / 4 (isotropic
         compression, k1 = k2 largest), both ends included (exactly on the
         diagonal).  Each vertex is the farthest admissible point of its ray
-        from (1, 1), found by bisection of the criterion and the box together
-        to :data:`BISECTION_TOLERANCE`, so the vertices lie on the boundary
-        (inside by at most that) and the polygon through them is inscribed in
-        the set; where the box cuts the criterion the polygon follows the box.
+        from (1, 1): on the box, exactly, where the criterion still holds
+        there; else the criterion's boundary, bisected between (1, 1) and the
+        box to :data:`BISECTION_TOLERANCE` (inside by at most that).  So the
+        polygon through them is inscribed in the set, and follows the box
+        where the box cuts the criterion.
 
     Notes
     -----
@@ -170,16 +171,33 @@ def yield_set_table(criterion, internal_friction_angle, k_min, k_max, n=1024):
     ex, ey = np.cos(angle), np.sin(angle)
     ex[0] = ey[0] = -np.sqrt(0.5)  # the two ends exactly on the diagonal
     ex[-1] = ey[-1] = np.sqrt(0.5)
-    # Farther than this from (1, 1) every ray is out of the box (its larger component exceeds it).
-    far = 2.0 * max(k_max - 1.0, 1.0 - k_min) + 1.0
-    lo, hi = np.zeros(n), np.full(n, far)
-    for _ in range(int(np.ceil(np.log2(far / BISECTION_TOLERANCE)))):
+    # Where each ray leaves the box (exactly), and whether the criterion still holds there.
+    with np.errstate(divide="ignore"):
+        reach = np.minimum(_box_reach(ex, k_min, k_max), _box_reach(ey, k_min, k_max))
+    k1, k2 = _on_box(ex, reach, k_min, k_max), _on_box(ey, reach, k_min, k_max)
+    box_bound = f(k1, k2) <= 0.0
+    # Elsewhere the criterion bounds the ray first: bisect it between (1, 1) and the box.
+    lo, hi = np.zeros(n), reach.copy()
+    for _ in range(int(np.ceil(np.log2(reach.max() / BISECTION_TOLERANCE)))):
         mid = 0.5 * (lo + hi)
-        k1, k2 = 1.0 + mid * ex, 1.0 + mid * ey
-        inside = (f(k1, k2) <= 0.0) & (k1 >= k_min) & (k2 >= k_min) & (k1 <= k_max) & (k2 <= k_max)
+        inside = f(1.0 + mid * ex, 1.0 + mid * ey) <= 0.0
         lo = np.where(inside, mid, lo)
         hi = np.where(inside, hi, mid)
-    return np.ascontiguousarray(np.stack([1.0 + lo * ex, 1.0 + lo * ey], axis=1), dtype=np.float64)
+    k1 = np.where(box_bound, k1, 1.0 + lo * ex)
+    k2 = np.where(box_bound, k2, 1.0 + lo * ey)
+    return np.ascontiguousarray(np.stack([k1, k2], axis=1), dtype=np.float64)
+
+
+def _box_reach(e, k_min, k_max):
+    """Distance from 1 along the direction component ``e`` to the bound it meets (inf where e = 0)."""
+    return np.where(e > 0.0, (k_max - 1.0) / e, np.where(e < 0.0, (k_min - 1.0) / e, np.inf))
+
+
+def _on_box(e, reach, k_min, k_max):
+    """The coordinate ``1 + reach e`` of the box point of each ray, exactly the bound where it binds."""
+    k = np.clip(1.0 + reach * e, k_min, k_max)
+    binding = reach == _box_reach(e, k_min, k_max)
+    return np.where(binding, np.where(e > 0.0, k_max, k_min), k)
 
 
 def section_extremes(table):
