@@ -172,8 +172,7 @@ def yield_set_table(criterion, internal_friction_angle, k_min, k_max, n=1024):
     ex[0] = ey[0] = -np.sqrt(0.5)  # the two ends exactly on the diagonal
     ex[-1] = ey[-1] = np.sqrt(0.5)
     # Where each ray leaves the box (exactly), and whether the criterion still holds there.
-    with np.errstate(divide="ignore"):
-        reach = np.minimum(_box_reach(ex, k_min, k_max), _box_reach(ey, k_min, k_max))
+    reach = np.minimum(_box_reach(ex, k_min, k_max), _box_reach(ey, k_min, k_max))
     k1, k2 = _on_box(ex, reach, k_min, k_max), _on_box(ey, reach, k_min, k_max)
     box_bound = f(k1, k2) <= 0.0
     # Elsewhere the criterion bounds the ray first: bisect it between (1, 1) and the box.
@@ -190,7 +189,8 @@ def yield_set_table(criterion, internal_friction_angle, k_min, k_max, n=1024):
 
 def _box_reach(e, k_min, k_max):
     """Distance from 1 along the direction component ``e`` to the bound it meets (inf where e = 0)."""
-    return np.where(e > 0.0, (k_max - 1.0) / e, np.where(e < 0.0, (k_min - 1.0) / e, np.inf))
+    bound = np.where(e > 0.0, k_max - 1.0, k_min - 1.0)
+    return np.divide(bound, e, out=np.full_like(e, np.inf), where=e != 0.0)
 
 
 def _on_box(e, reach, k_min, k_max):
