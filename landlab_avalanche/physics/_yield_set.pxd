@@ -48,14 +48,14 @@ cdef inline bint inside_half(const YieldSet* s, double a, double b) noexcept nog
     between vertices lo and lo + 1 without any angle, and (a, b) is inside iff it is left of that edge.
     """
     cdef const double* k = s.k
-    cdef Py_ssize_t lo = 0, hi = s.n - 1, mid
+    cdef Py_ssize_t lo = 0, hi, mid, length = s.n - 1, half
     cdef double qa = a - 1.0, qb = b - 1.0, tx, ty
-    while hi - lo > 1:
-        mid = (lo + hi) >> 1
-        if (k[2 * mid] - 1.0) * qb - (k[2 * mid + 1] - 1.0) * qa >= 0.0:
-            lo = mid
-        else:
-            hi = mid
+    while length > 1:  # the last vertex lo in [0, n - 2] at or before the ray (branch-free body)
+        half = length >> 1
+        mid = lo + half
+        lo = mid if (k[2 * mid] - 1.0) * qb - (k[2 * mid + 1] - 1.0) * qa >= 0.0 else lo
+        length -= half
+    hi = lo + 1
     tx = k[2 * hi] - k[2 * lo]
     ty = k[2 * hi + 1] - k[2 * lo + 1]
     # cross(t, p - v_lo) = |t| x (signed distance of p, > 0 inside); |tx| + |ty| >= |t| makes the band at most
@@ -70,21 +70,19 @@ cdef inline (double, double) nearest_half(const YieldSet* s, double a, double b)
     """The nearest point of the table's half boundary to (a, b), a >= b, outside the set.
 
     Along the half arc (which turns by pi) the sign of g_i = (p - v_i) . t_i, t_i = v_{i+1} - v_i, goes from + to
-    - once, at the nearest point: a binary search finds the first edge j with g_j <= 0; the nearest point is then
-    on edge j - 1 (its foot clipped to the edge) or v_0 if j = 0.
+    - once, at the nearest point: v_0 if g_0 <= 0, else a binary search finds the last edge i with g_i > 0 and the
+    nearest point is on it (its foot clipped to the edge).
     """
     cdef const double* k = s.k
-    cdef Py_ssize_t lo = 0, hi = s.n - 1, mid, i
+    cdef Py_ssize_t i = 0, mid, length = s.n - 1, half
     cdef double tx, ty, g, tau
-    while lo < hi:
-        mid = (lo + hi) >> 1
-        if (a - k[2 * mid]) * (k[2 * mid + 2] - k[2 * mid]) + (b - k[2 * mid + 1]) * (k[2 * mid + 3] - k[2 * mid + 1]) > 0.0:
-            lo = mid + 1
-        else:
-            hi = mid
-    if lo == 0:
+    if (a - k[0]) * (k[2] - k[0]) + (b - k[1]) * (k[3] - k[1]) <= 0.0:
         return k[0], k[1]
-    i = lo - 1
+    while length > 1:  # the last edge i in [0, n - 2] with g_i > 0 (branch-free body)
+        half = length >> 1
+        mid = i + half
+        i = mid if (a - k[2 * mid]) * (k[2 * mid + 2] - k[2 * mid]) + (b - k[2 * mid + 1]) * (k[2 * mid + 3] - k[2 * mid + 1]) > 0.0 else i
+        length -= half
     tx = k[2 * i + 2] - k[2 * i]
     ty = k[2 * i + 3] - k[2 * i + 1]
     g = (a - k[2 * i]) * tx + (b - k[2 * i + 1]) * ty
@@ -146,21 +144,23 @@ cdef inline (double, double, double) support_tensor(const YieldSet* s, double dx
 
     K is coaxial with D, its smaller eigenvalue on D's larger one: over the table, minimise k2 d1 + k1 d2
     (d1 >= d2 the eigenvalues of D); along the half arc the increments (v_{i+1} - v_i) . (d2, d1) change sign
-    once, from - to +, and a binary search finds the first vertex after which they are >= 0.  D = 0 gives K = I.
+    once, from - to +, and a binary search finds the last edge along which they are < 0: its end is the minimiser
+    (v_0 if there is none).  D = 0 gives K = I.
     """
     cdef const double* k = s.k
     cdef double m = 0.5 * (dxx + dyy), a = 0.5 * (dxx - dyy)
     cdef double r = sqrt(a * a + dxy * dxy)
     cdef double d1 = m + r, d2 = m - r, km, kh
-    cdef Py_ssize_t lo = 0, hi = s.n - 1, mid
+    cdef Py_ssize_t lo = 0, last = 0, mid, length = s.n - 1, half
     if dxx == 0.0 and dyy == 0.0 and dxy == 0.0:
         return 1.0, 1.0, 0.0
-    while lo < hi:
-        mid = (lo + hi) >> 1
-        if (k[2 * mid + 2] - k[2 * mid]) * d2 + (k[2 * mid + 3] - k[2 * mid + 1]) * d1 < 0.0:
-            lo = mid + 1
-        else:
-            hi = mid
+    if (k[2] - k[0]) * d2 + (k[3] - k[1]) * d1 < 0.0:
+        while length > 1:  # the last edge in [0, n - 2] along which K : D still decreases (branch-free body)
+            half = length >> 1
+            mid = last + half
+            last = mid if (k[2 * mid + 2] - k[2 * mid]) * d2 + (k[2 * mid + 3] - k[2 * mid + 1]) * d1 < 0.0 else last
+            length -= half
+        lo = last + 1
     km = 0.5 * (k[2 * lo] + k[2 * lo + 1])
     if r == 0.0:
         return km, km, 0.0
