@@ -4,8 +4,9 @@ import math
 from ._validation import as_number, parse_number
 
 #: Why a run ended: every speed is exactly zero; the kinetic energy fell below
-#: the chosen fraction of its peak; the longest duration was reached.
-STOP_REASONS = ("stopped", "kinetic_energy", "max_time")
+#: the chosen fraction of its peak; the longest duration was reached; a signal
+#: (SIGINT, SIGTERM: :mod:`landlab_avalanche.interrupt`) asked it to stop.
+STOP_REASONS = ("stopped", "kinetic_energy", "max_time", "interrupted")
 
 
 def fraction(value, name="kinetic_energy_fraction"):
@@ -44,7 +45,8 @@ class StopRule:
     with ``"kinetic_energy"`` once the kinetic energy has fallen below
     ``kinetic_energy_fraction`` times its peak (the largest value seen since
     the rule began, the start of the run included; AvaFrame's ``stopCrit``),
-    and with ``"max_time"`` if neither happened in time.  The rule is tested
+    with ``"interrupted"`` once ``interrupt`` says so (a signal asked the run
+    to stop), and with ``"max_time"`` if none happened in time.  The rule is tested
     after every sub-step; its peak lasts as long as the rule, so a run made of
     several calls (a recording) keeps one peak.
 
@@ -53,6 +55,10 @@ class StopRule:
     kinetic_energy_fraction : float, optional
         Fraction (-) in [0, 1) of the peak kinetic energy; 0 (default) waits
         for a true stop.
+    interrupt : callable, optional
+        Called after every sub-step; a true value (e.g. the name of a signal,
+        :class:`~landlab_avalanche.interrupt.SignalStop`) ends the run with
+        the reason ``"interrupted"``.
 
     Examples
     --------
@@ -67,8 +73,11 @@ class StopRule:
     'stopped'
     """
 
-    def __init__(self, kinetic_energy_fraction=0.0):
+    def __init__(self, kinetic_energy_fraction=0.0, interrupt=None):
         self._fraction = fraction(kinetic_energy_fraction)
+        if interrupt is not None and not callable(interrupt):
+            raise ValueError(f"interrupt: must be a callable (e.g. a SignalStop) or None, got {interrupt!r}")
+        self._interrupt = interrupt
         self._peak = None
         self._begun = False
 
@@ -105,7 +114,7 @@ class StopRule:
 
         Returns
         -------
-        {"stopped", "kinetic_energy", None}
+        {"stopped", "kinetic_energy", "interrupted", None}
         """
         if not moving:
             return "stopped"
@@ -114,4 +123,6 @@ class StopRule:
             self._peak = ke if self._peak is None else max(self._peak, ke)
             if ke < self._fraction * self._peak:
                 return "kinetic_energy"
+        if self._interrupt is not None and self._interrupt():  # a run that has ended anyway says why
+            return "interrupted"
         return None

@@ -108,3 +108,71 @@ def test_field_units_and_grid_values_come_back(tmp_path):
         assert again.field_units(name, at="node") == grid.field_units(name, at="node"), name
     assert again.field_units("avalanche__x_velocity", at="node") == "m/s"
     assert float(again.at_grid["uplift_rate"]) == 0.001 and str(again.at_grid["site"]) == "test slope"
+
+
+# ----------------------------------------------------------------- a recording continued from its checkpoint
+def _interrupted_after(substeps):
+    """An ``interrupt`` callable that asks to stop from its ``substeps``-th call on (one call per sub-step)."""
+    calls = []
+
+    def interrupt():
+        calls.append(1)
+        return "test" if len(calls) >= substeps else None
+
+    return interrupt
+
+
+@pytest.mark.parametrize("every, substeps", [(1, 150), (3, 200)])
+def test_a_recording_resumed_from_its_checkpoint_is_the_uninterrupted_recording(tmp_path, every, substeps):
+    """Stopped mid-interval, resumed from the last checkpoint: the file is bit-identical, mass log included."""
+    import xarray as xr
+
+    from landlab_avalanche.io import Recorder
+
+    run = dict(duration=12.0, until_stopped=True, kinetic_energy_fraction=0.05)  # ends by the rule: its peak matters
+    reference = Recorder(_build("yield_criterion", "voellmy")[1], interval=0.4, path=tmp_path / "ref.nc")
+    reference.run(**run, checkpoint=tmp_path / "ref_check.nc", checkpoint_every=every)
+    assert not (tmp_path / "ref_check.nc").exists()  # a finished run leaves no checkpoint
+
+    stopped = Recorder(_build("yield_criterion", "voellmy")[1], interval=0.4, path=tmp_path / "run.nc")
+    stopped.run(**run, checkpoint=tmp_path / "check.nc", checkpoint_every=every,
+                interrupt=_interrupted_after(substeps))
+    assert stopped.stop_reason == "interrupted"
+    with xr.open_dataset(tmp_path / "run.nc") as ds:
+        taken = ds.sizes["time"]
+        assert ds.attrs["stop_reason"] == "interrupted" and taken >= 3
+        at_stop = float(ds["time"][-1])
+    again = Recorder.from_checkpoint(tmp_path / "check.nc")
+    assert again.flow.elapsed_time < at_stop  # from the last checkpoint, before the stop
+    assert len(again.times) % every == 0 and len(again.times) < taken
+    assert again.resume() == pytest.approx(reference.flow.elapsed_time, rel=0, abs=0)
+    assert again.stop_reason == reference.stop_reason == "kinetic_energy"
+    assert not (tmp_path / "check.nc").exists()
+    with xr.open_dataset(tmp_path / "run.nc") as a, xr.open_dataset(tmp_path / "ref.nc") as b:
+        xr.testing.assert_identical(a.load(), b.load())
+        balance = a["volume"] + a["volume_out"] - a["volume_entrained"]
+        np.testing.assert_allclose(balance, float(a["volume"][0]), rtol=1e-12)
+    for name in STATE_FIELDS:
+        np.testing.assert_array_equal(again.flow.grid.at_node[name], reference.flow.grid.at_node[name], err_msg=name)
+
+
+def test_resume_needs_a_checkpoint_of_a_recording(tmp_path):
+    from landlab_avalanche.io import Recorder
+
+    _, flow = _build("hydrostatic", "coulomb")
+    write_checkpoint(flow, tmp_path / "plain.nc")
+    with pytest.raises(ValueError, match="^checkpoint: .* was not written by Recorder.run"):
+        Recorder.from_checkpoint(tmp_path / "plain.nc")
+    with pytest.raises(ValueError, match="^checkpoint: only a streamed recording"):
+        Recorder(flow, interval=1.0).run(1.0, checkpoint=tmp_path / "c.nc")
+    with pytest.raises(ValueError, match="^checkpoint_every: must be an integer >= 1"):
+        Recorder(flow, interval=1.0, path=tmp_path / "r.nc").run(1.0, checkpoint=tmp_path / "c.nc",
+                                                                 checkpoint_every=0)
+    recorder = Recorder(flow, interval=0.5, path=tmp_path / "r2.nc", )
+    recorder.run(1.0, checkpoint=tmp_path / "c2.nc", interrupt=lambda: True)  # stops after the first interval
+    assert recorder.stop_reason == "interrupted" and (tmp_path / "c2.nc").exists()
+    (tmp_path / "r2.nc").unlink()
+    with pytest.raises(ValueError, match="^checkpoint: the recording .* it continues is missing"):
+        Recorder.from_checkpoint(tmp_path / "c2.nc")
+    with pytest.raises(ValueError, match="^resume: this recording was not read from a checkpoint"):
+        recorder.resume()

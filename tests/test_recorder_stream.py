@@ -249,3 +249,57 @@ def test_a_long_grid_is_chunked_in_tiles_of_at_most_512_nodes_a_side(tmp_path):
         assert nc["avalanche__flow_depth"].chunking() == [1, 5, 367]  # 1100 columns in 3 near-equal tiles
         u = grid.at_node["avalanche__x_velocity"].reshape(5, 1100)
         np.testing.assert_array_equal(nc["avalanche__x_velocity"][-1], u)
+
+
+KILLED = textwrap.dedent('''
+    import sys
+    sys.path.insert(0, sys.argv[2])
+    from test_recorder_stream import _flow
+    from landlab_avalanche.io import Recorder
+    flow = _flow()
+    recorder = Recorder(flow, interval=0.05, path=sys.argv[1])
+    print(len(recorder.times), flush=True)
+    while True:  # until killed
+        flow.run_one_step(0.05)
+        recorder.record()
+        print(len(recorder.times), flush=True)  # after record() returned: that record is on disk
+''')
+
+
+def test_a_sigkill_loses_at_most_the_snapshot_being_written(tmp_path):
+    """A child recording without end is killed by SIGKILL once it said 20 records were taken; its file opens."""
+    import signal
+
+    path = tmp_path / "run.nc"
+    child = subprocess.Popen([sys.executable, "-c", KILLED, str(path), os.path.dirname(__file__)],
+                             stdout=subprocess.PIPE, text=True)
+    try:
+        for line in child.stdout:
+            if int(line) >= 20:
+                break
+        child.send_signal(signal.SIGKILL)
+        said = int(line)
+        for line in child.stdout:  # what it said until the kill landed
+            said = int(line)
+    finally:
+        child.kill()
+        child.wait()
+    assert child.returncode == -signal.SIGKILL
+    # the reference: the same steps in this process, in memory
+    flow = _flow()
+    memory = Recorder(flow, interval=0.05)
+    with xr.open_dataset(path) as ds:
+        ds = ds.load()
+    n = ds.sizes["time"]
+    assert n >= said >= 20  # every record the child had finished is in the file
+    for _ in range(n - 1):
+        flow.run_one_step(0.05)
+        memory.record()
+    reference = memory.to_dataset()
+    complete = np.isfinite(ds["time"].values)  # a record being written when the kill landed has no time yet
+    assert np.count_nonzero(~complete) <= 1 and complete[:said].all()
+    for name in (*SNAPSHOT, "time"):
+        np.testing.assert_array_equal(ds[name].values[complete], reference[name].values[complete], err_msg=name)
+    rows = np.isfinite(ds["log_time"].values)
+    assert rows[:said].all()
+    np.testing.assert_array_equal(ds["volume"].values[rows], reference["volume"].values[:rows.sum()])

@@ -50,8 +50,22 @@ def _energy_history(make, dt, t_end):
     return np.array(times), np.array(energies)
 
 
-def test_the_reasons_are_three():
-    assert STOP_REASONS == ("stopped", "kinetic_energy", "max_time")
+def test_the_reasons_are_four():
+    assert STOP_REASONS == ("stopped", "kinetic_energy", "max_time", "interrupted")
+
+
+def test_an_interrupt_ends_the_run_after_the_sub_step_it_is_seen_in():
+    asked = []
+    rule = StopRule(0.0, interrupt=lambda: len(asked) >= 3)
+    rule.begin(0.0)
+    reasons = []
+    for _ in range(5):
+        reasons.append(rule.reason(True, None))
+        asked.append(1)
+    assert reasons == [None, None, None, "interrupted", "interrupted"]
+    assert StopRule(0.0, interrupt=lambda: True).reason(False, None) == "stopped"  # a true stop says so
+    with pytest.raises(ValueError, match="^interrupt: must be a callable"):
+        StopRule(0.0, interrupt="SIGTERM")
 
 
 @pytest.mark.parametrize("bad", (-0.1, 1.0, 2.0, np.nan, np.inf, "ten"))

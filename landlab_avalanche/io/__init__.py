@@ -1,5 +1,5 @@
 """Reading terrain and releases, recording runs and writing results for GIS and xarray users."""
-from .checkpoint import read_checkpoint, write_checkpoint
+from .checkpoint import read_checkpoint, read_run_state, write_checkpoint
 from .dem import get_crs_wkt, load_dem, read_raster_values, set_crs_wkt
 from .rasters import write_peak_rasters, write_raster
 from .recorder import Recorder
@@ -14,6 +14,7 @@ __all__ = [
     "nodes_in_polygon",
     "read_checkpoint",
     "read_raster_values",
+    "read_run_state",
     "raster_on_grid",
     "release_from_mask",
     "release_from_polygons",

@@ -24,7 +24,7 @@ def _json_value(name, value):
     raise TypeError(name)
 
 
-def write_checkpoint(flow, path):
+def write_checkpoint(flow, path, run_state=None):
     """Write everything needed to continue ``flow`` later to the netCDF file ``path``.
 
     The file holds the grid (shape, spacing, lower-left corner, node status),
@@ -34,12 +34,21 @@ def write_checkpoint(flow, path):
     component; continuing from it gives bit-identical results to a run that
     was never interrupted.
 
+    The file is written beside ``path`` first, synced to disk, and then
+    renamed to ``path``: a process killed while writing (SIGKILL, a full
+    disk) leaves the previous checkpoint whole.
+
     Parameters
     ----------
     flow : AvalancheFlow
         The component to save.
     path : str or os.PathLike
-        File to write (netCDF4); overwritten if it exists.
+        File to write (netCDF4); replaced if it exists.
+    run_state : dict, optional
+        Whatever else a caller needs to continue (JSON values: numbers,
+        strings, lists, dicts), read back by :func:`read_run_state`; a
+        :class:`~landlab_avalanche.io.Recorder` keeps its recording and
+        its stop rule here.
 
     Returns
     -------
@@ -115,8 +124,49 @@ def write_checkpoint(flow, path):
             data[f"at_grid:{name}"] = (tuple(f"{name}_{i}" for i in range(value.ndim)), value)
         else:
             attrs[f"at_grid:{name}"] = str(value.reshape(-1)[0]) if value.size == 1 else json.dumps(value.tolist())
-    xr.Dataset(data, attrs=attrs).to_netcdf(path, engine="netcdf4", format="NETCDF4")
+    if run_state is not None:
+        try:
+            attrs["run_state"] = json.dumps(run_state)
+        except (TypeError, ValueError) as error:
+            raise ValueError(f"run_state: must hold JSON values only ({error})") from None
+    target = os.fspath(path)
+    partial = target + ".partial"
+    try:
+        xr.Dataset(data, attrs=attrs).to_netcdf(partial, engine="netcdf4", format="NETCDF4")
+        with open(partial, "rb") as f:
+            os.fsync(f.fileno())
+        os.replace(partial, target)
+    except BaseException:
+        if os.path.exists(partial):
+            os.remove(partial)
+        raise
     return path
+
+
+def read_run_state(path):
+    """The ``run_state`` that :func:`write_checkpoint` saved in the checkpoint ``path`` (None if it has none).
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        A checkpoint file.
+
+    Returns
+    -------
+    dict or None
+    """
+    import netCDF4
+
+    if not os.path.exists(path):
+        raise FileNotFoundError(f"path: no checkpoint file at {str(path)!r}")
+    try:
+        with netCDF4.Dataset(path) as nc:
+            attrs = {key: nc.getncattr(key) for key in nc.ncattrs()}
+    except OSError as exc:
+        raise ValueError(f"path: {str(path)!r} is not a netCDF checkpoint ({exc})") from None
+    if attrs.get("format") != _FORMAT:
+        raise ValueError(f"path: {str(path)!r} is not a landlab_avalanche checkpoint (format {attrs.get('format')!r})")
+    return json.loads(attrs["run_state"]) if "run_state" in attrs else None
 
 
 def read_checkpoint(path):

@@ -82,6 +82,17 @@ class Recorder:
     (another :meth:`run`, or :meth:`record` by hand) reopen it and append.
     Either way the dataset is the same, variable for variable.
 
+    A streamed record is durable once :meth:`record` returns: the snapshot
+    and its row of the mass log are flushed by the netCDF library and
+    synced to disk (``fsync``) before the time is counted. A process killed
+    without warning (SIGKILL, a node that fails) leaves a file that opens
+    with every record but at most the one being written; the final fields
+    (peaks, arrival, deposit) are then still NaN, as they are written
+    when the recording is finished. :meth:`run` with ``checkpoint`` also
+    writes a checkpoint at its snapshots, from which :meth:`from_checkpoint`
+    and :meth:`resume` continue the run into the same file, bit-identical to
+    a run that was never stopped.
+
     Parameters
     ----------
     flow : AvalancheFlow
@@ -139,6 +150,14 @@ class Recorder:
     """
 
     def __init__(self, flow, times=None, interval=None, path=None, overwrite=False):
+        self._setup(flow, times, interval)
+        self._path = None if path is None else _new_file(path, overwrite)
+        if self._path is not None:
+            self._create_file()
+        self.record()
+
+    def _setup(self, flow, times, interval):
+        """Check and keep the component and the output times; an empty recording, no file yet."""
         from ..component import AvalancheFlow
 
         if not isinstance(flow, AvalancheFlow):
@@ -166,13 +185,11 @@ class Recorder:
         self._time, self._h, self._u, self._v = [], [], [], []
         self._log = {name: [] for name in _LOG}
         self._log_time = []
-        self._path = None if path is None else _new_file(path, overwrite)
+        self._path = None
         self._nc = None  # the streamed file while it is open for writing
         self._readers = []  # the stores of the datasets to_dataset opened on the streamed file
         self._last_h = None  # streaming: the thickness of the last record (the deposit)
-        if self._path is not None:
-            self._create_file()
-        self.record()
+        self._plan = None  # the run in progress, as a checkpoint keeps it (see _run)
 
     @property
     def flow(self):
@@ -221,10 +238,22 @@ class Recorder:
             nc["time"][k] = t  # last: a record is in the file once its time is
             self._time.append(t)
             self._last_h = grid.at_node[FLOW_DEPTH].reshape(self._shape).copy()
-        self.log(t)
+        self._log_row(t)
+        self._sync()
 
     def log(self, time=None):
-        """Append a row to the mass log only (no snapshot); ``time`` as in :meth:`record`."""
+        """Append a row to the mass log only (no snapshot); ``time`` as in :meth:`record`. Streamed, synced."""
+        self._log_row(time)
+        self._sync()
+
+    def _sync(self):
+        """Make what was written to the streamed file durable: the library's buffers flushed, the file synced."""
+        if self._nc is not None:
+            self._nc.sync()
+            with open(self._path, "rb") as f:
+                os.fsync(f.fileno())
+
+    def _log_row(self, time):
         flow = self._flow
         t = flow.elapsed_time if time is None else float(time)
         if self._log_time and abs(t - self._log_time[-1]) <= self._tolerance():
@@ -265,7 +294,8 @@ class Recorder:
         later = self._times[self._times > now + tol]
         return float(later[0]) if later.size else math.inf
 
-    def run(self, duration, until_stopped=False, progress=False, kinetic_energy_fraction=0.0):
+    def run(self, duration, until_stopped=False, progress=False, kinetic_energy_fraction=0.0, checkpoint=None,
+            checkpoint_every=1, interrupt=None):
         """Run the flow for ``duration`` seconds, recording at the chosen times and at the end.
 
         A streamed recording (``path``) is finished when this returns: the
@@ -293,6 +323,25 @@ class Recorder:
             Fraction (-) in [0, 1) of the peak kinetic energy below which the
             flow counts as stopped (``until_stopped`` only); 0 (default) waits
             for every velocity to be zero.
+        checkpoint : str or os.PathLike, optional
+            A streamed recording only: write a checkpoint
+            (:func:`~landlab_avalanche.io.write_checkpoint`, with this
+            recording's state and the run's) to this file after every
+            ``checkpoint_every``-th snapshot, from which :meth:`from_checkpoint`
+            and :meth:`resume` continue the run. It is replaced each time
+            (atomically) and removed when the run ends, unless it ends
+            ``"interrupted"`` or by an error.
+        checkpoint_every : int, optional
+            Snapshots between two checkpoints (counted from the first
+            record of the recording), an integer >= 1. Default 1: at every
+            snapshot.
+        interrupt : callable, optional
+            Asked after every sub-step (with ``until_stopped``; else after
+            every output interval) whether to stop: a true value (such as the
+            name of a signal from :class:`~landlab_avalanche.interrupt.SignalStop`)
+            ends the run with :attr:`stop_reason` ``"interrupted"`` and a
+            record of the state at that moment; the file is finished as at
+            any other end.
 
         Returns
         -------
@@ -328,12 +377,31 @@ class Recorder:
             raise ValueError(
                 f"kinetic_energy_fraction: a stop criterion ({fraction}) needs until_stopped=True"
             )
-        rule = StopRule(fraction)  # one rule, one peak, for the whole run
+        if interrupt is not None and not callable(interrupt):
+            raise ValueError(f"interrupt: must be a callable (e.g. a SignalStop) or None, got {interrupt!r}")
+        if checkpoint is not None:
+            if self._path is None:
+                raise ValueError("checkpoint: only a streamed recording (path=...) can be continued from a checkpoint")
+            checkpoint = _new_file(checkpoint, overwrite=True)
+            if os.path.abspath(checkpoint) == os.path.abspath(self._path):
+                raise ValueError(f"checkpoint: {checkpoint!r} is the recording's own file; give another file")
+        if isinstance(checkpoint_every, bool) or not isinstance(checkpoint_every, (int, np.integer)) \
+                or checkpoint_every < 1:
+            raise ValueError(f"checkpoint_every: must be an integer >= 1 (snapshots), got {checkpoint_every!r}")
         start = flow.elapsed_time
-        end = start + duration
+        plan = {"start": start, "end": start + duration, "until_stopped": bool(until_stopped), "fraction": fraction,
+                "checkpoint": checkpoint, "checkpoint_every": int(checkpoint_every)}
+        rule = StopRule(fraction, interrupt=interrupt)  # one rule, one peak, for the whole run
+        return self._run(plan, rule, progress, interrupt)
+
+    def _run(self, plan, rule, progress, interrupt):
+        """The loop of :meth:`run` (and of :meth:`resume`): ``plan`` as run() makes it, ``rule`` a StopRule."""
+        flow = self._flow
+        start, end, until_stopped = plan["start"], plan["end"], plan["until_stopped"]
+        self._plan = plan
         tol = self._tolerance()
         reason = "max_time"
-        bar = progress_bar(progress, duration, lambda: (flow.volume, flow.kinetic_energy), start)
+        bar = progress_bar(progress, end - start, lambda: (flow.volume, flow.kinetic_energy), start)
         finished = False
         try:
             while flow.elapsed_time < end - tol:
@@ -354,7 +422,14 @@ class Recorder:
                     reason = flow.stop_reason
                     break
                 if label is not None:
+                    taken = len(self._time)
                     self.record(label)
+                    if (plan["checkpoint"] is not None and len(self._time) > taken
+                            and len(self._time) % plan["checkpoint_every"] == 0):
+                        self._write_checkpoint(rule)
+                if interrupt is not None and interrupt():
+                    reason = "interrupted"
+                    break
             self.record()
             finished = True
         finally:
@@ -365,10 +440,150 @@ class Recorder:
                 if not finished and self._path is not None:
                     self._finish_after_error()
         self._stop_reason = reason
-        self._stop_fraction = fraction if until_stopped else None
+        self._stop_fraction = plan["fraction"] if until_stopped else None
+        self._plan = None
         if self._path is not None:
             self._finish()
+        if plan["checkpoint"] is not None and reason != "interrupted" and os.path.exists(plan["checkpoint"]):
+            os.remove(plan["checkpoint"])  # the run is complete: nothing to continue
         return flow.elapsed_time - start
+
+    def _write_checkpoint(self, rule):
+        """The component, this recording and the run in progress, to the run's checkpoint file."""
+        from .checkpoint import write_checkpoint
+
+        plan = self._plan
+        folder = os.path.dirname(os.path.abspath(plan["checkpoint"]))
+        path = os.path.abspath(self._path)
+        state = {
+            "recorder": {
+                # beside the checkpoint: by name, so that the folder can move
+                "path": os.path.basename(path) if os.path.dirname(path) == folder else path,
+                "records": len(self._time), "log_rows": len(self._log_time), "interval": self._interval,
+                "times": None if self._times is None else [float(t) for t in self._times],
+            },
+            "run": {**plan, "checkpoint": os.path.basename(plan["checkpoint"]),
+                    "peak_kinetic_energy": rule.peak_kinetic_energy},
+        }
+        write_checkpoint(self._flow, plan["checkpoint"], run_state=state)
+
+    @classmethod
+    def from_checkpoint(cls, checkpoint):
+        """The recording and the component of a run stopped after a checkpoint of :meth:`run`, to :meth:`resume` it.
+
+        The component is rebuilt from the checkpoint
+        (:func:`~landlab_avalanche.io.read_checkpoint`) and the streamed file
+        (named in the checkpoint, beside it) is reopened to append: the
+        records it holds past the checkpoint's (taken before the run was
+        stopped) are written again by the resumed run.
+
+        Parameters
+        ----------
+        checkpoint : str or os.PathLike
+            The ``checkpoint`` file of an unfinished :meth:`run`.
+
+        Returns
+        -------
+        Recorder
+            Its :attr:`flow` is the component at the checkpoint's time.
+
+        Examples
+        --------
+        A run stopped (here: interrupted at once) continues where its last
+        checkpoint was; the file ends as if the run had never stopped:
+
+        >>> import os, tempfile
+        >>> import numpy as np
+        >>> from landlab import RasterModelGrid
+        >>> from landlab_avalanche import AvalancheFlow
+        >>> from landlab_avalanche.io import Recorder
+        >>> def released():
+        ...     grid = RasterModelGrid((5, 8), xy_spacing=2.0)
+        ...     _ = grid.add_field("topographic__elevation", -0.7 * grid.x_of_node, at="node")
+        ...     h = grid.add_zeros("avalanche__flow_depth", at="node")
+        ...     h[grid.core_nodes[:3]] = 1.0
+        ...     return AvalancheFlow(grid, basal_friction_angle=30.0)
+        >>> folder = tempfile.TemporaryDirectory()
+        >>> path, check = (os.path.join(folder.name, name) for name in ("run.nc", "check.nc"))
+        >>> calls = iter(range(1000))
+        >>> stopped = Recorder(released(), interval=0.5, path=path)
+        >>> _ = stopped.run(2.0, until_stopped=True, checkpoint=check, interrupt=lambda: next(calls) > 17)
+        >>> stopped.stop_reason, [float(t) for t in stopped.times][:3]
+        ('interrupted', [0.0, 0.5, 1.0])
+        >>> again = Recorder.from_checkpoint(check)
+        >>> again.resume()
+        2.0
+        >>> with again.to_dataset() as ds:
+        ...     [float(t) for t in ds["time"]], ds.attrs["stop_reason"], os.path.exists(check)
+        ([0.0, 0.5, 1.0, 1.5, 2.0], 'max_time', False)
+        >>> folder.cleanup()
+        """
+        import netCDF4
+
+        from .checkpoint import read_checkpoint, read_run_state
+
+        state = read_run_state(checkpoint)
+        if state is None or "recorder" not in state:
+            raise ValueError(f"checkpoint: {os.fspath(checkpoint)!r} was not written by Recorder.run (no run state)")
+        saved, plan = state["recorder"], dict(state["run"])
+        folder = os.path.dirname(os.path.abspath(checkpoint))
+        path = os.path.join(folder, saved["path"])
+        if not os.path.isfile(path):
+            raise ValueError(f"checkpoint: the recording {path!r} it continues is missing")
+        flow = read_checkpoint(checkpoint)
+        self = cls.__new__(cls)
+        self._setup(flow, None, saved["interval"])
+        if saved["times"] is not None:
+            self._times = np.array(saved["times"], dtype=float)
+        try:
+            nc = netCDF4.Dataset(path, "a")
+        except OSError as error:
+            raise ValueError(f"checkpoint: cannot reopen the recording {path!r} to append to it ({error})") from None
+        try:
+            shape = (nc.dimensions["y"].size, nc.dimensions["x"].size) if "y" in nc.dimensions else None
+            if shape != tuple(self._shape) or nc.dimensions["time"].size < saved["records"] \
+                    or nc.dimensions["log_time"].size < saved["log_rows"]:
+                raise ValueError(f"checkpoint: the recording {path!r} does not hold the {saved['records']} records "
+                                 f"of a {self._shape[0]} x {self._shape[1]} grid that the checkpoint continues")
+            self._time = [float(t) for t in nc["time"][:saved["records"]]]
+            self._log_time = [float(t) for t in nc["log_time"][:saved["log_rows"]]]
+        except BaseException:
+            nc.close()
+            raise
+        self._path = path
+        self._nc = nc
+        self._limit_cache(nc)
+        self._last_h = flow.grid.at_node[FLOW_DEPTH].reshape(self._shape).copy()  # the checkpoint's record
+        plan["checkpoint"] = os.path.join(folder, plan["checkpoint"])
+        self._resume_state = plan
+        return self
+
+    def resume(self, progress=False, interrupt=None):
+        """Continue the run that :meth:`from_checkpoint` read, to its end; as :meth:`run` (same end, same stop rule).
+
+        Parameters
+        ----------
+        progress : bool or text stream, optional
+            As in :meth:`run` (over the whole run).
+        interrupt : callable, optional
+            As in :meth:`run`.
+
+        Returns
+        -------
+        float
+            The time run since the start of the original run (s).
+        """
+        from ..stop_rule import StopRule
+
+        plan = getattr(self, "_resume_state", None)
+        if plan is None:
+            raise ValueError("resume: this recording was not read from a checkpoint (Recorder.from_checkpoint)")
+        self._resume_state = None
+        plan = {key: plan[key] for key in ("start", "end", "until_stopped", "fraction", "checkpoint",
+                                           "checkpoint_every")} | {"peak": plan["peak_kinetic_energy"]}
+        rule = StopRule(plan["fraction"], interrupt=interrupt)
+        rule.begin(plan.pop("peak") or 0.0)  # the peak seen before the checkpoint
+        return self._run(plan, rule, progress, interrupt)
 
     _stop_reason = None
     _stop_fraction = None
@@ -379,7 +594,8 @@ class Recorder:
 
         ``"stopped"`` (every velocity zero) or ``"kinetic_energy"`` (below the
         fraction of its peak) with ``until_stopped``; ``"max_time"`` when the
-        run lasted its whole duration.
+        run lasted its whole duration; ``"interrupted"`` when ``interrupt``
+        asked it to stop.
         """
         return self._stop_reason
 
