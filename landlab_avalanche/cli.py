@@ -47,6 +47,8 @@ def describe_stop(reason, stop_fraction):
         return "yes (every velocity is zero)"
     if reason == "kinetic_energy":
         return f"yes (kinetic energy below {stop_fraction:g} of its peak)"
+    if reason == "interrupted":
+        return "no (stopped by a signal)"
     return "no (max time reached)"
 
 
@@ -78,6 +80,17 @@ def _number(kind, allow_zero=False):
 
 
 _angle = _argument(angle)
+
+
+def _count(text):
+    """An argparse type: an integer >= 0."""
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"must be an integer >= 0, got {text!r}") from None
+    if value < 0:
+        raise argparse.ArgumentTypeError(f"must be an integer >= 0, got {value}")
+    return value
 
 
 def _progress_options(parser):
@@ -196,6 +209,11 @@ def build_parser():
                         f"(-, default {STOP_FRACTION:g}; 0 waits for every velocity to be zero)")
     o.add_argument("--output-interval", type=_number("s"), default=None, metavar="S",
                    help="time between snapshots in run.nc (s, default 5)")
+    o.add_argument("--checkpoint-every", type=_count, default=None, metavar="N",
+                   help="write OUT/checkpoint.nc every N snapshots, to resume a stopped run from (default 1; 0: never)")
+    o.add_argument("--resume", action="store_true", default=None,
+                   help="continue the run from OUT/checkpoint.nc (left by a run stopped by a signal or killed), "
+                        "appending to OUT/run.nc; without a checkpoint the run starts from the beginning")
     o.add_argument("--out", default=None, metavar="DIR", help="directory for the results (default avalanche_out)")
     o.add_argument("--format", choices=("asc", "tif"), default=None,
                    help="format of the peak rasters (default: the DEM's, asc for netCDF DEMs)")
@@ -438,7 +456,7 @@ def _example(args):
     return 0
 
 
-def run_config(config, progress=False):
+def run_config(config, progress=False, interrupt=None):
     """Run the checked configuration of a run (:func:`landlab_avalanche.config.check_config`) and write its results.
 
     Loads the DEM, releases the material, runs AvalancheFlow until the flow
@@ -447,14 +465,43 @@ def run_config(config, progress=False):
     ``config_used.toml`` (the configuration, complete, to repeat the run),
     and the maps if ``output.plot`` is set.
 
+    Every check that needs no simulation comes first (:func:`check_before_run`):
+    the raster format against the DEM's cells and a writable output
+    directory before the DEM is loaded, the release on the DEM's core nodes
+    (:func:`~landlab_avalanche.config.build_flow`) and the disk space for
+    the planned snapshots (a warning) before the first step.
+
+    ``run.nc`` is streamed and synced at every snapshot, and with
+    ``run.checkpoint_every`` = N > 0 the state is saved to
+    ``checkpoint.nc`` beside it every N snapshots (removed when the run ends
+    by itself). With ``run.resume`` and a ``checkpoint.nc`` in the directory,
+    the run continues from that checkpoint and appends to ``run.nc``: the
+    results are bit-identical to those of a run never stopped. The
+    configuration must then be the one of ``config_used.toml``.
+
+    Parameters
+    ----------
+    config : dict
+        A checked run configuration.
+    progress : bool or text stream, optional
+        Show the progress on standard error (True) or the stream given.
+    interrupt : callable, optional
+        Asked after every sub-step whether to stop
+        (:class:`~landlab_avalanche.interrupt.SignalStop`); then the run ends
+        with ``stop_reason`` ``"interrupted"``, its state recorded as a last
+        snapshot, and every file written for the time simulated.
+
     Returns
     -------
     dict
         ``flow`` (the component), ``netcdf`` (path), ``rasters`` (paths),
         ``config`` (path of config_used.toml), ``plot`` (path or None),
-        ``runout`` (:class:`~landlab_avalanche.runout.RunoutSummary`) and
-        ``stop_reason`` (``"stopped"``, ``"kinetic_energy"`` or ``"max_time"``;
-        also in the attributes of ``run.nc``).
+        ``runout`` (:class:`~landlab_avalanche.runout.RunoutSummary`),
+        ``stop_reason`` (``"stopped"``, ``"kinetic_energy"``, ``"max_time"``
+        or ``"interrupted"``; also in the attributes of ``run.nc``),
+        ``snapshots`` (the number in ``run.nc``), ``checkpoint`` (the time (s)
+        of the checkpoint left to resume from, or None) and ``resumed_from``
+        (the time (s) the run continued from, or None).
     """
     import os
 
@@ -462,33 +509,130 @@ def run_config(config, progress=False):
     from .config import build_flow, dump_config
     from .runout import runout
 
-    flow = build_flow(config)
-    grid, dem, out = flow.grid, config["dem"], config["output"]
-    fmt = out["format"]
-    if fmt is None:  # the DEM's own format; ESRI ASCII holds square cells only
-        tif = os.path.splitext(dem["path"])[1].lower() in (".tif", ".tiff") or grid.dx != grid.dy
-        fmt = "tif" if tif else "asc"
-    elif fmt == "asc" and grid.dx != grid.dy:
-        raise ValueError(f"output.format: ESRI ASCII needs square cells (the DEM has dx={grid.dx:g}, "
-                         f"dy={grid.dy:g} m); use tif")
-    os.makedirs(out["directory"], exist_ok=True)
-    used = os.path.join(out["directory"], "config_used.toml")
-    with open(used, "w") as f:
-        f.write(dump_config(config, header="The configuration of a landlab-avalanche run, complete: "
-                                           "`landlab-avalanche run config_used.toml` repeats it."))
+    fmt = check_before_run(config)
+    out, run = config["output"], config["run"]
     netcdf = os.path.join(out["directory"], "run.nc")
-    # the snapshots are streamed to run.nc as they are taken: memory does not grow with their number
-    recorder = io.Recorder(flow, interval=config["run"]["output_interval"], path=netcdf, overwrite=True)
-    recorder.run(config["run"]["max_time"], until_stopped=True, progress=progress,
-                 kinetic_energy_fraction=config["run"]["stop_fraction"])
+    checkpoint = os.path.join(out["directory"], "checkpoint.nc")
+    used = os.path.join(out["directory"], "config_used.toml")
+    header = "The configuration of a landlab-avalanche run, complete: `landlab-avalanche run config_used.toml` repeats it."
+    resumed_from = None
+    if run["resume"] and os.path.exists(checkpoint):
+        _check_same_config(config, used)
+        recorder = io.Recorder.from_checkpoint(checkpoint)
+        flow = recorder.flow
+        resumed_from = flow.elapsed_time
+        _check_disk(config, flow.grid.number_of_nodes, len(recorder.times))
+    else:
+        if os.path.exists(checkpoint):  # of an earlier run, which this one replaces
+            os.remove(checkpoint)
+        flow = build_flow(config)
+        _check_disk(config, flow.grid.number_of_nodes, 0)
+        with open(used, "w") as f:
+            f.write(dump_config(config, header=header))
+        # the snapshots are streamed to run.nc as they are taken: memory does not grow with their number
+        recorder = io.Recorder(flow, interval=run["output_interval"], path=netcdf, overwrite=True)
+    grid = flow.grid
+    if fmt is None:  # the DEM's own format; ESRI ASCII holds square cells only
+        tif = os.path.splitext(config["dem"]["path"])[1].lower() in (".tif", ".tiff") or grid.dx != grid.dy
+        fmt = "tif" if tif else "asc"
+    if resumed_from is not None:
+        recorder.resume(progress=progress, interrupt=interrupt)
+    else:
+        every = run["checkpoint_every"]
+        recorder.run(run["max_time"], until_stopped=True, progress=progress,
+                     kinetic_energy_fraction=run["stop_fraction"], interrupt=interrupt,
+                     checkpoint=checkpoint if every else None, checkpoint_every=max(every, 1))
+    left = None
+    if recorder.stop_reason == "interrupted" and os.path.exists(checkpoint):
+        left = recorder.times[io.read_run_state(checkpoint)["recorder"]["records"] - 1]
     rasters = io.write_peak_rasters(grid, out["directory"], fmt=fmt)
-    summary = runout(recorder.to_dataset(), thickness_threshold=RUNOUT_THRESHOLD, pressure_threshold=1.0)
+    outcome = (f"This run: {recorder.stop_reason} at {flow.elapsed_time:.6g} s"
+               + ("" if resumed_from is None else f", resumed from {resumed_from:.6g} s")
+               + ("" if left is None else f"; `--resume` continues from the checkpoint at {left:.6g} s") + ".")
+    with open(used, "w") as f:
+        f.write(dump_config(config, header=f"{header}\n{outcome}"))
+    with recorder.to_dataset() as ds:
+        summary = runout(ds, thickness_threshold=RUNOUT_THRESHOLD, pressure_threshold=1.0)
+        snapshots = ds.sizes["time"]
     plot = None
     if out["plot"] is not None:
         plot = out["plot"] if os.path.isabs(out["plot"]) else os.path.join(out["directory"], out["plot"])
         _plot(grid, plot, fields=(MAX_FLOW_DEPTH, MAX_SPEED, MAX_PRESSURE))
     return {"flow": flow, "netcdf": netcdf, "rasters": rasters, "config": used, "plot": plot, "runout": summary,
-            "stop_reason": recorder.stop_reason}
+            "stop_reason": recorder.stop_reason, "snapshots": snapshots, "checkpoint": left,
+            "resumed_from": resumed_from}
+
+
+def check_before_run(config):
+    """The checks of a run that need neither the DEM's values nor a step: raise a ValueError naming the key.
+
+    The raster format: ESRI ASCII (``output.format = "asc"``) needs square
+    cells (the DEM file's header is read); the output directory is made if
+    needed and must take a file.
+
+    Parameters
+    ----------
+    config : dict
+        A checked run configuration.
+
+    Returns
+    -------
+    str or None
+        The raster format asked for (None: the DEM's own, decided once the DEM is loaded).
+    """
+    import os
+    import tempfile
+
+    from .io import read_raster_values
+
+    out = config["output"]
+    fmt = out["format"]
+    if fmt == "asc":
+        dx, dy = read_raster_values(config["dem"]["path"])["xy_spacing"]
+        if dx != dy:
+            raise ValueError(f"output.format: ESRI ASCII needs square cells (the DEM has dx={dx:g}, "
+                             f"dy={dy:g} m); use tif")
+    directory = out["directory"]
+    try:
+        os.makedirs(directory, exist_ok=True)
+        with tempfile.TemporaryFile(dir=directory):
+            pass
+    except OSError as error:
+        raise ValueError(f"output.directory: cannot write in {directory!r} ({error.strerror or error})") from None
+    return fmt
+
+
+def _check_disk(config, nodes, taken):
+    """Warn if the free space in the output directory may not hold the snapshots still to come and a checkpoint."""
+    import shutil
+
+    run = config["run"]
+    planned = math.floor(run["max_time"] / run["output_interval"]) + 2 - taken
+    # h, u, v in float64 (compression only shrinks them), a checkpoint (about 24 arrays) and its new copy
+    need = max(planned, 0) * 3 * 8 * nodes + (2 * 24 * 8 * nodes if run["checkpoint_every"] else 0)
+    free = shutil.disk_usage(config["output"]["directory"]).free
+    if need > free:
+        warnings.warn(f"output.directory: {need / 1e6:.0f} MB may be needed for the {planned} snapshots planned "
+                      f"(max_time / output_interval, uncompressed) but only {free / 1e6:.0f} MB are free in "
+                      f"{config['output']['directory']}", stacklevel=2)
+
+
+def _check_same_config(config, used):
+    """With resume: the run must be the one its checkpoint belongs to (config_used.toml), but for resume itself."""
+    import os
+
+    from .config import check_config, read_toml
+
+    if not os.path.exists(used):
+        raise ValueError(f"run.resume: {used} is missing; the checkpoint cannot be matched to its configuration")
+    raw, base = read_toml(used)
+    before = check_config(raw, base=base)
+    for table, keys in config.items():
+        for key, value in keys.items():
+            if (table, key) != ("run", "resume") and before.get(table, {}).get(key) != value:
+                raise ValueError(f"run.resume: {table}.{key} is {value!r} but the stopped run had "
+                                 f"{before.get(table, {}).get(key)!r}; resume with the configuration of {used}, "
+                                 "or run without --resume to start again")
 
 
 def run_files(
@@ -638,7 +782,7 @@ def _overrides(args):
     for key in _physics_defaults():
         if getattr(args, key, None) is not None:
             raw["physics"][key] = getattr(args, key)
-    for key in ("max_time", "stop_fraction", "output_interval"):
+    for key in ("max_time", "stop_fraction", "output_interval", "checkpoint_every", "resume"):
         if getattr(args, key) is not None:
             raw["run"][key] = getattr(args, key)
     if args.out is not None:
@@ -693,11 +837,22 @@ def _configuration(args):
 
 
 def _run(args):
+    from .interrupt import SignalStop
+
     config = _configuration(args)
     progress = _progress_of(args)
     start = time.perf_counter()
-    result = run_config(config, progress=progress)
+    with SignalStop() as stop:  # SIGINT, SIGTERM: the run ends after the sub-step, its files written
+        result = run_config(config, progress=progress, interrupt=stop)
     flow, summary = result["flow"], result["runout"]
+    if result["stop_reason"] == "interrupted":
+        left = result["checkpoint"]
+        then = ("continue it with --resume (from the checkpoint at " f"{left:.2f} s)" if left is not None
+                else "no checkpoint was written: --resume starts again")
+        print(f"landlab-avalanche run: stopped by {stop()} at {flow.elapsed_time:.2f} s of model time "
+              f"({time.perf_counter() - start:.1f} s wall); wrote {result['snapshots']} snapshots to "
+              f"{result['netcdf']}, the peak rasters and config_used.toml; {then}", file=sys.stderr)
+        return stop.exit_status
     stopped = describe_stop(result["stop_reason"], config["run"]["stop_fraction"])
     print(f"landlab-avalanche run: {config['dem']['path']}")
     print(f"simulated {flow.elapsed_time:.2f} s in {flow.number_of_substeps} sub-steps "
@@ -750,14 +905,22 @@ def main(argv=None):
     -------
     int
         0 on success, 1 if the input was rejected (one line on standard
-        error names the option, key or file and what is allowed).
+        error names the option, key or file and what is allowed), 130 after
+        SIGINT and 143 after SIGTERM (128 + the signal's number; one line
+        says when the run stopped and what was written).
     """
     parser = build_parser()
     args = parser.parse_args(argv)
     shown = warnings.showwarning
     warnings.showwarning = _one_line_warning
+    from .interrupt import Interrupted
+
     try:
         return args.handler(args)
+    except Interrupted as stop:  # a second signal, or a signal where there is no clean point to stop at
+        print(f"{parser.prog}: stopped by {stop.name}; the files may lack what was not yet written",
+              file=sys.stderr)
+        return 128 + stop.signum
     except (ValueError, OSError) as error:
         message = str(error) if not isinstance(error, OSError) or not error.filename else (
             f"{error.strerror or error}: {error.filename}")

@@ -6,7 +6,7 @@ A run file has six tables (every key is optional unless marked)::
     [release]  one of polygons / raster / mask / slope; thickness, measured, clip_to_core
     [physics]  any keyword of AvalancheFlow (density, basal_friction, voellmy_mu, ...)
     [bed]      erodible_depth (m, or a raster), for entrainment
-    [run]      max_time, stop_fraction, output_interval
+    [run]      max_time, stop_fraction, output_interval, checkpoint_every, resume
     [output]   directory, format, plot
 
 Paths are relative to the file's own directory. :func:`load_config` checks
@@ -40,7 +40,7 @@ _CHOICES = {
 }
 #: Each key of the fixed tables: (kind, default, units or meaning). Kinds: "path" (an existing
 #: file), "out" (a path to write), "file" (a name kept as given), "str", "number" (> 0), "real"
-#: (any number), "fraction" ([0, 1)), "bool", "number_or_path", "slope" (a table).
+#: (any number), "fraction" ([0, 1)), "count" (an integer >= 0), "bool", "number_or_path", "slope" (a table).
 _TABLES = {
     "dem": {
         "path": ("path", _REQUIRED, "DEM file (.asc, .nc, .tif)"),
@@ -63,6 +63,8 @@ _TABLES = {
         "max_time": ("number", 300.0, "longest time simulated (s)"),
         "stop_fraction": ("fraction", 0.01, "the flow has stopped below this fraction of its peak kinetic energy (-)"),
         "output_interval": ("number", 5.0, "time between snapshots (s)"),
+        "checkpoint_every": ("count", 1, "write checkpoint.nc, to resume from, every N snapshots (0: never)"),
+        "resume": ("bool", False, "continue from the output directory's checkpoint.nc if there is one"),
     },
     "output": {
         "directory": ("out", "avalanche_out", "directory of the results"),
@@ -114,6 +116,10 @@ def _check(table, key, kind, value, base):
         choices = _CHOICES.get((table, key))
         if choices and value not in choices:
             raise ValueError(f"{name}: must be one of {', '.join(choices)} (got {value!r})")
+        return value
+    if kind == "count":
+        if isinstance(value, bool) or not isinstance(value, int) or value < 0:
+            raise ValueError(f"{name}: must be an integer >= 0, got {value!r}")
         return value
     if kind == "bool":
         if not isinstance(value, bool):
@@ -257,7 +263,9 @@ def load_config(path):
 def _toml_value(value):
     if isinstance(value, bool):
         return "true" if value else "false"
-    if isinstance(value, (int, float)):
+    if isinstance(value, int):
+        return str(value)
+    if isinstance(value, float):
         value = float(value)
         if math.isinf(value):
             return "inf" if value > 0 else "-inf"
@@ -331,6 +339,8 @@ entrainment_coefficient = 0.0 # 1/m; > 0 needs bed.erodible_depth
 max_time = 300.0              # s
 stop_fraction = 0.01          # stop below 1 % of the peak kinetic energy (0: wait for a true stop)
 output_interval = 5.0         # s between snapshots in run.nc
+checkpoint_every = 1          # write checkpoint.nc every N snapshots (0: never), to resume a stopped run
+resume = false                # true (or --resume): continue from checkpoint.nc if the directory has one
 
 [output]
 directory = "avalanche_out"   # run.nc, the peak rasters and config_used.toml
