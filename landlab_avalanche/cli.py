@@ -953,9 +953,18 @@ def _ensemble(args):
         options["pressure_thresholds"] = args.pressure_thresholds
     if args.percentiles is not None:
         options["percentiles"] = args.percentiles
-    ds = ensemble.run_ensemble(config, members, scheduler=args.scheduler, n_workers=args.workers,
-                               progress=progress, reach_threshold=args.reach_threshold, **options)
-    path = ensemble.write_netcdf(ds, out)
+    from .interrupt import SignalStop
+
+    with SignalStop(raise_now=True) as stop:  # a member has no clean point to stop at: the finished ones are kept
+        ds = ensemble.run_ensemble(config, members, scheduler=args.scheduler, n_workers=args.workers,
+                                   progress=progress, reach_threshold=args.reach_threshold, **options)
+        path = ensemble.write_netcdf(ds, out)
+    if "stopped_by" in ds.attrs:
+        print(f"landlab-avalanche ensemble: stopped by {ds.attrs['stopped_by']} after "
+              f"{ds.attrs['ensemble_wall_time']:.1f} s; wrote {path}: maps of the {ds.attrs['members_in_maps']} "
+              f"members that finished ({ds.attrs['members_failed']} failed, {ds.attrs['members_not_run']} not run) "
+              f"of {ds.attrs['members']}", file=sys.stderr)
+        return stop.exit_status
     ok = ds["error"].values == ""
     wall = ds.attrs["ensemble_wall_time"]
     print(f"landlab-avalanche ensemble: {args.config}")

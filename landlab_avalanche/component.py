@@ -938,7 +938,8 @@ class AvalancheFlow(Component):
 
         ``"stopped"``: every velocity was exactly zero; ``"kinetic_energy"``:
         the kinetic energy fell below ``kinetic_energy_fraction`` times its
-        peak; ``"max_time"``: ``max_time`` was reached first.
+        peak; ``"max_time"``: ``max_time`` was reached first; ``"interrupted"``:
+        the stop rule's ``interrupt`` asked to stop (a recording's run, on a signal).
         """
         return self._stop_reason
 

@@ -579,21 +579,30 @@ def run_ensemble(
         if bar is not None:
             bar.update(tally.done, tally.failed)
 
+    from .interrupt import Interrupted
+
+    stopped_by = None
     try:
         if scheduler == "serial":
             for index, parameters in enumerate(members):
                 done(index, run_member(config, parameters, reach_threshold))
         else:
             _run_on_dask(scheduler, n_workers, config, members, reach_threshold, done)
+    except Interrupted as stop:  # SIGINT, SIGTERM (interrupt.SignalStop(raise_now=True)): keep the members done
+        stopped_by = stop.name
+        if tally.done == 0:
+            raise
     finally:
         if bar is not None:
             bar.close()
     for index, result in enumerate(tally.results):
-        if result["error"] is not None:
+        if result is not None and result["error"] is not None:
             warnings.warn(f"ensemble: member {index} ({_plain_parameters(members[index])}) failed: {result['error']}",
                           stacklevel=2)
     ds = _dataset(config, members, tally)
     ds.attrs["ensemble_wall_time"] = time.perf_counter() - start  # s, the whole ensemble, where it was called
+    if stopped_by is not None:
+        ds.attrs["stopped_by"] = stopped_by
     return ds
 
 
@@ -722,13 +731,14 @@ def _dataset(config, members, tally):
     from .config import dump_config
     from .io.recorder import _CF_VERSION
 
-    results = tally.results
+    not_run = sum(r is None for r in tally.results)  # an ensemble stopped by a signal: members never finished
+    results = [{"error": None, "stop_reason": "not_run"} if r is None else r for r in tally.results]
     reach_threshold, pressure_thresholds, percentiles = tally.reach_threshold, tally.pressure_thresholds, \
         tally.percentiles
     dem = config["dem"]
     grid = io.load_dem(dem["path"], boundaries=dem["boundaries"], nodata_boundaries=dem["nodata_boundaries"])
     shape = grid.shape
-    ok = [i for i, r in enumerate(results) if r["error"] is None]
+    ok = [i for i, r in enumerate(results) if r["error"] is None and r["stop_reason"] != "not_run"]
     if not ok:
         raise ValueError(f"members: every member failed; the first ({_plain_parameters(members[0])}): "
                          f"{results[0]['error']}")
@@ -750,7 +760,8 @@ def _dataset(config, members, tally):
 
     data = {
         "reach_probability": (("y", "x"), field(reach_p), {
-            "units": "1", "long_name": f"fraction of members whose peak thickness reached {reach_threshold:g} m",
+            "units": "1", "long_name": f"fraction of the {n_ok} members run whose peak thickness reached "
+                                       f"{reach_threshold:g} m",
             **mapped}),
         "pressure_exceedance_probability": (("pressure_threshold", "y", "x"), field(pressure_p), {
             "units": "1", "long_name": "fraction of members whose peak dynamic pressure reached the threshold "
@@ -778,7 +789,8 @@ def _dataset(config, members, tally):
     data["error"] = ("member", np.array([r["error"] or "" for r in results], dtype=object),
                      {"long_name": "why the member failed (empty when it ran)"})
     data["stop_reason"] = ("member", np.array([r.get("stop_reason", "") for r in results], dtype=object),
-                           {"long_name": "why the member's run ended: stopped, kinetic_energy or max_time"})
+                           {"long_name": "why the member's run ended: stopped, kinetic_energy or max_time "
+                                            "(not_run: the ensemble was stopped before it finished)"})
     for key, (units, long_name) in _MEMBER_FIGURES.items():
         if key == "substeps":
             values = np.array([r.get(key, -1) for r in results], dtype=np.int64)
@@ -805,7 +817,9 @@ def _dataset(config, members, tally):
         "source": "landlab_avalanche AvalancheFlow, landlab_avalanche.ensemble",
         "dem": dem["path"],
         "members": len(members),
-        "members_failed": len(members) - n_ok,
+        "members_failed": len(members) - n_ok - not_run,
+        "members_not_run": not_run,  # > 0: the ensemble was stopped (stopped_by); the maps hold members_in_maps
+        "members_in_maps": n_ok,
         "reach_threshold": float(reach_threshold),
         "run_configuration": dump_config(config),  # TOML: with the member table, what repeats the ensemble
         "dx": float(grid.dx),
@@ -888,7 +902,7 @@ def plot_probability(ds, path=None, pressure_threshold=None, title=None):
     dx, dy = float(ds.attrs["dx"]), float(ds.attrs["dy"])
     extent = (x[0] - dx / 2, x[-1] + dx / 2, y[0] - dy / 2, y[-1] + dy / 2)
     closed = ds["node_status"].values == 4 if "node_status" in ds else None
-    ok = int(ds.attrs["members"]) - int(ds.attrs["members_failed"])
+    ok = int(ds.attrs.get("members_in_maps", int(ds.attrs["members"]) - int(ds.attrs["members_failed"])))
     width = 9.0  # the map takes about 7 in of it, the colour bar the rest
     height = max(3.0, min(10.0, 7.0 * (extent[3] - extent[2]) / (extent[1] - extent[0]) + 0.9))
     fig, ax = plt.subplots(figsize=(width, height), layout="constrained")

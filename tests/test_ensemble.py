@@ -372,3 +372,44 @@ def test_the_maps_do_not_depend_on_the_order_members_finish(case, serial):
     lean = ensemble.aggregate(config, members, results, RUNOUT_THRESHOLD, percentiles=())
     assert "max_flow_depth_percentile" not in lean and "percentile" not in lean.coords
     xr.testing.assert_identical(lean["pressure_exceedance_probability"], in_order["pressure_exceedance_probability"])
+
+
+def test_a_sigterm_keeps_the_finished_members_and_the_maps_say_how_many(tmp_path):
+    """A serial ensemble in a child, SIGTERM once two members are done: exit 143, the maps of those finished."""
+    import signal
+    import subprocess
+    import sys
+
+    _files(tmp_path)
+    mus = [0.15, 0.2, 0.25, 0.3, 0.35, 0.4, 0.45, 0.5]
+    (tmp_path / "e.toml").write_text(dump_config(_raw(tmp_path)) + f"\n[vary]\nvoellmy_mu = {mus}\n")
+    child = subprocess.Popen([sys.executable, "-m", "landlab_avalanche", "ensemble", str(tmp_path / "e.toml"),
+                              "--scheduler", "serial", "--progress"], stderr=subprocess.PIPE, text=True)
+    try:
+        lines = []
+        for line in child.stderr:  # a line per member done (8 members: every 12.5 %)
+            lines.append(line)
+            if line.startswith("members 2 / 8 done"):
+                break
+        child.send_signal(signal.SIGTERM)
+        lines += child.stderr.readlines()
+        child.wait(timeout=60)
+    finally:
+        child.kill()
+    assert child.returncode == 143
+    assert "Traceback" not in "".join(lines)
+    assert lines[-1].startswith("landlab-avalanche ensemble: stopped by SIGTERM after "), lines
+    with xr.open_dataset(tmp_path / "out" / "ensemble.nc") as ds:
+        ds = ds.load()
+    done = int(ds.attrs["members_in_maps"])
+    assert 2 <= done < 8 and ds.attrs["members_not_run"] == 8 - done and ds.attrs["members_failed"] == 0
+    assert f"maps of the {done} members that finished (0 failed, {8 - done} not run) of 8" in lines[-1]
+    assert ds.attrs["stopped_by"] == "SIGTERM"
+    assert list(ds["stop_reason"].values[done:]) == ["not_run"] * (8 - done)
+    assert "not_run" not in list(ds["stop_reason"].values[:done])
+    assert f"the {done} members run" in ds["reach_probability"].attrs["long_name"]
+    # the maps are those of the finished members run on their own
+    config = check_config(_raw(tmp_path), base=str(tmp_path))
+    alone = ensemble.run_ensemble(config, [{"voellmy_mu": mu} for mu in mus[:done]], scheduler="serial")
+    for name in ("reach_probability", "pressure_exceedance_probability", "max_flow_depth_percentile"):
+        np.testing.assert_array_equal(ds[name].values, alone[name].values, err_msg=name)
