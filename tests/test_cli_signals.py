@@ -216,3 +216,14 @@ def test_too_little_disk_for_the_planned_snapshots_is_a_warning_before_any_step(
     assert steps[0].splitlines() == [
         f"landlab-avalanche: warning: output.directory: {need / 1e6:.0f} MB may be needed for the 3 snapshots planned "
         f"(max_time / output_interval, uncompressed) but only 0 MB are free in {tmp_path / 'out'}"]
+
+
+@pytest.mark.parametrize("bad", [-1, 1.5, True, "2"])
+def test_a_bad_checkpoint_interval_is_named(inputs, bad):
+    from landlab_avalanche.config import check_config
+
+    raw = {"dem": {"path": str(inputs[0])}, "release": {"polygons": str(inputs[1])}, "run": {"checkpoint_every": bad}}
+    with pytest.raises(ValueError, match=r"^run.checkpoint_every: must be an integer >= 0, got "):
+        check_config(raw)
+    assert check_config({**raw, "run": {"checkpoint_every": 0}})["run"] == {
+        "max_time": 300.0, "stop_fraction": 0.01, "output_interval": 5.0, "checkpoint_every": 0, "resume": False}
