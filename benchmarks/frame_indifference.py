@@ -64,7 +64,7 @@ def cap_run(theta, ds, earth_pressure, t=4.0, R=20.0, h0=4.0, half_width=80.0, *
     return sx, sy, cx, cy
 
 
-def cap_1d_half_length(ds, earth_pressure="yield_criterion", t=5.0, a0=80.0, h0=4.0):
+def cap_1d_half_length(ds, earth_pressure="yield_criterion", t=5.0, a0=80.0, h0=4.0, **kwargs):
     """Half-length (m) at ``t`` of V3's cap (35 deg, delta = 25 deg) on a strip of ``ds`` cells."""
     import sys
     import os
@@ -76,7 +76,9 @@ def cap_1d_half_length(ds, earth_pressure="yield_criterion", t=5.0, a0=80.0, h0=
 
     grid, s = inclined_strip(ds, SLOPE, -110.0, 140.0, rows=3)
     h = set_release(grid, analytic.parabolic_cap_1d(s, 0.0, a0, h0, SLOPE, DELTA)[0])
-    flow = AvalancheFlow(grid, basal_friction_angle=DELTA, internal_friction_angle=PHI, earth_pressure=earth_pressure)
+    flow = AvalancheFlow(
+        grid, basal_friction_angle=DELTA, internal_friction_angle=PHI, earth_pressure=earth_pressure, **kwargs
+    )
     flow.run_one_step(t)
     centre = np.sum(h * s) / h.sum()
     return float(np.sqrt(5.0 * np.sum(h * (s - centre) ** 2) / h.sum()))

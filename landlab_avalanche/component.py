@@ -151,9 +151,11 @@ class AvalancheFlow(Component):
         [k_min, k_max]; :mod:`landlab_avalanche.physics.yield_set`), its full
         in-plane stress tensor solved on the faces in every Runge-Kutta stage
         (:mod:`landlab_avalanche.numerics.plastic`): frame-indifferent,
-        energy-safe, converging with the cells.  ``"capped"``: the pointwise
-        law K(strain rate), capped face by face (the earlier scheme, kept for
-        comparison and for cohesion, which the yield set does not take yet).
+        energy-safe, converging with the cells; gravity and basal friction
+        act inside each stage with the stress, so deposits stop exactly.
+        ``"capped"``: the pointwise law K(strain rate), capped face by face
+        (the earlier scheme, kept for comparison and for cohesion, which the
+        yield set does not take yet).
         Savage-Hutter is always capped (its K are per-axis switches, not a
         yield set).
     entrainment_coefficient : float, array_like or str, optional
@@ -1066,12 +1068,21 @@ class AvalancheFlow(Component):
         return float(np.sum(self._solver.H[moving])) * self._dx * self._dy
 
     # ------------------------------------------------------------- checkpoints
-    _STATE_ARRAYS = ("_H", "_QX", "_QY", "_P", "_mu", "_entrainment")
+    _STATE_ARRAYS = ("_H", "_QX", "_QY", "_P", "_mu", "_entrainment", "_stress_x", "_stress_y")
 
     def _state_arrays(self):
-        """The arrays of :attr:`_STATE_ARRAYS` (the state is the solver's), by name."""
+        """The arrays of :attr:`_STATE_ARRAYS` (the state is the solver's), by name.
+
+        With the implicit stress solve the faces' stress tensors are part of
+        the state (the warm start of the next solve: a restart without them
+        would not repeat the run bit for bit); otherwise they are placeholders.
+        """
         s = self._solver
         own = {"_H": s.H, "_QX": s.QX, "_QY": s.QY}
+        if s.plastic_work is not None:
+            own["_stress_x"], own["_stress_y"] = s.plastic_work[2][:3], s.plastic_work[3][:3]
+        else:
+            own["_stress_x"], own["_stress_y"] = np.zeros((1, 1, 1)), np.zeros((1, 1, 1))
         return {name: own[name] if name in own else getattr(self, name) for name in self._STATE_ARRAYS}
     _STATE_SCALARS = (
         "_elapsed", "_clock", "_n_substeps", "_volume_out", "_volume_entrained", "_initial_volume", "_cfl",

@@ -60,10 +60,19 @@ def test_cohesion_widens_the_active_and_passive_earth_pressures():
 
 
 def test_component_with_cohesion_conserves_mass_and_zero_cohesion_changes_nothing():
-    _, h0, _, _ = _collapse()
-    _, hz, _, _ = _collapse(cohesion=0.0)
-    _, hc, fc, _ = _collapse(cohesion=5000.0)
+    # cohesion is a law of the pointwise (capped) solve; the implicit yield set is cohesionless
+    _, h0, _, _ = _collapse(stress_solve="capped")
+    _, hz, _, _ = _collapse(cohesion=0.0, stress_solve="capped")
+    _, hc, fc, _ = _collapse(cohesion=5000.0, stress_solve="capped")
     np.testing.assert_array_equal(h0, hz)
     assert not np.array_equal(h0, hc)
     assert np.all(np.isfinite(hc)) and np.all(hc >= 0.0)
     assert fc.volume == pytest.approx(fc.initial_volume, rel=1e-12)
+
+
+def test_the_implicit_solve_refuses_cohesion_in_one_line():
+    grid = RasterModelGrid((5, 5), xy_spacing=1.0)
+    grid.add_zeros("topographic__elevation", at="node")
+    grid.add_zeros("avalanche__flow_depth", at="node")
+    with pytest.raises(ValueError, match=r"^cohesion: the implicit yield-set solve is cohesionless \(got 5000(\.0)? Pa\)"):
+        AvalancheFlow(grid, cohesion=5000.0, stress_solve="implicit")

@@ -108,10 +108,16 @@ def test_the_law_on_a_plane_does_not_depend_on_the_grid(model):
 _RUNS = {}
 
 
+#: "capped": the yield criterion's pointwise law capped face by face (stress_solve="capped"); "yield_criterion"
+#: is the default, the law solved implicitly on its yield set
+_LAWS = {"capped": ("yield_criterion", {"stress_solve": "capped"})}
+
+
 def _spread(law, theta, ds=2.0):
     key = (law, theta, ds)
     if key not in _RUNS:
-        _RUNS[key] = cap_run(theta, ds, law)[:2]
+        name, kwargs = _LAWS.get(law, (law, {}))
+        _RUNS[key] = cap_run(theta, ds, name, **kwargs)[:2]
     return _RUNS[key]
 
 
@@ -121,31 +127,32 @@ def _difference(law, theta, ds=2.0):
     return float(np.max(np.abs(b / a - 1.0)))
 
 
-@pytest.mark.parametrize("law", ["hydrostatic", "yield_criterion", "savage_hutter"])
+@pytest.mark.parametrize("law", ["hydrostatic", "yield_criterion", "savage_hutter", "capped"])
 def test_a_fall_line_along_y_is_the_aligned_run(law):
     # 90 deg swaps the grid's x and y: the same flow; Savage-Hutter's K_x belongs to the fall line,
     # not to the grid's x axis (the law taken on grid axes differs by 5.7 % here)
     assert _difference(law, 90.0) < 1e-4
 
 
-@pytest.mark.parametrize("law", ["hydrostatic", "yield_criterion", "savage_hutter"])
+@pytest.mark.parametrize("law", ["hydrostatic", "yield_criterion", "savage_hutter", "capped"])
 def test_thirty_and_sixty_degrees_are_mirror_images(law):
     s30, s60 = np.array(_spread(law, 30.0)), np.array(_spread(law, 60.0))
     np.testing.assert_allclose(s30, s60, rtol=1e-4)
 
 
-@pytest.mark.parametrize("law, bound", [("yield_criterion", 0.038), ("savage_hutter", 0.036)])
+@pytest.mark.parametrize("law, bound", [("capped", 0.038), ("savage_hutter", 0.036), ("yield_criterion", 0.02)])
 def test_rotation_difference_reached(law, bound):
     # what the scheme reaches at 2 m cells (a regression bound, not the target; see the next test):
-    # yield criterion 3.66 % (3.46 % before the rest rules at walls, whose held margins shift the
-    # spread a little), Savage-Hutter 3.4 %, against 0.19 % at K = 1
+    # the capped yield criterion 3.66 % (3.46 % before the rest rules at walls, whose held margins shift the
+    # spread a little), Savage-Hutter 3.4 %, the implicit yield set 1.2 % (30 deg) and 1.8 % (45 deg,
+    # along the fall line; across 0.15-0.21 %), against 0.19-0.25 % at K = 1
     for theta in (30.0, 45.0, 60.0):
         assert _difference(law, theta) <= bound
     assert _difference("hydrostatic", 45.0) < 0.003
 
 
-@pytest.mark.xfail(strict=True, raises=AssertionError, reason="issue 11 target not reached: the face-wise safeguard binds (see README)")
-@pytest.mark.parametrize("law", ["yield_criterion", "savage_hutter"])
+@pytest.mark.xfail(strict=True, raises=AssertionError, reason="issue 11 target not reached: the face-wise safeguard binds (see README); the implicit yield set reaches 1.8 % along at 45 deg (2 m) and 0.9 % (1 m) against K = 1's 0.25 % and 0.05 % (issue 20 open)")
+@pytest.mark.parametrize("law", ["yield_criterion", "savage_hutter", "capped"])
 def test_rotation_difference_within_twice_that_of_k_equal_one(law):
     yardstick = max(_difference("hydrostatic", theta) for theta in (30.0, 45.0, 60.0))
     assert max(_difference(law, theta) for theta in (30.0, 45.0, 60.0)) <= 2.0 * yardstick
@@ -166,23 +173,47 @@ def test_self_convergence_of_the_cap_at_k_equal_one():
 
 @pytest.mark.slow
 @pytest.mark.xfail(strict=True, raises=AssertionError, reason="issue 11 target not reached: the yield-criterion cap converges at order < 1")
-def test_self_convergence_of_the_cap_under_the_yield_criterion():
-    along = [cap_run(0.0, ds, "yield_criterion")[0] for ds in (4.0, 2.0, 1.0, 0.5)]
+def test_self_convergence_of_the_cap_under_the_capped_yield_criterion():
+    along = [cap_run(0.0, ds, "yield_criterion", stress_solve="capped")[0] for ds in (4.0, 2.0, 1.0, 0.5)]
     assert min(_observed_orders(along)) > 1.0
 
 
-@pytest.mark.xfail(strict=True, raises=AssertionError, reason="the face-wise safeguard turns the law into a grid viscosity: it tends to K = 1")
-def test_v3_cap_under_the_yield_criterion_follows_its_k_a_solution():
-    # plane-strain extension everywhere: K = K_a = (1 - upsilon) / (1 + upsilon) exactly (Matsuoka-Nakai,
-    # phi = 35 deg, upsilon = 2 sin(phi) / sqrt(3 + sin^2(phi))), so V3 with that K is exact
+@pytest.mark.slow
+def test_self_convergence_of_the_cap_under_the_implicit_yield_set():
+    # the law solved on its yield set converges like K = 1 does, to its own answer (not toward K = 1's)
+    along = [cap_run(0.0, ds, "yield_criterion", stress_solve="implicit")[0] for ds in (4.0, 2.0, 1.0, 0.5)]
+    assert min(_observed_orders(along)) > 1.0
+    k_one = cap_run(0.0, 1.0, "hydrostatic")[0]
+    assert along[-1] < 0.8 * k_one
+
+
+@pytest.mark.parametrize("ds, bound", [(2.0, 1e-3), (1.0, 1e-3)])
+def test_v3_cap_under_the_yield_set_follows_its_associated_exact_solution(ds, bound):
+    # the implicit solve (stress_solve="implicit"): in the 1-D strip (D_yy = 0) the associated
+    # law on the Matsuoka-Nakai section gives K_xx = the section's smallest k1 (0.2217 at phi = 35 deg, an
+    # independent dense search of the criterion in tests/test_yield_set.py), so V3 with that K is exact;
+    # measured +0.037 % at 2 m, +0.009 % at 1 m (the capped law: +8.3 %, +8.8 %, drifting to K = 1)
     from frame_indifference import cap_1d_half_length
 
     from landlab_avalanche import analytic
+    from landlab_avalanche.physics.yield_set import section_extremes, yield_set_table
 
-    upsilon = 2.0 * math.sin(math.radians(PHI)) / math.sqrt(3.0 + math.sin(math.radians(PHI)) ** 2)
-    k_a = (1.0 - upsilon) / (1.0 + upsilon)
-    exact = analytic.parabolic_cap_1d_half_length(5.0, 80.0, 4.0, 35.0, K=k_a)
-    assert cap_1d_half_length(2.0) == pytest.approx(exact, rel=1e-2)
+    k_active = section_extremes(yield_set_table("matsuoka_nakai", PHI, 0.05, 20.0))[0]
+    assert k_active == pytest.approx(0.2217, abs=1e-4)
+    exact = analytic.parabolic_cap_1d_half_length(5.0, 80.0, 4.0, 35.0, K=k_active)
+    assert cap_1d_half_length(ds, stress_solve="implicit") == pytest.approx(exact, rel=bound)
+
+
+def test_v3_cap_converges_to_the_associated_solution_not_to_k_equal_one():
+    from frame_indifference import cap_1d_half_length
+
+    from landlab_avalanche import analytic
+    from landlab_avalanche.physics.yield_set import section_extremes, yield_set_table
+
+    exact = analytic.parabolic_cap_1d_half_length(
+        5.0, 80.0, 4.0, 35.0, K=section_extremes(yield_set_table("matsuoka_nakai", PHI, 0.05, 20.0))[0])
+    errors = [abs(cap_1d_half_length(ds, stress_solve="implicit") / exact - 1.0) for ds in (2.0, 1.0)]
+    assert errors[1] < 0.5 * errors[0]
 
 
 @pytest.mark.parametrize("ds", [2.0, 1.0])
@@ -197,4 +228,4 @@ def test_v3_cap_with_the_faces_solved_follows_its_k_a_solution(ds, monkeypatch):
     monkeypatch.setattr(exchange, "EXCHANGE_SWEEPS", 8)
     upsilon = 2.0 * math.sin(math.radians(PHI)) / math.sqrt(3.0 + math.sin(math.radians(PHI)) ** 2)
     exact = analytic.parabolic_cap_1d_half_length(5.0, 80.0, 4.0, 35.0, K=(1.0 - upsilon) / (1.0 + upsilon))
-    assert cap_1d_half_length(ds) == pytest.approx(exact, rel=2e-3)
+    assert cap_1d_half_length(ds, stress_solve="capped") == pytest.approx(exact, rel=2e-3)

@@ -40,6 +40,13 @@ NOT_YET = [
     ),
     pytest.mark.slow,  # each runs to its max_time
 ]
+def _law(name):
+    """Keywords of an earth-pressure law; "capped" is the yield criterion's pointwise law capped face by face."""
+    if name == "capped":
+        return {"earth_pressure": "yield_criterion", "stress_solve": "capped"}
+    return {"earth_pressure": name}
+
+
 #: thin_layer of real-terrain runs (landlab-avalanche run's default): layers below 1 cm are deposited
 FILM = 0.01
 
@@ -47,8 +54,8 @@ FILM = 0.01
 @pytest.mark.parametrize(
     "earth_pressure, ds, thin_layer",
     [
-        pytest.param("yield_criterion", 1.0, 1e-6, marks=NOT_YET),
-        pytest.param("yield_criterion", 0.5, 1e-6, marks=NOT_YET),
+        pytest.param("capped", 1.0, 1e-6, marks=NOT_YET),
+        pytest.param("capped", 0.5, 1e-6, marks=NOT_YET),
         ("savage_hutter", 1.0, 1e-6),
         pytest.param("savage_hutter", 0.5, 1e-6, marks=NOT_YET),
         ("hydrostatic", 1.0, 1e-6),
@@ -56,19 +63,57 @@ FILM = 0.01
         ("none", 1.0, 1e-6),
         ("none", 0.5, 1e-6),
     ]
-    + [(law, ds, FILM) for law in ("yield_criterion", "savage_hutter", "hydrostatic", "none") for ds in (1.0, 0.5)],
+    + [(law, ds, FILM) for law in ("capped", "savage_hutter", "hydrostatic", "none") for ds in (1.0, 0.5)],
 )
 def test_wedge_against_the_lower_wall_stops(earth_pressure, ds, thin_layer):
-    """A 20 m block of 2 m on a 28 deg bed, delta = 22 deg, slides against the wall and rests there."""
+    """A 20 m block of 2 m on a 28 deg bed, delta = 22 deg, released against the wall, slumps onto it and rests.
+
+    (The yield set solved implicitly holds this block where it is released: the wall's passive support,
+    K up to 4.5, is more than it needs; see the next test for that law.)
+    """
     grid = _strip(28.0, ds)
     x = grid.x_of_node
     set_release(grid, np.where(x > x.max() - 20.0, 2.0, 0.0))
-    flow, ran = _stops(grid, 300.0, earth_pressure=earth_pressure, basal_friction_angle=22.0, thin_layer=thin_layer)
+    flow, ran = _stops(grid, 300.0, basal_friction_angle=22.0, thin_layer=thin_layer, **_law(earth_pressure))
     assert ran < 100.0  # a true stop well before max_time
     assert not np.any(grid.at_node["avalanche__speed"])
     assert flow.volume == pytest.approx(flow.initial_volume, rel=1e-12)
     h = grid.at_node["avalanche__flow_depth"].reshape(grid.shape)[1]
     assert h[-2] == h.max()  # the deposit leans on the wall
+
+
+@pytest.mark.parametrize("ds, prototype", [(1.0, 15.30), (0.5, 14.73)])
+def test_wedge_sliding_onto_the_wall_stops_under_the_yield_set(ds, prototype):
+    """The block of PLASTIC.md 3.5 (released 70 m above the wall) slides onto it and stops for good.
+
+    The independent figures: the numpy prototype of the same method (friction and stress solved together
+    in each stage) stops at 15.30 s on 1 m cells and 14.73 s on 0.5 m cells; the deposit is flat-topped
+    against the wall.
+    """
+    grid = _strip(28.0, ds)
+    x = grid.x_of_node
+    set_release(grid, np.where((x > 10.0) & (x < 30.0), 2.0, 0.0))
+    flow, ran = _stops(grid, 300.0, basal_friction_angle=22.0, thin_layer=FILM)
+    assert ran == pytest.approx(prototype, rel=0.1)
+    assert not np.any(grid.at_node["avalanche__speed"])
+    assert flow.volume == pytest.approx(flow.initial_volume, rel=1e-12)
+    h = grid.at_node["avalanche__flow_depth"].reshape(grid.shape)[1]
+    # flat-topped against the wall: the wall cell within 10 % of the deepest, that one within 8 m of it
+    assert h[-2] >= 0.9 * h.max() and np.argmax(h) >= len(h) - 2 - round(8.0 / ds)
+
+
+def test_a_block_the_wall_can_hold_is_held_where_it_is_released():
+    # released against the wall, the block needs K = 2.5 at the wall to stay (its weight beyond friction,
+    # 44 m3/s2 per m of width, over 0.5 g cos(28) h^2 = 17.3): within K_p = 4.5, so the associated law
+    # holds it rigidly from the first steps, with no slumping
+    grid = _strip(28.0, 1.0)
+    x = grid.x_of_node
+    set_release(grid, np.where(x > x.max() - 20.0, 2.0, 0.0))
+    h0 = grid.at_node["avalanche__flow_depth"].copy()
+    flow, ran = _stops(grid, 300.0, basal_friction_angle=22.0, thin_layer=FILM)
+    assert ran < 2.0
+    assert np.max(np.abs(grid.at_node["avalanche__flow_depth"] - h0)) < 0.01
+    assert flow.volume == pytest.approx(flow.initial_volume, rel=1e-12)
 
 
 @pytest.mark.parametrize(
@@ -103,7 +148,7 @@ def test_every_friction_law_rests_against_a_wall(law, thin_layer):
     assert flow.volume == pytest.approx(flow.initial_volume, rel=1e-12)
 
 
-@pytest.mark.parametrize("earth_pressure", ["yield_criterion", "hydrostatic"])
+@pytest.mark.parametrize("earth_pressure", ["yield_criterion", "hydrostatic", "capped"])
 def test_mass_in_a_closed_tilted_box_stops_in_its_corner(earth_pressure):
     """A cap on a 30 deg plane falling obliquely to both grid axes into the corner of a walled box."""
     grid = RasterModelGrid((40, 40), xy_spacing=1.0)
@@ -115,13 +160,14 @@ def test_mass_in_a_closed_tilted_box_stops_in_its_corner(earth_pressure):
     grid.add_zeros("avalanche__flow_depth", at="node")
     r = np.hypot(grid.x_of_node - 12.0, grid.y_of_node - 12.0)
     set_release(grid, np.where(r < 8.0, 1.0, 0.0))
-    flow, ran = _stops(grid, 400.0, earth_pressure=earth_pressure, basal_friction_angle=22.0, thin_layer=0.01)
+    flow, ran = _stops(grid, 400.0, basal_friction_angle=22.0, thin_layer=0.01, **_law(earth_pressure))
     assert ran < 300.0
     assert not np.any(grid.at_node["avalanche__speed"])
     assert flow.volume == pytest.approx(flow.initial_volume, rel=1e-12)
 
 
-def test_basin_with_walls_steeper_than_delta_holds_its_deposit():
+@pytest.mark.parametrize("law", ["yield_criterion", "capped"])
+def test_basin_with_walls_steeper_than_delta_holds_its_deposit(law):
     """A bowl whose sides (35 deg) are steeper than delta (25 deg): a release on one side ends in the bottom."""
     grid = RasterModelGrid((41, 41), xy_spacing=1.0)
     grid.set_closed_boundaries_at_grid_edges(True, True, True, True)
@@ -129,7 +175,7 @@ def test_basin_with_walls_steeper_than_delta_holds_its_deposit():
     grid.add_field("topographic__elevation", np.tan(np.radians(35.0)) * np.maximum(r - 4.0, 0.0), at="node")
     grid.add_zeros("avalanche__flow_depth", at="node")
     set_release(grid, np.where(np.hypot(grid.x_of_node - 30.0, grid.y_of_node - 20.0) < 4.0, 1.0, 0.0))
-    flow, ran = _stops(grid, 300.0, earth_pressure="yield_criterion", basal_friction_angle=25.0, thin_layer=0.01)
+    flow, ran = _stops(grid, 300.0, basal_friction_angle=25.0, thin_layer=0.01, **_law(law))
     assert ran < 200.0
     assert not np.any(grid.at_node["avalanche__speed"])
     assert flow.volume == pytest.approx(flow.initial_volume, rel=1e-12)

@@ -42,6 +42,7 @@ class Part(IntEnum):
     MOMENTUM_Y = 2
 
 
+REST = int(Motion.REST)
 PUSHED = int(Motion.PUSHED)
 MOVING = int(Motion.MOVING)
 AT_REST = int(Start.AT_REST)

@@ -116,6 +116,7 @@ cdef struct Solve:
     double* FX          # X-face parts (N_FACE, rows, cols - 1)
     double* FY          # Y-face parts (N_FACE, rows - 1, cols)
     double* row_sum     # per-row reductions (rows)
+    const double* L     # the stage's loads (sources.stage_loads): gravity's impulse (2) and friction's bound (m2/s)
     Py_ssize_t n_rows, n_cols, plane, plane_x, plane_y
     # the cells [r0, r1) x [c0, c1) the solve reads (the region and a ring)
     Py_ssize_t r0, r1, c0, c1
@@ -135,15 +136,27 @@ cdef inline double* _cell(const Solve* s, Py_ssize_t k, Py_ssize_t r, Py_ssize_t
     return s.C + k * s.plane + r * s.n_cols + c
 
 
+cdef enum:
+    #: ``act`` of a cell: no part of the solve; FREE: its velocity is solved; FIXED: held at rest (velocity 0,
+    #: it takes whatever the stress puts on it, as friction decides at the next sub-step's rest test)
+    OFF = 0
+    FREE = 1
+    FIXED = 2
+
+
 cdef inline bint _on(const Solve* s, Py_ssize_t r, Py_ssize_t c) noexcept nogil:
-    return s.act[r * s.n_cols + c] != 0
+    """Whether a cell is part of the stencils (free or fixed)."""
+    return s.act[r * s.n_cols + c] != OFF
+
+
+cdef inline bint _free(const Solve* s, Py_ssize_t r, Py_ssize_t c) noexcept nogil:
+    return s.act[r * s.n_cols + c] == FREE
 
 
 cdef inline bint _face_on(const Solve* s, bint xf, Py_ssize_t r, Py_ssize_t c) noexcept nogil:
-    """Whether face (r, c) joins two active cells (its cells: (r, c) and the next along X or Y)."""
-    if xf:
-        return s.act[r * s.n_cols + c] != 0 and s.act[r * s.n_cols + c + 1] != 0
-    return s.act[r * s.n_cols + c] != 0 and s.act[(r + 1) * s.n_cols + c] != 0
+    """Whether face (r, c) carries stress: between two cells of the stencils, one of them free at least."""
+    cdef int8_t a = s.act[r * s.n_cols + c], b = s.act[r * s.n_cols + c + 1] if xf else s.act[(r + 1) * s.n_cols + c]
+    return a != OFF and b != OFF and (a == FREE or b == FREE)
 
 
 cdef inline (double, double, double) _coefficients(const Solve* s, Py_ssize_t r, Py_ssize_t c, bint along_y) noexcept nogil:
@@ -274,6 +287,29 @@ cdef inline (double, double) _wall_projection(const Solve* s, Py_ssize_t r, Py_s
     return ox, oy
 
 
+cdef inline (double, double) _admissible_velocity(const Solve* s, Py_ssize_t r, Py_ssize_t c, double vx,
+                                                  double vy) noexcept nogil:
+    """A cell's velocity after the walls (``_wall_projection``) and basal friction (its speed shrunk by the bound).
+
+    Friction is a disc of impulses (radius ``L[2]``, m2/s, from the stage's
+    input state) that can stop a cell but never reverse it: the speed loses
+    ``L[2] / H`` or all of it.  Both are projections (bed metric), so the
+    solve stays the minimum of a convex energy.
+    """
+    cdef Py_ssize_t i = r * s.n_cols + c
+    cdef double ux, uy, bound, speed, f
+    ux, uy = _wall_projection(s, r, c, vx, vy)
+    bound = s.L[2 * s.plane + i]
+    if bound > 0.0:
+        bound = bound / s.U[_MASS * s.plane + i]
+        speed = sqrt(_metric(ux, uy, s.T[_BX * s.plane + i], s.T[_BY * s.plane + i]))
+        if speed <= bound:
+            return 0.0, 0.0
+        f = 1.0 - bound / speed
+        return f * ux, f * uy
+    return ux, uy
+
+
 cdef inline bint _admissible(double ux, double uy, bint east, bint west, bint north, bint south) noexcept nogil:
     return not ((ux > 0.0 and east) or (ux < 0.0 and west) or (uy > 0.0 and north) or (uy < 0.0 and south))
 
@@ -369,7 +405,7 @@ cdef void _velocity_row(const Solve* s, Py_ssize_t kv, Py_ssize_t r) noexcept no
     cdef Py_ssize_t c, i
     cdef double fx, fy, bx, by, q, h, vx, vy, px, py, e = 0.0
     for c in range(s.c0, s.c1):
-        if not _on(s, r, c):
+        if not _free(s, r, c):
             continue
         i = r * s.n_cols + c
         fx, fy = _force(s, r, c)
@@ -380,7 +416,7 @@ cdef void _velocity_row(const Solve* s, Py_ssize_t kv, Py_ssize_t r) noexcept no
         vy = _cell(s, USTAR_Y, r, c)[0] + s.dt * (fy - by * q) / h
         _cell(s, kv, r, c)[0] = vx
         _cell(s, kv + 1, r, c)[0] = vy
-        px, py = _wall_projection(s, r, c, vx, vy)
+        px, py = _admissible_velocity(s, r, c, vx, vy)
         e = e + h * _metric(px, py, bx, by)
     s.row_sum[r] = e
 
@@ -480,8 +516,8 @@ cdef void _walls_row(const Solve* s, Py_ssize_t kv, Py_ssize_t ku, Py_ssize_t r)
     cdef Py_ssize_t c
     cdef double ux, uy
     for c in range(s.c0, s.c1):
-        if _on(s, r, c):
-            ux, uy = _wall_projection(s, r, c, _cell(s, kv, r, c)[0], _cell(s, kv + 1, r, c)[0])
+        if _free(s, r, c):
+            ux, uy = _admissible_velocity(s, r, c, _cell(s, kv, r, c)[0], _cell(s, kv + 1, r, c)[0])
             _cell(s, ku, r, c)[0] = ux
             _cell(s, ku + 1, r, c)[0] = uy
 
@@ -491,7 +527,7 @@ cdef void _fista_cells_row(const Solve* s, Py_ssize_t r, bint accept, double b1,
     cdef Py_ssize_t c
     cdef double sx, sy, zx, zy, yx, yy, change = 0.0
     for c in range(s.c0, s.c1):
-        if not _on(s, r, c):
+        if not _free(s, r, c):
             continue
         sx, sy = _cell(s, VS_X, r, c)[0], _cell(s, VS_Y, r, c)[0]
         zx, zy = _cell(s, VZ_X, r, c)[0], _cell(s, VZ_Y, r, c)[0]
@@ -502,7 +538,7 @@ cdef void _fista_cells_row(const Solve* s, Py_ssize_t r, bint accept, double b1,
             _cell(s, VS_Y, r, c)[0] = zy
         else:
             yx, yy = sx + b1 * (zx - sx), sy + b1 * (zy - sy)
-        yx, yy = _wall_projection(s, r, c, yx, yy)
+        yx, yy = _admissible_velocity(s, r, c, yx, yy)
         _cell(s, UY_X, r, c)[0] = yx
         _cell(s, UY_Y, r, c)[0] = yy
     s.row_sum[r] = change
@@ -533,19 +569,26 @@ cdef void _fista_faces_row(const Solve* s, Py_ssize_t r, bint accept, double b1,
 
 # ------------------------------------------------------------------ set-up of a stage
 cdef void _activate_row(Solve* s, const int8_t* moving, Py_ssize_t r) noexcept nogil:
-    """Active cells of row r (core, wet to thin_layer, not at rest), their u* (0 elsewhere)."""
+    """The cells of row r in the solve (core, wet to thin_layer): FREE if they may move, FIXED if held at rest; u* of the free ones (0 elsewhere)."""
     cdef Py_ssize_t c, i, k
-    cdef double h
+    cdef double h, ux, uy
     for c in range(s.c0, s.c1):
         i = r * s.n_cols + c
         h = s.U[_MASS * s.plane + i]
-        s.act[i] = (s.status[i] == _CORE and h > 0.0 and h * s.T[_COS * s.plane + i] >= s.thin_layer
-                    and (moving[i] == _PUSHED or moving[i] == _MOVING))
+        s.act[i] = OFF
+        if s.status[i] == _CORE and h > 0.0 and h * s.T[_COS * s.plane + i] >= s.thin_layer:
+            s.act[i] = FREE if moving[i] == _PUSHED or moving[i] == _MOVING else FIXED
         for k in range(N_CELL):
             s.C[k * s.plane + i] = 0.0
-        if s.act[i]:
-            s.C[USTAR_X * s.plane + i] = s.U[_MX * s.plane + i] / h
-            s.C[USTAR_Y * s.plane + i] = s.U[_MY * s.plane + i] / h
+        if s.act[i] == FREE:  # the trial velocity: the explicit stage and gravity
+            s.C[USTAR_X * s.plane + i] = (s.U[_MX * s.plane + i] + s.L[i]) / h
+            s.C[USTAR_Y * s.plane + i] = (s.U[_MY * s.plane + i] + s.L[s.plane + i]) / h
+        elif s.act[i] == OFF and h > 0.0 and (s.L[i] != 0.0 or s.L[s.plane + i] != 0.0 or s.L[2 * s.plane + i] != 0.0):
+            # a film (thinner than the solve's layer): gravity, the walls and friction, no stress
+            ux, uy = _admissible_velocity(s, r, c, (s.U[_MX * s.plane + i] + s.L[i]) / h,
+                                          (s.U[_MY * s.plane + i] + s.L[s.plane + i]) / h)
+            s.U[_MX * s.plane + i] = h * ux
+            s.U[_MY * s.plane + i] = h * uy
 
 
 cdef inline double _coverage(const Solve* s, Py_ssize_t r, Py_ssize_t c, bint xf) noexcept nogil:
@@ -588,7 +631,7 @@ cdef void _rho_row(const Solve* s, Py_ssize_t r) noexcept nogil:
     cdef Py_ssize_t c
     cdef double rho, w_m, w_0, w_p, w_x, w_y
     for c in range(s.c0, s.c1):
-        if not _on(s, r, c):
+        if not _free(s, r, c):
             continue
         rho = 0.0
         if _face_on(s, True, r, c - 1):
@@ -636,7 +679,9 @@ cdef inline double _half_weights(const Solve* s, Py_ssize_t r, Py_ssize_t c, bin
 
 
 cdef inline double _reach(const Solve* s, Py_ssize_t r, Py_ssize_t c, double weight) noexcept nogil:
-    """weight * RHO / H of an active cell (a term of a face's Gershgorin sum)."""
+    """weight * RHO / H of a free cell, 0 of a fixed one (infinite mass): a term of a face's Gershgorin sum."""
+    if not _free(s, r, c):
+        return 0.0
     return weight * _cell(s, RHO, r, c)[0] / s.U[_MASS * s.plane + r * s.n_cols + c]
 
 
@@ -676,16 +721,43 @@ cdef void _finish_row(Solve* s, const double* mu, double snap, Py_ssize_t r) noe
     cdef Py_ssize_t c, i
     cdef double ux, uy, h, bx, by, cosb
     for c in range(s.c0, s.c1):
-        if not _on(s, r, c):
+        if not _free(s, r, c):
             continue
         i = r * s.n_cols + c
-        ux, uy = _wall_projection(s, r, c, _cell(s, VS_X, r, c)[0], _cell(s, VS_Y, r, c)[0])
+        ux, uy = _admissible_velocity(s, r, c, _cell(s, VS_X, r, c)[0], _cell(s, VS_Y, r, c)[0])
         bx, by, cosb = s.T[_BX * s.plane + i], s.T[_BY * s.plane + i], s.T[_COS * s.plane + i]
         if _metric(ux, uy, bx, by) < (snap * mu[i] * s.g * cosb * s.dt) ** 2:
             ux, uy = 0.0, 0.0
         h = s.U[_MASS * s.plane + i]
         s.U[_MX * s.plane + i] = h * ux
         s.U[_MY * s.plane + i] = h * uy
+
+
+cdef Solve _solve_of(double[:, :, ::1] U, const double[:, :, ::1] T, const int8_t[:, ::1] status, tuple work,
+                     box, double g, double dx, double dy, double dt, double thin_layer):
+    """The Solve of a state and the solver's ``work`` arrays, on ``box`` and a ring of one cell (None: the grid).
+
+    The struct points into the arrays, which the caller keeps alive.
+    """
+    cdef int8_t[:, ::1] act
+    cdef double[:, :, ::1] C, FXp, FYp
+    cdef double[::1] row_sum
+    cdef const double[:, :, ::1] loads
+    act, C, FXp, FYp, row_sum, loads = work
+    cdef Solve s
+    s.U, s.T, s.status, s.act = &U[0, 0, 0], &T[0, 0, 0], &status[0, 0], &act[0, 0]
+    s.C, s.FX, s.FY, s.row_sum = &C[0, 0, 0], &FXp[0, 0, 0], &FYp[0, 0, 0], &row_sum[0]
+    s.L = &loads[0, 0, 0]
+    s.n_rows, s.n_cols = U.shape[1], U.shape[2]
+    s.plane, s.plane_x, s.plane_y = s.n_rows * s.n_cols, s.n_rows * (s.n_cols - 1), (s.n_rows - 1) * s.n_cols
+    s.r0, s.r1, s.c0, s.c1 = 0, s.n_rows, 0, s.n_cols
+    if box is not None:
+        s.r0 = box[0] - 1 if box[0] > 0 else 0
+        s.r1 = box[1] + 1 if box[1] < s.n_rows else s.n_rows
+        s.c0 = box[2] - 1 if box[2] > 0 else 0
+        s.c1 = box[3] + 1 if box[3] < s.n_cols else s.n_cols
+    s.g, s.dx, s.dy, s.dt, s.thin_layer = g, dx, dy, dt, thin_layer
+    return s
 
 
 def plastic_solve(double[:, :, ::1] U, const double[:, :, ::1] T, const int8_t[:, ::1] status,
@@ -698,9 +770,10 @@ def plastic_solve(double[:, :, ::1] U, const double[:, :, ::1] T, const int8_t[:
     U, T, status, moving : the solver's state, terrain, node states and ``codes.Motion`` of the cells.
     mu : tan(delta) per cell (-), for the exact-rest threshold.
     table : the yield set's boundary (``physics.yield_set.yield_set_table``).
-    work : ``(act, C, FX, FY, row_sum)``: active cells (int8, rows x cols), the cell parts
-        (``codes.CellPart``), the X- and Y-face parts (``codes.FacePart``; the stress and the
-        frame are kept between calls) and a scratch of one float per row.
+    work : ``(act, C, FX, FY, row_sum, loads)``: the cells in the solve (int8, rows x cols),
+        the cell parts (``codes.CellPart``), the X- and Y-face parts (``codes.FacePart``; the
+        stress and the frame are kept between calls), a scratch of one float per row, and the
+        stage's gravity and friction (``sources.stage_loads``, from the stage's input state).
     parameters : ``(g, dx, dy, thin_layer, dt, max_iter, tol, snap)``: gravity (m/s2), cell
         sizes (m), the thin-layer depth (m), the stage's step (s), the iteration budget, the
         velocity change (m/s) that ends the iterations and the exact-rest fraction of one
@@ -713,23 +786,10 @@ def plastic_solve(double[:, :, ::1] U, const double[:, :, ::1] T, const int8_t[:
     (iterations, energy_start, energy_end) : the iterations made and twice the kinetic
         energy per unit cell area (m3/s2, sum of H |u|^2) of the trial velocity and after the solve.
     """
-    cdef int8_t[:, ::1] act
-    cdef double[:, :, ::1] C, FXp, FYp
-    cdef double[::1] row_sum
-    act, C, FXp, FYp, row_sum = work
     cdef double g, dx, dy, thin_layer, dt, tol, snap
     cdef int max_iter
     g, dx, dy, thin_layer, dt, max_iter, tol, snap = parameters
-    cdef Solve s
-    s.U, s.T, s.status, s.act = &U[0, 0, 0], &T[0, 0, 0], &status[0, 0], &act[0, 0]
-    s.C, s.FX, s.FY, s.row_sum = &C[0, 0, 0], &FXp[0, 0, 0], &FYp[0, 0, 0], &row_sum[0]
-    s.n_rows, s.n_cols = U.shape[1], U.shape[2]
-    s.plane, s.plane_x, s.plane_y = s.n_rows * s.n_cols, s.n_rows * (s.n_cols - 1), (s.n_rows - 1) * s.n_cols
-    s.r0 = box[0] - 1 if box[0] > 0 else 0
-    s.r1 = box[1] + 1 if box[1] < s.n_rows else s.n_rows
-    s.c0 = box[2] - 1 if box[2] > 0 else 0
-    s.c1 = box[3] + 1 if box[3] < s.n_cols else s.n_cols
-    s.g, s.dx, s.dy, s.dt, s.thin_layer = g, dx, dy, dt, thin_layer
+    cdef Solve s = _solve_of(U, T, status, work, box, g, dx, dy, dt, thin_layer)
     s.ys = yield_set_of(table)
     cdef Py_ssize_t r
     cdef int it = 0
@@ -802,7 +862,7 @@ cdef double _energy_row(const Solve* s, Py_ssize_t ku, Py_ssize_t r) noexcept no
     cdef Py_ssize_t c, i
     cdef double e = 0.0
     for c in range(s.c0, s.c1):
-        if _on(s, r, c):
+        if _free(s, r, c):
             i = r * s.n_cols + c
             e = e + s.U[_MASS * s.plane + i] * _metric(
                 _cell(s, ku, r, c)[0], _cell(s, ku + 1, r, c)[0], s.T[_BX * s.plane + i], s.T[_BY * s.plane + i])
@@ -827,7 +887,7 @@ cdef void _project_row(const Solve* s, Py_ssize_t k, Py_ssize_t r) noexcept nogi
 cdef void _copy_cells_row(const Solve* s, Py_ssize_t k_from, Py_ssize_t k_to, Py_ssize_t r) noexcept nogil:
     cdef Py_ssize_t c
     for c in range(s.c0, s.c1):
-        if _on(s, r, c):
+        if _free(s, r, c):
             _cell(s, k_to, r, c)[0] = _cell(s, k_from, r, c)[0]
             _cell(s, k_to + 1, r, c)[0] = _cell(s, k_from + 1, r, c)[0]
 
@@ -892,17 +952,8 @@ def stencils(double[:, :, ::1] U, const double[:, :, ::1] T, const int8_t[:, ::1
     faces' weights w_f, so that ``sum_c u_c . F_c = sum_f w_f S_f : D_f(u)``.
     ``work`` is the solver's (its face frames set by ``face_frames``).
     """
-    cdef int8_t[:, ::1] act
-    cdef double[:, :, ::1] C, FXp, FYp
-    cdef double[::1] row_sum
-    act, C, FXp, FYp, row_sum = work
-    cdef Solve s
-    s.U, s.T, s.status, s.act = &U[0, 0, 0], &T[0, 0, 0], &status[0, 0], &act[0, 0]
-    s.C, s.FX, s.FY, s.row_sum = &C[0, 0, 0], &FXp[0, 0, 0], &FYp[0, 0, 0], &row_sum[0]
-    s.n_rows, s.n_cols = U.shape[1], U.shape[2]
-    s.plane, s.plane_x, s.plane_y = s.n_rows * s.n_cols, s.n_rows * (s.n_cols - 1), (s.n_rows - 1) * s.n_cols
-    s.r0, s.r1, s.c0, s.c1 = 0, s.n_rows, 0, s.n_cols
-    s.g, s.dx, s.dy, s.dt, s.thin_layer = g, dx, dy, 1.0, thin_layer
+    act, C, FXp, FYp = work[:4]
+    cdef Solve s = _solve_of(U, T, status, work, None, g, dx, dy, 1.0, thin_layer)
     cdef Py_ssize_t r, c, k
     cdef int family
     cdef bint xf
@@ -910,11 +961,10 @@ def stencils(double[:, :, ::1] U, const double[:, :, ::1] T, const int8_t[:, ::1
         _activate_row(&s, &moving[0, 0], r)
     for r in range(s.r0, s.r1):
         _faces_row(&s, r)
-    C[UY_X] = ux
-    C[UY_Y] = uy
-    for k in range(3):
-        FXp[S_XX + k] = SX[k]
-        FYp[S_XX + k] = SY[k]
+    np.asarray(C)[UY_X] = ux
+    np.asarray(C)[UY_Y] = uy
+    np.asarray(FXp)[S_XX:S_XX + 3] = SX
+    np.asarray(FYp)[S_XX:S_XX + 3] = SY
     DX = np.zeros((3, s.n_rows, s.n_cols - 1))
     DY = np.zeros((3, s.n_rows - 1, s.n_cols))
     F = np.zeros((2, s.n_rows, s.n_cols))
@@ -931,7 +981,7 @@ def stencils(double[:, :, ::1] U, const double[:, :, ::1] T, const int8_t[:, ::1
         _loads_row(&s, r)
     for r in range(s.r0, s.r1):
         for c in range(s.c0, s.c1):
-            if _on(&s, r, c):
+            if _free(&s, r, c):
                 F[:, r, c] = _force(&s, r, c)
     WX = np.asarray(FXp[WEIGHT]) * _family_mask(act, True)
     WY = np.asarray(FYp[WEIGHT]) * _family_mask(act, False)
@@ -939,5 +989,8 @@ def stencils(double[:, :, ::1] U, const double[:, :, ::1] T, const int8_t[:, ::1
 
 
 def _family_mask(act, bint xf):
-    a = np.asarray(act) != 0
-    return (a[:, :-1] & a[:, 1:]) if xf else (a[:-1] & a[1:])
+    a = np.asarray(act)
+    on, free = a != 0, a == 1
+    if xf:
+        return on[:, :-1] & on[:, 1:] & (free[:, :-1] | free[:, 1:])
+    return on[:-1] & on[1:] & (free[:-1] | free[1:])

@@ -116,7 +116,7 @@ from .codes import Part, Terrain
 from .exchange import deviatoric_exchange_solved
 from .plastic import N_CELL_PARTS, N_FACE_PARTS, face_frames, plastic_solve, snap_to_rest
 from .rest import classify_motion, rest_state
-from .sources import apply_sources_and_friction, entrain
+from .sources import apply_sources_and_friction, entrain, stage_loads
 from .state import heun_average, save_state, zero_thin_layers
 from .wet_region import cfl_rate, track_wet_region
 
@@ -272,6 +272,7 @@ class FlowSolver:
                 np.zeros((N_FACE_PARTS, n_rows, n_cols - 1)),
                 np.zeros((N_FACE_PARTS, n_rows - 1, n_cols)),
                 np.zeros(n_rows),
+                np.zeros((3, n_rows, n_cols)),  # the stage's gravity and friction (sources.stage_loads)
             )
             face_frames(self.b_x, self.b_y, self.plastic_work[2], self.plastic_work[3])
 
@@ -370,6 +371,14 @@ class FlowSolver:
         advect_momentum(U, T, status, self.moving, self.rest, FX, FY, dt, self.dx, self.dy, box, spans)
         return update_mass(U, status, FX, FY, dt, self.dx, self.dy, box, spans)
 
+    def _implicit_stage(self, dt):
+        """A stage of the implicit solve: gravity and friction from the input state, the fluxes, the stress."""
+        stage_loads(
+            self.U, self.T, self.C, self.status, self.moving, self.law, self.P, self.g, self.curvature,
+            self.thin_layer, dt, self.box, self.spans, self.plastic_work[5], self.threads,
+        )
+        return self.stage(dt)
+
     def sources(self, dt):
         """Gravity and friction over ``dt`` with the mass held fixed."""
         apply_sources_and_friction(
@@ -407,15 +416,25 @@ class FlowSolver:
             self.U, self.U0, self.T, self.status, self.moving, self.law, self.P, self.g, self.k_rest[0],
             self.k_rest[1], self.thin_layer, dt, self.dx, self.dy, self.box, self.spans, self.threads,
         )
-        self.sources(0.5 * dt)
-        save_state(self.U, self.U0, self.box, self.spans)
-        out1 = self.stage(dt)
-        self.zero_thin_layers()
-        out2 = self.stage(dt)
-        heun_average(self.U, self.U0, self.status, self.box, self.spans)
-        if self.yield_set is not None:  # a cell the second stage held keeps no half speed from the first
+        if self.yield_set is not None:
+            # gravity and friction inside each stage, with the stress (PLASTIC.md 8.1): split half steps
+            # would push a held cell after the solve, and a deposit on a bed steeper than delta would creep
+            save_state(self.U, self.U0, self.box, self.spans)
+            out1 = self._implicit_stage(dt)
+            self.zero_thin_layers()
+            out2 = self._implicit_stage(dt)
+            heun_average(self.U, self.U0, self.status, self.box, self.spans)
+            # a cell the second stage held keeps no half speed from the first
             snap_to_rest(self.U, self.T, self.status, self.mu, self.g, self.plastic_snap * dt, self.box)
-        self.sources(0.5 * dt)  # applies the thin-layer rule
+            self.zero_thin_layers()
+        else:
+            self.sources(0.5 * dt)
+            save_state(self.U, self.U0, self.box, self.spans)
+            out1 = self.stage(dt)
+            self.zero_thin_layers()
+            out2 = self.stage(dt)
+            heun_average(self.U, self.U0, self.status, self.box, self.spans)
+            self.sources(0.5 * dt)  # applies the thin-layer rule
         taken = 0.0
         if erodible is not None:
             taken = self.dx * self.dy * entrain(

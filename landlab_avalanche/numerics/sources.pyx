@@ -13,9 +13,9 @@ from libc.stdint cimport int8_t, int64_t
 from ..physics._friction cimport basal_law, reduced_speed
 from ._bed cimport bed_norm, bed_pull, wall_reaction
 
-from .codes import B_X, B_Y, CORE, COS_BETA, MASS, MOMENTUM_X, MOMENTUM_Y, MOVING
+from .codes import B_X, B_Y, CORE, COS_BETA, MASS, MOMENTUM_X, MOMENTUM_Y, MOVING, REST
 
-cdef int8_t _CORE = CORE, _MOVING = MOVING
+cdef int8_t _CORE = CORE, _MOVING = MOVING, _REST = REST
 cdef Py_ssize_t _MASS = MASS, _MX = MOMENTUM_X, _MY = MOMENTUM_Y, _BX = B_X, _BY = B_Y, _COS = COS_BETA
 
 
@@ -110,3 +110,60 @@ def entrain(double[:, :, ::1] U, const double[:, :, ::1] T, const int8_t[:, ::1]
                 U[_MASS, r, c] += taken / cos_b
                 total += taken / cos_b
     return total
+
+
+cdef inline void _stage_load_cell(const double[:, :, ::1] U, const double[:, :, ::1] T, const double[:, :, ::1] C,
+                                  const int8_t[:, ::1] status, const int8_t[:, ::1] moving, int law,
+                                  const double[:, :, ::1] P, double g, double curvature, double thin_layer,
+                                  double dt, double[:, :, ::1] out, Py_ssize_t r, Py_ssize_t c) noexcept nogil:
+    """Gravity's impulse and friction's bound of one cell over ``dt`` (``stage_loads``)."""
+    cdef double big_h, cos_b, h, pull, ux, uy, g_n, speed, c0, c2
+    out[0, r, c] = 0.0
+    out[1, r, c] = 0.0
+    out[2, r, c] = 0.0
+    # a cell held at rest (REST) keeps exactly zero momentum; one next to a moving cell (PUSHED) may be pushed
+    # off, and then gravity and friction act on it as on the moving ones
+    if status[r, c] != _CORE or (moving[r, c] == _REST and U[_MX, r, c] == 0.0 and U[_MY, r, c] == 0.0):
+        return
+    big_h = U[_MASS, r, c]
+    cos_b = T[_COS, r, c]
+    h = big_h * cos_b
+    if big_h <= 0.0 or h < thin_layer:
+        return
+    pull = dt * bed_pull(big_h, g, cos_b)
+    out[0, r, c] = pull * T[_BX, r, c]
+    out[1, r, c] = pull * T[_BY, r, c]
+    ux = U[_MX, r, c] / big_h
+    uy = U[_MY, r, c] / big_h
+    g_n = g * cos_b
+    if curvature > 0.0:
+        g_n += curvature * cos_b * (C[0, r, c] * ux * ux + 2.0 * C[1, r, c] * ux * uy + C[2, r, c] * uy * uy)
+        if 0.0 > g_n:
+            g_n = 0.0
+    speed = bed_norm(ux, uy, T[_BX, r, c], T[_BY, r, c])
+    c0, c2 = basal_law(law, P, r, c, h, speed, g, g_n)
+    out[2, r, c] = big_h * dt * (c0 + c2 * speed * speed)
+
+
+def stage_loads(const double[:, :, ::1] U, const double[:, :, ::1] T, const double[:, :, ::1] C,
+                const int8_t[:, ::1] status, const int8_t[:, ::1] moving, int law, const double[:, :, ::1] P,
+                double g, double curvature, double thin_layer, double dt, int64_t[::1] box, int64_t[:, ::1] spans,
+                double[:, :, ::1] out, int threads=1):
+    """Gravity and friction of a stage of the implicit stress solve, from the stage's input state, into ``out``.
+
+    ``out[0]``, ``out[1]``: the momentum (m2/s) gravity's downslope pull
+    gives each cell over ``dt``, from its input mass; ``out[2]``: the
+    momentum (m2/s) basal friction can take from it over ``dt`` (the law with code
+    ``law`` and coefficients ``P`` at the input speed, the bed-normal load
+    with ``curvature`` as in ``apply_sources_and_friction``).  Cells at rest
+    that ``classify_motion`` held (REST), dry and thin cells get 0.  The solve
+    (``plastic.plastic_solve``) adds the pull and takes friction as a bound
+    on each cell's speed change together with the stress, so that a deposit
+    held by its neighbours and walls stops exactly (PLASTIC.md 8.1).
+    """
+    cdef Py_ssize_t r, c, r0 = box[0], r1 = box[1]
+    if threads < 1:
+        threads = 1
+    for r in prange(r0, r1, nogil=True, schedule="static", num_threads=threads):
+        for c in range(spans[r, 0], spans[r, 1]):
+            _stage_load_cell(U, T, C, status, moving, law, P, g, curvature, thin_layer, dt, out, r, c)
