@@ -30,6 +30,7 @@ FULL = {
     "recorder_memory": [],
     "cli_memory": [],
     "ensemble": [],
+    "plastic_cost": [],
 }
 QUICK = {
     "throughput": ["--sizes", "100", "200", "--steps", "2"],
@@ -43,6 +44,7 @@ QUICK = {
     "recorder_memory": ["--rows", "150", "--cols", "180", "--cell", "15", "--release-nodes", "2000", "--duration", "20"],
     "cli_memory": ["--max-time", "10", "--min-elevation", "1000"],
     "ensemble": ["--members", "2", "--cell", "10"],
+    "plastic_cost": ["--repeats", "1", "--paths", "diagonal"],
 }
 
 
@@ -116,9 +118,16 @@ def _memory_rows(figures):
              f"{created:.1f} bytes/node ({figures['size']}^2)", created <= 240.0)]
 
 
-TARGETS = [("cold_start", _cold_rows), ("throughput", _throughput_rows), ("reference_case", _reference_rows),
+def _plastic_rows(figures):
+    return [(f"implicit yield-set solve: <= 2x the capped law per simulated second, {case}", f"{ratio:.2f}x",
+             ratio <= 2.0) for case, ratio in figures.items()]
+
+
+TARGETS = [("plastic_cost", _plastic_rows), ("cold_start", _cold_rows), ("throughput", _throughput_rows),
+           ("reference_case", _reference_rows),
            ("wet_paths", _wet_rows), ("memory", _memory_rows)]
 TARGET_NAMES = {  # the rows shown when a benchmark failed
+    "plastic_cost": ["implicit yield-set solve: <= 2x the capped law per simulated second"],
     "cold_start": ["whole first process, 5 m reference case: < 4 s",
                    "import landlab_avalanche adds < 0.3 s to import landlab"],
     "throughput": ["default physics at 1000^2 on 2 threads: >= 8 M cell-updates/s"],

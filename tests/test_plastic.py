@@ -100,3 +100,20 @@ def test_a_resting_pile_stays_exactly_at_rest():
         flow.run_one_step(1.0)
     assert not np.any(grid.at_node["avalanche__speed"])
     np.testing.assert_array_equal(h, h0)
+
+
+def test_one_and_two_threads_give_the_same_bits():
+    # every pass writes its own row's faces or cells and the energies are summed row by row in order
+    results = []
+    for threads in (1, 2):
+        flow, s, rng = _flow("curved", 5, shape=(60, 70))
+        s.QX[...] = s.H * rng.normal(scale=3.0, size=s.shape)
+        s.QY[...] = s.H * rng.normal(scale=3.0, size=s.shape)
+        s.plastic_work[5][2] = 0.05 * s.H  # a friction bound
+        out = plastic_solve(s.U, s.T, s.status, s.moving, s.mu, s.yield_set, s.plastic_work,
+                            (s.g, s.dx, s.dy, 1e-6, 0.05, 10, 0.0, 1e-3), s.box, threads)
+        results.append((out, s.U.copy(), s.plastic_work[2][:3].copy(), s.plastic_work[3][:3].copy()))
+    (o1, *a1), (o2, *a2) = results
+    assert o1 == o2
+    for x, y in zip(a1, a2):
+        assert np.array_equal(x, y)
