@@ -118,13 +118,37 @@ cdef struct Solve:
     double* row_sum     # per-row reductions (rows)
     const double* L     # the stage's loads (sources.stage_loads): gravity's impulse (2) and friction's bound (m2/s)
     Py_ssize_t n_rows, n_cols, plane, plane_x, plane_y
-    # the cells [r0, r1) x [c0, c1) the solve reads (the region and a ring)
-    Py_ssize_t r0, r1, c0, c1
+    # the cells [r0, r1) x [c0, c1) the solve reads (the region and a ring); the rows [b0, b1) of the region
+    # and their spans (``FlowSolver.spans``; NULL: every row has all columns [c0, c1))
+    Py_ssize_t r0, r1, c0, c1, b0, b1
+    const int64_t* spans
     double g, dx, dy, dt, thin_layer
     YieldSet ys
 
 
 # ------------------------------------------------------------------ small helpers
+cdef inline Py_ssize_t _lo(const Solve* s, Py_ssize_t r) noexcept nogil:
+    """First column the passes visit on row r: its span less one (a ring), or c0; none outside the region's rows."""
+    cdef Py_ssize_t c
+    if s.spans == NULL:
+        return s.c0
+    if r < s.b0 or r >= s.b1:
+        return s.c0
+    c = s.spans[2 * r] - 1
+    return c if c > s.c0 else s.c0
+
+
+cdef inline Py_ssize_t _hi(const Solve* s, Py_ssize_t r) noexcept nogil:
+    """One past the last column the passes visit on row r (see ``_lo``): the cells there are dry."""
+    cdef Py_ssize_t c
+    if s.spans == NULL:
+        return s.c1
+    if r < s.b0 or r >= s.b1:
+        return s.c0
+    c = s.spans[2 * r + 1] + 1
+    return c if c < s.c1 else s.c1
+
+
 cdef inline double* _face(const Solve* s, bint xf, Py_ssize_t k, Py_ssize_t r, Py_ssize_t c) noexcept nogil:
     """Pointer to part k of face (r, c) of the X (``xf``) or Y faces."""
     if xf:
@@ -324,11 +348,11 @@ cdef inline double _metric(double ux, double uy, double bx, double by) noexcept 
 cdef void _tractions_row(const Solve* s, Py_ssize_t k, Py_ssize_t r) noexcept nogil:
     """TN, TT of row r's X faces and of the Y faces between rows r and r + 1, for the stress in parts k.."""
     cdef Py_ssize_t c
-    for c in range(s.c0, s.c1 - 1):
+    for c in range(_lo(s, r), _hi(s, r) - 1):
         if _face_on(s, True, r, c):
             _traction(s, True, k, r, c)
     if r + 1 < s.r1:
-        for c in range(s.c0, s.c1):
+        for c in range(_lo(s, r), _hi(s, r)):
             if _face_on(s, False, r, c):
                 _traction(s, False, k, r, c)
 
@@ -337,7 +361,7 @@ cdef void _loads_row(const Solve* s, Py_ssize_t r) noexcept nogil:
     """Half the tangential tractions of each active cell's faces of each family (LX, LY); 0 elsewhere."""
     cdef Py_ssize_t c
     cdef double lxx, lxy, lyx, lyy
-    for c in range(s.c0, s.c1):
+    for c in range(_lo(s, r), _hi(s, r)):
         lxx = lxy = lyx = lyy = 0.0
         if _on(s, r, c):
             if _face_on(s, True, r, c - 1):
@@ -404,7 +428,7 @@ cdef void _velocity_row(const Solve* s, Py_ssize_t kv, Py_ssize_t r) noexcept no
     """v = u* + dt G^-1 F / H into cell parts (kv, kv + 1) for row r's active cells; row_sum[r] = sum H |Pi v|_G^2."""
     cdef Py_ssize_t c, i
     cdef double fx, fy, bx, by, q, h, vx, vy, px, py, e = 0.0
-    for c in range(s.c0, s.c1):
+    for c in range(_lo(s, r), _hi(s, r)):
         if not _free(s, r, c):
             continue
         i = r * s.n_cols + c
@@ -461,7 +485,7 @@ cdef void _gradient_step_row(const Solve* s, Py_ssize_t r) noexcept nogil:
         xf = family == 0
         if not xf and r + 1 >= s.r1:
             break
-        for c in range(s.c0, s.c1 - 1 if xf else s.c1):
+        for c in range(_lo(s, r), _hi(s, r) - 1 if xf else _hi(s, r)):
             if not _face_on(s, xf, r, c):
                 continue
             dxx, dyy, dxy = _strain(s, xf, UY_X, r, c)
@@ -480,7 +504,7 @@ cdef void _predict_row(const Solve* s, Py_ssize_t r) noexcept nogil:
         xf = family == 0
         if not xf and r + 1 >= s.r1:
             break
-        for c in range(s.c0, s.c1 - 1 if xf else s.c1):
+        for c in range(_lo(s, r), _hi(s, r) - 1 if xf else _hi(s, r)):
             if not _face_on(s, xf, r, c):
                 continue
             dxx, dyy, dxy = _strain(s, xf, UY_X, r, c)
@@ -504,7 +528,7 @@ cdef void _copy_faces_row(const Solve* s, Py_ssize_t k_from, Py_ssize_t k_to, Py
         xf = family == 0
         if not xf and r + 1 >= s.r1:
             break
-        for c in range(s.c0, s.c1 - 1 if xf else s.c1):
+        for c in range(_lo(s, r), _hi(s, r) - 1 if xf else _hi(s, r)):
             if not _face_on(s, xf, r, c):
                 continue
             for k in range(3):
@@ -515,7 +539,7 @@ cdef void _walls_row(const Solve* s, Py_ssize_t kv, Py_ssize_t ku, Py_ssize_t r)
     """Cell parts ku.. = Pi(cell parts kv..) on row r's active cells."""
     cdef Py_ssize_t c
     cdef double ux, uy
-    for c in range(s.c0, s.c1):
+    for c in range(_lo(s, r), _hi(s, r)):
         if _free(s, r, c):
             ux, uy = _admissible_velocity(s, r, c, _cell(s, kv, r, c)[0], _cell(s, kv + 1, r, c)[0])
             _cell(s, ku, r, c)[0] = ux
@@ -526,7 +550,7 @@ cdef void _fista_cells_row(const Solve* s, Py_ssize_t r, bint accept, double b1,
     """After a trial: VS (the velocity of the kept stress), UY = Pi(v(Y)); row_sum[r] = the largest change of VS."""
     cdef Py_ssize_t c
     cdef double sx, sy, zx, zy, yx, yy, change = 0.0
-    for c in range(s.c0, s.c1):
+    for c in range(_lo(s, r), _hi(s, r)):
         if not _free(s, r, c):
             continue
         sx, sy = _cell(s, VS_X, r, c)[0], _cell(s, VS_Y, r, c)[0]
@@ -554,7 +578,7 @@ cdef void _fista_faces_row(const Solve* s, Py_ssize_t r, bint accept, double b1,
         xf = family == 0
         if not xf and r + 1 >= s.r1:
             break
-        for c in range(s.c0, s.c1 - 1 if xf else s.c1):
+        for c in range(_lo(s, r), _hi(s, r) - 1 if xf else _hi(s, r)):
             if not _face_on(s, xf, r, c):
                 continue
             for k in range(3):
@@ -611,7 +635,7 @@ cdef void _faces_row(Solve* s, Py_ssize_t r) noexcept nogil:
         xf = family == 0
         if not xf and r + 1 >= s.r1:
             break
-        for c in range(s.c0, s.c1 - 1 if xf else s.c1):
+        for c in range(_lo(s, r), _hi(s, r) - 1 if xf else _hi(s, r)):
             if not _face_on(s, xf, r, c):
                 for k in range(TT_Y + 1):
                     _face(s, xf, k, r, c)[0] = 0.0
@@ -630,7 +654,7 @@ cdef void _rho_row(const Solve* s, Py_ssize_t r) noexcept nogil:
     """RHO of row r's active cells: the sum over faces of w_f times the absolute weights of the cell in D_f."""
     cdef Py_ssize_t c
     cdef double rho, w_m, w_0, w_p, w_x, w_y
-    for c in range(s.c0, s.c1):
+    for c in range(_lo(s, r), _hi(s, r)):
         if not _free(s, r, c):
             continue
         rho = 0.0
@@ -700,7 +724,7 @@ cdef void _steps_row(const Solve* s, Py_ssize_t r) noexcept nogil:
         dn = s.dx if xf else s.dy
         along_y = xf
         tr, tc = (1, 0) if xf else (0, 1)
-        for c in range(s.c0, s.c1 - 1 if xf else s.c1):
+        for c in range(_lo(s, r), _hi(s, r) - 1 if xf else _hi(s, r)):
             if not _face_on(s, xf, r, c):
                 continue
             rb, cb = (r, c + 1) if xf else (r + 1, c)
@@ -720,7 +744,7 @@ cdef void _finish_row(Solve* s, const double* mu, double snap, Py_ssize_t r) noe
     """Momentum H Pi(v(S)) of row r's active cells; below ``snap`` mu g cos(beta) dt the cell stops (exact rest)."""
     cdef Py_ssize_t c, i
     cdef double ux, uy, h, bx, by, cosb
-    for c in range(s.c0, s.c1):
+    for c in range(_lo(s, r), _hi(s, r)):
         if not _free(s, r, c):
             continue
         i = r * s.n_cols + c
@@ -734,8 +758,12 @@ cdef void _finish_row(Solve* s, const double* mu, double snap, Py_ssize_t r) noe
 
 
 cdef Solve _solve_of(double[:, :, ::1] U, const double[:, :, ::1] T, const int8_t[:, ::1] status, tuple work,
-                     box, double g, double dx, double dy, double dt, double thin_layer):
+                     box, spans, double g, double dx, double dy, double dt, double thin_layer):
     """The Solve of a state and the solver's ``work`` arrays, on ``box`` and a ring of one cell (None: the grid).
+
+    With ``spans`` (the solver's row spans of the wet region, wet cells dilated by ``codes.WET_HALO``) the
+    passes visit each row's span and a ring only: every wet cell, and every cell a wet cell's stencil reads,
+    lies there; the cells left out are dry, and ``_activate_row`` marks the whole box out of the solve first.
 
     The struct points into the arrays, which the caller keeps alive.
     """
@@ -743,6 +771,7 @@ cdef Solve _solve_of(double[:, :, ::1] U, const double[:, :, ::1] T, const int8_
     cdef double[:, :, ::1] C, FXp, FYp
     cdef double[::1] row_sum
     cdef const double[:, :, ::1] loads
+    cdef const int64_t[:, ::1] sp
     act, C, FXp, FYp, row_sum, loads = work
     cdef Solve s
     s.U, s.T, s.status, s.act = &U[0, 0, 0], &T[0, 0, 0], &status[0, 0], &act[0, 0]
@@ -751,18 +780,24 @@ cdef Solve _solve_of(double[:, :, ::1] U, const double[:, :, ::1] T, const int8_
     s.n_rows, s.n_cols = U.shape[1], U.shape[2]
     s.plane, s.plane_x, s.plane_y = s.n_rows * s.n_cols, s.n_rows * (s.n_cols - 1), (s.n_rows - 1) * s.n_cols
     s.r0, s.r1, s.c0, s.c1 = 0, s.n_rows, 0, s.n_cols
+    s.b0, s.b1, s.spans = 0, s.n_rows, NULL
     if box is not None:
         s.r0 = box[0] - 1 if box[0] > 0 else 0
         s.r1 = box[1] + 1 if box[1] < s.n_rows else s.n_rows
         s.c0 = box[2] - 1 if box[2] > 0 else 0
         s.c1 = box[3] + 1 if box[3] < s.n_cols else s.n_cols
+        s.b0, s.b1 = box[0], box[1]
+    if spans is not None:
+        sp = spans
+        s.spans = &sp[0, 0]
     s.g, s.dx, s.dy, s.dt, s.thin_layer = g, dx, dy, dt, thin_layer
     return s
 
 
 def plastic_solve(double[:, :, ::1] U, const double[:, :, ::1] T, const int8_t[:, ::1] status,
                   const int8_t[:, ::1] moving, const double[:, ::1] mu, const double[:, ::1] table,
-                  tuple work, tuple parameters, const int64_t[::1] box, int threads=1):
+                  tuple work, tuple parameters, const int64_t[::1] box, const int64_t[:, ::1] spans=None,
+                  int threads=1):
     """Solve the stress of the yield set on the region's faces after an explicit stage, in place on U's momentum.
 
     Parameters
@@ -779,6 +814,7 @@ def plastic_solve(double[:, :, ::1] U, const double[:, :, ::1] T, const int8_t[:
         velocity change (m/s) that ends the iterations and the exact-rest fraction of one
         step's friction.
     box : the region's rows and columns (``FlowSolver.box``).
+    spans : the region's columns on each row (``FlowSolver.spans``); None: the box's on every row.
     threads : OpenMP threads of the passes.
 
     Returns
@@ -789,7 +825,7 @@ def plastic_solve(double[:, :, ::1] U, const double[:, :, ::1] T, const int8_t[:
     cdef double g, dx, dy, thin_layer, dt, tol, snap
     cdef int max_iter
     g, dx, dy, thin_layer, dt, max_iter, tol, snap = parameters
-    cdef Solve s = _solve_of(U, T, status, work, box, g, dx, dy, dt, thin_layer)
+    cdef Solve s = _solve_of(U, T, status, work, box, spans, g, dx, dy, dt, thin_layer)
     s.ys = yield_set_of(table)
     cdef Py_ssize_t r
     cdef int it = 0
@@ -861,7 +897,7 @@ cdef double _energy_row(const Solve* s, Py_ssize_t ku, Py_ssize_t r) noexcept no
     """sum H |u|_G^2 of row r's active cells, u in cell parts ku.."""
     cdef Py_ssize_t c, i
     cdef double e = 0.0
-    for c in range(s.c0, s.c1):
+    for c in range(_lo(s, r), _hi(s, r)):
         if _free(s, r, c):
             i = r * s.n_cols + c
             e = e + s.U[_MASS * s.plane + i] * _metric(
@@ -878,7 +914,7 @@ cdef void _project_row(const Solve* s, Py_ssize_t k, Py_ssize_t r) noexcept nogi
         xf = family == 0
         if not xf and r + 1 >= s.r1:
             break
-        for c in range(s.c0, s.c1 - 1 if xf else s.c1):
+        for c in range(_lo(s, r), _hi(s, r) - 1 if xf else _hi(s, r)):
             if _face_on(s, xf, r, c):
                 _project(s, xf, k, r, c, _face(s, xf, k, r, c)[0], _face(s, xf, k + 1, r, c)[0],
                          _face(s, xf, k + 2, r, c)[0])
@@ -886,7 +922,7 @@ cdef void _project_row(const Solve* s, Py_ssize_t k, Py_ssize_t r) noexcept nogi
 
 cdef void _copy_cells_row(const Solve* s, Py_ssize_t k_from, Py_ssize_t k_to, Py_ssize_t r) noexcept nogil:
     cdef Py_ssize_t c
-    for c in range(s.c0, s.c1):
+    for c in range(_lo(s, r), _hi(s, r)):
         if _free(s, r, c):
             _cell(s, k_to, r, c)[0] = _cell(s, k_from, r, c)[0]
             _cell(s, k_to + 1, r, c)[0] = _cell(s, k_from + 1, r, c)[0]
@@ -953,7 +989,7 @@ def stencils(double[:, :, ::1] U, const double[:, :, ::1] T, const int8_t[:, ::1
     ``work`` is the solver's (its face frames set by ``face_frames``).
     """
     act, C, FXp, FYp = work[:4]
-    cdef Solve s = _solve_of(U, T, status, work, None, g, dx, dy, 1.0, thin_layer)
+    cdef Solve s = _solve_of(U, T, status, work, None, None, g, dx, dy, 1.0, thin_layer)
     cdef Py_ssize_t r, c, k
     cdef int family
     cdef bint xf

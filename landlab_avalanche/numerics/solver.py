@@ -339,7 +339,7 @@ class FlowSolver:
             iterations, e_start, e_end = plastic_solve(
                 U, T, status, self.moving, self.mu, self.yield_set, self.plastic_work,
                 (self.g, self.dx, self.dy, max(self.thin_layer, self.plastic_layer), dt, self.plastic_iterations, self.plastic_tolerance,
-                 self.plastic_snap), box, self.threads,
+                 self.plastic_snap), box, spans, self.threads,
             )
             self.plastic_stats.add(iterations, e_start, e_end)
             return out
