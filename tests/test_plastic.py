@@ -77,7 +77,7 @@ def test_a_solve_never_adds_kinetic_energy(max_iter, warm):
     before = _energy(s)
     iterations, e_start, e_end = plastic_solve(
         s.U, s.T, s.status, s.moving, s.mu, s.yield_set, s.plastic_work,
-        (s.g, s.dx, s.dy, 1e-6, 0.05, max_iter, 0.0, 0.0), s.box, s.spans, 1,
+        (s.g, s.dx, s.dy, 1e-6, 0.05, max_iter, 0.0, 0.0, 0.0), s.box, s.spans, 1,
     )
     after = _energy(s)
     assert iterations == max_iter
@@ -111,7 +111,7 @@ def test_one_and_two_threads_give_the_same_bits():
         s.QY[...] = s.H * rng.normal(scale=3.0, size=s.shape)
         s.plastic_work[5][2] = 0.05 * s.H  # a friction bound
         out = plastic_solve(s.U, s.T, s.status, s.moving, s.mu, s.yield_set, s.plastic_work,
-                            (s.g, s.dx, s.dy, 1e-6, 0.05, 10, 0.0, 1e-3), s.box, s.spans, threads)
+                            (s.g, s.dx, s.dy, 1e-6, 0.05, 10, 0.0, 0.0, 1e-3), s.box, s.spans, threads)
         results.append((out, s.U.copy(), s.plastic_work[2][:3].copy(), s.plastic_work[3][:3].copy()))
     (o1, *a1), (o2, *a2) = results
     assert o1 == o2

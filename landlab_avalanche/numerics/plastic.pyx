@@ -809,10 +809,10 @@ def plastic_solve(double[:, :, ::1] U, const double[:, :, ::1] T, const int8_t[:
         the cell parts (``codes.CellPart``), the X- and Y-face parts (``codes.FacePart``; the
         stress and the frame are kept between calls), a scratch of one float per row, and the
         stage's gravity and friction (``sources.stage_loads``, from the stage's input state).
-    parameters : ``(g, dx, dy, thin_layer, dt, max_iter, tol, snap)``: gravity (m/s2), cell
-        sizes (m), the thin-layer depth (m), the stage's step (s), the iteration budget, the
-        velocity change (m/s) that ends the iterations and the exact-rest fraction of one
-        step's friction.
+    parameters : ``(g, dx, dy, thin_layer, dt, max_iter, tol, relative, snap)``: gravity (m/s2),
+        cell sizes (m), the thin-layer depth (m), the stage's step (s), the iteration budget, the
+        velocity change (m/s) that ends the iterations, or ``relative`` times the fastest trial
+        speed if that is larger, and the exact-rest fraction of one step's friction.
     box : the region's rows and columns (``FlowSolver.box``).
     spans : the region's columns on each row (``FlowSolver.spans``); None: the box's on every row.
     threads : OpenMP threads of the passes.
@@ -822,9 +822,10 @@ def plastic_solve(double[:, :, ::1] U, const double[:, :, ::1] T, const int8_t[:
     (iterations, energy_start, energy_end) : the iterations made and twice the kinetic
         energy per unit cell area (m3/s2, sum of H |u|^2) of the trial velocity and after the solve.
     """
-    cdef double g, dx, dy, thin_layer, dt, tol, snap
+    cdef double g, dx, dy, thin_layer, dt, tol, snap, relative, speed_max
     cdef int max_iter
-    g, dx, dy, thin_layer, dt, max_iter, tol, snap = parameters
+    cdef Py_ssize_t c, i
+    g, dx, dy, thin_layer, dt, max_iter, tol, relative, snap = parameters
     cdef Solve s = _solve_of(U, T, status, work, box, spans, g, dx, dy, dt, thin_layer)
     s.ys = yield_set_of(table)
     cdef Py_ssize_t r
@@ -847,6 +848,15 @@ def plastic_solve(double[:, :, ::1] U, const double[:, :, ::1] T, const int8_t[:
             _walls_row(&s, USTAR_X, UY_X, r)
             s.row_sum[r] = _energy_row(&s, UY_X, r)
         e_star = _sum_rows(&s)
+        # the velocity change that ends the iterations: ``tol``, or ``relative`` times the fastest trial speed
+        speed_max = 0.0
+        for r in range(s.r0, s.r1):
+            for c in range(_lo(&s, r), _hi(&s, r)):
+                if _free(&s, r, c):
+                    i = r * s.n_cols + c
+                    speed_max = max(speed_max, _metric(_cell(&s, UY_X, r, c)[0], _cell(&s, UY_Y, r, c)[0],
+                                                       s.T[_BX * s.plane + i], s.T[_BY * s.plane + i]))
+        tol = max(tol, relative * sqrt(speed_max))
         for r in prange(s.r0, s.r1, num_threads=threads, schedule="static"):
             _project_row(&s, S_XX, r)
         e_warm = _velocities(&s, S_XX, VS_X, threads)

@@ -129,6 +129,9 @@ PARALLEL_MIN_CELLS = 10_000
 #: step's friction (mu g cos(beta) dt) after a solve or the Heun average stops (PLASTIC.md 3.5).
 PLASTIC_ITERATIONS = 10
 PLASTIC_TOLERANCE = 1e-6
+#: ... or, if larger, this fraction of the fastest trial speed (a flow at 10 m/s stops iterating below 1 cm/s of
+#: change; a deposit, whose speeds are small, iterates to the budget)
+PLASTIC_RELATIVE = 1e-3
 PLASTIC_SNAP = 1e-3
 #: Cells thinner than this (m; or than thin_layer if thicker) carry no stress in the solve: the face stress of a
 #: thick neighbour would otherwise give a film a force of order S_f / dx on a tiny mass (PLASTIC.md 8.2).
@@ -228,6 +231,7 @@ class FlowSolver:
         self.plastic_iterations = PLASTIC_ITERATIONS
         self.plastic_tolerance = PLASTIC_TOLERANCE
         self.plastic_snap = PLASTIC_SNAP
+        self.plastic_relative = PLASTIC_RELATIVE
         self.plastic_layer = PLASTIC_LAYER
         self.plastic_stats = PlasticStats()
 
@@ -338,8 +342,8 @@ class FlowSolver:
             )
             iterations, e_start, e_end = plastic_solve(
                 U, T, status, self.moving, self.mu, self.yield_set, self.plastic_work,
-                (self.g, self.dx, self.dy, max(self.thin_layer, self.plastic_layer), dt, self.plastic_iterations, self.plastic_tolerance,
-                 self.plastic_snap), box, spans, self.threads,
+                (self.g, self.dx, self.dy, max(self.thin_layer, self.plastic_layer), dt, self.plastic_iterations,
+                 self.plastic_tolerance, self.plastic_relative, self.plastic_snap), box, spans, self.threads,
             )
             self.plastic_stats.add(iterations, e_start, e_end)
             return out
