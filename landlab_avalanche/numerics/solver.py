@@ -52,6 +52,15 @@ sources and friction.  Applying the sources with the mass held fixed makes
 the velocity change of every cell exactly that of the law, also where the
 fluxes are filling or draining a cell.
 
+With the yield criterion solved on its yield set (``yield_set``, the default
+law) the sub-step is different: each of the two Heun stages is the explicit
+stage at K = 1, then ``plastic.plastic_solve`` - the face stress tensors in
+the yield set, with gravity and basal friction from the stage's input state
+(``sources.stage_loads``) - and after the Heun average a cell slower than a
+thousandth of one step's friction stops (``plastic.snap_to_rest``); there are
+no half steps of sources (they would push a held cell after the solve, and a
+deposit on a bed steeper than delta would creep: PLASTIC.md 8.1).
+
 Rest and walls
 --------------
 A wall (closed node) takes up whatever a cell pushes or moves into it
