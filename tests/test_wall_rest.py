@@ -84,7 +84,7 @@ def test_wedge_against_the_lower_wall_stops(earth_pressure, ds, thin_layer):
 
 @pytest.mark.parametrize("ds, prototype", [(1.0, 15.30), (0.5, 14.73)])
 def test_wedge_sliding_onto_the_wall_stops_under_the_yield_set(ds, prototype):
-    """The block of PLASTIC.md 3.5 (released 70 m above the wall) slides onto it and stops for good.
+    """A block released 70 m above the wall slides onto it and stops for good.
 
     The independent figures: the numpy prototype of the same method (friction and stress solved together
     in each stage) stops at 15.30 s on 1 m cells and 14.73 s on 0.5 m cells; the deposit is flat-topped

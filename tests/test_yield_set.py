@@ -185,7 +185,7 @@ def test_section_extremes_against_a_dense_search(criterion):
 
 @pytest.mark.parametrize("criterion, lo, hi", [("matsuoka_nakai", 0.2217, 4.511), ("mohr_coulomb", 0.2710, 3.690)])
 def test_section_extremes_published(criterion, lo, hi):
-    """PLASTIC.md 1.3: the 1-D (plane-strain) range of K_xx at phi = 35 deg."""
+    """The 1-D (plane-strain) range of K_xx at phi = 35 deg."""
     smallest, largest = section_extremes(_table(criterion))
     assert round(smallest, 4) == lo and round(largest, 3) == hi
     if criterion == "mohr_coulomb":  # (1 -+ sin phi) / (1 +- sin phi)

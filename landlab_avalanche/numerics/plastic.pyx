@@ -6,8 +6,8 @@ OpenMP threads, each row writing only its own faces or cells and the energy
 summed row by row in order, so the results do not depend on the number of
 threads.
 
-The problem (PLASTIC.md, sections 3.2-3.4; the README's "our reading")
-----------------------------------------------------------------------
+The problem (the README's "What of the model is our reading")
+-------------------------------------------------------------
 After the explicit stage at K = 1 (``advection.flux_stage``) every wet cell
 that may move has its trial velocity u* = Q* / H* and its final mass H* of
 the stage.  On every X and Y face between two such cells (the *active*

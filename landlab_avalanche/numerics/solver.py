@@ -59,7 +59,7 @@ the yield set, with gravity and basal friction from the stage's input state
 (``sources.stage_loads``) - and after the Heun average a cell slower than a
 thousandth of one step's friction stops (``plastic.snap_to_rest``); there are
 no half steps of sources (they would push a held cell after the solve, and a
-deposit on a bed steeper than delta would creep: PLASTIC.md 8.1).
+deposit on a bed steeper than delta would creep, measured).
 
 Rest and walls
 --------------
@@ -133,9 +133,9 @@ from .wet_region import cfl_rate, track_wet_region
 #: waking the OpenMP threads costs more than they gain on a small flow (benchmarks/threads.py).
 PARALLEL_MIN_CELLS = 10_000
 
-#: The plastic solve's iteration budget per stage (PLASTIC.md 3.6: below 5 the truncation shows), the velocity
+#: The plastic solve's iteration budget per stage (5 left a block the wall can hold sliding, measured), the velocity
 #: change that ends it earlier (m/s), and the exact-rest threshold: a cell slower than this fraction of one
-#: step's friction (mu g cos(beta) dt) after a solve or the Heun average stops (PLASTIC.md 3.5).
+#: step's friction (mu g cos(beta) dt) after a solve or the Heun average stops.
 PLASTIC_ITERATIONS = 10
 PLASTIC_TOLERANCE = 1e-6
 #: ... or, if larger, this fraction of the fastest trial speed (a flow at 10 m/s stops iterating below 1 cm/s of
@@ -143,7 +143,7 @@ PLASTIC_TOLERANCE = 1e-6
 PLASTIC_RELATIVE = 1e-3
 PLASTIC_SNAP = 1e-3
 #: Cells thinner than this (m; or than thin_layer if thicker) carry no stress in the solve: the face stress of a
-#: thick neighbour would otherwise give a film a force of order S_f / dx on a tiny mass (PLASTIC.md 8.2).
+#: thick neighbour would otherwise give a film a force of order S_f / dx on a tiny mass.
 PLASTIC_LAYER = 0.01
 
 
@@ -430,7 +430,7 @@ class FlowSolver:
             self.k_rest[1], self.thin_layer, dt, self.dx, self.dy, self.box, self.spans, self.threads,
         )
         if self.yield_set is not None:
-            # gravity and friction inside each stage, with the stress (PLASTIC.md 8.1): split half steps
+            # gravity and friction inside each stage, with the stress: split half steps
             # would push a held cell after the solve, and a deposit on a bed steeper than delta would creep
             save_state(self.U, self.U0, self.box, self.spans)
             out1 = self._implicit_stage(dt)

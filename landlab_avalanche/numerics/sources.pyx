@@ -159,7 +159,7 @@ def stage_loads(const double[:, :, ::1] U, const double[:, :, ::1] T, const doub
     that ``classify_motion`` held (REST), dry and thin cells get 0.  The solve
     (``plastic.plastic_solve``) adds the pull and takes friction as a bound
     on each cell's speed change together with the stress, so that a deposit
-    held by its neighbours and walls stops exactly (PLASTIC.md 8.1).
+    held by its neighbours and walls stops exactly.
     """
     cdef Py_ssize_t r, c, r0 = box[0], r1 = box[1]
     if threads < 1:
