@@ -71,3 +71,23 @@ cdef inline (Py_ssize_t, Py_ssize_t) pair_span(const int64_t* spans, Py_ssize_t 
     if b1 <= b0:
         return a0, a1
     return (a0 if a0 < b0 else b0), (a1 if a1 > b1 else b1)
+
+
+cdef inline (double, double, double, double) bed_frame(double b_x, double b_y, bint downslope) noexcept nogil:
+    """Horizontal components (e1_X, e1_Y, e2_X, e2_Y) of an orthonormal frame of the bed's tangent plane.
+
+    A bed-parallel vector with horizontal components (w^X, w^Y) is the 3D
+    vector (w^X, w^Y, b_X w^X + b_Y w^Y); lengths and angles are those of
+    the 3D vectors (bed metric ``G_ij = delta_ij + b_i b_j``).  With
+    ``downslope`` e1 points down the fall line and e2 across it (horizontal);
+    on flat ground, or without ``downslope``, e1 is the bed direction over
+    the grid's X axis and e2 the one orthogonal to it on the bed.
+    """
+    cdef double slope2 = b_x * b_x + b_y * b_y, norm, scale, g_xx, f
+    if downslope and slope2 > 1e-24:
+        norm = sqrt(slope2)
+        scale = 1.0 / (norm * sqrt(1.0 + slope2))
+        return -b_x * scale, -b_y * scale, -b_y / norm, b_x / norm
+    g_xx = 1.0 + b_x * b_x
+    f = sqrt(g_xx / (g_xx + b_y * b_y))
+    return 1.0 / sqrt(g_xx), 0.0, -b_x * b_y / g_xx * f, f

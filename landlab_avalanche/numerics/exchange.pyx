@@ -13,7 +13,7 @@ from libc.stdint cimport int8_t, int64_t
 
 from ..physics._earth_pressure cimport savage_hutter_k, yield_criterion_tensor
 from .._compare cimport larger, smaller
-from ._bed cimport bed_dot, pair_span
+from ._bed cimport bed_dot, bed_frame, pair_span
 
 from .codes import B_X, B_Y, CORE, COS_BETA, MASS, MOMENTUM_X, MOMENTUM_Y, P_XX, P_YY
 
@@ -117,26 +117,6 @@ cdef inline (double, double) _along_face(const Faces* f, Py_ssize_t i) noexcept 
     )
 
 
-cdef inline (double, double, double, double) _bed_frame(double b_x, double b_y, bint downslope) noexcept nogil:
-    """Horizontal components (e1_X, e1_Y, e2_X, e2_Y) of an orthonormal frame of the bed's tangent plane.
-
-    A bed-parallel vector with horizontal components (w^X, w^Y) is the 3D
-    vector (w^X, w^Y, b_X w^X + b_Y w^Y); lengths and angles are those of
-    the 3D vectors (bed metric ``G_ij = delta_ij + b_i b_j``).  With
-    ``downslope`` e1 points down the fall line and e2 across it (horizontal);
-    on flat ground, or without ``downslope``, e1 is the bed direction over
-    the grid's X axis and e2 the one orthogonal to it on the bed.
-    """
-    cdef double slope2 = b_x * b_x + b_y * b_y, norm, scale, g_xx, f
-    if downslope and slope2 > 1e-24:
-        norm = sqrt(slope2)
-        scale = 1.0 / (norm * sqrt(1.0 + slope2))
-        return -b_x * scale, -b_y * scale, -b_y / norm, b_x / norm
-    g_xx = 1.0 + b_x * b_x
-    f = sqrt(g_xx / (g_xx + b_y * b_y))
-    return 1.0 / sqrt(g_xx), 0.0, -b_x * b_y / g_xx * f, f
-
-
 cdef inline (double, double, double) _deviatoric_tensor(double d_xx, double d_xy, double d_yx, double d_yy,
                                                         double b_x, double b_y, const Law* law,
                                                         double cohesion_ratio, double tan_delta) noexcept nogil:
@@ -144,7 +124,7 @@ cdef inline (double, double, double) _deviatoric_tensor(double d_xx, double d_xy
 
     ``d_jk = d u^j / d X^k`` are the horizontal derivatives of the velocity
     components (1/s), ``b_x``, ``b_y`` the bed gradient.  In an orthonormal
-    bed frame E (``_bed_frame``; rows e_a) the velocity gradient on bed
+    bed frame E (``_bed.bed_frame``; rows e_a) the velocity gradient on bed
     lengths is ``L = E G D E^T`` (G the bed metric, D = d_jk), its strain
     rate ``gd_ab = L_ab + L_ba``; the law gives the tensor K_ab there
     (yield criterion: ``yield_criterion_tensor``, shear included, any frame;
@@ -155,7 +135,7 @@ cdef inline (double, double, double) _deviatoric_tensor(double d_xx, double d_xy
     inverse metric g^ij of ``pressure_force``).
     """
     cdef double e1x, e1y, e2x, e2y, k11, k22, k12
-    e1x, e1y, e2x, e2y = _bed_frame(b_x, b_y, law.model == 2)
+    e1x, e1y, e2x, e2y = bed_frame(b_x, b_y, law.model == 2)
     cdef double g_xx = 1.0 + b_x * b_x
     cdef double g_xy = b_x * b_y
     cdef double g_yy = 1.0 + b_y * b_y

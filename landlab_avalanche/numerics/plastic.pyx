@@ -55,6 +55,7 @@ from libc.stdint cimport int8_t, int64_t
 import numpy as np
 
 from ..physics._yield_set cimport YieldSet, project_tensor, support_tensor, yield_set_of
+from ._bed cimport bed_dot, bed_frame, bed_norm
 
 from .codes import (
     B_X, B_Y, CLOSED, CORE, COS_BETA, MASS, MOMENTUM_X, MOMENTUM_Y, MOVING, PUSHED, CellPart, FacePart,
@@ -297,15 +298,15 @@ cdef inline (double, double) _wall_projection(const Solve* s, Py_ssize_t r, Py_s
     # onto u^X = 0 along G^-1 e_X, onto u^Y = 0 along G^-1 e_Y, or the origin
     cx, cy = 0.0, uy - ux * ixy / ixx
     if _admissible(cx, cy, east, west, north, south):
-        d = _metric(ux - cx, uy - cy, bx, by)
+        d = _norm2(ux - cx, uy - cy, bx, by)
         if d < best:
             best, ox, oy = d, cx, cy
     cx, cy = ux - uy * ixy / iyy, 0.0
     if _admissible(cx, cy, east, west, north, south):
-        d = _metric(ux - cx, uy - cy, bx, by)
+        d = _norm2(ux - cx, uy - cy, bx, by)
         if d < best:
             best, ox, oy = d, cx, cy
-    d = _metric(ux, uy, bx, by)
+    d = _norm2(ux, uy, bx, by)
     if d < best:
         ox, oy = 0.0, 0.0
     return ox, oy
@@ -326,7 +327,7 @@ cdef inline (double, double) _admissible_velocity(const Solve* s, Py_ssize_t r, 
     bound = s.L[2 * s.plane + i]
     if bound > 0.0:
         bound = bound / s.U[_MASS * s.plane + i]
-        speed = sqrt(_metric(ux, uy, s.T[_BX * s.plane + i], s.T[_BY * s.plane + i]))
+        speed = bed_norm(ux, uy, s.T[_BX * s.plane + i], s.T[_BY * s.plane + i])
         if speed <= bound:
             return 0.0, 0.0
         f = 1.0 - bound / speed
@@ -334,14 +335,13 @@ cdef inline (double, double) _admissible_velocity(const Solve* s, Py_ssize_t r, 
     return ux, uy
 
 
+cdef inline double _norm2(double ux, double uy, double bx, double by) noexcept nogil:
+    """|u|_G^2 of a bed vector from its horizontal components (``_bed.bed_dot`` of u with itself)."""
+    return bed_dot(ux, uy, ux, uy, bx, by)
+
+
 cdef inline bint _admissible(double ux, double uy, bint east, bint west, bint north, bint south) noexcept nogil:
     return not ((ux > 0.0 and east) or (ux < 0.0 and west) or (uy > 0.0 and north) or (uy < 0.0 and south))
-
-
-cdef inline double _metric(double ux, double uy, double bx, double by) noexcept nogil:
-    """|u|_G^2 of a bed vector from its horizontal components."""
-    cdef double uz = bx * ux + by * uy
-    return ux * ux + uy * uy + uz * uz
 
 
 # ------------------------------------------------------------------ passes (one row each)
@@ -441,7 +441,7 @@ cdef void _velocity_row(const Solve* s, Py_ssize_t kv, Py_ssize_t r) noexcept no
         _cell(s, kv, r, c)[0] = vx
         _cell(s, kv + 1, r, c)[0] = vy
         px, py = _admissible_velocity(s, r, c, vx, vy)
-        e = e + h * _metric(px, py, bx, by)
+        e = e + h * _norm2(px, py, bx, by)
     s.row_sum[r] = e
 
 
@@ -750,7 +750,7 @@ cdef void _finish_row(Solve* s, const double* mu, double snap, Py_ssize_t r) noe
         i = r * s.n_cols + c
         ux, uy = _admissible_velocity(s, r, c, _cell(s, VS_X, r, c)[0], _cell(s, VS_Y, r, c)[0])
         bx, by, cosb = s.T[_BX * s.plane + i], s.T[_BY * s.plane + i], s.T[_COS * s.plane + i]
-        if _metric(ux, uy, bx, by) < (snap * mu[i] * s.g * cosb * s.dt) ** 2:
+        if _norm2(ux, uy, bx, by) < (snap * mu[i] * s.g * cosb * s.dt) ** 2:
             ux, uy = 0.0, 0.0
         h = s.U[_MASS * s.plane + i]
         s.U[_MX * s.plane + i] = h * ux
@@ -854,7 +854,7 @@ def plastic_solve(double[:, :, ::1] U, const double[:, :, ::1] T, const int8_t[:
             for c in range(_lo(&s, r), _hi(&s, r)):
                 if _free(&s, r, c):
                     i = r * s.n_cols + c
-                    speed_max = max(speed_max, _metric(_cell(&s, UY_X, r, c)[0], _cell(&s, UY_Y, r, c)[0],
+                    speed_max = max(speed_max, _norm2(_cell(&s, UY_X, r, c)[0], _cell(&s, UY_Y, r, c)[0],
                                                        s.T[_BX * s.plane + i], s.T[_BY * s.plane + i]))
         tol = max(tol, relative * sqrt(speed_max))
         for r in prange(s.r0, s.r1, num_threads=threads, schedule="static"):
@@ -910,7 +910,7 @@ cdef double _energy_row(const Solve* s, Py_ssize_t ku, Py_ssize_t r) noexcept no
     for c in range(_lo(s, r), _hi(s, r)):
         if _free(s, r, c):
             i = r * s.n_cols + c
-            e = e + s.U[_MASS * s.plane + i] * _metric(
+            e = e + s.U[_MASS * s.plane + i] * _norm2(
                 _cell(s, ku, r, c)[0], _cell(s, ku + 1, r, c)[0], s.T[_BX * s.plane + i], s.T[_BY * s.plane + i])
     return e
 
@@ -958,8 +958,8 @@ def face_frames(const double[:, ::1] b_x, const double[:, ::1] b_y, double[:, :,
 
 cdef void _frame(double[:, :, ::1] F, Py_ssize_t r, Py_ssize_t c, double bx, double by) noexcept:
     cdef double g_xx = 1.0 + bx * bx, g_xy = bx * by, g_yy = 1.0 + by * by
-    cdef double f = sqrt(g_xx / (g_xx + by * by))
-    cdef double e11 = 1.0 / sqrt(g_xx), e12 = 0.0, e21 = -bx * by / g_xx * f, e22 = f
+    cdef double e11, e12, e21, e22
+    e11, e12, e21, e22 = bed_frame(bx, by, False)
     F[E_11, r, c], F[E_12, r, c], F[E_21, r, c], F[E_22, r, c] = e11, e12, e21, e22
     F[A_11, r, c] = e11 * g_xx + e12 * g_xy
     F[A_12, r, c] = e11 * g_xy + e12 * g_yy
@@ -980,7 +980,7 @@ def snap_to_rest(double[:, :, ::1] U, const double[:, :, ::1] T, const int8_t[:,
                     continue
                 ux, uy = U[_MX, r, c] / h, U[_MY, r, c] / h
                 limit = threshold * mu[r, c] * g * T[_COS, r, c]
-                if _metric(ux, uy, T[_BX, r, c], T[_BY, r, c]) < limit * limit:
+                if _norm2(ux, uy, T[_BX, r, c], T[_BY, r, c]) < limit * limit:
                     U[_MX, r, c] = 0.0
                     U[_MY, r, c] = 0.0
 
@@ -1037,6 +1037,7 @@ def stencils(double[:, :, ::1] U, const double[:, :, ::1] T, const int8_t[:, ::1
 def _family_mask(act, bint xf):
     a = np.asarray(act)
     on, free = a != 0, a == 1
+    n_rows, n_cols = a.shape
     if xf:
-        return on[:, :-1] & on[:, 1:] & (free[:, :-1] | free[:, 1:])
-    return on[:-1] & on[1:] & (free[:-1] | free[1:])
+        return on[:, :n_cols - 1] & on[:, 1:] & (free[:, :n_cols - 1] | free[:, 1:])
+    return on[:n_rows - 1] & on[1:] & (free[:n_rows - 1] | free[1:])
