@@ -10,6 +10,7 @@ the spread at theta = 0 on the same cell size.
 
     OMP_NUM_THREADS=1 python benchmarks/frame_indifference.py [--cells 2 1] [--angles 0 30 45]
     OMP_NUM_THREADS=1 python benchmarks/frame_indifference.py --convergence
+    OMP_NUM_THREADS=1 python benchmarks/frame_indifference.py --case channel --t 5
 
 ``--convergence``: the self-convergence of the aligned cap at 4, 2, 1 and
 0.5 m cells (spreads, their changes per halving and the observed order
@@ -29,8 +30,15 @@ from landlab_avalanche import AvalancheFlow
 SLOPE, DELTA, PHI = 35.0, 25.0, 35.0
 
 
-def cap_run(theta, ds, earth_pressure, t=4.0, R=20.0, h0=4.0, half_width=80.0, **kwargs):
-    """Run the cap; returns (along spread, across spread, centre along, centre across) in bed metres."""
+def _released_cap(theta, ds, earth_pressure, t, R, h0, half_width, channel_width, **kwargs):
+    """Release a cap on the 35 deg plane (or in its channel), fall line at ``theta``, and run it; the spreads.
+
+    ``channel_width`` None: the plane; else the channel's sides rise at 30 deg
+    that far from its axis (``z = ... + rise (across / width)^2``).  Returns
+    (along spread, across spread, centre along, centre across): the
+    volume-weighted standard deviations and means of the bed coordinate
+    along the fall line and of the horizontal one across it (m).
+    """
     rot = np.radians(theta)
     c = np.cos(np.radians(SLOPE))
     travel = 0.5 * 9.81 * (np.sin(np.radians(SLOPE)) - np.tan(np.radians(DELTA)) * c) * t * t
@@ -42,7 +50,13 @@ def cap_run(theta, ds, earth_pressure, t=4.0, R=20.0, h0=4.0, half_width=80.0, *
     grid.set_closed_boundaries_at_grid_edges(True, True, True, True)
     down = grid.x_of_node * np.cos(rot) + grid.y_of_node * np.sin(rot)
     across = -grid.x_of_node * np.sin(rot) + grid.y_of_node * np.cos(rot)
-    grid.add_field("topographic__elevation", -np.tan(np.radians(SLOPE)) * down, at="node")
+    z = -np.tan(np.radians(SLOPE)) * down
+    cross_slope = 0.0
+    if channel_width is not None:
+        rise = 0.5 * channel_width * np.tan(np.radians(30.0))  # slope tan 30 deg at channel_width
+        z = z + rise * (across / channel_width) ** 2
+        cross_slope = 2.0 * rise * across / channel_width**2
+    grid.add_field("topographic__elevation", z, at="node")
     xi = down / c
     depth = grid.add_zeros("avalanche__flow_depth", at="node")
     core = grid.status_at_node == grid.BC_NODE_IS_CORE
@@ -51,17 +65,34 @@ def cap_run(theta, ds, earth_pressure, t=4.0, R=20.0, h0=4.0, half_width=80.0, *
         grid, basal_friction_angle=DELTA, internal_friction_angle=PHI, earth_pressure=earth_pressure, **kwargs
     )
     flow.run_one_step(t)
-    w = depth  # constant slope: volume is proportional to h
     edge = np.zeros(grid.shape, bool)
     edge[[1, -2], :] = True
     edge[:, [1, -2]] = True
-    assert not np.any(depth.reshape(grid.shape)[edge] > 1e-6), "the cap reached the domain edge"
+    assert not np.any(depth.reshape(grid.shape)[edge] > 1e-6), "the flow reached the domain edge"
+    # volume per node: the bed-normal thickness over cos(beta) (constant on the plane)
+    w = depth * np.sqrt(1.0 + np.tan(np.radians(SLOPE)) ** 2 + cross_slope**2)
     m = w.sum()
     cx = np.sum(w * xi) / m
     cy = np.sum(w * across) / m
     sx = np.sqrt(np.sum(w * (xi - cx) ** 2) / m)
     sy = np.sqrt(np.sum(w * (across - cy) ** 2) / m)
     return sx, sy, cx, cy
+
+
+def cap_run(theta, ds, earth_pressure, t=4.0, R=20.0, h0=4.0, half_width=80.0, **kwargs):
+    """Run the cap on the plane; returns (along spread, across spread, centre along, centre across) in bed metres."""
+    return _released_cap(theta, ds, earth_pressure, t, R, h0, half_width, None, **kwargs)
+
+
+def channel_run(theta, ds, earth_pressure, t=5.0, R=12.0, h0=3.0, width=18.0, half_width=70.0, **kwargs):
+    """A cap released in a parabolic channel falling at ``theta`` to the grid; the spreads as ``cap_run``'s.
+
+    The shear-dominated case: the channel (its sides rise at 30 deg
+    ``width`` metres from its axis) turns the spreading cap back on itself,
+    so the flow is compressed across while it stretches along and shears at
+    the sides.
+    """
+    return _released_cap(theta, ds, earth_pressure, t, R, h0, half_width, width, **kwargs)
 
 
 def cap_1d_half_length(ds, earth_pressure="yield_criterion", t=5.0, a0=80.0, h0=4.0, **kwargs):
@@ -118,6 +149,8 @@ def main():
     parser.add_argument("--laws", nargs="+", default=["hydrostatic", "yield_criterion", "savage_hutter"])
     parser.add_argument("--t", type=float, default=4.0)
     parser.add_argument("--convergence", action="store_true")
+    parser.add_argument("--case", choices=("cap", "channel"), default="cap",
+                        help="the cap on a plane, or a cap released in a parabolic channel (channel_run)")
     args = parser.parse_args()
     if args.convergence:
         convergence()
@@ -127,7 +160,8 @@ def main():
         for ds in args.cells:
             for theta in args.angles:
                 start = time.perf_counter()
-                results[law, ds, theta] = cap_run(theta, ds, law, t=args.t)
+                run = channel_run if args.case == "channel" else cap_run
+                results[law, ds, theta] = run(theta, ds, law, t=args.t)
                 sx, sy, cx, cy = results[law, ds, theta]
                 print(
                     f"{law:16s} ds={ds:4.2f} theta={theta:4.1f}  along={sx:.4f} across={sy:.4f} "

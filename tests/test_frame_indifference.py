@@ -25,7 +25,7 @@ from landlab_avalanche.physics.earth_pressure import (
 from landlab_avalanche.physics.yield_criteria import upsilon_table
 
 sys.path.insert(0, os.path.join(os.path.dirname(__file__), "..", "benchmarks"))
-from frame_indifference import cap_run  # noqa: E402
+from frame_indifference import cap_run, channel_run  # noqa: E402
 
 PHI, DELTA = 35.0, 25.0
 TABLE = upsilon_table(PHI, "matsuoka_nakai")
@@ -140,22 +140,79 @@ def test_thirty_and_sixty_degrees_are_mirror_images(law):
     np.testing.assert_allclose(s30, s60, rtol=1e-4)
 
 
-@pytest.mark.parametrize("law, bound", [("capped", 0.038), ("savage_hutter", 0.036), ("yield_criterion", 0.02)])
+@pytest.mark.parametrize("law, bound", [("capped", 0.038), ("savage_hutter", 0.036), ("yield_criterion", 0.004)])
 def test_rotation_difference_reached(law, bound):
-    # what the scheme reaches at 2 m cells (a regression bound, not the target; see the next test):
-    # the capped yield criterion 3.66 % (3.46 % before the rest rules at walls, whose held margins shift the
-    # spread a little), Savage-Hutter 3.4 %, the implicit yield set 1.2 % (30 deg) and 1.8 % (45 deg,
-    # along the fall line; across 0.15-0.21 %), against 0.19-0.25 % at K = 1
+    # what the scheme reaches at 2 m cells (a regression bound): the capped yield criterion 3.66 %,
+    # Savage-Hutter 3.4 %, the implicit yield set 0.29 % (45 deg, across; along 0.01 %), against
+    # 0.18-0.21 % at K = 1
     for theta in (30.0, 45.0, 60.0):
         assert _difference(law, theta) <= bound
     assert _difference("hydrostatic", 45.0) < 0.003
 
 
-@pytest.mark.xfail(strict=True, raises=AssertionError, reason="issue 11 target not reached: the face-wise safeguard binds (see README); the implicit yield set reaches 1.8 % along at 45 deg (2 m) and 0.9 % (1 m) against K = 1's 0.25 % and 0.05 % (issue 20 open)")
-@pytest.mark.parametrize("law", ["yield_criterion", "savage_hutter", "capped"])
+def _within_twice_k_equal_one(law, ds):
+    yardstick = max(_difference("hydrostatic", theta, ds) for theta in (30.0, 45.0, 60.0))
+    return max(_difference(law, theta, ds) for theta in (30.0, 45.0, 60.0)) <= 2.0 * yardstick
+
+
+@pytest.mark.parametrize("ds", [
+    2.0,
+    pytest.param(1.0, marks=[pytest.mark.slow, pytest.mark.xfail(
+        strict=True, raises=AssertionError,
+        reason="measured 0.095 % across at 45 deg against twice K = 1's 0.047 % (2.04 times; issue 20 open)")]),
+])
+def test_rotation_difference_of_the_yield_set_within_twice_that_of_k_equal_one(ds):
+    # the law solved on its yield set turns with the plane: measured at 45 deg 0.01 % along and 0.29 % across
+    # at 2 m (K = 1: 0.21 % and 0.18 %), 0.03 % and 0.10 % at 1 m (K = 1: 0.03 % and 0.05 %).  (Before the
+    # rest test took the inverse metric's cross term p_XY, it held the cap's upslope margin longer when the
+    # fall line was oblique to the grid: 1.2 % along at 2 m, 1.0 % at 1 m.)
+    assert _within_twice_k_equal_one("yield_criterion", ds)
+
+
+@pytest.mark.xfail(strict=True, raises=AssertionError, reason="the pointwise laws (issue 11): the face-wise safeguard of the capped yield criterion binds and Savage-Hutter's K switch between the fall line's axes (3.4-3.7 % against K = 1's 0.2 %); the yield set, solved implicitly, passes")
+@pytest.mark.parametrize("law", ["savage_hutter", "capped"])
 def test_rotation_difference_within_twice_that_of_k_equal_one(law):
-    yardstick = max(_difference("hydrostatic", theta) for theta in (30.0, 45.0, 60.0))
-    assert max(_difference(law, theta) for theta in (30.0, 45.0, 60.0)) <= 2.0 * yardstick
+    assert _within_twice_k_equal_one(law, 2.0)
+
+
+# ------------------------------------------------------------------ the shear-dominated case: a channel
+_CHANNEL_RUNS = {}
+
+
+def _channel_difference(law, theta, ds):
+    """Largest relative difference (-) of the channel flow's spreads at theta to the aligned run (``channel_run``)."""
+    for angle in (0.0, theta):
+        if (law, angle, ds) not in _CHANNEL_RUNS:
+            name, kwargs = _LAWS.get(law, (law, {}))
+            _CHANNEL_RUNS[law, angle, ds] = np.array(channel_run(angle, ds, name, **kwargs)[:2])
+    return float(np.max(np.abs(_CHANNEL_RUNS[law, theta, ds] / _CHANNEL_RUNS[law, 0.0, ds] - 1.0)))
+
+
+@pytest.mark.parametrize("ds, bound", [(2.0, 0.016), (1.0, 0.005)])
+def test_channel_flow_turns_with_the_grid_under_the_yield_set(ds, bound):
+    # a cap in a parabolic channel: compressed across by the sides while it stretches along, sheared at the
+    # edges.  Measured at 30 and 45 deg: the implicit yield set 1.37 % (2 m) and 0.37 % (1 m, across), K = 1
+    # 0.54 % and 0.17 %, the capped pointwise law 15.9 % and 12.9 %: the case the pointwise law fails
+    worst = max(_channel_difference("yield_criterion", theta, ds) for theta in (30.0, 45.0))
+    assert worst <= bound
+    assert max(_channel_difference("capped", theta, ds) for theta in (30.0, 45.0)) > 5.0 * worst
+
+
+@pytest.mark.xfail(strict=True, raises=AssertionError, reason="measured: the channel's across spread at 45 deg "
+                   "differs 2.5 times as much as K = 1's at 2 m (1.37 % against 0.54 %) and 2.3 times at 1 m "
+                   "(0.37 % against 0.17 %); the differences lie inside the flow, where it is compressed across "
+                   "(issue 20 open)")
+@pytest.mark.parametrize("ds", [2.0, 1.0])
+def test_channel_flow_within_twice_the_rotation_difference_of_k_equal_one(ds):
+    yardstick = max(_channel_difference("hydrostatic", theta, ds) for theta in (30.0, 45.0))
+    assert max(_channel_difference("yield_criterion", theta, ds) for theta in (30.0, 45.0)) <= 2.0 * yardstick
+
+
+def test_channel_flow_mirror_and_quarter_turn():
+    # 90 deg swaps the grid's axes and 60 deg mirrors 30 deg: the same flow to round-off
+    assert _channel_difference("yield_criterion", 90.0, 2.0) < 1e-4
+    s30, s60 = (np.array(channel_run(theta, 2.0, "yield_criterion")[:2]) for theta in (30.0, 60.0))
+    np.testing.assert_allclose(s30, s60, rtol=1e-4)
 
 
 # ------------------------------------------------------------------ convergence with the cell size

@@ -19,6 +19,17 @@ cdef inline double bed_pull(double h, double g, double cos_beta) noexcept nogil:
     return -h * g * cos_beta * cos_beta
 
 
+cdef inline double pressure_xy(double p_xx, double p_yy, double b_x, double b_y, double cos_beta) noexcept nogil:
+    """p_XY of a cell from its p_XX and p_YY (``FlowSolver.set_terrain``): g^XY 0.5 (K_X + K_Y), K_X = p_XX / g^XX.
+
+    The pressure's push is G^-1 grad p: on a bed that falls obliquely to the
+    grid (b_X b_Y != 0) the inverse metric couples the axes, and the push
+    along X takes p_XY times the thickness's slope along Y.
+    """
+    cdef double cos2 = cos_beta * cos_beta
+    return -b_x * b_y * cos2 * 0.5 * (p_xx / (1.0 - b_x * b_x * cos2) + p_yy / (1.0 - b_y * b_y * cos2))
+
+
 cdef enum:
     #: Landlab's NodeStatus.CLOSED (codes.CLOSED; advection.pyx checks that they agree at import)
     WALL = 4

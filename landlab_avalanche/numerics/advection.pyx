@@ -12,7 +12,7 @@ from libc.math cimport nextafterf, sqrt
 from libc.stdint cimport int8_t, int64_t
 
 from .._compare cimport larger, smaller
-from ._bed cimport CORE_NODE, WALL, neighbour, pair_span, wall_reaction
+from ._bed cimport CORE_NODE, WALL, neighbour, pair_span, pressure_xy, wall_reaction
 from .exchange cimport Faces, Law, exchange_row, faces_of_state, law_of
 from .fluxes cimport central_upwind
 from .reconstruct cimport limited_slope
@@ -351,13 +351,10 @@ def update_mass(double[:, :, ::1] U, const int8_t[:, ::1] status, const double[:
 
 
 cdef inline double _pxy(const double* T, Py_ssize_t plane, Py_ssize_t n_cols, Py_ssize_t r, Py_ssize_t c) noexcept nogil:
-    """p_XY of a cell from its p_XX and p_YY: g^XY 0.5 (K_X + K_Y) with K_X = p_XX / g^XX (weights > 0)."""
+    """p_XY of a cell (``_bed.pressure_xy``) from the packed terrain."""
     cdef Py_ssize_t i = r * n_cols + c
-    cdef double cos2 = T[_COS * plane + i] * T[_COS * plane + i]
-    cdef double bx = T[_BX * plane + i]
-    cdef double by = T[_BY * plane + i]
-    return -bx * by * cos2 * 0.5 * (T[_PXX * plane + i] / (1.0 - bx * bx * cos2)
-                                    + T[_PYY * plane + i] / (1.0 - by * by * cos2))
+    return pressure_xy(T[_PXX * plane + i], T[_PYY * plane + i], T[_BX * plane + i], T[_BY * plane + i],
+                       T[_COS * plane + i])
 
 
 cdef inline double _difference(const double* H, const int8_t* status, const int8_t* rest, Py_ssize_t n_cols,

@@ -9,7 +9,7 @@ from libc.stdint cimport int8_t, int64_t
 
 from ..physics._friction cimport basal_law
 from .._compare cimport larger, smaller
-from ._bed cimport bed_dot, bed_norm, bed_pull, neighbour
+from ._bed cimport bed_dot, bed_norm, bed_pull, neighbour, pressure_xy
 
 from .codes import (
     AT_REST, B_X, B_Y, CLOSED, CORE, COS_BETA, IN_MOTION, MASS, MOMENTUM_X, MOMENTUM_Y, MOVING, P_XX, P_YY, PUSHED,
@@ -74,23 +74,27 @@ cdef inline double _resting_drive(const double[:, :, ::1] U, const double[:, :, 
                                   double dy) noexcept nogil:
     """Largest driving force (per unit horizontal area, m2/s2) on a cell at rest, pressure and gravity.
 
-    The pressure pushes a cell along an axis with its surface slope there:
-    the centred difference, ``p H (H_west - H_east) / dx`` (as the flux
-    stages apply it; one-sided from the inside at a wall), except at a crest
-    along that axis (the cell higher than both neighbours), where the
-    centred difference vanishes and the mass is pushed down either side with
-    its one-sided slope, ``2 p H (H - H_neighbour) / dx``.  The drive is the
-    largest, over the choices of one push per axis (at a peak, a crest along
-    both axes, one push at a time), of the force that remains after the
-    walls beside the cell have taken what leans on them
-    (``_bed.wall_reaction``) and after the material has taken the lateral
-    stress that suits it best: at rest the earth-pressure coefficient may lie
-    anywhere between ``k_lo`` (active) and ``k_hi`` (passive), 1 for the
-    hydrostatic law (``_least_drive``).  So a hair-thin margin cell feels
-    the slope of the heap it lies against, the tip of a heap its surface
-    slope, a spike of deposited mass collapses unless its active push is
-    held, and a wedge on a bed steeper than delta that thickens toward a
-    wall or a deposit below it is held.
+    The pressure pushes a cell with the thickness's slope along each axis:
+    the centred difference ``(H_west - H_east) / 2 dx`` (as the flux stages
+    apply it; one-sided from the inside at a wall), except at a crest along
+    that axis (the cell higher than both neighbours), where the centred
+    difference vanishes and the mass is pushed down either side with its
+    one-sided slope ``(H - H_neighbour) / dx``.  The push is the flux
+    stages' ``2 H G^-1``-weighted one, ``2 H (p_XX s_X + p_XY s_Y, p_XY s_X
+    + p_YY s_Y)`` for the slopes s (``_bed.pressure_xy``: on a bed falling
+    obliquely to the grid the axes are coupled), so the test does not depend
+    on how the grid lies on the slope.  The drive is the largest, over the
+    choices of one slope per axis (at a peak, a crest along both axes, one
+    axis at a time), of the force that remains after the walls beside the
+    cell have taken what leans on them (``_bed.wall_reaction``) and after
+    the material has taken the lateral stress that suits it best: at rest
+    the earth-pressure coefficient may lie anywhere between ``k_lo``
+    (active) and ``k_hi`` (passive), 1 for the hydrostatic law
+    (``_least_drive``).  So a hair-thin margin cell feels the slope of the
+    heap it lies against, the tip of a heap its surface slope, a spike of
+    deposited mass collapses unless its active push is held, and a wedge on
+    a bed steeper than delta that thickens toward a wall or a deposit below
+    it is held.
     """
     cdef const double* H = &U[_MASS, 0, 0]
     cdef const int8_t* st = &status[0, 0]
@@ -102,15 +106,17 @@ cdef inline double _resting_drive(const double[:, :, ::1] U, const double[:, :, 
     cdef double gx = pull * bx
     cdef double gy = pull * by
     cdef double two_h = 2.0 * h
-    # pushes toward each neighbour
-    cdef double east = two_h * T[_PXX, r, c] * (h - neighbour(H, st, n_cols, r, c + 1, h)) / dx
-    cdef double west = two_h * T[_PXX, r, c] * (h - neighbour(H, st, n_cols, r, c - 1, h)) / dx
-    cdef double north = two_h * T[_PYY, r, c] * (h - neighbour(H, st, n_cols, r + 1, c, h)) / dy
-    cdef double south = two_h * T[_PYY, r, c] * (h - neighbour(H, st, n_cols, r - 1, c, h)) / dy
+    cdef double pxx = T[_PXX, r, c], pyy = T[_PYY, r, c]
+    cdef double pxy = pressure_xy(pxx, pyy, bx, by, T[_COS, r, c])
+    # the thickness's fall toward each neighbour (1 / m of thickness, m)
+    cdef double east = (h - neighbour(H, st, n_cols, r, c + 1, h)) / dx
+    cdef double west = (h - neighbour(H, st, n_cols, r, c - 1, h)) / dx
+    cdef double north = (h - neighbour(H, st, n_cols, r + 1, c, h)) / dy
+    cdef double south = (h - neighbour(H, st, n_cols, r - 1, c, h)) / dy
     cdef bint w_e = status[r, c + 1] == _CLOSED, w_w = status[r, c - 1] == _CLOSED
     cdef bint w_n = status[r + 1, c] == _CLOSED, w_s = status[r - 1, c] == _CLOSED
     cdef bint crest_x, crest_y
-    cdef double fx0, fx1, fy0, fy1
+    cdef double sx0, sx1, sy0, sy1
     # at a wall the surface continues its slope from the inside (as in ``advection._difference``)
     if w_e and not w_w:
         east = -west
@@ -124,25 +130,33 @@ cdef inline double _resting_drive(const double[:, :, ::1] U, const double[:, :, 
     crest_y = north > 0.0 and south > 0.0
     if crest_x and crest_y:
         return larger(
-            larger(_least_drive(gx, gy, east, 0.0, k_lo, k_hi, bx, by, w_e, w_w, w_n, w_s),
-                   _least_drive(gx, gy, -west, 0.0, k_lo, k_hi, bx, by, w_e, w_w, w_n, w_s)),
-            larger(_least_drive(gx, gy, 0.0, north, k_lo, k_hi, bx, by, w_e, w_w, w_n, w_s),
-                   _least_drive(gx, gy, 0.0, -south, k_lo, k_hi, bx, by, w_e, w_w, w_n, w_s)),
+            larger(_axis_drive(gx, gy, east, 0.0, two_h, pxx, pxy, pyy, k_lo, k_hi, bx, by, w_e, w_w, w_n, w_s),
+                   _axis_drive(gx, gy, -west, 0.0, two_h, pxx, pxy, pyy, k_lo, k_hi, bx, by, w_e, w_w, w_n, w_s)),
+            larger(_axis_drive(gx, gy, 0.0, north, two_h, pxx, pxy, pyy, k_lo, k_hi, bx, by, w_e, w_w, w_n, w_s),
+                   _axis_drive(gx, gy, 0.0, -south, two_h, pxx, pxy, pyy, k_lo, k_hi, bx, by, w_e, w_w, w_n, w_s)),
         )
-    fx0 = 0.5 * (east - west)
-    fx1 = fx0
-    fy0 = 0.5 * (north - south)
-    fy1 = fy0
+    sx0 = 0.5 * (east - west)
+    sx1 = sx0
+    sy0 = 0.5 * (north - south)
+    sy1 = sy0
     if crest_x:
-        fx0 = east
-        fx1 = -west
+        sx0 = east
+        sx1 = -west
     if crest_y:
-        fy0 = north
-        fy1 = -south
+        sy0 = north
+        sy1 = -south
     return larger(
-        _least_drive(gx, gy, fx0, fy0, k_lo, k_hi, bx, by, w_e, w_w, w_n, w_s),
-        _least_drive(gx, gy, fx1, fy1, k_lo, k_hi, bx, by, w_e, w_w, w_n, w_s),
+        _axis_drive(gx, gy, sx0, sy0, two_h, pxx, pxy, pyy, k_lo, k_hi, bx, by, w_e, w_w, w_n, w_s),
+        _axis_drive(gx, gy, sx1, sy1, two_h, pxx, pxy, pyy, k_lo, k_hi, bx, by, w_e, w_w, w_n, w_s),
     )
+
+
+cdef inline double _axis_drive(double gx, double gy, double sx, double sy, double two_h, double pxx, double pxy,
+                               double pyy, double k_lo, double k_hi, double bx, double by, bint east, bint west,
+                               bint north, bint south) noexcept nogil:
+    """``_least_drive`` of gravity and the push of the thickness slopes (sx, sy) toward +X and +Y."""
+    return _least_drive(gx, gy, two_h * (pxx * sx + pxy * sy), two_h * (pxy * sx + pyy * sy), k_lo, k_hi, bx, by,
+                        east, west, north, south)
 
 
 cdef inline void _classify_cell(double[:, :, ::1] U, const double[:, :, ::1] U0, const double[:, :, ::1] T,
