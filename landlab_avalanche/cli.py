@@ -238,15 +238,28 @@ def build_parser():
             "dask.distributed (a local cluster by default, or --scheduler ADDRESS; --scheduler serial needs "
             "no dask), and write a netCDF of the per-cell probability of being reached and of peak pressure "
             "above thresholds, percentiles of peak depth and speed, and the table of members (parameters, "
-            "runout, volume balance, run time). See landlab_avalanche.ensemble.members_of for [vary]."
+            "runout, volume balance, run time). See landlab_avalanche.ensemble.members_of for [vary]. "
+            "The local cluster listens on 127.0.0.1 only. Each option of where the members run may also be "
+            "a key of the run file's [ensemble] table (scheduler, workers, dashboard, tls_ca_file, tls_cert, "
+            "tls_key; its paths relative to the file); the option wins."
         ),
     )
     ens.add_argument("config", metavar="CONFIG.toml", help="run file with a [vary] table")
-    ens.add_argument("--scheduler", default="local", metavar="WHERE",
-                     help="local (a LocalCluster of one-thread processes, default), serial (this process, "
-                          "no dask) or the address of a running dask scheduler (tcp://host:8786)")
+    ens.add_argument("--scheduler", default=None, metavar="WHERE",
+                     help="local (a LocalCluster of one-thread processes on 127.0.0.1, default), serial (this "
+                          "process, no dask) or the address of a running dask scheduler (tcp://host:8786, or "
+                          "tls://host:8786 with --tls-ca-file, --tls-cert and --tls-key)")
     ens.add_argument("--workers", type=int, default=None, metavar="N",
                      help="workers of the local cluster (default: the number of CPUs)")
+    ens.add_argument("--dashboard", action=argparse.BooleanOptionalAction, default=None,
+                     help="start the local cluster's dask dashboard on 127.0.0.1 and print its link (needs bokeh; "
+                          "default: no dashboard)")
+    ens.add_argument("--tls-ca-file", default=None, metavar="PEM",
+                     help="for a tls:// scheduler: the certificate of the CA that signed its certificates")
+    ens.add_argument("--tls-cert", default=None, metavar="PEM",
+                     help="for a tls:// scheduler: this client's certificate (signed by a CA it trusts)")
+    ens.add_argument("--tls-key", default=None, metavar="PEM",
+                     help="for a tls:// scheduler: the private key of --tls-cert (unencrypted)")
     ens.add_argument("--out", default=None, metavar="NC",
                      help="netCDF to write (default ensemble.nc in the run file's output.directory)")
     ens.add_argument("--reach-threshold", type=_number("m"), default=RUNOUT_THRESHOLD, metavar="M",
@@ -938,6 +951,47 @@ def main(argv=None):
         warnings.showwarning = shown
 
 
+def _ensemble_where(args, settings):
+    """run_ensemble's scheduler, n_workers, security and dashboard from the options, else the [ensemble] table.
+
+    Each setting is named as where it came from (``--tls-cert`` or
+    ``ensemble.tls_cert``) in the one-line errors: TLS files without a
+    tls:// scheduler, a certificate without its key, a missing or unreadable
+    file, a dashboard where there is no local cluster.
+    """
+    import os
+
+    from . import ensemble
+
+    def pick(key):
+        option = f"--{key.replace('_', '-')}"
+        value = getattr(args, key)
+        if value is not None:
+            return option, os.path.abspath(value) if key in ensemble.TLS_KEYS else value
+        if settings[key] is not None:
+            return f"ensemble.{key}", settings[key]
+        return option, None
+
+    scheduler_name, scheduler = pick("scheduler")
+    if scheduler is None:
+        scheduler = "local"
+    tls = {key: pick(key) for key in ensemble.TLS_KEYS}
+    if any(name.startswith("ensemble.") for name, _ in [(scheduler_name, scheduler), *tls.values()]):
+        # what is missing is asked for where the rest of it is: in the table
+        tls = {key: (f"ensemble.{key}", None) if path is None else (name, path) for key, (name, path) in tls.items()}
+    security = ensemble._security_for(scheduler, tls, scheduler_name)
+    dashboard_name, dashboard = pick("dashboard")
+    if dashboard:
+        ensemble._check_dashboard(dashboard, scheduler, dashboard_name, scheduler_name)
+
+        def dashboard(link):
+            print(f"landlab-avalanche ensemble: dashboard {link} (listening on 127.0.0.1 only; from another "
+                  "machine through an SSH tunnel, see the README)", file=sys.stderr, flush=True)
+
+    return {"scheduler": scheduler, "n_workers": pick("workers")[1], "security": security,
+            "dashboard": dashboard or False}
+
+
 def _ensemble(args):
     """``landlab-avalanche ensemble CONFIG.toml``: the members of [vary], run, aggregated and written."""
     import os
@@ -947,6 +1001,7 @@ def _ensemble(args):
     config, members, _ = ensemble.load_ensemble(args.config)
     if args.workers is not None and args.workers < 1:
         raise ValueError(f"--workers: must be an integer >= 1, got {args.workers}")
+    where = _ensemble_where(args, ensemble.load_settings(args.config))
     progress = sys.stderr.isatty() if args.progress is None else args.progress
     out = args.out or os.path.join(config["output"]["directory"], "ensemble.nc")
     options = {}
@@ -957,8 +1012,8 @@ def _ensemble(args):
     from .interrupt import SignalStop
 
     with SignalStop(raise_now=True) as stop:  # a member has no clean point to stop at: the finished ones are kept
-        ds = ensemble.run_ensemble(config, members, scheduler=args.scheduler, n_workers=args.workers,
-                                   progress=progress, reach_threshold=args.reach_threshold, **options)
+        ds = ensemble.run_ensemble(config, members, progress=progress, reach_threshold=args.reach_threshold,
+                                   **where, **options)
         path = ensemble.write_netcdf(ds, out)
     if "stopped_by" in ds.attrs:
         print(f"landlab-avalanche ensemble: stopped by {ds.attrs['stopped_by']} after "
@@ -970,7 +1025,7 @@ def _ensemble(args):
     wall = ds.attrs["ensemble_wall_time"]
     print(f"landlab-avalanche ensemble: {args.config}")
     print(f"{ds.attrs['members']} members ({ds.attrs['members_failed']} failed) in {wall:.1f} s "
-          f"({60.0 * ds.attrs['members'] / wall:.1f} members/min) on {args.scheduler}")
+          f"({60.0 * ds.attrs['members'] / wall:.1f} members/min) on {where['scheduler']}")
     runout = ds["runout_length"].values[ok]
     print(f"runout {runout.min():.1f} to {runout.max():.1f} m (median {np.median(runout):.1f} m); largest volume "
           f"balance error {np.abs(ds['volume_balance_error'].values[ok]).max():.1e}")

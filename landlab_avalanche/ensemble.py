@@ -23,6 +23,20 @@ COMBINATIONS = ("product", "zip")
 PRESSURE_THRESHOLDS = (3.0, 30.0)
 #: Default percentiles (%) of peak depth and peak speed.
 PERCENTILES = (5.0, 50.0, 95.0)
+#: The only interface the local cluster listens on: its scheduler, workers, nannies and HTTP servers.
+LOOPBACK = "127.0.0.1"
+#: The keys of a run file's ``[ensemble]`` table: (kind, meaning). Each is also an option of
+#: ``landlab-avalanche ensemble`` (``tls_cert``: ``--tls-cert``), which wins over the table.
+SETTINGS = {
+    "scheduler": ("str", "local, serial or the address of a running dask scheduler (tcp:// or tls://host:port)"),
+    "workers": ("count", "workers of the local cluster"),
+    "dashboard": ("bool", "start the local cluster's dashboard (on 127.0.0.1) and print its link"),
+    "tls_ca_file": ("path", "PEM file of the CA that signed the certificates of a tls:// scheduler"),
+    "tls_cert": ("path", "PEM certificate of this client, for a tls:// scheduler"),
+    "tls_key": ("path", "PEM private key of tls_cert (unencrypted)"),
+}
+#: The TLS keys of :data:`SETTINGS`, in the order they are reported.
+TLS_KEYS = ("tls_ca_file", "tls_cert", "tls_key")
 #: Per-member figures of the member table: (units, long name).
 _MEMBER_FIGURES = {
     "runout_length": ("m", "horizontal distance from the top of the release to the farthest node reached"),
@@ -263,6 +277,11 @@ def load_ensemble(path):
         The parameter sets, from :func:`members_of`.
     vary : dict
         The ``[vary]`` table as written.
+
+    Notes
+    -----
+    The file's ``[ensemble]`` table, if any, is checked here too (a bad key
+    is refused before anything runs); :func:`load_settings` returns it.
     """
     from .config import check_config, read_toml
 
@@ -272,8 +291,84 @@ def load_ensemble(path):
         raise ValueError(f"[vary]: {path} has no [vary] table; it names the parameters to vary "
                          "(e.g. voellmy_mu = [0.15, 0.2, 0.25])")
     vary = raw.pop("vary")
+    check_settings(raw.pop("ensemble", {}), base=base)
     config = check_config(raw, base=base)
     return config, members_of(vary, config), vary
+
+
+def check_settings(table, base="."):
+    """The ``[ensemble]`` table of a run file, checked: where and how the members run.
+
+    Parameters
+    ----------
+    table : dict
+        {key: value} with the keys of :data:`SETTINGS`, each optional:
+        ``scheduler`` (a string: ``"local"``, ``"serial"`` or an address,
+        ``tcp://host:port`` or ``tls://host:port``), ``workers`` (an integer
+        >= 1), ``dashboard`` (true or false), ``tls_ca_file``, ``tls_cert``
+        and ``tls_key`` (paths of PEM files, for a ``tls://`` scheduler).
+    base : str
+        Directory that relative paths start from (the run file's).
+
+    Returns
+    -------
+    dict
+        Every key of :data:`SETTINGS`, None where the table does not give it;
+        the paths made absolute (whether the files exist and hold what they
+        should is checked where they are used, :func:`tls_security`).
+
+    Examples
+    --------
+    >>> from landlab_avalanche.ensemble import check_settings
+    >>> check_settings({"scheduler": "tls://cluster:8786", "tls_cert": "client.pem"}, base="/certs")["tls_cert"]
+    '/certs/client.pem'
+    >>> check_settings({"tls_crt": "client.pem"})
+    Traceback (most recent call last):
+    ...
+    ValueError: ensemble.tls_crt: unknown key; did you mean tls_cert?
+    >>> check_settings({"dashboard": "yes"})
+    Traceback (most recent call last):
+    ...
+    ValueError: ensemble.dashboard: must be true or false, got 'yes'
+    """
+    import difflib
+
+    if not isinstance(table, dict):
+        raise ValueError(f"[ensemble]: must be a table of keys ({', '.join(SETTINGS)}), got {table!r}")
+    out = dict.fromkeys(SETTINGS)
+    for key, value in table.items():
+        name = f"ensemble.{key}"
+        if key not in SETTINGS:
+            close = difflib.get_close_matches(key, list(SETTINGS), n=1)
+            hint = f"did you mean {close[0]}?" if close else f"known keys are {', '.join(SETTINGS)}"
+            raise ValueError(f"{name}: unknown key; {hint}")
+        kind = SETTINGS[key][0]
+        if kind == "bool" and not isinstance(value, bool):
+            raise ValueError(f"{name}: must be true or false, got {value!r}")
+        if kind == "count" and not (isinstance(value, int) and not isinstance(value, bool) and value >= 1):
+            raise ValueError(f"{name}: must be an integer >= 1, got {value!r}")
+        if kind in ("str", "path") and not (isinstance(value, str) and value.strip()):
+            raise ValueError(f"{name}: must be a non-empty string ({SETTINGS[key][1]}), got {value!r}")
+        out[key] = os.path.abspath(os.path.join(base, value)) if kind == "path" else value
+    return out
+
+
+def load_settings(path):
+    """The checked ``[ensemble]`` table of the run file at ``path`` (:func:`check_settings`; all None without one).
+
+    Parameters
+    ----------
+    path : str or path-like
+        The TOML file; its relative paths start from its own directory.
+
+    Returns
+    -------
+    dict
+    """
+    from .config import read_toml
+
+    raw, base = read_toml(os.fspath(path))
+    return check_settings(raw.get("ensemble", {}), base=base)
 
 
 def member_config(config, parameters):
@@ -462,13 +557,167 @@ class MemberProgress:
             self._line(time.perf_counter())
 
 
-def _client(scheduler, n_workers):
-    """(client, things to close) for a scheduler: "local", an address, or a distributed.Client."""
+def _distributed(scheduler):
+    """The distributed module, or the error that names the extra it comes with."""
     try:
         import distributed
     except ImportError:
         raise ValueError(f"scheduler: {scheduler!r} needs dask and distributed, which are not installed; "
                          "pip install 'landlab_avalanche[ensemble]', or use scheduler=\"serial\" (--scheduler serial)") from None
+    return distributed
+
+
+def _is_tls(scheduler):
+    return isinstance(scheduler, str) and scheduler.startswith("tls://")
+
+
+def tls_security(tls_ca_file, tls_cert, tls_key):
+    """A ``distributed.Security`` for a ``tls://`` scheduler from PEM files, checked before any connection.
+
+    Parameters
+    ----------
+    tls_ca_file : str or path-like
+        Certificate of the CA (PEM) that signed the certificates of the
+        scheduler and its workers: the client trusts those only.
+    tls_cert : str or path-like
+        This client's certificate (PEM), signed by a CA the scheduler trusts:
+        dask's TLS is mutual, a scheduler refuses a client without one.
+    tls_key : str or path-like
+        The private key of ``tls_cert`` (PEM, unencrypted: dask reads it
+        without a passphrase).
+
+    Returns
+    -------
+    distributed.Security
+        The files as the client's, with ``require_encryption=True`` (the
+        client opens no connection but TLS); for :func:`run_ensemble`'s
+        ``security``.
+
+    Examples
+    --------
+    >>> from landlab_avalanche.ensemble import tls_security
+    >>> tls_security("ca.pem", "client.pem", None)
+    Traceback (most recent call last):
+    ...
+    ValueError: tls_key: missing; tls_cert needs its private key (tls_key)
+    >>> tls_security("missing-ca.pem", "client.pem", "client-key.pem")
+    Traceback (most recent call last):
+    ...
+    ValueError: tls_ca_file: no such file: missing-ca.pem
+    """
+    files = {key: (key, None if path is None else os.fspath(path))
+             for key, path in zip(TLS_KEYS, (tls_ca_file, tls_cert, tls_key))}
+    return _tls_security(files)
+
+
+def _tls_security(files):
+    """The Security of ``files`` ({key of TLS_KEYS: (name to report, path or None)}), every file checked."""
+    import ssl
+
+    (ca_name, ca), (cert_name, cert), (key_name, key) = (files[k] for k in TLS_KEYS)
+    if cert is not None and key is None:
+        raise ValueError(f"{key_name}: missing; {cert_name} needs its private key ({key_name})")
+    if key is not None and cert is None:
+        raise ValueError(f"{cert_name}: missing; {key_name} is the key of a certificate, give it ({cert_name})")
+    if ca is None:
+        raise ValueError(f"{ca_name}: missing; a tls:// scheduler needs the certificate of the CA that signed "
+                         "its certificate (PEM)")
+    if cert is None:
+        raise ValueError(f"{cert_name}, {key_name}: missing; a tls:// scheduler needs this client's certificate "
+                         "and its key (PEM; dask's TLS is mutual)")
+    for name, path in files.values():
+        if not os.path.isfile(path):
+            raise ValueError(f"{name}: no such file: {path}")
+    for name, path in ((ca_name, ca), (cert_name, cert)):
+        try:
+            ssl.create_default_context(cafile=path)
+        except ssl.SSLError:
+            raise ValueError(f"{name}: {path} holds no PEM certificate") from None
+    with open(key, "rb") as f:
+        if b"PRIVATE KEY-----" not in f.read():
+            raise ValueError(f"{key_name}: {key} holds no PEM private key")
+
+    def no_passphrase():
+        raise ValueError(f"{key_name}: {key} is encrypted; dask reads the key without a passphrase, "
+                         "give it unencrypted (readable by you only)")
+
+    try:
+        ssl.create_default_context(ssl.Purpose.SERVER_AUTH).load_cert_chain(cert, key, password=no_passphrase)
+    except ssl.SSLError as error:
+        if getattr(error, "reason", None) == "KEY_VALUES_MISMATCH":
+            raise ValueError(f"{key_name}: {key} is not the key of the certificate {cert} ({cert_name})") from None
+        raise ValueError(f"{cert_name}, {key_name}: {cert} and {key} do not load as a certificate and its key "
+                         f"({error})") from None
+    distributed = _distributed("tls://")
+    return distributed.Security(tls_ca_file=os.path.abspath(ca), tls_client_cert=os.path.abspath(cert),
+                                tls_client_key=os.path.abspath(key), require_encryption=True)
+
+
+def _security_for(scheduler, files, scheduler_name="scheduler"):
+    """The Security for ``scheduler`` from ``files`` ({key of TLS_KEYS: (name, path or None)}): None unless tls://.
+
+    A tls:// scheduler needs the three files; any of them with another
+    scheduler is refused (a ValueError naming it, the scheduler and what is allowed).
+    """
+    if not _is_tls(scheduler):
+        given = [name for key, (name, path) in files.items() if path is not None]
+        if given:
+            where = " (the local cluster listens on 127.0.0.1 only and uses no TLS)" if scheduler == "local" else ""
+            raise ValueError(f"{given[0]}: only with a tls:// scheduler (tls://host:port), got {scheduler_name} "
+                             f"{scheduler}{where}")
+        return None
+    if all(path is None for _, path in files.values()):
+        names = [files[key][0] for key in TLS_KEYS]
+        raise ValueError(f"{scheduler_name}: {scheduler} is a TLS scheduler; give {names[0]}, {names[1]} and "
+                         f"{names[2]} too (PEM files: the CA that signed its certificate, this client's certificate "
+                         "and its key)")
+    return _tls_security(files)
+
+
+def _check_dashboard(dashboard, scheduler, name="dashboard", scheduler_name="scheduler"):
+    """Refuse a dashboard where there is none to start (not the local cluster), or without bokeh."""
+    if not (dashboard is None or isinstance(dashboard, bool) or callable(dashboard)):
+        raise ValueError(f"{name}: must be True, False or a function to call with the link, got {dashboard!r}")
+    if not dashboard:
+        return
+    if not (isinstance(scheduler, str) and scheduler == "local"):
+        raise ValueError(f"{name}: only with the local cluster (scheduler local; a running scheduler serves its "
+                         f"own dashboard, serial runs no dask), got {scheduler_name} {scheduler}")
+    import importlib
+
+    _distributed(scheduler)
+    try:
+        importlib.import_module("distributed.dashboard.scheduler")
+    except ImportError as error:
+        raise ValueError(f"{name}: needs bokeh >= 3.1 (pip install bokeh), which dask could not load ({error})") \
+            from None
+
+
+def _check_where(scheduler, security, dashboard):
+    """run_ensemble's scheduler, security and dashboard, refused together before anything runs."""
+    if security is not None:
+        if not _is_tls(scheduler):
+            what = " (a distributed.Client brings its own)" if not isinstance(scheduler, str) else ""
+            raise ValueError(f"security: only with a tls:// scheduler address{what}, got scheduler={scheduler!r}")
+        distributed = _distributed(scheduler)
+        if not isinstance(security, distributed.Security):
+            raise ValueError(f"security: must be a distributed.Security (e.g. tls_security(tls_ca_file, tls_cert, "
+                             f"tls_key)), got {type(security).__name__}")
+    elif _is_tls(scheduler):
+        raise ValueError(f"security: the tls:// scheduler {scheduler} needs a distributed.Security with its CA and "
+                         "this client's certificate and key: security=tls_security(tls_ca_file, tls_cert, tls_key)")
+    _check_dashboard(dashboard, scheduler)
+
+
+def _client(scheduler, n_workers, security=None, dashboard=False):
+    """(client, things to close) for a scheduler: "local", an address, or a distributed.Client.
+
+    The local cluster listens on :data:`LOOPBACK` only: its scheduler, its
+    workers and their nannies at free ports, and the scheduler's HTTP server
+    (health and metrics; the bokeh dashboard only with ``dashboard``, whose
+    link then goes to ``dashboard(link)``, or to standard error for True).
+    """
+    distributed = _distributed(scheduler)
     if isinstance(scheduler, distributed.Client):
         return scheduler, []
     if scheduler == "local":
@@ -476,21 +725,43 @@ def _client(scheduler, n_workers):
         if not (isinstance(workers, int) and workers >= 1):
             raise ValueError(f"n_workers: must be an integer >= 1, got {n_workers!r}")
         cluster = distributed.LocalCluster(
-            n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=":0",
+            n_workers=workers, threads_per_worker=1, processes=True, protocol="tcp://", host=LOOPBACK,
+            # the scheduler's HTTP server is always started: at a free port of the loopback, bokeh only if asked
+            dashboard_address=f"{LOOPBACK}:0", scheduler_kwargs={"dashboard": bool(dashboard)},
+            worker_dashboard_address=None,
             env={"OMP_NUM_THREADS": "1"},  # one member per core: no OpenMP threads on top
         )
-        client = distributed.Client(cluster)
-        return client, [client, cluster]
+        closing = [cluster]
+        try:
+            client = distributed.Client(cluster)
+            closing.insert(0, client)
+            if dashboard:
+                link = client.dashboard_link
+                if callable(dashboard):
+                    dashboard(link)
+                else:
+                    print(f"dashboard: {link} (on {LOOPBACK}: this machine only)", file=sys.stderr, flush=True)
+        except BaseException:
+            for thing in closing:
+                thing.close()
+            raise
+        return client, closing
     if not (isinstance(scheduler, str) and ":" in scheduler):
         raise ValueError(f"scheduler: must be \"local\", \"serial\", the address of a dask scheduler "
-                         f"(tcp://host:8786) or a distributed.Client, got {scheduler!r}")
-    client = distributed.Client(scheduler)
+                         f"(tcp://host:8786 or tls://host:8786) or a distributed.Client, got {scheduler!r}")
+    try:
+        client = distributed.Client(scheduler, security=security)
+    except OSError as error:  # refused, reset, timed out, a TLS handshake that failed
+        hint = ("; check that the CA that signed its certificate is tls_ca_file and that it trusts this client's "
+                "certificate" if _is_tls(scheduler) else
+                "; if the scheduler uses TLS, give its tls:// address and the certificates")
+        raise OSError(f"scheduler: cannot connect to {scheduler} ({type(error).__name__}: {error}){hint}") from None
     return client, [client]
 
 
 def run_ensemble(
     config, members, scheduler="local", n_workers=None, progress=False, reach_threshold=None,
-    pressure_thresholds=PRESSURE_THRESHOLDS, percentiles=PERCENTILES,
+    pressure_thresholds=PRESSURE_THRESHOLDS, percentiles=PERCENTILES, security=None, dashboard=False,
 ):
     """Run every member of an ensemble and map how often each cell is reached.
 
@@ -503,9 +774,11 @@ def run_ensemble(
         Parameter sets (:func:`members_of`), one per member.
     scheduler : {"local", "serial"} or str or distributed.Client
         ``"local"`` (default): a dask ``LocalCluster`` of ``n_workers``
-        processes of one thread each (OMP_NUM_THREADS=1 in them);
+        processes of one thread each (OMP_NUM_THREADS=1 in them), every
+        socket of it on 127.0.0.1 (:data:`LOOPBACK`);
         ``"serial"``: one member after the other in this process, without
-        dask; an address (``"tcp://host:8786"``): an existing scheduler, whose
+        dask; an address (``"tcp://host:8786"``, or ``"tls://host:8786"``
+        with ``security``): an existing scheduler, whose
         workers must read the run file's paths (DEM, release) as given; or a
         ``distributed.Client`` to use (left open). Each member is one task; a
         worker that dies is replaced (by its nanny) and its members run again
@@ -526,6 +799,16 @@ def run_ensemble(
         They need every member's peak depth and speed in memory until the
         end (16 bytes per node and member); with none (``()``) the client
         holds a few integers per node, whatever the number of members.
+    security : distributed.Security, optional
+        For a ``tls://`` scheduler, and only for one: the CA and this
+        client's certificate and key (:func:`tls_security` makes it from
+        PEM files and checks them).
+    dashboard : bool or callable
+        Start the local cluster's bokeh dashboard (on 127.0.0.1, at a free
+        port; it needs bokeh) and print its link on standard error (True),
+        or call ``dashboard(link)`` with it. Default False: no dashboard;
+        the scheduler's HTTP server (health, metrics) still listens on
+        127.0.0.1. Only with ``scheduler="local"``.
 
     Returns
     -------
@@ -540,6 +823,10 @@ def run_ensemble(
     Traceback (most recent call last):
     ...
     ValueError: members: the ensemble has no member
+    >>> run_ensemble({}, [{"voellmy_mu": 0.2}], scheduler="tls://cluster:8786")
+    Traceback (most recent call last):
+    ...
+    ValueError: security: the tls:// scheduler tls://cluster:8786 needs a distributed.Security with its CA and this client's certificate and key: security=tls_security(tls_ca_file, tls_cert, tls_key)
 
     Notes
     -----
@@ -554,6 +841,7 @@ def run_ensemble(
 
     if not members:
         raise ValueError("members: the ensemble has no member")
+    _check_where(scheduler, security, dashboard)
     if reach_threshold is None:
         from .cli import RUNOUT_THRESHOLD
 
@@ -587,7 +875,7 @@ def run_ensemble(
             for index, parameters in enumerate(members):
                 done(index, run_member(config, parameters, reach_threshold))
         else:
-            _run_on_dask(scheduler, n_workers, config, members, reach_threshold, done)
+            _run_on_dask(scheduler, n_workers, config, members, reach_threshold, done, security, dashboard)
     except Interrupted as stop:  # SIGINT, SIGTERM (interrupt.SignalStop(raise_now=True)): keep the members done
         stopped_by = stop.name
         if tally.done == 0:
@@ -611,11 +899,11 @@ def _plain_parameters(parameters):
     return ", ".join(f"{k} = {v:g}" if _is_number(v) else f"{k} = {v!r}" for k, v in parameters.items())
 
 
-def _run_on_dask(scheduler, n_workers, config, members, reach_threshold, done):
+def _run_on_dask(scheduler, n_workers, config, members, reach_threshold, done, security=None, dashboard=False):
     """Submit one task per member and hand each result to ``done(index, result)`` as it arrives."""
     import uuid
 
-    client, closing = _client(scheduler, n_workers)
+    client, closing = _client(scheduler, n_workers, security, dashboard)
     try:
         import distributed
 
