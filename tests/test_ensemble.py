@@ -64,8 +64,9 @@ def serial(case):
 
 def _cluster(**kwargs):
     distributed = pytest.importorskip("distributed")
-    return distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=":0",
-                                    env={"OMP_NUM_THREADS": "1"}, **kwargs)
+    return distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, host="127.0.0.1",
+                                    dashboard_address="127.0.0.1:0", scheduler_kwargs={"dashboard": False},
+                                    env={"OMP_NUM_THREADS": "1"}, **kwargs)  # on the loopback only, as the command's
 
 
 @pytest.fixture(scope="module")
