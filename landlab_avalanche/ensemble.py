@@ -714,7 +714,8 @@ def _client(scheduler, n_workers, security=None, dashboard=False):
 
     The local cluster listens on :data:`LOOPBACK` only: its scheduler, its
     workers and their nannies at free ports, and the scheduler's HTTP server
-    (health and metrics; the bokeh dashboard only with ``dashboard``, whose
+    (health, metrics and dask's info pages on the workers, tasks and logs;
+    the bokeh dashboard only with ``dashboard``, whose
     link then goes to ``dashboard(link)``, or to standard error for True).
     """
     distributed = _distributed(scheduler)
@@ -807,8 +808,9 @@ def run_ensemble(
         Start the local cluster's bokeh dashboard (on 127.0.0.1, at a free
         port; it needs bokeh) and print its link on standard error (True),
         or call ``dashboard(link)`` with it. Default False: no dashboard;
-        the scheduler's HTTP server (health, metrics) still listens on
-        127.0.0.1. Only with ``scheduler="local"``.
+        the scheduler's HTTP server (health, metrics, dask's info pages),
+        which dask always starts, still listens on 127.0.0.1. Only with
+        ``scheduler="local"``.
 
     Returns
     -------
