@@ -65,8 +65,9 @@ def main(argv=None):
         serial_wall = time.perf_counter() - start
 
         start = time.perf_counter()
+        # on the loopback only, as the command's own cluster (no dashboard)
         cluster = distributed.LocalCluster(n_workers=args.workers, threads_per_worker=1, processes=True,
-                                           dashboard_address=":0", env={"OMP_NUM_THREADS": "1"})
+                                           host="127.0.0.1", dashboard_address=None, env={"OMP_NUM_THREADS": "1"})
         client = distributed.Client(cluster)
         startup = time.perf_counter() - start
         try:
