@@ -453,11 +453,14 @@ cdef double _sum_rows(const Solve* s) noexcept nogil:
     return e
 
 
-cdef double _velocities(const Solve* s, Py_ssize_t k, Py_ssize_t kv, int threads) noexcept nogil:
-    """Velocities v(S) of the stress in face parts k.. into cell parts kv..; returns sum H |Pi v|_G^2 (twice E)."""
+cdef double _velocities_of_tractions(const Solve* s, Py_ssize_t kv, int threads) noexcept nogil:
+    """Velocities v(S) into cell parts kv.. of the stress whose tractions TN, TT are set; returns sum H |Pi v|_G^2 (twice E).
+
+    The passes that set a stress (``_project_row``, ``_predict_row``,
+    ``_gradient_step_row``) write each face's tractions as they go
+    (``_traction``), so no pass re-reads the stress.
+    """
     cdef Py_ssize_t r
-    for r in prange(s.r0, s.r1, num_threads=threads, schedule="static"):
-        _tractions_row(s, k, r)
     for r in prange(s.r0, s.r1, num_threads=threads, schedule="static"):
         _loads_row(s, r)
     for r in prange(s.r0, s.r1, num_threads=threads, schedule="static"):
@@ -492,6 +495,7 @@ cdef void _gradient_step_row(const Solve* s, Py_ssize_t r) noexcept nogil:
             f = _face(s, xf, STEP, r, c)[0] * s.dt * _face(s, xf, WEIGHT, r, c)[0]
             _project(s, xf, Z_XX, r, c, _face(s, xf, Y_XX, r, c)[0] - f * dxx,
                      _face(s, xf, Y_XX + 1, r, c)[0] - f * dyy, _face(s, xf, Y_XX + 2, r, c)[0] - f * dxy)
+            _traction(s, xf, Z_XX, r, c)
 
 
 cdef void _predict_row(const Solve* s, Py_ssize_t r) noexcept nogil:
@@ -511,12 +515,13 @@ cdef void _predict_row(const Solve* s, Py_ssize_t r) noexcept nogil:
             if dxx == 0.0 and dyy == 0.0 and dxy == 0.0:
                 for k in range(3):
                     _face(s, xf, Y_XX + k, r, c)[0] = _face(s, xf, S_XX + k, r, c)[0]
-                continue
-            kxx, kyy, kxy = support_tensor(&s.ys, dxx, dyy, dxy)
-            scale = _face(s, xf, SCALE, r, c)[0]
-            _face(s, xf, Y_XX, r, c)[0] = scale * (kxx - 1.0)
-            _face(s, xf, Y_XX + 1, r, c)[0] = scale * (kyy - 1.0)
-            _face(s, xf, Y_XX + 2, r, c)[0] = scale * kxy
+            else:
+                kxx, kyy, kxy = support_tensor(&s.ys, dxx, dyy, dxy)
+                scale = _face(s, xf, SCALE, r, c)[0]
+                _face(s, xf, Y_XX, r, c)[0] = scale * (kxx - 1.0)
+                _face(s, xf, Y_XX + 1, r, c)[0] = scale * (kyy - 1.0)
+                _face(s, xf, Y_XX + 2, r, c)[0] = scale * kxy
+            _traction(s, xf, Y_XX, r, c)
 
 
 cdef void _copy_faces_row(const Solve* s, Py_ssize_t k_from, Py_ssize_t k_to, Py_ssize_t r, bint zero) noexcept nogil:
@@ -859,12 +864,12 @@ def plastic_solve(double[:, :, ::1] U, const double[:, :, ::1] T, const int8_t[:
         tol = max(tol, relative * sqrt(speed_max))
         for r in prange(s.r0, s.r1, num_threads=threads, schedule="static"):
             _project_row(&s, S_XX, r)
-        e_warm = _velocities(&s, S_XX, VS_X, threads)
+        e_warm = _velocities_of_tractions(&s, VS_X, threads)
         for r in prange(s.r0, s.r1, num_threads=threads, schedule="static"):
             _walls_row(&s, VS_X, UY_X, r)
         for r in prange(s.r0, s.r1, num_threads=threads, schedule="static"):
             _predict_row(&s, r)
-        e_pred = _velocities(&s, Y_XX, VZ_X, threads)
+        e_pred = _velocities_of_tractions(&s, VZ_X, threads)
         e_best = e_warm
         if e_pred < e_best:
             e_best = e_pred
@@ -883,7 +888,7 @@ def plastic_solve(double[:, :, ::1] U, const double[:, :, ::1] T, const int8_t[:
             it += 1
             for r in prange(s.r0, s.r1, num_threads=threads, schedule="static"):
                 _gradient_step_row(&s, r)
-            e_z = _velocities(&s, Z_XX, VZ_X, threads)
+            e_z = _velocities_of_tractions(&s, VZ_X, threads)
             accept = e_z <= e_best
             t_next = 0.5 * (1.0 + sqrt(1.0 + 4.0 * t * t))
             b1, b2 = t / t_next, (t - 1.0) / t_next
@@ -928,6 +933,7 @@ cdef void _project_row(const Solve* s, Py_ssize_t k, Py_ssize_t r) noexcept nogi
             if _face_on(s, xf, r, c):
                 _project(s, xf, k, r, c, _face(s, xf, k, r, c)[0], _face(s, xf, k + 1, r, c)[0],
                          _face(s, xf, k + 2, r, c)[0])
+                _traction(s, xf, k, r, c)
 
 
 cdef void _copy_cells_row(const Solve* s, Py_ssize_t k_from, Py_ssize_t k_to, Py_ssize_t r) noexcept nogil:
