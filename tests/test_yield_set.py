@@ -376,3 +376,39 @@ def test_support_of_zero_is_identity():
     out = support(_table("matsuoka_nakai"), [0.0, 1e-300], [0.0, 0.0], [0.0, 0.0])
     assert [float(o[0]) for o in out] == [1.0, 1.0, 0.0]
     assert out[0][1] < 0.3  # a tiny extension is still an extension
+
+
+# ------------------------------------------------------------------------------------------- searches from hints
+@pytest.mark.parametrize("criterion", ["matsuoka_nakai", "mohr_coulomb", "drucker_prager_compression"])
+def test_searches_from_hints_give_the_binary_searches_answers(criterion):
+    # the kernels start each face's searches at its last answer (last_holding gallops from it); the answer is
+    # the only index where the search's predicate turns, so any start gives the binary search's result, bit
+    # for bit, and the hint left behind is an index of the table's edges
+    table = _table(criterion)
+    rng = np.random.default_rng(7)
+    k = _random_tensors(rng, 5000)
+    d = tuple(rng.standard_normal(5000) for _ in range(3))
+    for hints in (
+        np.zeros(5000, np.int64),
+        np.full(5000, len(table) - 2, np.int64),
+        rng.integers(-50, len(table) + 50, 5000).astype(np.int64),  # out of range: clamped
+    ):
+        for f, args in ((project, k), (support, d)):
+            h = hints.copy()
+            assert all(np.array_equal(a, b) for a, b in zip(f(table, *args, hints=h), f(table, *args)))
+            # an edge index, or the hint as it was where no search ran (a support point at the first vertex)
+            assert np.all(((h >= 0) & (h <= len(table) - 2)) | (h == hints))
+            assert np.mean(h != hints) > 0.5
+    # a hint from a nearby point (a face's next iterate), twice: the same answers again
+    h = np.zeros(5000, np.int64)
+    project(table, *k, hints=h)
+    near = tuple(a + 1e-3 * rng.standard_normal(5000) for a in k)
+    assert all(np.array_equal(a, b) for a, b in zip(project(table, *near, hints=h), project(table, *near)))
+
+
+def test_hints_must_be_an_int64_array_per_entry():
+    table = _table("matsuoka_nakai")
+    with pytest.raises(ValueError, match="^hints: "):
+        project(table, [1.0, 2.0], 1.0, 0.0, hints=np.zeros(2))
+    with pytest.raises(ValueError, match="^hints: "):
+        support(table, [1.0, 2.0], 1.0, 0.0, hints=np.zeros(3, np.int64))

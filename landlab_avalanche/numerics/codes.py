@@ -73,8 +73,9 @@ class FacePart(IntEnum):
     S_*: the face's stress tensor (kept between stages: the warm start), Z_*:
     the projected gradient step, Y_*: FISTA's extrapolated point, all in the
     face's orthonormal bed frame (m3/s2, deviatoric pressure per unit length
-    over density); TN_*/TT_*: the face's traction on the velocities' normal and
-    tangential derivatives; STEP: its FISTA step; SCALE: 0.5 g cos^2(beta) H_f^2
+    over density); HINT: where the yield-set searches start for the face (its
+    last answer, an index of the table, kept with the stress); TN_*/TT_*: the
+    face's traction on the velocities' normal and tangential derivatives; STEP: its FISTA step; SCALE: 0.5 g cos^2(beta) H_f^2
     (the yield set's scale, m3/s2); WEIGHT: its share of the cell area (-);
     A_*, E_*: the face's bed frame (E, rows e1, e2) and E G (G the bed metric),
     fixed by the terrain.
@@ -83,27 +84,28 @@ class FacePart(IntEnum):
     S_XX = 0
     S_YY = 1
     S_XY = 2
-    Z_XX = 3
-    Z_YY = 4
-    Z_XY = 5
-    Y_XX = 6
-    Y_YY = 7
-    Y_XY = 8
-    TN_X = 9
-    TN_Y = 10
-    TT_X = 11
-    TT_Y = 12
-    STEP = 13
-    SCALE = 14
-    WEIGHT = 15
-    A_11 = 16
-    A_12 = 17
-    A_21 = 18
-    A_22 = 19
-    E_11 = 20
-    E_12 = 21
-    E_21 = 22
-    E_22 = 23
+    HINT = 3
+    Z_XX = 4
+    Z_YY = 5
+    Z_XY = 6
+    Y_XX = 7
+    Y_YY = 8
+    Y_XY = 9
+    TN_X = 10
+    TN_Y = 11
+    TT_X = 12
+    TT_Y = 13
+    STEP = 14
+    SCALE = 15
+    WEIGHT = 16
+    A_11 = 17
+    A_12 = 18
+    A_21 = 19
+    A_22 = 20
+    E_11 = 21
+    E_12 = 22
+    E_21 = 23
+    E_22 = 24
 
 
 class CellPart(IntEnum):

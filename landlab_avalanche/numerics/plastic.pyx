@@ -68,24 +68,25 @@ cdef enum:
     S_XX = 0
     S_YY = 1
     S_XY = 2
-    Z_XX = 3
-    Y_XX = 6
-    TN_X = 9
-    TN_Y = 10
-    TT_X = 11
-    TT_Y = 12
-    STEP = 13
-    SCALE = 14
-    WEIGHT = 15
-    A_11 = 16
-    A_12 = 17
-    A_21 = 18
-    A_22 = 19
-    E_11 = 20
-    E_12 = 21
-    E_21 = 22
-    E_22 = 23
-    N_FACE = 24
+    HINT = 3
+    Z_XX = 4
+    Y_XX = 7
+    TN_X = 10
+    TN_Y = 11
+    TT_X = 12
+    TT_Y = 13
+    STEP = 14
+    SCALE = 15
+    WEIGHT = 16
+    A_11 = 17
+    A_12 = 18
+    A_21 = 19
+    A_22 = 20
+    E_11 = 21
+    E_12 = 22
+    E_21 = 23
+    E_22 = 24
+    N_FACE = 25
     USTAR_X = 0
     USTAR_Y = 1
     VS_X = 2
@@ -103,6 +104,7 @@ cdef enum:
 
 # the compile-time parts must be the named ones (codes.FacePart, codes.CellPart)
 assert [int(p) for p in FacePart] == list(range(N_FACE)) and FacePart.E_22 == E_22 and FacePart.WEIGHT == WEIGHT
+assert FacePart.HINT == HINT and FacePart.Z_XX == Z_XX and FacePart.Y_XX == Y_XX and FacePart.TT_Y == TT_Y
 assert [int(p) for p in CellPart] == list(range(N_CELL)) and CellPart.RHO == RHO and CellPart.UY_Y == UY_Y
 N_FACE_PARTS, N_CELL_PARTS = N_FACE, N_CELL
 
@@ -472,7 +474,10 @@ cdef inline void _project(const Solve* s, bint xf, Py_ssize_t k, Py_ssize_t r, P
                           double sxy) noexcept nogil:
     """The stress (sxx, syy, sxy) projected onto the face's scaled yield set, into face parts k.."""
     cdef double scale = _face(s, xf, SCALE, r, c)[0], kxx, kyy, kxy
-    kxx, kyy, kxy = project_tensor(&s.ys, 1.0 + sxx / scale, 1.0 + syy / scale, sxy / scale)
+    cdef double* stored = _face(s, xf, HINT, r, c)
+    cdef Py_ssize_t hint = <Py_ssize_t>stored[0]
+    kxx, kyy, kxy = project_tensor(&s.ys, 1.0 + sxx / scale, 1.0 + syy / scale, sxy / scale, &hint)
+    stored[0] = <double>hint
     _face(s, xf, k, r, c)[0] = scale * (kxx - 1.0)
     _face(s, xf, k + 1, r, c)[0] = scale * (kyy - 1.0)
     _face(s, xf, k + 2, r, c)[0] = scale * kxy
@@ -504,6 +509,7 @@ cdef void _predict_row(const Solve* s, Py_ssize_t r) noexcept nogil:
     cdef int family
     cdef bint xf
     cdef double dxx, dyy, dxy, kxx, kyy, kxy, scale
+    cdef Py_ssize_t hint
     for family in range(2):
         xf = family == 0
         if not xf and r + 1 >= s.r1:
@@ -516,7 +522,9 @@ cdef void _predict_row(const Solve* s, Py_ssize_t r) noexcept nogil:
                 for k in range(3):
                     _face(s, xf, Y_XX + k, r, c)[0] = _face(s, xf, S_XX + k, r, c)[0]
             else:
-                kxx, kyy, kxy = support_tensor(&s.ys, dxx, dyy, dxy)
+                hint = <Py_ssize_t>_face(s, xf, HINT, r, c)[0]
+                kxx, kyy, kxy = support_tensor(&s.ys, dxx, dyy, dxy, &hint)
+                _face(s, xf, HINT, r, c)[0] = <double>hint
                 scale = _face(s, xf, SCALE, r, c)[0]
                 _face(s, xf, Y_XX, r, c)[0] = scale * (kxx - 1.0)
                 _face(s, xf, Y_XX + 1, r, c)[0] = scale * (kyy - 1.0)

@@ -4,7 +4,7 @@
 # given by the table of physics.yield_set.yield_set_table: n vertices (k1, k2), k1 >= k2, of the half of its
 # boundary below the diagonal, counter-clockwise about (1, 1) from the isotropic-extension point (k[0] = k[1])
 # to the isotropic-compression point (k[2n-2] = k[2n-1]), with (1, 1) strictly inside.  Every search below is a
-# binary search over the table: O(log n), no allocation, no Python objects.
+# binary search over the table, O(log n), or a gallop from a hint (``last_holding``); no allocation, no Python objects.
 #
 # Tensors are (xx, yy, xy) in an orthonormal frame; the norm is Frobenius (|K|^2 = K_xx^2 + K_yy^2 + 2 K_xy^2) and
 # the pairing K : D = K_xx D_xx + K_yy D_yy + 2 K_xy D_xy.  A pair of eigenvalues (k1, k2) is (-), like K.
@@ -37,27 +37,85 @@ cdef inline YieldSet yield_set_of(const double[:, ::1] table):
     return s
 
 
+cdef enum:
+    #: the monotone predicates of the table's searches (``holds``): the vertex at or before a ray about (1, 1);
+    #: the foot of a point beyond an edge's start; K : D still decreasing along an edge
+    RAY = 0
+    FOOT = 1
+    DESCENT = 2
+
+
+@cython.boundscheck(False)
+@cython.wraparound(False)
+cdef inline bint holds(const double* k, int kind, Py_ssize_t i, double p, double q) noexcept nogil:
+    """The search predicate ``kind`` at vertex or edge i (see ``last_holding``), for the point or direction (p, q)."""
+    if kind == RAY:  # (p, q) = (a - 1, b - 1): vertex i's direction about (1, 1) is at or before the ray's
+        return (k[2 * i] - 1.0) * q - (k[2 * i + 1] - 1.0) * p >= 0.0
+    if kind == FOOT:  # (p, q) = (a, b): its projection on edge i's line lies beyond the edge's start
+        return (p - k[2 * i]) * (k[2 * i + 2] - k[2 * i]) + (q - k[2 * i + 1]) * (k[2 * i + 3] - k[2 * i + 1]) > 0.0
+    # DESCENT, (p, q) = (d1, d2): K : D decreases along edge i
+    return (k[2 * i + 2] - k[2 * i]) * q + (k[2 * i + 3] - k[2 * i + 1]) * p < 0.0
+
+
+@cython.boundscheck(False)
+@cython.wraparound(False)
+cdef inline Py_ssize_t last_holding(const YieldSet* s, int kind, double p, double q, Py_ssize_t* hint) noexcept nogil:
+    """The last i in [0, n - 2] where predicate ``kind`` holds, given that it holds at 0 and turns false once.
+
+    ``hint`` NULL: a binary search.  Else the search gallops from ``*hint``
+    (the last answer for the same face: a step of 1, 2, 4, ... up or down
+    until the predicate changes) and bisects the bracket it finds, so an
+    answer near the hint costs a few evaluations instead of log2(n); the
+    answer is the same (the only index where the predicate turns false), and
+    it is written back to ``*hint``.
+    """
+    cdef const double* k = s.k
+    cdef Py_ssize_t lo = 0, length = s.n - 1, top = s.n - 2, half, mid, step = 1, h, hi
+    if hint != NULL:
+        h = hint[0]
+        h = 0 if h < 0 else (top if h > top else h)
+        if holds(k, kind, h, p, q):
+            lo = h
+            while lo + step <= top and holds(k, kind, lo + step, p, q):
+                lo = lo + step
+                step = step << 1
+            length = (lo + step if lo + step <= top + 1 else top + 1) - lo
+        else:
+            hi = h
+            while True:
+                if hi - step <= 0:
+                    lo = 0
+                    break
+                if holds(k, kind, hi - step, p, q):
+                    lo = hi - step
+                    break
+                hi = hi - step
+                step = step << 1
+            length = hi - lo
+    while length > 1:  # [lo, lo + length): it holds at lo, not past the range (branch-free body)
+        half = length >> 1
+        mid = lo + half
+        lo = mid if holds(k, kind, mid, p, q) else lo
+        length -= half
+    if hint != NULL:
+        hint[0] = lo
+    return lo
+
+
 @cython.boundscheck(False)
 @cython.wraparound(False)
 @cython.cdivision(True)
-cdef inline bint inside_half(const YieldSet* s, double a, double b) noexcept nogil:
+cdef inline bint inside_half(const YieldSet* s, double a, double b, Py_ssize_t* hint) noexcept nogil:
     """Whether (a, b), a >= b, lies in the set (its boundary and YIELD_SET_BAND outside it included).
 
     The vertices' polar angles about (1, 1) increase along the table over exactly pi, so the sign of the cross
-    product of a vertex's direction with (a - 1, b - 1) is monotone: a binary search brackets the ray of (a, b)
-    between vertices lo and lo + 1 without any angle, and (a, b) is inside iff it is left of that edge.
+    product of a vertex's direction with (a - 1, b - 1) is monotone: a search (``last_holding``, RAY) brackets
+    the ray of (a, b) between vertices lo and lo + 1 without any angle, and (a, b) is inside iff it is left of
+    that edge.  ``hint``: see ``last_holding`` (NULL: none).
     """
     cdef const double* k = s.k
-    cdef Py_ssize_t lo = 0, hi, mid, length = s.n - 1, half
-    cdef double qa = a - 1.0, qb = b - 1.0, tx, ty
-    while length > 1:  # the last vertex lo in [0, n - 2] at or before the ray (branch-free body)
-        half = length >> 1
-        mid = lo + half
-        lo = mid if (k[2 * mid] - 1.0) * qb - (k[2 * mid + 1] - 1.0) * qa >= 0.0 else lo
-        length -= half
-    hi = lo + 1
-    tx = k[2 * hi] - k[2 * lo]
-    ty = k[2 * hi + 1] - k[2 * lo + 1]
+    cdef Py_ssize_t lo = last_holding(s, RAY, a - 1.0, b - 1.0, hint), hi = lo + 1
+    cdef double tx = k[2 * hi] - k[2 * lo], ty = k[2 * hi + 1] - k[2 * lo + 1]
     # cross(t, p - v_lo) = |t| x (signed distance of p, > 0 inside); |tx| + |ty| >= |t| makes the band at most
     # sqrt(2) YIELD_SET_BAND.
     return tx * (b - k[2 * lo + 1]) - ty * (a - k[2 * lo]) >= -YIELD_SET_BAND * (abs(tx) + abs(ty))
@@ -66,23 +124,19 @@ cdef inline bint inside_half(const YieldSet* s, double a, double b) noexcept nog
 @cython.boundscheck(False)
 @cython.wraparound(False)
 @cython.cdivision(True)
-cdef inline (double, double) nearest_half(const YieldSet* s, double a, double b) noexcept nogil:
+cdef inline (double, double) nearest_half(const YieldSet* s, double a, double b, Py_ssize_t* hint) noexcept nogil:
     """The nearest point of the table's half boundary to (a, b), a >= b, outside the set.
 
     Along the half arc (which turns by pi) the sign of g_i = (p - v_i) . t_i, t_i = v_{i+1} - v_i, goes from + to
-    - once, at the nearest point: v_0 if g_0 <= 0, else a binary search finds the last edge i with g_i > 0 and the
-    nearest point is on it (its foot clipped to the edge).
+    - once, at the nearest point: v_0 if g_0 <= 0, else the search (``last_holding``, FOOT) finds the last edge i
+    with g_i > 0 and the nearest point is on it (its foot clipped to the edge).
     """
     cdef const double* k = s.k
-    cdef Py_ssize_t i = 0, mid, length = s.n - 1, half
+    cdef Py_ssize_t i
     cdef double tx, ty, g, tau
-    if (a - k[0]) * (k[2] - k[0]) + (b - k[1]) * (k[3] - k[1]) <= 0.0:
+    if not holds(k, FOOT, 0, a, b):
         return k[0], k[1]
-    while length > 1:  # the last edge i in [0, n - 2] with g_i > 0 (branch-free body)
-        half = length >> 1
-        mid = i + half
-        i = mid if (a - k[2 * mid]) * (k[2 * mid + 2] - k[2 * mid]) + (b - k[2 * mid + 1]) * (k[2 * mid + 3] - k[2 * mid + 1]) > 0.0 else i
-        length -= half
+    i = last_holding(s, FOOT, a, b, hint)
     tx = k[2 * i + 2] - k[2 * i]
     ty = k[2 * i + 3] - k[2 * i + 1]
     g = (a - k[2 * i]) * tx + (b - k[2 * i + 1]) * ty
@@ -104,30 +158,31 @@ cdef inline (double, double) pair_projection(const YieldSet* s, double k1, doubl
     """project_pair under a second name, for ``_yield_set.pyx``, whose Python ``project_pair`` shadows the first."""
     cdef double p1, p2
     if k1 >= k2:
-        if inside_half(s, k1, k2):
+        if inside_half(s, k1, k2, NULL):
             return k1, k2
-        return nearest_half(s, k1, k2)
-    if inside_half(s, k2, k1):
+        return nearest_half(s, k1, k2, NULL)
+    if inside_half(s, k2, k1, NULL):
         return k1, k2
-    p1, p2 = nearest_half(s, k2, k1)
+    p1, p2 = nearest_half(s, k2, k1, NULL)
     return p2, p1
 
 
 @cython.cdivision(True)
-cdef inline (double, double, double) project_tensor(const YieldSet* s, double kxx, double kyy,
-                                                    double kxy) noexcept nogil:
+cdef inline (double, double, double) project_tensor(const YieldSet* s, double kxx, double kyy, double kxy,
+                                                    Py_ssize_t* hint) noexcept nogil:
     """Frobenius-nearest admissible tensor to K = (kxx, kyy, kxy); K itself, bit for bit, if it is inside.
 
     Closed-form eigen-decomposition, K = m I + r (c, -c, s) with c = a / r, s = kxy / r (a = (kxx - kyy) / 2,
     r = sqrt(a^2 + kxy^2)): the eigenvalues m +- r are projected as a pair and recomposed on the same eigenvectors
     (Lewis: the projection onto a spectral convex set).  An isotropic K (r = 0) projects to an isotropic one.
+    ``hint``: the searches' start (``last_holding``; NULL: none), e.g. the face's last answer.
     """
     cdef double m = 0.5 * (kxx + kyy), a = 0.5 * (kxx - kyy)
     cdef double r = sqrt(a * a + kxy * kxy)
     cdef double p1, p2, pm, pr
-    if inside_half(s, m + r, m - r):
+    if inside_half(s, m + r, m - r, hint):
         return kxx, kyy, kxy
-    p1, p2 = nearest_half(s, m + r, m - r)
+    p1, p2 = nearest_half(s, m + r, m - r, hint)
     pm = 0.5 * (p1 + p2)
     if r == 0.0:
         return pm, pm, 0.0
@@ -138,29 +193,24 @@ cdef inline (double, double, double) project_tensor(const YieldSet* s, double kx
 @cython.boundscheck(False)
 @cython.wraparound(False)
 @cython.cdivision(True)
-cdef inline (double, double, double) support_tensor(const YieldSet* s, double dxx, double dyy,
-                                                    double dxy) noexcept nogil:
+cdef inline (double, double, double) support_tensor(const YieldSet* s, double dxx, double dyy, double dxy,
+                                                    Py_ssize_t* hint) noexcept nogil:
     """argmin over K in the set of K : D, D = (dxx, dyy, dxy): the associated (maximally dissipative) stress.
 
     K is coaxial with D, its smaller eigenvalue on D's larger one: over the table, minimise k2 d1 + k1 d2
     (d1 >= d2 the eigenvalues of D); along the half arc the increments (v_{i+1} - v_i) . (d2, d1) change sign
-    once, from - to +, and a binary search finds the last edge along which they are < 0: its end is the minimiser
-    (v_0 if there is none).  D = 0 gives K = I.
+    once, from - to +, and the search (``last_holding``, DESCENT; ``hint`` as in ``project_tensor``) finds the
+    last edge along which they are < 0: its end is the minimiser (v_0 if there is none).  D = 0 gives K = I.
     """
     cdef const double* k = s.k
     cdef double m = 0.5 * (dxx + dyy), a = 0.5 * (dxx - dyy)
     cdef double r = sqrt(a * a + dxy * dxy)
     cdef double d1 = m + r, d2 = m - r, km, kh
-    cdef Py_ssize_t lo = 0, last = 0, mid, length = s.n - 1, half
+    cdef Py_ssize_t lo = 0
     if dxx == 0.0 and dyy == 0.0 and dxy == 0.0:
         return 1.0, 1.0, 0.0
-    if (k[2] - k[0]) * d2 + (k[3] - k[1]) * d1 < 0.0:
-        while length > 1:  # the last edge in [0, n - 2] along which K : D still decreases (branch-free body)
-            half = length >> 1
-            mid = last + half
-            last = mid if (k[2 * mid + 2] - k[2 * mid]) * d2 + (k[2 * mid + 3] - k[2 * mid + 1]) * d1 < 0.0 else last
-            length -= half
-        lo = last + 1
+    if holds(k, DESCENT, 0, d1, d2):
+        lo = last_holding(s, DESCENT, d1, d2, hint) + 1
     km = 0.5 * (k[2 * lo] + k[2 * lo + 1])
     if r == 0.0:
         return km, km, 0.0

@@ -20,10 +20,21 @@ def _columns(name, *values):
     return [np.ascontiguousarray(v) for v in arrays]
 
 
-def project(table, kxx, kyy, kxy):
+def _hints(hints, n):
+    """The searches' start indices (int64, one per entry, updated in place), or None."""
+    if hints is None:
+        return None
+    if not (isinstance(hints, np.ndarray) and hints.dtype == np.int64 and hints.shape == (n,) and hints.flags.c_contiguous):
+        raise ValueError(f"hints: must be a C-contiguous int64 array of shape ({n},), or None")
+    return hints
+
+
+def project(table, kxx, kyy, kxy, hints=None):
     """Frobenius-nearest tensors of the set to K = (kxx, kyy, kxy) (-), as three arrays (xx, yy, xy).
 
-    A tensor inside the set is returned unchanged.
+    A tensor inside the set is returned unchanged.  ``hints``: an int64 array
+    of the searches' start indices, one per tensor, updated in place (the
+    kernels keep one per face; the result does not depend on them).
     """
     cdef const double[:, ::1] t = _table(table)
     cdef YieldSet s = yield_set_of(t)
@@ -32,9 +43,16 @@ def project(table, kxx, kyy, kxy):
     cdef const double[::1] a = xx, b = yy, c = xy
     cdef double[::1] oa = out_xx, ob = out_yy, oc = out_xy
     cdef Py_ssize_t i
-    with nogil:
-        for i in range(a.shape[0]):
-            oa[i], ob[i], oc[i] = project_tensor(&s, a[i], b[i], c[i])
+    cdef Py_ssize_t[::1] h
+    if _hints(hints, a.shape[0]) is None:
+        with nogil:
+            for i in range(a.shape[0]):
+                oa[i], ob[i], oc[i] = project_tensor(&s, a[i], b[i], c[i], NULL)
+    else:
+        h = hints
+        with nogil:
+            for i in range(a.shape[0]):
+                oa[i], ob[i], oc[i] = project_tensor(&s, a[i], b[i], c[i], &h[i])
     return out_xx, out_yy, out_xy
 
 
@@ -53,10 +71,11 @@ def project_pair(table, k1, k2):
     return out_1, out_2
 
 
-def support(table, dxx, dyy, dxy):
+def support(table, dxx, dyy, dxy, hints=None):
     """argmin over K in the set of K : D for the strain rates D = (dxx, dyy, dxy) (any units), as (xx, yy, xy).
 
-    Coaxial with D, the smaller eigenvalue of K on the larger of D; D = 0 gives K = I.
+    Coaxial with D, the smaller eigenvalue of K on the larger of D; D = 0 gives K = I.  ``hints`` as in
+    :func:`project`.
     """
     cdef const double[:, ::1] t = _table(table)
     cdef YieldSet s = yield_set_of(t)
@@ -65,7 +84,14 @@ def support(table, dxx, dyy, dxy):
     cdef const double[::1] a = xx, b = yy, c = xy
     cdef double[::1] oa = out_xx, ob = out_yy, oc = out_xy
     cdef Py_ssize_t i
-    with nogil:
-        for i in range(a.shape[0]):
-            oa[i], ob[i], oc[i] = support_tensor(&s, a[i], b[i], c[i])
+    cdef Py_ssize_t[::1] h
+    if _hints(hints, a.shape[0]) is None:
+        with nogil:
+            for i in range(a.shape[0]):
+                oa[i], ob[i], oc[i] = support_tensor(&s, a[i], b[i], c[i], NULL)
+    else:
+        h = hints
+        with nogil:
+            for i in range(a.shape[0]):
+                oa[i], ob[i], oc[i] = support_tensor(&s, a[i], b[i], c[i], &h[i])
     return out_xx, out_yy, out_xy
