@@ -1080,8 +1080,8 @@ class AvalancheFlow(Component):
         s = self._solver
         own = {"_H": s.H, "_QX": s.QX, "_QY": s.QY}
         if s.plastic_work is not None:
-            # the stress and where the face's yield-set searches start (codes.FacePart S_XX .. HINT)
-            own["_stress_x"], own["_stress_y"] = s.plastic_work[2][:4], s.plastic_work[3][:4]
+            # the stress and where the face's yield-set searches start (codes.FacePart S_XX .. RAY_HINT)
+            own["_stress_x"], own["_stress_y"] = s.plastic_work[2][:5], s.plastic_work[3][:5]
         else:
             own["_stress_x"], own["_stress_y"] = np.zeros((1, 1, 1)), np.zeros((1, 1, 1))
         return {name: own[name] if name in own else getattr(self, name) for name in self._STATE_ARRAYS}

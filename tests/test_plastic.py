@@ -112,7 +112,7 @@ def test_one_and_two_threads_give_the_same_bits():
         s.plastic_work[5][2] = 0.05 * s.H  # a friction bound
         out = plastic_solve(s.U, s.T, s.status, s.moving, s.mu, s.yield_set, s.plastic_work,
                             (s.g, s.dx, s.dy, 1e-6, 0.05, 10, 0.0, 0.0, 1e-3), s.box, s.spans, threads)
-        results.append((out, s.U.copy(), s.plastic_work[2][:4].copy(), s.plastic_work[3][:4].copy()))
+        results.append((out, s.U.copy(), s.plastic_work[2][:5].copy(), s.plastic_work[3][:5].copy()))
     (o1, *a1), (o2, *a2) = results
     assert o1 == o2
     for x, y in zip(a1, a2):

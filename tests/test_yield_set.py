@@ -388,19 +388,21 @@ def test_searches_from_hints_give_the_binary_searches_answers(criterion):
     rng = np.random.default_rng(7)
     k = _random_tensors(rng, 5000)
     d = tuple(rng.standard_normal(5000) for _ in range(3))
-    for hints in (
+    for base in (
         np.zeros(5000, np.int64),
         np.full(5000, len(table) - 2, np.int64),
         rng.integers(-50, len(table) + 50, 5000).astype(np.int64),  # out of range: clamped
     ):
         for f, args in ((project, k), (support, d)):
+            # the projection's two searches (the inside test's, the nearest point's) keep a hint each
+            hints = np.ascontiguousarray(np.stack([base, base[::-1]])) if f is project else base
             h = hints.copy()
             assert all(np.array_equal(a, b) for a, b in zip(f(table, *args, hints=h), f(table, *args)))
             # an edge index, or the hint as it was where no search ran (a support point at the first vertex)
             assert np.all(((h >= 0) & (h <= len(table) - 2)) | (h == hints))
             assert np.mean(h != hints) > 0.5
     # a hint from a nearby point (a face's next iterate), twice: the same answers again
-    h = np.zeros(5000, np.int64)
+    h = np.zeros((2, 5000), np.int64)
     project(table, *k, hints=h)
     near = tuple(a + 1e-3 * rng.standard_normal(5000) for a in k)
     assert all(np.array_equal(a, b) for a, b in zip(project(table, *near, hints=h), project(table, *near)))
@@ -409,6 +411,8 @@ def test_searches_from_hints_give_the_binary_searches_answers(criterion):
 def test_hints_must_be_an_int64_array_per_entry():
     table = _table("matsuoka_nakai")
     with pytest.raises(ValueError, match="^hints: "):
-        project(table, [1.0, 2.0], 1.0, 0.0, hints=np.zeros(2))
+        project(table, [1.0, 2.0], 1.0, 0.0, hints=np.zeros((2, 2)))
+    with pytest.raises(ValueError, match="^hints: "):
+        project(table, [1.0, 2.0], 1.0, 0.0, hints=np.zeros(2, np.int64))
     with pytest.raises(ValueError, match="^hints: "):
         support(table, [1.0, 2.0], 1.0, 0.0, hints=np.zeros(3, np.int64))

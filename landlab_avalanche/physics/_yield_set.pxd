@@ -146,6 +146,41 @@ cdef inline (double, double) nearest_half(const YieldSet* s, double a, double b,
     return k[2 * i] + tau * tx, k[2 * i + 1] + tau * ty
 
 
+@cython.boundscheck(False)
+@cython.wraparound(False)
+cdef inline (double, double) nearest_half_from(const YieldSet* s, double a, double b, Py_ssize_t ray,
+                                               Py_ssize_t* foot_hint) noexcept nogil:
+    """``nearest_half`` whose search gallops from ``*foot_hint`` (the face's last foot), checked, else from ``ray``.
+
+    A point outside the set near the diagonal makes the search's predicate
+    hold again at the arc's far end (past the distance's maximum, on edges
+    that face away from the point), where a gallop from a remote start
+    could land: an answer on an edge the point lies behind is refused and
+    the search is made again from ``ray``, the edge the point's ray crosses
+    (the inside test's answer), from which the predicate turns once.
+    """
+    cdef const double* k = s.k
+    cdef Py_ssize_t i, start
+    cdef double tx, ty, g, tau
+    if not holds(k, FOOT, 0, a, b):
+        return k[0], k[1]
+    start = foot_hint[0]
+    i = last_holding(s, FOOT, a, b, &start)
+    tx = k[2 * i + 2] - k[2 * i]
+    ty = k[2 * i + 3] - k[2 * i + 1]
+    if tx * (b - k[2 * i + 1]) - ty * (a - k[2 * i]) >= 0.0:  # the point is not outside edge i's line
+        start = ray
+        i = last_holding(s, FOOT, a, b, &start)
+        tx = k[2 * i + 2] - k[2 * i]
+        ty = k[2 * i + 3] - k[2 * i + 1]
+    foot_hint[0] = i
+    g = (a - k[2 * i]) * tx + (b - k[2 * i + 1]) * ty
+    tau = g / (tx * tx + ty * ty)
+    if tau >= 1.0:
+        return k[2 * i + 2], k[2 * i + 3]
+    return k[2 * i] + tau * tx, k[2 * i + 1] + tau * ty
+
+
 cdef inline (double, double) project_pair(const YieldSet* s, double k1, double k2) noexcept nogil:
     """Euclidean nearest point of the (full, symmetric) set to the eigenvalue pair (k1, k2), in the order given.
 
@@ -169,20 +204,26 @@ cdef inline (double, double) pair_projection(const YieldSet* s, double k1, doubl
 
 @cython.cdivision(True)
 cdef inline (double, double, double) project_tensor(const YieldSet* s, double kxx, double kyy, double kxy,
-                                                    Py_ssize_t* hint) noexcept nogil:
+                                                    Py_ssize_t* hint, Py_ssize_t* foot_hint) noexcept nogil:
     """Frobenius-nearest admissible tensor to K = (kxx, kyy, kxy); K itself, bit for bit, if it is inside.
 
     Closed-form eigen-decomposition, K = m I + r (c, -c, s) with c = a / r, s = kxy / r (a = (kxx - kyy) / 2,
     r = sqrt(a^2 + kxy^2)): the eigenvalues m +- r are projected as a pair and recomposed on the same eigenvectors
     (Lewis: the projection onto a spectral convex set).  An isotropic K (r = 0) projects to an isotropic one.
-    ``hint``: the searches' start (``last_holding``; NULL: none), e.g. the face's last answer.
+    ``hint``, ``foot_hint``: where the inside test's and the nearest point's searches start (``last_holding``;
+    NULL: none), e.g. the face's last answers (``nearest_half_from``).
     """
     cdef double m = 0.5 * (kxx + kyy), a = 0.5 * (kxx - kyy)
     cdef double r = sqrt(a * a + kxy * kxy)
     cdef double p1, p2, pm, pr
-    if inside_half(s, m + r, m - r, hint):
-        return kxx, kyy, kxy
-    p1, p2 = nearest_half(s, m + r, m - r, hint)
+    if hint == NULL or foot_hint == NULL:
+        if inside_half(s, m + r, m - r, NULL):
+            return kxx, kyy, kxy
+        p1, p2 = nearest_half(s, m + r, m - r, NULL)
+    else:
+        if inside_half(s, m + r, m - r, hint):
+            return kxx, kyy, kxy
+        p1, p2 = nearest_half_from(s, m + r, m - r, hint[0], foot_hint)
     pm = 0.5 * (p1 + p2)
     if r == 0.0:
         return pm, pm, 0.0

@@ -20,12 +20,12 @@ def _columns(name, *values):
     return [np.ascontiguousarray(v) for v in arrays]
 
 
-def _hints(hints, n):
-    """The searches' start indices (int64, one per entry, updated in place), or None."""
+def _hints(hints, shape):
+    """The searches' start indices (int64 of ``shape``, updated in place), or None."""
     if hints is None:
         return None
-    if not (isinstance(hints, np.ndarray) and hints.dtype == np.int64 and hints.shape == (n,) and hints.flags.c_contiguous):
-        raise ValueError(f"hints: must be a C-contiguous int64 array of shape ({n},), or None")
+    if not (isinstance(hints, np.ndarray) and hints.dtype == np.int64 and hints.shape == shape and hints.flags.c_contiguous):
+        raise ValueError(f"hints: must be a C-contiguous int64 array of shape {shape}, or None")
     return hints
 
 
@@ -33,8 +33,9 @@ def project(table, kxx, kyy, kxy, hints=None):
     """Frobenius-nearest tensors of the set to K = (kxx, kyy, kxy) (-), as three arrays (xx, yy, xy).
 
     A tensor inside the set is returned unchanged.  ``hints``: an int64 array
-    of the searches' start indices, one per tensor, updated in place (the
-    kernels keep one per face; the result does not depend on them).
+    of shape (2, n), where each tensor's two searches start (the inside
+    test's, the nearest point's), updated in place (the kernels keep them
+    per face; the result does not depend on them).
     """
     cdef const double[:, ::1] t = _table(table)
     cdef YieldSet s = yield_set_of(t)
@@ -43,16 +44,16 @@ def project(table, kxx, kyy, kxy, hints=None):
     cdef const double[::1] a = xx, b = yy, c = xy
     cdef double[::1] oa = out_xx, ob = out_yy, oc = out_xy
     cdef Py_ssize_t i
-    cdef Py_ssize_t[::1] h
-    if _hints(hints, a.shape[0]) is None:
+    cdef Py_ssize_t[:, ::1] h
+    if _hints(hints, (2, a.shape[0])) is None:
         with nogil:
             for i in range(a.shape[0]):
-                oa[i], ob[i], oc[i] = project_tensor(&s, a[i], b[i], c[i], NULL)
+                oa[i], ob[i], oc[i] = project_tensor(&s, a[i], b[i], c[i], NULL, NULL)
     else:
         h = hints
         with nogil:
             for i in range(a.shape[0]):
-                oa[i], ob[i], oc[i] = project_tensor(&s, a[i], b[i], c[i], &h[i])
+                oa[i], ob[i], oc[i] = project_tensor(&s, a[i], b[i], c[i], &h[0, i], &h[1, i])
     return out_xx, out_yy, out_xy
 
 
@@ -74,8 +75,8 @@ def project_pair(table, k1, k2):
 def support(table, dxx, dyy, dxy, hints=None):
     """argmin over K in the set of K : D for the strain rates D = (dxx, dyy, dxy) (any units), as (xx, yy, xy).
 
-    Coaxial with D, the smaller eigenvalue of K on the larger of D; D = 0 gives K = I.  ``hints`` as in
-    :func:`project`.
+    Coaxial with D, the smaller eigenvalue of K on the larger of D; D = 0 gives K = I.  ``hints``: an
+    int64 array of shape (n,), the searches' start indices, updated in place (see :func:`project`).
     """
     cdef const double[:, ::1] t = _table(table)
     cdef YieldSet s = yield_set_of(t)
@@ -85,7 +86,7 @@ def support(table, dxx, dyy, dxy, hints=None):
     cdef double[::1] oa = out_xx, ob = out_yy, oc = out_xy
     cdef Py_ssize_t i
     cdef Py_ssize_t[::1] h
-    if _hints(hints, a.shape[0]) is None:
+    if _hints(hints, (a.shape[0],)) is None:
         with nogil:
             for i in range(a.shape[0]):
                 oa[i], ob[i], oc[i] = support_tensor(&s, a[i], b[i], c[i], NULL)
