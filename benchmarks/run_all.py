@@ -1,4 +1,4 @@
-"""Run every benchmark, print its tables, then the targets of issue 13 against the figures measured.
+"""Run every benchmark, print its tables, then the targets of issues 13 and 21 against the figures measured.
 
 Usage: python benchmarks/run_all.py [--quick]   (--quick: smaller grids and shorter runs, for a smoke test;
 its targets table is not comparable to the targets)
@@ -6,7 +6,9 @@ its targets table is not comparable to the targets)
 Each benchmark's ``main`` prints its tables and returns its headline figures;
 a benchmark that fails is reported (traceback) and its targets read "error",
 the others still run. The wet-paths benchmark also measures the commit
-before the engine issue (``BASELINE``) in a temporary worktree.
+before the engine issue (``BASELINE``) in a temporary worktree; the
+real-size profile also measures the commit issue 21 started from
+(``SPEED_BASELINE``, built in a temporary directory: a few minutes of compiling).
 """
 import argparse
 import importlib
@@ -17,6 +19,7 @@ import throughput
 from _common import machine, table
 
 BASELINE = "974ae70"  # the commit before the engine issue (issue 13)
+SPEED_BASELINE = "5b322e9"  # main when issue 21 (fast on the paths users bring) started
 
 FULL = {
     "throughput": [],
@@ -31,6 +34,7 @@ FULL = {
     "cli_memory": [],
     "ensemble": [],
     "plastic_cost": [],
+    "real_size": ["--repeats", "1", "--baseline", SPEED_BASELINE],
 }
 QUICK = {
     "throughput": ["--sizes", "100", "200", "--steps", "2"],
@@ -45,6 +49,7 @@ QUICK = {
     "cli_memory": ["--max-time", "10", "--min-elevation", "1000"],
     "ensemble": ["--members", "2", "--cell", "10"],
     "plastic_cost": ["--repeats", "1", "--paths", "diagonal"],
+    "real_size": ["--cell", "20", "--max-time", "20", "--repeats", "1", "--baseline", SPEED_BASELINE],
 }
 
 
@@ -123,9 +128,24 @@ def _plastic_rows(figures):
              ratio <= 2.0) for case, ratio in figures.items()]
 
 
+def _real_size_rows(figures):
+    names = TARGET_NAMES["real_size"]
+    base = figures.get("baseline")
+    if base is None or isinstance(base, str):
+        return [(name, base or "not measured", None) for name in names]
+    rows = []
+    for name, key, target in zip(names, ("wet_substeps_per_s", "simulated_per_wall_s"), (3.0, 2.5)):
+        ratio = base["ratios"][key]
+        if ratio is None:
+            rows.append((name, "n/a (a figure is missing on one side)", None))
+            continue
+        rows.append((name, f"{ratio:.2f}x ({base[key]:.3g} -> {figures[key]:.3g})", ratio >= target))
+    return rows
+
+
 TARGETS = [("plastic_cost", _plastic_rows), ("cold_start", _cold_rows), ("throughput", _throughput_rows),
            ("reference_case", _reference_rows),
-           ("wet_paths", _wet_rows), ("memory", _memory_rows)]
+           ("wet_paths", _wet_rows), ("memory", _memory_rows), ("real_size", _real_size_rows)]
 TARGET_NAMES = {  # the rows shown when a benchmark failed
     "plastic_cost": ["implicit yield-set solve: <= 2x the capped law per simulated second"],
     "cold_start": ["whole first process, 5 m reference case: < 4 s",
@@ -135,6 +155,8 @@ TARGET_NAMES = {  # the rows shown when a benchmark failed
     "wet_paths": ["wet_paths: largest / smallest cost per wet cell <= 1.3",
                   f"wet_paths gully: >= 5x faster than {BASELINE}"],
     "memory": ["memory: <= 240 bytes per node at creation (default physics)"],
+    "real_size": [f"real_size, wet-cell sub-steps per second: >= 3x {SPEED_BASELINE}",
+                  f"real_size, simulated seconds per wall second: >= 2.5x {SPEED_BASELINE}"],
 }
 
 
@@ -155,7 +177,7 @@ def targets_table(results, quick):
             if quick and met is not None:
                 verdict += " (quick run)"
             rows.append((target, measured, verdict))
-    title = "Targets (issue 13)"
+    title = "Targets (issues 13 and 21)"
     if quick:
         title += ": figures from the --quick run (smaller grids, shorter runs), NOT comparable to the targets"
     print(f"\nmachine: {machine()}")
