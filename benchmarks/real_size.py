@@ -41,11 +41,14 @@ sub-steps: the runs are deterministic).
 repository this script is in): checked out in a temporary worktree
 (``git worktree add --detach``, removed afterwards), built and installed
 into a temporary directory (``pip install --no-deps --target``: the Cython
-kernels are compiled, a few minutes) and measured by this script in a child
-process that imports it (``PYTHONPATH``), on the same DEM file, release,
+kernels are compiled, a few minutes) and measured by this script in child
+processes that import it (``PYTHONPATH``), on the same DEM file, release,
 physics keywords and stop rule; its timers wrap the names its solver has
-(names missing there are listed). The ratios of issue 21 (this checkout over
-the baseline) are printed with their targets.
+(names missing there are listed). Its rounds alternate with this checkout's
+(ABBA), so that a change in the machine's load falls on both sides. The
+ratios of issue 21 (this checkout over the baseline) are printed with their
+targets; on a machine shared with other work, a ratio of identical code can
+be 0.7 or 1.4: read it with the walls of each run beside it.
 """
 import argparse
 import contextlib
@@ -336,12 +339,14 @@ def run_once(case, directory, timed):
     return out
 
 
-def measure(case, directory, repeats):
-    """Best of ``repeats`` rounds of (a run without timers, a run with them), and the figures derived."""
-    plain, timed = [], []
-    for _ in range(repeats):
-        plain.append(run_once(case, directory, timed=False))
-        timed.append(run_once(case, directory, timed=True))
+def one_round(case, directory):
+    """A run of the case without timers, then one with them."""
+    return run_once(case, directory, timed=False), run_once(case, directory, timed=True)
+
+
+def summarize(rounds):
+    """The best run without timers and the best with them (by wall time) of ``rounds``, and the figures derived."""
+    plain, timed = [p for p, _ in rounds], [t for _, t in rounds]
     best_plain = min(plain, key=lambda r: r["wall"])
     best_timed = min(timed, key=lambda r: r["wall"])
     prof = best_timed["profile"]
@@ -359,13 +364,13 @@ def measure(case, directory, repeats):
 
 
 # ------------------------------------------------------------------ the baseline
-def _child(case_json, repeats):
-    """Measure the case with the package on the path and print it as JSON (--baseline's child)."""
+def _child(case_json):
+    """One round of the case with the package on the path, printed as JSON (--baseline's child)."""
     import landlab_avalanche
 
     case = json.loads(case_json)
     with tempfile.TemporaryDirectory() as directory:
-        out = measure(case, directory, repeats)
+        out = {"round": one_round(case, directory)}
     out["package"] = os.path.dirname(landlab_avalanche.__file__)
     print(json.dumps(out))
 
@@ -374,40 +379,66 @@ def _git(*args, cwd):
     return subprocess.run(["git", *args], cwd=cwd, check=True, capture_output=True, text=True).stdout.strip()
 
 
-def measure_baseline(rev, case, repeats):
-    """The measurement of commit ``rev`` (built in a temporary directory) in a child process, or why there is none."""
-    try:
-        root = _git("rev-parse", "--show-toplevel", cwd=HERE)
-        sha = _git("rev-parse", "--verify", f"{rev}^{{commit}}", cwd=root)
-    except subprocess.CalledProcessError as error:
-        return f"n/a: no commit {rev} here ({error.stderr.strip()})"
-    parent = tempfile.mkdtemp(prefix="real_size_baseline_")
-    tree, target = os.path.join(parent, "tree"), os.path.join(parent, "site")
-    _git("worktree", "add", "--detach", tree, sha, cwd=root)
-    try:
+class Baseline:
+    """Commit ``rev`` checked out and built in a temporary directory (``with``), its rounds run in child processes.
+
+    ``why`` says why there are no figures (no such commit, the build or a
+    run failed), else None; ``rounds`` holds the rounds measured.
+    """
+
+    def __init__(self, rev):
+        self.rev, self.sha, self.build, self.why, self.rounds = rev, None, None, None, []
+        self._root = self._parent = None
+
+    def __enter__(self):
+        try:
+            self._root = _git("rev-parse", "--show-toplevel", cwd=HERE)
+            self.sha = _git("rev-parse", "--verify", f"{self.rev}^{{commit}}", cwd=self._root)
+        except subprocess.CalledProcessError as error:
+            self.why = f"n/a: no commit {self.rev} here ({error.stderr.strip()})"
+            return self
+        self._parent = tempfile.mkdtemp(prefix="real_size_baseline_")
+        tree, self._site = os.path.join(self._parent, "tree"), os.path.join(self._parent, "site")
+        try:
+            _git("worktree", "add", "--detach", tree, self.sha, cwd=self._root)
+        except subprocess.CalledProcessError as error:
+            self.why = f"n/a: no worktree of {self.rev} ({error.stderr.strip()})"
+            return self
         start = time.perf_counter()
         built = subprocess.run(
-            [sys.executable, "-m", "pip", "install", "--quiet", "--no-deps", "--target", target, tree],
-            capture_output=True, text=True, cwd=parent,
+            [sys.executable, "-m", "pip", "install", "--quiet", "--no-deps", "--target", self._site, tree],
+            capture_output=True, text=True, cwd=self._parent,
         )
-        build = time.perf_counter() - start
+        self.build = time.perf_counter() - start
         if built.returncode != 0:
-            return f"n/a: building {rev} failed: {built.stderr.strip().splitlines()[-1:]}"
-        env = dict(os.environ, PYTHONPATH=os.pathsep.join(filter(None, (target, os.environ.get("PYTHONPATH")))))
+            self.why = f"n/a: building {self.rev} failed: {built.stderr.strip().splitlines()[-1:]}"
+        return self
+
+    def __exit__(self, *exc):
+        if self._parent is not None:
+            tree = os.path.join(self._parent, "tree")
+            if os.path.isdir(tree):
+                _git("worktree", "remove", "--force", tree, cwd=self._root)
+            shutil.rmtree(self._parent, ignore_errors=True)
+        return False
+
+    def round(self, case):
+        """Measure one round of ``case`` in a child process importing the built package (nothing once ``why``)."""
+        if self.why is not None:
+            return
+        path = os.pathsep.join(filter(None, (self._site, os.environ.get("PYTHONPATH"))))
         done = subprocess.run(
-            [sys.executable, os.path.join(HERE, "real_size.py"), "--child", json.dumps(case), str(repeats)],
-            env=env, capture_output=True, text=True, cwd=parent,
+            [sys.executable, os.path.join(HERE, "real_size.py"), "--child", json.dumps(case)],
+            env=dict(os.environ, PYTHONPATH=path), capture_output=True, text=True, cwd=self._parent,
         )
         if done.returncode != 0:
-            return f"n/a: the baseline run failed: {done.stderr.strip().splitlines()[-1:]}"
+            self.why = f"n/a: the baseline run failed: {done.stderr.strip().splitlines()[-1:]}"
+            return
         out = json.loads(done.stdout.strip().splitlines()[-1])
-        if os.path.realpath(out["package"]) != os.path.realpath(os.path.join(target, "landlab_avalanche")):
-            return f"n/a: the baseline child imported {out['package']}, not the package built from {rev}"
-        out.update(sha=sha, build=build)
-        return out
-    finally:
-        _git("worktree", "remove", "--force", tree, cwd=root)
-        shutil.rmtree(parent, ignore_errors=True)
+        if os.path.realpath(out["package"]) != os.path.realpath(os.path.join(self._site, "landlab_avalanche")):
+            self.why = f"n/a: the baseline child imported {out['package']}, not the package built from {self.rev}"
+            return
+        self.rounds.append(out["round"])
 
 
 # ------------------------------------------------------------------ printing
@@ -532,7 +563,7 @@ def print_baseline(rev, here, base):
 
 def main(argv=None):
     if argv is None and len(sys.argv) > 1 and sys.argv[1] == "--child":
-        _child(sys.argv[2], int(sys.argv[3]))
+        _child(sys.argv[2])
         return None
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--cell", type=float, default=None,
@@ -547,7 +578,8 @@ def main(argv=None):
     p.add_argument("--max-time", type=float, default=None, help="longest time simulated (s; default the template's)")
     p.add_argument("--stop-fraction", type=float, default=None,
                    help="stop below this fraction of the peak kinetic energy (default the template's)")
-    p.add_argument("--repeats", type=int, default=2, help="rounds of a run without and one with timers (best kept)")
+    p.add_argument("--repeats", type=int, default=2,
+                   help="rounds of a run without and one with timers, of each side with --baseline (best kept)")
     p.add_argument("--baseline", metavar="REV", help="also measure commit REV and give the ratios of issue 21")
     a = p.parse_args(argv)
     if a.dem is not None and a.cell is not None:
@@ -559,17 +591,25 @@ def main(argv=None):
     print(f"machine: {machine()}; OMP_NUM_THREADS={os.environ.get('OMP_NUM_THREADS', 'unset')}")
     with tempfile.TemporaryDirectory(prefix="real_size_") as directory:
         case = make_case(a, directory)
-        here = measure(case, directory, a.repeats)
-        print_run(case, here, wrapper_cost())
-        result = {"case": case, **here}
-        if a.baseline:
-            base = measure_baseline(a.baseline, case, a.repeats)
-            if isinstance(base, str):
-                print(f"\nbaseline {a.baseline}: {base}")
-                result["baseline"] = base
-            else:
-                ratios = print_baseline(a.baseline, here, base)
-                result["baseline"] = {"rev": a.baseline, **base, "ratios": ratios}
+        with Baseline(a.baseline) if a.baseline else contextlib.nullcontext() as base:
+            rounds = []
+            for i in range(a.repeats):  # here and the baseline in turn (ABBA): a change of load falls on both
+                if base is not None and i % 2 == 1:
+                    base.round(case)
+                rounds.append(one_round(case, directory))
+                if base is not None and i % 2 == 0:
+                    base.round(case)
+    here = summarize(rounds)
+    print_run(case, here, wrapper_cost())
+    result = {"case": case, **here}
+    if base is not None:
+        if base.why is not None:
+            print(f"\nbaseline {a.baseline}: {base.why}")
+            result["baseline"] = base.why
+        else:
+            figures = dict(summarize(base.rounds), sha=base.sha, build=base.build)
+            ratios = print_baseline(a.baseline, here, figures)
+            result["baseline"] = {"rev": a.baseline, **figures, "ratios": ratios}
     return result
 
 
