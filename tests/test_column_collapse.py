@@ -58,8 +58,8 @@ def test_the_yield_set_runout_settles_with_the_cells(runouts):
     assert runouts[-1] < 0.4 * k_one  # the active stress, not K = 1's
 
 
-@pytest.mark.xfail(strict=True, reason="issue 20 criterion not met: the change from 40 to 80 cells is 7.9 % "
-                   "(0.048, as large in absolute terms as K = 1's 0.050); the front converges at first order")
+@pytest.mark.xfail(strict=True, reason="issue 20 criterion not met: the change from 40 to 80 cells is 8.0 % "
+                   "(0.049, as large in absolute terms as K = 1's 0.050); the front converges at first order")
 def test_the_runout_changes_less_than_three_percent_from_40_to_80_cells(runouts):
     changes = np.diff(runouts)
     assert changes[2] < 0.03 * runouts[2] and changes[2] < 0.5 * changes[1]
