@@ -107,9 +107,11 @@ class AvalancheFlow(Component):
         Gravitational acceleration (m/s2).
     cfl : float, optional
         Courant number of the adaptive sub-steps, in (0, 0.5].  The wave
-        speed of a cell is ``|u| + sqrt(K g_z h)`` with K the largest value
-        the earth-pressure law can reach (its passive value), since K may
-        switch from active to passive within one step.
+        speed of a cell is ``|u| + sqrt(K g_z h)``: K = 1 when the stress is
+        solved implicitly on the law's yield set (the default: only the
+        explicit K = 1 flux stage is bound by the CFL condition), else the
+        largest value the law can reach (its passive value), since an
+        explicit K may switch from active to passive within one step.
     thin_layer : float, optional
         Thin-layer thickness h_min (m): below it the velocity is zero.
     strain_rate_regularization : float, optional

@@ -388,7 +388,8 @@ def test_calc_time_step_of_a_column_at_rest_with_unequal_spacing():
 
 @pytest.mark.parametrize("earth_pressure", ["yield_criterion", "savage_hutter"])
 def test_time_step_takes_the_largest_k_of_the_law_not_the_k_at_rest(earth_pressure):
-    # at rest K = 1, but the law can switch to its passive value within a step
+    # at rest K = 1, but an explicit law can switch to its passive value within a step (the yield
+    # criterion explicitly: the capped scheme)
     from landlab_avalanche.physics.earth_pressure import (
         largest_savage_hutter_k,
         largest_yield_criterion_k,
@@ -401,7 +402,8 @@ def test_time_step_takes_the_largest_k_of_the_law_not_the_k_at_rest(earth_pressu
     h = grid.add_zeros("avalanche__flow_depth", at="node")
     h[grid.core_nodes] = h0
     flow = AvalancheFlow(
-        grid, internal_friction_angle=phi, basal_friction_angle=delta, earth_pressure=earth_pressure, cfl=0.3
+        grid, internal_friction_angle=phi, basal_friction_angle=delta, earth_pressure=earth_pressure, cfl=0.3,
+        **({"stress_solve": "capped"} if earth_pressure == "yield_criterion" else {}),
     )
     if earth_pressure == "yield_criterion":
         k = largest_yield_criterion_k(upsilon_table(phi, "matsuoka_nakai"), 0.05, 20.0)
@@ -409,6 +411,18 @@ def test_time_step_takes_the_largest_k_of_the_law_not_the_k_at_rest(earth_pressu
         k = largest_savage_hutter_k(math.cos(math.radians(phi)) ** 2, math.tan(math.radians(delta)))
     assert k > 3.0
     c = math.sqrt(k * G * h0)
+    assert flow.calc_time_step() == pytest.approx(0.3 / (c / dx + c / dy), rel=1e-12)
+
+
+def test_time_step_of_the_stress_solved_on_the_yield_set_takes_k_equal_one():
+    # solved implicitly, the stress is not bound by the CFL condition: only the explicit K = 1 flux stage is
+    dx, dy, h0 = 1.5, 4.0, 0.8
+    grid = RasterModelGrid((5, 6), xy_spacing=(dx, dy))
+    grid.add_zeros("topographic__elevation", at="node")
+    h = grid.add_zeros("avalanche__flow_depth", at="node")
+    h[grid.core_nodes] = h0
+    flow = AvalancheFlow(grid, internal_friction_angle=35.0, basal_friction_angle=30.0, cfl=0.3)
+    c = math.sqrt(G * h0)
     assert flow.calc_time_step() == pytest.approx(0.3 / (c / dx + c / dy), rel=1e-12)
 
 
@@ -433,7 +447,7 @@ def test_time_step_from_the_wet_box_pass_is_the_cfl_rate_to_the_last_bit(earth_p
     dt = flow.calc_time_step()
     s = flow._solver
     rate = wet_region.cfl_rate(
-        s.U, s.T, s.status, G, s.k_sup, 0.4, grid.dx, grid.dy, np.array([0, grid.shape[0], 0, grid.shape[1]]),
+        s.U, s.T, s.status, G, s.wave_k, 0.4, grid.dx, grid.dy, np.array([0, grid.shape[0], 0, grid.shape[1]]),
         np.tile(np.array([0, grid.shape[1]]), (grid.shape[0], 1)),
     )
     assert 0.0 < dt == 0.4 / rate

@@ -157,9 +157,9 @@ def _within_twice_k_equal_one(law, ds):
 
 @pytest.mark.parametrize("ds", [
     2.0,
-    pytest.param(1.0, marks=[pytest.mark.slow, pytest.mark.xfail(
-        strict=True, raises=AssertionError,
-        reason="measured 0.095 % across at 45 deg against twice K = 1's 0.047 % (2.04 times; issue 20 open)")]),
+    # measured at 1 m: 0.093 % across at 45 deg against twice K = 1's 0.047 % (0.094 %: met by a hair; 0.095 %
+    # with the time step of the largest K, which the implicit solve no longer takes)
+    pytest.param(1.0, marks=pytest.mark.slow),
 ])
 def test_rotation_difference_of_the_yield_set_within_twice_that_of_k_equal_one(ds):
     # the law solved on its yield set turns with the plane: measured at 45 deg 0.01 % along and 0.29 % across
@@ -191,7 +191,7 @@ def _channel_difference(law, theta, ds):
 @pytest.mark.parametrize("ds, bound", [(2.0, 0.016), (1.0, 0.005)])
 def test_channel_flow_turns_with_the_grid_under_the_yield_set(ds, bound):
     # a cap in a parabolic channel: compressed across by the sides while it stretches along, sheared at the
-    # edges.  Measured at 30 and 45 deg: the implicit yield set 1.37 % (2 m) and 0.37 % (1 m, across), K = 1
+    # edges.  Measured at 30 and 45 deg: the implicit yield set 1.32 % (2 m) and 0.37 % (1 m, across), K = 1
     # 0.54 % and 0.17 %, the capped pointwise law 15.9 % and 12.9 %: the case the pointwise law fails
     worst = max(_channel_difference("yield_criterion", theta, ds) for theta in (30.0, 45.0))
     assert worst <= bound
@@ -199,7 +199,7 @@ def test_channel_flow_turns_with_the_grid_under_the_yield_set(ds, bound):
 
 
 @pytest.mark.xfail(strict=True, raises=AssertionError, reason="measured: the channel's across spread at 45 deg "
-                   "differs 2.5 times as much as K = 1's at 2 m (1.37 % against 0.54 %) and 2.3 times at 1 m "
+                   "differs 2.45 times as much as K = 1's at 2 m (1.32 % against 0.54 %) and 2.25 times at 1 m "
                    "(0.37 % against 0.17 %); the differences lie inside the flow, where it is compressed across "
                    "(issue 20 open)")
 @pytest.mark.parametrize("ds", [2.0, 1.0])

@@ -133,10 +133,11 @@ from .wet_region import cfl_rate, track_wet_region
 #: waking the OpenMP threads costs more than they gain on a small flow (benchmarks/threads.py).
 PARALLEL_MIN_CELLS = 10_000
 
-#: The plastic solve's iteration budget per stage (5 left a block the wall can hold sliding, measured), the velocity
+#: The plastic solve's iteration budget per stage (10 left a block the wall can hold slumping by 2.9 cm with the
+#: K = 1 time step, 20 holds it within 1 cm; 5 left it sliding with the K_max step; measured), the velocity
 #: change that ends it earlier (m/s), and the exact-rest threshold: a cell slower than this fraction of one
 #: step's friction (mu g cos(beta) dt) after a solve or the Heun average stops.
-PLASTIC_ITERATIONS = 10
+PLASTIC_ITERATIONS = 20
 PLASTIC_TOLERANCE = 1e-6
 #: ... or, if larger, this fraction of the fastest trial speed (a flow at 10 m/s stops iterating below 1 cm/s of
 #: change; a deposit, whose speeds are small, iterates to the budget)
@@ -311,7 +312,7 @@ class FlowSolver:
     def track(self):
         """Refit the wet box; the CFL rate of the state (1/s), or None if nothing is wet."""
         wet, rate = track_wet_region(
-            self.U, self.T, self.status, self.moving, self.rest, self.FX, self.FY, self.g, self.k_sup, self.cfl,
+            self.U, self.T, self.status, self.moving, self.rest, self.FX, self.FY, self.g, self.wave_k, self.cfl,
             self.dx, self.dy, self.box, self.spans, self._row_wet,
         )
         if wet:
@@ -324,15 +325,28 @@ class FlowSolver:
         return rate if wet else None
 
     def stable_step(self, rate=None):
-        """CFL step of the current state; it needs the velocities, not the pressure (K is bounded by k_sup).
+        """CFL step of the current state; it needs the velocities, not the pressure (K is bounded by ``wave_k``).
 
         ``rate`` is ``cfl_rate`` if known (:meth:`track` gives it), else it is computed.
         """
         if rate is None:
             rate = cfl_rate(
-                self.U, self.T, self.status, self.g, self.k_sup, self.cfl, self.dx, self.dy, self.box, self.spans
+                self.U, self.T, self.status, self.g, self.wave_k, self.cfl, self.dx, self.dy, self.box, self.spans
             )
         return math.inf if rate <= 0.0 else self.cfl / rate
+
+    @property
+    def wave_k(self):
+        """K of the pressure waves that bound the time step (-).
+
+        With the stress solved implicitly on its yield set (``yield_set`` set)
+        only the explicit K = 1 flux stage is bound by the CFL condition, so
+        1; with an explicit law (the capped scheme, Savage-Hutter), the largest
+        K the law can reach (``k_sup``).  The implicit case was measured: 17 %
+        fewer sub-steps on examples.mountain_path at 10 m, the shock-at-stopping
+        and wall-rest tests unchanged (with PLASTIC_ITERATIONS = 20).
+        """
+        return 1.0 if self.yield_set is not None else self.k_sup
 
     def calc_time_step(self):
         """Largest stable time step (s) of the current state, ``inf`` when nothing is wet or can move."""
