@@ -6,6 +6,7 @@ from landlab import Component, RasterModelGrid
 
 from ._validation import acute_angle as _angle
 from ._validation import as_number, positive as _positive, real_array, show, warn_if_radians, warn_if_small_cells
+from .numerics.codes import FacePart
 from .numerics.exchange import EXCHANGE_MODELS
 from .numerics.solver import FlowSolver
 from .numerics.state import any_momentum, checksum, fields_in_sync, momentum_energy, update_peaks, write_fields
@@ -1082,8 +1083,9 @@ class AvalancheFlow(Component):
         s = self._solver
         own = {"_H": s.H, "_QX": s.QX, "_QY": s.QY}
         if s.plastic_work is not None:
-            # the stress and where the face's yield-set searches start (codes.FacePart S_XX .. RAY_HINT)
-            own["_stress_x"], own["_stress_y"] = s.plastic_work[2][:5], s.plastic_work[3][:5]
+            # the stress and where the face's yield-set searches start (codes.FacePart S_XX .. HINT)
+            kept = FacePart.HINT + 1
+            own["_stress_x"], own["_stress_y"] = s.plastic_work[2][:kept], s.plastic_work[3][:kept]
         else:
             own["_stress_x"], own["_stress_y"] = np.zeros((1, 1, 1)), np.zeros((1, 1, 1))
         return {name: own[name] if name in own else getattr(self, name) for name in self._STATE_ARRAYS}

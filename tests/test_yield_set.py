@@ -388,21 +388,29 @@ def test_searches_from_hints_give_the_binary_searches_answers(criterion):
     rng = np.random.default_rng(7)
     k = _random_tensors(rng, 5000)
     d = tuple(rng.standard_normal(5000) for _ in range(3))
+    left = {}
     for base in (
         np.zeros(5000, np.int64),
         np.full(5000, len(table) - 2, np.int64),
         rng.integers(-50, len(table) + 50, 5000).astype(np.int64),  # out of range: clamped
     ):
         for f, args in ((project, k), (support, d)):
-            # the projection's two searches (the inside test's, the nearest point's) keep a hint each
-            hints = np.ascontiguousarray(np.stack([base, base[::-1]])) if f is project else base
+            hints = base
             h = hints.copy()
-            assert all(np.array_equal(a, b) for a, b in zip(f(table, *args, hints=h), f(table, *args)))
-            # an edge index, or the hint as it was where no search ran (a support point at the first vertex)
+            out = f(table, *args, hints=h)
+            assert all(np.array_equal(a, b) for a, b in zip(out, f(table, *args)))
+            # an edge index, or the hint as it was where no search ran (a support point at the first vertex, a
+            # tensor inside the set: the projection keeps the nearest point's hint, its inside test starts from
+            # the tensor's polar angle)
             assert np.all(((h >= 0) & (h <= len(table) - 2)) | (h == hints))
-            assert np.mean(h != hints) > 0.5
+            left.setdefault(f.__name__, []).append((h, h != hints))
+    # where a search wrote its hint from every start, it wrote the same edge (its unique answer)
+    for name, runs in left.items():
+        written = np.logical_and.reduce([w for _, w in runs])
+        assert np.mean(written) > 0.25
+        assert all(np.array_equal(h[written], runs[0][0][written]) for h, _ in runs)
     # a hint from a nearby point (a face's next iterate), twice: the same answers again
-    h = np.zeros((2, 5000), np.int64)
+    h = np.zeros(5000, np.int64)
     project(table, *k, hints=h)
     near = tuple(a + 1e-3 * rng.standard_normal(5000) for a in k)
     assert all(np.array_equal(a, b) for a, b in zip(project(table, *near, hints=h), project(table, *near)))
@@ -411,8 +419,21 @@ def test_searches_from_hints_give_the_binary_searches_answers(criterion):
 def test_hints_must_be_an_int64_array_per_entry():
     table = _table("matsuoka_nakai")
     with pytest.raises(ValueError, match="^hints: "):
-        project(table, [1.0, 2.0], 1.0, 0.0, hints=np.zeros((2, 2)))
+        project(table, [1.0, 2.0], 1.0, 0.0, hints=np.zeros(2))
     with pytest.raises(ValueError, match="^hints: "):
-        project(table, [1.0, 2.0], 1.0, 0.0, hints=np.zeros(2, np.int64))
+        project(table, [1.0, 2.0], 1.0, 0.0, hints=np.zeros((2, 2), np.int64))
     with pytest.raises(ValueError, match="^hints: "):
         support(table, [1.0, 2.0], 1.0, 0.0, hints=np.zeros(3, np.int64))
+
+
+def test_the_inside_tests_angle_start_is_only_a_start_on_a_table_not_uniform_in_angle():
+    # with hints the inside test starts at the edge of the tensor's polar angle, which assumes the vertices of
+    # yield_set_table (evenly spaced in polar angle); on any other convex table the search corrects the start
+    table = _table("matsuoka_nakai")
+    uneven = np.ascontiguousarray(np.concatenate([table[:600], table[600:-1:7], table[-1:]]))
+    rng = np.random.default_rng(5)
+    k = _random_tensors(rng, 5000)
+    h = np.zeros(5000, np.int64)
+    hinted, binary = project(uneven, *k, hints=h), project(uneven, *k)
+    assert all(np.array_equal(a, b) for a, b in zip(hinted, binary))
+    assert not all(np.array_equal(a, b) for a, b in zip(binary, project(table, *k)))  # a different set

@@ -73,10 +73,9 @@ class FacePart(IntEnum):
     S_*: the face's stress tensor (kept between stages: the warm start), Z_*:
     the projected gradient step, Y_*: FISTA's extrapolated point, all in the
     face's orthonormal bed frame (m3/s2, deviatoric pressure per unit length
-    over density); HINT, RAY_HINT: where the face's yield-set searches start
-    (their last answers, indices of the table, kept with the stress: the
-    projection's nearest point's and the support point's, the projection's
-    inside test's); TN_*/TT_*: the
+    over density); HINT: where the face's yield-set searches start (their
+    last answer, an index of the table, kept with the stress: the
+    projection's nearest point's and the support point's); TN_*/TT_*: the
     face's traction on the velocities' normal and tangential derivatives; STEP: its FISTA step; SCALE: 0.5 g cos^2(beta) H_f^2
     (the yield set's scale, m3/s2); WEIGHT: its share of the cell area (-);
     A_*, E_*: the face's bed frame (E, rows e1, e2) and E G (G the bed metric),
@@ -87,28 +86,27 @@ class FacePart(IntEnum):
     S_YY = 1
     S_XY = 2
     HINT = 3
-    RAY_HINT = 4
-    Z_XX = 5
-    Z_YY = 6
-    Z_XY = 7
-    Y_XX = 8
-    Y_YY = 9
-    Y_XY = 10
-    TN_X = 11
-    TN_Y = 12
-    TT_X = 13
-    TT_Y = 14
-    STEP = 15
-    SCALE = 16
-    WEIGHT = 17
-    A_11 = 18
-    A_12 = 19
-    A_21 = 20
-    A_22 = 21
-    E_11 = 22
-    E_12 = 23
-    E_21 = 24
-    E_22 = 25
+    Z_XX = 4
+    Z_YY = 5
+    Z_XY = 6
+    Y_XX = 7
+    Y_YY = 8
+    Y_XY = 9
+    TN_X = 10
+    TN_Y = 11
+    TT_X = 12
+    TT_Y = 13
+    STEP = 14
+    SCALE = 15
+    WEIGHT = 16
+    A_11 = 17
+    A_12 = 18
+    A_21 = 19
+    A_22 = 20
+    E_11 = 21
+    E_12 = 22
+    E_21 = 23
+    E_22 = 24
 
 
 class CellPart(IntEnum):

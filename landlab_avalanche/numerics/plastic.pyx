@@ -69,25 +69,24 @@ cdef enum:
     S_YY = 1
     S_XY = 2
     HINT = 3
-    RAY_HINT = 4
-    Z_XX = 5
-    Y_XX = 8
-    TN_X = 11
-    TN_Y = 12
-    TT_X = 13
-    TT_Y = 14
-    STEP = 15
-    SCALE = 16
-    WEIGHT = 17
-    A_11 = 18
-    A_12 = 19
-    A_21 = 20
-    A_22 = 21
-    E_11 = 22
-    E_12 = 23
-    E_21 = 24
-    E_22 = 25
-    N_FACE = 26
+    Z_XX = 4
+    Y_XX = 7
+    TN_X = 10
+    TN_Y = 11
+    TT_X = 12
+    TT_Y = 13
+    STEP = 14
+    SCALE = 15
+    WEIGHT = 16
+    A_11 = 17
+    A_12 = 18
+    A_21 = 19
+    A_22 = 20
+    E_11 = 21
+    E_12 = 22
+    E_21 = 23
+    E_22 = 24
+    N_FACE = 25
     USTAR_X = 0
     USTAR_Y = 1
     VS_X = 2
@@ -105,7 +104,7 @@ cdef enum:
 
 # the compile-time parts must be the named ones (codes.FacePart, codes.CellPart)
 assert [int(p) for p in FacePart] == list(range(N_FACE)) and FacePart.E_22 == E_22 and FacePart.WEIGHT == WEIGHT
-assert FacePart.HINT == HINT and FacePart.RAY_HINT == RAY_HINT and FacePart.Z_XX == Z_XX and FacePart.Y_XX == Y_XX and FacePart.TT_Y == TT_Y
+assert FacePart.HINT == HINT and FacePart.Z_XX == Z_XX and FacePart.Y_XX == Y_XX and FacePart.TT_Y == TT_Y
 assert [int(p) for p in CellPart] == list(range(N_CELL)) and CellPart.RHO == RHO and CellPart.UY_Y == UY_Y
 N_FACE_PARTS, N_CELL_PARTS = N_FACE, N_CELL
 
@@ -475,11 +474,10 @@ cdef inline void _project(const Solve* s, bint xf, Py_ssize_t k, Py_ssize_t r, P
                           double sxy) noexcept nogil:
     """The stress (sxx, syy, sxy) projected onto the face's scaled yield set, into face parts k.."""
     cdef double scale = _face(s, xf, SCALE, r, c)[0], kxx, kyy, kxy
-    cdef double* ray = _face(s, xf, RAY_HINT, r, c)
     cdef double* foot = _face(s, xf, HINT, r, c)
-    cdef Py_ssize_t ray_hint = <Py_ssize_t>ray[0], foot_hint = <Py_ssize_t>foot[0]
-    kxx, kyy, kxy = project_tensor(&s.ys, 1.0 + sxx / scale, 1.0 + syy / scale, sxy / scale, &ray_hint, &foot_hint)
-    ray[0], foot[0] = <double>ray_hint, <double>foot_hint
+    cdef Py_ssize_t foot_hint = <Py_ssize_t>foot[0]
+    kxx, kyy, kxy = project_tensor(&s.ys, 1.0 + sxx / scale, 1.0 + syy / scale, sxy / scale, &foot_hint)
+    foot[0] = <double>foot_hint
     _face(s, xf, k, r, c)[0] = scale * (kxx - 1.0)
     _face(s, xf, k + 1, r, c)[0] = scale * (kyy - 1.0)
     _face(s, xf, k + 2, r, c)[0] = scale * kxy

@@ -102,6 +102,47 @@ cdef inline Py_ssize_t last_holding(const YieldSet* s, int kind, double p, doubl
     return lo
 
 
+cdef extern from *:
+    """
+    #define LANDLAB_AVALANCHE_ATAN_C1 0.999267720979582
+    #define LANDLAB_AVALANCHE_ATAN_C3 -0.32143048396193175
+    #define LANDLAB_AVALANCHE_ATAN_C5 0.14661528907440333
+    #define LANDLAB_AVALANCHE_ATAN_C7 -0.0391341486198383
+    """
+    #: atan(z) ~ z (C1 + C3 z^2 + C5 z^4 + C7 z^6) on [0, 1], least squares on Chebyshev nodes (fitted for this
+    #: module): within 8.8e-5 rad, 3 % of the polar step of a 1024-vertex table
+    const double ATAN_C1 "LANDLAB_AVALANCHE_ATAN_C1"
+    const double ATAN_C3 "LANDLAB_AVALANCHE_ATAN_C3"
+    const double ATAN_C5 "LANDLAB_AVALANCHE_ATAN_C5"
+    const double ATAN_C7 "LANDLAB_AVALANCHE_ATAN_C7"
+
+
+@cython.cdivision(True)
+cdef inline Py_ssize_t ray_guess(const YieldSet* s, double p, double q) noexcept nogil:
+    """The edge whose polar sector about (1, 1) holds the direction (p, q), q <= p, if the table is uniform in polar angle.
+
+    ``yield_set_table`` spaces its vertices evenly in polar angle from -3 pi / 4
+    to pi / 4, so the edge follows from the angle (to about 1e-4 rad, without
+    libm's atan2); it is a start for ``last_holding`` (RAY), which corrects it
+    to the exact edge in a step or two (and in O(log n) for any other table).
+    """
+    cdef double ap = abs(p), aq = abs(q), z, z2, t
+    cdef Py_ssize_t i
+    if ap == 0.0 and aq == 0.0:
+        return 0
+    z = (aq / ap) if aq <= ap else (ap / aq)
+    z2 = z * z
+    t = z * (ATAN_C1 + z2 * (ATAN_C3 + z2 * (ATAN_C5 + z2 * ATAN_C7)))
+    if aq > ap:
+        t = 1.5707963267948966 - t
+    if p < 0.0:
+        t = 3.141592653589793 - t
+    if q < 0.0:
+        t = -t
+    i = <Py_ssize_t>((t + 2.356194490192345) * ((s.n - 1) / 3.141592653589793))
+    return 0 if i < 0 else (s.n - 2 if i > s.n - 2 else i)
+
+
 @cython.boundscheck(False)
 @cython.wraparound(False)
 @cython.cdivision(True)
@@ -204,26 +245,29 @@ cdef inline (double, double) pair_projection(const YieldSet* s, double k1, doubl
 
 @cython.cdivision(True)
 cdef inline (double, double, double) project_tensor(const YieldSet* s, double kxx, double kyy, double kxy,
-                                                    Py_ssize_t* hint, Py_ssize_t* foot_hint) noexcept nogil:
+                                                    Py_ssize_t* foot_hint) noexcept nogil:
     """Frobenius-nearest admissible tensor to K = (kxx, kyy, kxy); K itself, bit for bit, if it is inside.
 
     Closed-form eigen-decomposition, K = m I + r (c, -c, s) with c = a / r, s = kxy / r (a = (kxx - kyy) / 2,
     r = sqrt(a^2 + kxy^2)): the eigenvalues m +- r are projected as a pair and recomposed on the same eigenvectors
     (Lewis: the projection onto a spectral convex set).  An isotropic K (r = 0) projects to an isotropic one.
-    ``hint``, ``foot_hint``: where the inside test's and the nearest point's searches start (``last_holding``;
-    NULL: none), e.g. the face's last answers (``nearest_half_from``).
+    ``foot_hint``: NULL, binary searches; else where the nearest point's search starts (``last_holding``), e.g.
+    the face's last answer, updated (``nearest_half_from``), and the inside test's search starts at the edge
+    of the pair's polar angle (``ray_guess``).  The result does not depend on the starts.
     """
     cdef double m = 0.5 * (kxx + kyy), a = 0.5 * (kxx - kyy)
     cdef double r = sqrt(a * a + kxy * kxy)
     cdef double p1, p2, pm, pr
-    if hint == NULL or foot_hint == NULL:
+    cdef Py_ssize_t ray
+    if foot_hint == NULL:
         if inside_half(s, m + r, m - r, NULL):
             return kxx, kyy, kxy
         p1, p2 = nearest_half(s, m + r, m - r, NULL)
     else:
-        if inside_half(s, m + r, m - r, hint):
+        ray = ray_guess(s, m + r - 1.0, m - r - 1.0)
+        if inside_half(s, m + r, m - r, &ray):
             return kxx, kyy, kxy
-        p1, p2 = nearest_half_from(s, m + r, m - r, hint[0], foot_hint)
+        p1, p2 = nearest_half_from(s, m + r, m - r, ray, foot_hint)
     pm = 0.5 * (p1 + p2)
     if r == 0.0:
         return pm, pm, 0.0

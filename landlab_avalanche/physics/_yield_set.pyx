@@ -33,9 +33,10 @@ def project(table, kxx, kyy, kxy, hints=None):
     """Frobenius-nearest tensors of the set to K = (kxx, kyy, kxy) (-), as three arrays (xx, yy, xy).
 
     A tensor inside the set is returned unchanged.  ``hints``: an int64 array
-    of shape (2, n), where each tensor's two searches start (the inside
-    test's, the nearest point's), updated in place (the kernels keep them
-    per face; the result does not depend on them).
+    of shape (n,), where each tensor's nearest-point search starts, updated in
+    place (the kernels keep one per face; the result does not depend on it).
+    With hints the inside test starts from the tensor's polar angle, without
+    them both searches are binary.
     """
     cdef const double[:, ::1] t = _table(table)
     cdef YieldSet s = yield_set_of(t)
@@ -44,16 +45,16 @@ def project(table, kxx, kyy, kxy, hints=None):
     cdef const double[::1] a = xx, b = yy, c = xy
     cdef double[::1] oa = out_xx, ob = out_yy, oc = out_xy
     cdef Py_ssize_t i
-    cdef Py_ssize_t[:, ::1] h
-    if _hints(hints, (2, a.shape[0])) is None:
+    cdef Py_ssize_t[::1] h
+    if _hints(hints, (a.shape[0],)) is None:
         with nogil:
             for i in range(a.shape[0]):
-                oa[i], ob[i], oc[i] = project_tensor(&s, a[i], b[i], c[i], NULL, NULL)
+                oa[i], ob[i], oc[i] = project_tensor(&s, a[i], b[i], c[i], NULL)
     else:
         h = hints
         with nogil:
             for i in range(a.shape[0]):
-                oa[i], ob[i], oc[i] = project_tensor(&s, a[i], b[i], c[i], &h[0, i], &h[1, i])
+                oa[i], ob[i], oc[i] = project_tensor(&s, a[i], b[i], c[i], &h[i])
     return out_xx, out_yy, out_xy
 
 
