@@ -130,10 +130,12 @@ from .state import heun_average, save_state, zero_thin_layers
 from .wet_region import cfl_rate, track_wet_region
 
 #: Cells in the region (the rows' spans) below which the parallel kernels run on one thread: waking the
-#: OpenMP threads costs more than they gain on a small flow (benchmarks/threads.py, wet planes, 2 vCPUs: the
-#: second thread gives 1.15x at 400 cells, 1.47x at 900, 1.7x from 2 500 with the package's 300 spins;
-#: waiting passively it gave 0.46x at 2 500 and 1.06x at 10 000, the threshold before).
-PARALLEL_MIN_CELLS = 1_000
+#: OpenMP threads costs more than they gain on a small flow.  Measured on 2 vCPUs with the package's 300 spins:
+#: on fully wet planes (benchmarks/threads.py) the second thread gives 1.15x at 400 cells, 1.47x at 900 and
+#: 1.7x from 2 500, but on the narrow paths of benchmarks/wet_paths.py (1 500-2 000 wet cells over 20-100
+#: rows) a threshold of 1 000 made the diagonal and split paths 1.4x slower (3.26 s against 2.35 s, 2.95 s
+#: against 2.10 s) and only the aligned one faster (1.09 s against 1.32 s), so the threshold stays.
+PARALLEL_MIN_CELLS = 10_000
 
 #: The plastic solve's iteration budget per stage (10 left a block the wall can hold slumping by 2.9 cm with the
 #: K = 1 time step, 20 holds it within 1 cm; 5 left it sliding with the K_max step; measured), the velocity
