@@ -375,13 +375,16 @@ def test_calc_time_step(sliding):
     assert AvalancheFlow(dry).calc_time_step() == math.inf
 
 
-def test_calc_time_step_of_a_column_at_rest_with_unequal_spacing():
+@pytest.mark.parametrize("earth_pressure", ["hydrostatic", "yield_criterion"])
+def test_calc_time_step_of_a_column_at_rest_with_unequal_spacing(earth_pressure):
+    # K = 1, and the yield criterion solved on its yield set: the stress is implicit, not bound by the CFL
+    # condition, only the explicit K = 1 flux stage is
     dx, dy, h0 = 1.5, 4.0, 0.8
     grid = RasterModelGrid((5, 6), xy_spacing=(dx, dy))
     grid.add_zeros("topographic__elevation", at="node")
     h = grid.add_zeros("avalanche__flow_depth", at="node")
     h[grid.core_nodes] = h0
-    flow = AvalancheFlow(grid, earth_pressure="hydrostatic", cfl=0.3)
+    flow = AvalancheFlow(grid, earth_pressure=earth_pressure, basal_friction_angle=30.0, cfl=0.3)
     c = math.sqrt(G * h0)  # gravity-wave speed
     assert flow.calc_time_step() == pytest.approx(0.3 / (c / dx + c / dy), rel=1e-12)
 
@@ -411,18 +414,6 @@ def test_time_step_takes_the_largest_k_of_the_law_not_the_k_at_rest(earth_pressu
         k = largest_savage_hutter_k(math.cos(math.radians(phi)) ** 2, math.tan(math.radians(delta)))
     assert k > 3.0
     c = math.sqrt(k * G * h0)
-    assert flow.calc_time_step() == pytest.approx(0.3 / (c / dx + c / dy), rel=1e-12)
-
-
-def test_time_step_of_the_stress_solved_on_the_yield_set_takes_k_equal_one():
-    # solved implicitly, the stress is not bound by the CFL condition: only the explicit K = 1 flux stage is
-    dx, dy, h0 = 1.5, 4.0, 0.8
-    grid = RasterModelGrid((5, 6), xy_spacing=(dx, dy))
-    grid.add_zeros("topographic__elevation", at="node")
-    h = grid.add_zeros("avalanche__flow_depth", at="node")
-    h[grid.core_nodes] = h0
-    flow = AvalancheFlow(grid, internal_friction_angle=35.0, basal_friction_angle=30.0, cfl=0.3)
-    c = math.sqrt(G * h0)
     assert flow.calc_time_step() == pytest.approx(0.3 / (c / dx + c / dy), rel=1e-12)
 
 
