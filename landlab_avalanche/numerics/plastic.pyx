@@ -6,19 +6,19 @@ OpenMP threads, each row writing only its own faces or cells and the energy
 summed row by row in order, so the results do not depend on the number of
 threads.
 
-The problem (the README's "What of the model is our reading")
--------------------------------------------------------------
+The problem (the documentation's model page, "What is our reading")
+-------------------------------------------------------------------
 After the explicit stage at K = 1 (``advection.flux_stage``) every wet cell
 that may move has its trial velocity u* = Q* / H* and its final mass H* of
 the stage.  On every X and Y face between two such cells (the *active*
 cells: core, at least ``thin_layer`` thick, not held at rest) the solve
 finds a symmetric stress tensor S_f (in the face's orthonormal bed frame
-E_f) in the scaled yield set
+E_f) in the scaled yield set::
 
     C_f = s_f (K_set - I),    s_f = 0.5 g cos^2(beta_f) H_f^2,
 
 K_set the law's yield set (``physics.yield_set``, H_f the harmonic mean of
-the two cells' H), that minimises the kinetic energy after the stage,
+the two cells' H), that minimises the kinetic energy after the stage::
 
     E(S) = 0.5 sum_c H_c |u_c(S)|_G^2,
     u_c(S) = Pi_c(u*_c + dt G_c^-1 F_c(S) / H_c),   F_c = d Phi / d u_c,

@@ -2,7 +2,7 @@
 
 Every law gives the basal shear stress tau_b opposing the velocity; per unit
 mass of a layer of bed-normal thickness h it is a deceleration, written
-``a(|u|) = c0 + c2 |u|^2``, with c0 itself allowed to depend on |u|.  ``g_n`` is the
+``a(|u|) = c0 + c2 |u|^2``, with c0 itself allowed to depend on ``|u|``.  ``g_n`` is the
 bed-normal load per unit mass: ``g cos(beta)``, plus the centrifugal term
 ``kappa |u|^2`` when curvature is on.
 
@@ -27,12 +27,12 @@ flow on a slope theta, and steady flows obey Fr = beta h / h_stop(theta)).
 
 Friction is applied *after* the driving forces, implicitly, as a pure
 reduction of speed along the direction of the provisional velocity u*: the new
-speed x solves
+speed x solves::
 
     x = max(|u*| - dt a(x), 0)
 
 (a quadratic for given c0, c2; a speed-dependent c0 is iterated twice from
-x = |u*|).  So a layer whose driving force is below friction stays exactly at
+``x = |u*|``).  So a layer whose driving force is below friction stays exactly at
 rest, a sliding mass comes to a true stop instead of oscillating about zero,
 and steady flows have the exact steady speed of the law whatever the step.
 

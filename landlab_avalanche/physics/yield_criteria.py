@@ -17,9 +17,9 @@ the invariants are ``I1 = 3P``, ``I2 = P**2 (3 - upsilon**2)`` and
 ``I3 = P**3 (1 - upsilon**2 - e3 upsilon**3)``.  Each criterion below is solved
 for upsilon (cohesionless, c = 0):
 
-==============================  ===========================================================
+=============================== ===========================================================
 criterion                       upsilon
-==============================  ===========================================================
+=============================== ===========================================================
 ``drucker_prager_compression``  2 sqrt(3) sin(phi) / (3 - sin(phi))  (cone through TC)
 ``drucker_prager_extension``    2 sqrt(3) sin(phi) / (3 + sin(phi))  (cone through TE)
 ``drucker_prager_plane_strain`` sin(phi)                             (matches PS)
@@ -29,7 +29,7 @@ criterion                       upsilon
                                 k = (9 - sin^2 phi) / (1 - sin^2 phi)
 ``lade_duncan``                 root in (0, 1/max gh) of e3 u**3 + u**2 - (1 - 27 / k),
                                 k = (3 - sin phi)^3 / ((1 + sin phi)(1 - sin phi)^2)
-==============================  ===========================================================
+=============================== ===========================================================
 
 The Lode-dependent criteria (Mohr-Coulomb, Matsuoka-Nakai, Lade-Duncan) are
 evaluated cell by cell from the current strain-rate shape; the compiled kernels
