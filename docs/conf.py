@@ -1,0 +1,167 @@
+"""Sphinx configuration of the landlab_avalanche documentation (``make docs``).
+
+Before Sphinx reads anything, this file writes the pages that come from the
+code (all git-ignored):
+
+* ``docs/api/*.rst``: one page per public module (``docs/api_pages.py``);
+* ``docs/_generated/cli_help.md``: what ``landlab-avalanche COMMAND --help`` prints;
+* ``docs/tutorials/*.ipynb``: the six teaching notebooks of ``tutorials/``,
+  copied with a fingerprint of their cells and of the package, which myst-nb
+  executes once per build (``docs/notebook_runs.py`` says how the notebook test
+  reuses that run).
+"""
+import inspect
+import os
+import pathlib
+import re
+import sys
+
+DOCS = pathlib.Path(__file__).resolve().parent
+ROOT = DOCS.parent
+sys.path.insert(0, str(ROOT))  # the package of this checkout (an editable install points here too)
+sys.path.insert(0, str(DOCS))
+
+import landlab_avalanche  # noqa: E402
+import api_pages  # noqa: E402
+import notebook_runs  # noqa: E402
+
+# the notebooks' kernels inherit this process's environment: figures inline, whatever the caller set
+os.environ["MPLBACKEND"] = "module://matplotlib_inline.backend_inline"
+# the kernel imports the package from this checkout even where another copy is installed
+os.environ["PYTHONPATH"] = os.pathsep.join(filter(None, [str(ROOT), os.environ.get("PYTHONPATH")]))
+
+GENERATED = DOCS / "_generated"  # pages included by others, not documents of their own
+
+
+def _write_if_changed(path, text):
+    """Write ``text`` unless the file already holds it (Sphinx reads again the files that are newer)."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    if not path.exists() or path.read_text(encoding="utf-8") != text:
+        path.write_text(text, encoding="utf-8")
+
+
+def _cli_help():
+    """``landlab-avalanche --help`` and each command's, as Markdown (the parser's own text, 88 columns)."""
+    import argparse
+
+    from landlab_avalanche.cli import build_parser
+
+    columns = os.environ.get("COLUMNS")
+    os.environ["COLUMNS"] = "88"  # argparse wraps to the terminal's width
+    try:
+        parser = build_parser()
+        commands = next(a for a in parser._actions if isinstance(a, argparse._SubParsersAction))
+        parts = [("landlab-avalanche", parser)] + [(f"landlab-avalanche {name}", sub)
+                                                   for name, sub in commands.choices.items()]
+        text = []
+        for title, sub in parts:
+            text += [f"### `{title}`", "", "```text", sub.format_help().rstrip(), "```", ""]
+        return "\n".join(text)
+    finally:
+        if columns is None:
+            del os.environ["COLUMNS"]
+        else:
+            os.environ["COLUMNS"] = columns
+
+
+api_pages.write_pages(DOCS / "api")
+notebook_runs.copy_notebooks()
+_write_if_changed(GENERATED / "cli_help.md", _cli_help())
+
+project = "landlab_avalanche"
+author = "the landlab_avalanche developers"
+copyright = "2026, " + author
+version = release = landlab_avalanche.__version__
+
+extensions = [
+    "myst_nb",  # Markdown pages (myst-parser) and the notebooks, executed
+    "numpydoc",
+    "sphinx.ext.autodoc",
+    "sphinx.ext.autosummary",
+    "sphinx.ext.mathjax",
+    "sphinx.ext.viewcode",
+]
+
+# .rst first: autosummary writes its stub pages with the first suffix
+source_suffix = {".rst": "restructuredtext", ".md": "myst-nb", ".ipynb": "myst-nb"}
+root_doc = "index"
+exclude_patterns = ["_build", "_generated", "Thumbs.db", ".DS_Store", "README.md"]
+templates_path = ["_templates"]
+
+# --- Markdown -----------------------------------------------------------
+myst_enable_extensions = ["dollarmath", "colon_fence", "deflist"]
+myst_heading_anchors = 3
+
+# --- notebooks: executed once per build, a failing cell fails the build ---
+nb_execution_mode = "force"
+nb_execution_timeout = 300  # seconds per cell; each notebook runs in well under a minute
+nb_execution_raise_on_error = True
+nb_execution_show_tb = True
+nb_execution_in_temp = True  # the notebooks write their files where they run
+nb_merge_streams = True
+
+# --- API reference ---------------------------------------------------------
+autosummary_generate = True
+autosummary_imported_members = False
+autodoc_default_options = {"member-order": "bysource"}
+autodoc_typehints = "none"
+numpydoc_show_class_members = False
+numpydoc_class_members_toctree = False
+numpydoc_xref_param_type = False
+
+# Docstrings of files that others are editing now (the lead fixes their text) write |u| as plain
+# text, which reST reads as a substitution reference: a warning. For these objects only, pipes
+# outside inline literals and literal blocks are escaped before the docstring is parsed (shown
+# as written). Remove an entry when its docstrings are fixed; every other docstring is parsed
+# as it is.
+ESCAPE_PIPES_IN = ("landlab_avalanche.AvalancheFlow", "landlab_avalanche.component")
+
+
+def _escape_pipes(line):
+    parts = re.split(r"(``.*?``)", line)
+    return "".join(p if p.startswith("``") else re.sub(r"(?<!\\)\|", r"\\|", p) for p in parts)
+
+
+def _escape_plain_pipes(app, what, name, obj, options, lines):
+    if not name.startswith(ESCAPE_PIPES_IN):
+        return
+    literal_indent = None  # the indentation of the paragraph that opened a literal block
+    for i, line in enumerate(lines):
+        indent = len(line) - len(line.lstrip())
+        if literal_indent is not None:
+            if not line.strip() or indent > literal_indent:
+                continue
+            literal_indent = None
+        lines[i] = _escape_pipes(line)
+        if line.rstrip().endswith("::"):
+            literal_indent = indent
+
+
+def _constructor_signature(app, what, name, obj, options, signature, return_annotation):
+    """A Landlab component's signature is its ``__init__``'s: ``Component.__new__(cls, *args, **kwds)`` hides it."""
+    if what == "class" and signature == "(*args, **kwds)" and "__init__" in vars(obj):
+        parameters = list(inspect.signature(obj.__init__).parameters.values())[1:]
+        return str(inspect.Signature(parameters)), return_annotation
+    return None
+
+
+def setup(app):
+    app.connect("autodoc-process-docstring", _escape_plain_pipes, priority=400)
+    app.connect("autodoc-process-signature", _constructor_signature)
+
+
+# --- HTML ---------------------------------------------------------------------
+html_theme = "pydata_sphinx_theme"
+html_title = f"landlab_avalanche {release}"
+html_static_path = ["_static"]
+html_css_files = ["custom.css"]
+html_theme_options = {
+    "navigation_depth": 3,
+    "show_toc_level": 2,
+    "navbar_align": "left",
+    "footer_start": ["copyright"],
+    "footer_end": ["sphinx-version"],
+    "secondary_sidebar_items": ["page-toc", "sourcelink"],
+}
+html_sidebars = {"index": [], "changelog": []}
+html_show_sourcelink = True
