@@ -1,4 +1,14 @@
-"""Every teaching notebook in tutorials/ runs from start to end (nbclient, a fresh kernel, an empty directory)."""
+"""Every teaching notebook in tutorials/ runs from start to end (nbclient, a fresh kernel, an empty directory).
+
+The documentation's build (``make docs``) executes the notebooks too, once, and
+keeps the executed copies.  A copy that is the run of the notebook and package
+as they are now (``docs/notebook_runs.py`` compares fingerprints) is checked
+here for errors instead of running the notebook a second time; without one
+(no docs build, or a notebook or the package changed since) the notebook runs
+here.  ``.ci/run`` builds the docs before ``make test``, so each notebook runs
+once there and is checked either way.
+"""
+import importlib.util
 import pathlib
 
 import pytest
@@ -6,8 +16,20 @@ import pytest
 nbformat = pytest.importorskip("nbformat")
 nbclient = pytest.importorskip("nbclient")
 
-TUTORIALS = pathlib.Path(__file__).resolve().parent.parent / "tutorials"
+ROOT = pathlib.Path(__file__).resolve().parent.parent
+TUTORIALS = ROOT / "tutorials"
 NOTEBOOKS = sorted(TUTORIALS.glob("*.ipynb"))
+
+
+def _notebook_runs():
+    """docs/notebook_runs.py, the docs build's record of its notebook runs (None without it)."""
+    path = ROOT / "docs" / "notebook_runs.py"
+    if not path.exists():
+        return None
+    spec = importlib.util.spec_from_file_location("notebook_runs", path)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
 
 
 def test_the_six_teaching_notebooks_are_there_and_in_the_readme():
@@ -26,6 +48,11 @@ def test_notebook_runs_end_to_end(path, tmp_path, monkeypatch):
     for cell in notebook.cells:
         if cell.cell_type == "code":
             assert not cell.outputs and cell.execution_count is None, f"{path.name}: commit without outputs"
+    runs = _notebook_runs()
+    executed = runs.executed_run(path) if runs is not None else None
+    if executed is not None:  # the docs build ran this notebook, as it is, with this package
+        assert not runs.errors(executed), f"{path.name}: an error in the docs build's run"
+        return
     monkeypatch.setenv("MPLBACKEND", "Agg")
     monkeypatch.setenv("NUMBA_NUM_THREADS", "1")  # two notebooks run side by side under pytest -n 2
     client = nbclient.NotebookClient(
