@@ -1,6 +1,7 @@
 # One-command set-up: `make example` installs and runs the built-in example,
 # `make test` installs with the test extras and runs the whole test suite,
-# `make bench` runs the benchmarks under benchmarks/.
+# `make bench` runs the benchmarks under benchmarks/, `make docs` builds the
+# documentation into docs/_build/html (open docs/_build/html/index.html).
 # The install steps run only when the environment is missing or what the package
 # is built from changed (pyproject.toml, setup.py, the Cython sources).
 PYTHON ?= python3
@@ -25,6 +26,12 @@ $(VENV)/.installed-bench: $(SOURCES) | $(BIN)/python
 	$(BIN)/python -m pip install --quiet -e ".[test,bench]"
 	touch $@ $(VENV)/.installed-test $(VENV)/.installed
 
+# the docs build executes the notebooks, and tests/test_notebooks.py reuses that run:
+# one environment for both, so that `make docs test` (as .ci/run) installs once
+$(VENV)/.installed-docs: $(SOURCES) | $(BIN)/python
+	$(BIN)/python -m pip install --quiet -e ".[test,docs]"
+	touch $@ $(VENV)/.installed-test $(VENV)/.installed
+
 install: $(VENV)/.installed-test
 
 example: $(VENV)/.installed
@@ -34,6 +41,10 @@ test: $(VENV)/.installed-test
 	$(BIN)/python -m pytest -n 2 -m "slow or not slow"  # the default run plus the slow cases
 
 bench: $(VENV)/.installed-bench
-	$(BIN)/python benchmarks/run_all.py  # prints the tables quoted in the README's performance section
+	$(BIN)/python benchmarks/run_all.py  # prints the tables kept in benchmarks/RESULTS.md
 
-.PHONY: install example test bench
+# warnings are errors; --keep-going reports them all before failing
+docs: $(VENV)/.installed-docs
+	$(BIN)/python -m sphinx -b html -W --keep-going -j auto docs docs/_build/html
+
+.PHONY: install example test bench docs
