@@ -1,4 +1,4 @@
-"""Make docs/ensemble_probability.png: the README's ensemble on the synthetic avalanche path, at 20 m cells.
+"""Make docs/ensemble_probability.png: the ensemble of docs/user-guide/ensembles.md on the synthetic path, at 20 m cells.
 
 Usage: python docs/ensemble_probability.py [--scheduler local|serial]   (about two minutes on two cores)
 """

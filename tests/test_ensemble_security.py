@@ -263,7 +263,7 @@ def test_the_command_s_local_cluster_listens_on_the_loopback_only(case, tmp_path
     assert len(workers) == 2
     assert {pid for pid, _ in listening} == {child.pid, *(w.pid for w in workers)}  # the workers listen too
     assert all(addr.ip == "127.0.0.1" for _, addr in listening)
-    assert len(listening) == 2 + 3 * len(workers)  # as the README says: scheduler, HTTP; nanny, worker, HTTP each
+    assert len(listening) == 2 + 3 * len(workers)  # as the docs' ensembles page says: scheduler, HTTP; nanny, worker, HTTP each
     link = [line for line in lines if "dashboard" in line]
     assert len(link) == 1, lines
     url = link[0].split("dashboard ")[1].split()[0]
