@@ -8,7 +8,7 @@ and read back with ``io.load_dem``, the release by the slope rule
 (``io.release_from_slope``), the physics of the ``landlab-avalanche init``
 template (``config.EXAMPLE``: snow, Voellmy mu 0.155, xi 4000, the yield
 criterion solved on its yield set, thin layers of 1 cm), the flow built by
-``config.build_flow`` (what ``cli.run_config`` does) and run by the
+``config.build_flow`` (what ``runs.run_config`` does) and run by the
 component's stop rule (``AvalancheFlow.run_until_stopped``: until the
 kinetic energy falls below ``--stop-fraction`` of its peak, the template's
 1 %, or ``--max-time``, its 300 s). Nothing is recorded: the profile is of

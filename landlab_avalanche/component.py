@@ -5,6 +5,7 @@ import numpy as np
 from landlab import Component, RasterModelGrid
 
 from ._validation import acute_angle as _angle
+from .parameters import docstring_entries
 from ._validation import as_number, positive as _positive, real_array, show, warn_if_radians, warn_if_small_cells
 from .numerics.codes import FacePart
 from .numerics.exchange import EXCHANGE_MODELS
@@ -87,92 +88,7 @@ class AvalancheFlow(Component):
     ----------
     grid : RasterModelGrid
         The grid; its node spacing is horizontal (m).
-    internal_friction_angle : float, optional
-        Internal friction angle phi of the flowing material (deg), in (0, 90).
-    basal_friction_angle : float, array_like or str, optional
-        Coulomb basal friction angle delta (deg), in (0, 90): a scalar, an
-        array of one value per node, or the name of a node field.
-    earth_pressure : {"yield_criterion", "savage_hutter", "hydrostatic", "none"}, optional
-        Law of the earth-pressure coefficients K_x, K_y: from a yield criterion
-        (the model of Fei et al. 2016), the classical Savage-Hutter
-        active/passive values, K = 1, or K = 0 (no lateral pressure).
-    yield_criterion : str, optional
-        Yield criterion giving the generalized friction coefficient upsilon,
-        one of ``"drucker_prager_compression"``, ``"drucker_prager_extension"``,
-        ``"drucker_prager_plane_strain"``, ``"mohr_coulomb"``,
-        ``"matsuoka_nakai"`` (default) and ``"lade_duncan"``.
-    density : float, optional
-        Bulk density rho of the flow (kg/m3), used for the dynamic pressure
-        rho |u|^2 and the kinetic energy.  2000 suits dry debris, 300 dense snow.
-    g : float, optional
-        Gravitational acceleration (m/s2).
-    cfl : float, optional
-        Courant number of the adaptive sub-steps, in (0, 0.5].  The wave
-        speed of a cell is ``|u| + sqrt(K g_z h)``: K = 1 when the stress is
-        solved implicitly on the law's yield set (the default: only the
-        explicit K = 1 flux stage is bound by the CFL condition), else the
-        largest value the law can reach (its passive value), since an
-        explicit K may switch from active to passive within one step.
-    thin_layer : float, optional
-        Thin-layer thickness h_min (m): below it the velocity is zero.
-    strain_rate_regularization : float, optional
-        gamma_0 (1/s) > 0, regularises the normalised strain rate at rest.
-    k_min, k_max : float, optional
-        Positive bounds (-) between which K_x, K_y of the yield-criterion law
-        are clipped (upsilon close to 1 makes the raw ratio unbounded).
-    basal_friction : {"coulomb", "voellmy", "pouliquen_forterre"}, optional
-        Basal friction law (see :mod:`landlab_avalanche.physics.friction`):
-        Coulomb with ``basal_friction_angle``; Voellmy
-        tau_b = mu rho g_n h + rho g |u|^2 / xi + tau_0; Pouliquen-Forterre
-        mu(h, Fr) rising from tan(delta_1) to tan(delta_2).  Every
-        coefficient below takes a scalar, a node array or a node field name.
-    voellmy_mu : float, array_like or str, optional
-        Voellmy dry-friction coefficient mu (-), > 0.
-    voellmy_xi : float, array_like or str, optional
-        Voellmy turbulence coefficient xi (m/s2), > 0.
-    yield_stress : float, array_like or str, optional
-        Voellmy yield stress tau_0 (Pa), >= 0: holds a layer thinner than
-        tau_0 / (rho g (sin b - mu cos b)) at rest.
-    pouliquen_delta1, pouliquen_delta2 : float, array_like or str, optional
-        Pouliquen-Forterre friction angles delta_1 <= delta_2 (deg), in (0, 90).
-    pouliquen_beta : float, array_like or str, optional
-        Pouliquen-Forterre beta (-), > 0.
-    pouliquen_length : float, array_like or str, optional
-        Pouliquen-Forterre length L (m), > 0 (h_stop scale; 0.65 mm for glass
-        beads in the laboratory, metres for natural debris).
-    cohesion : float, optional
-        Cohesion c (Pa), >= 0, of the yield criterion (``earth_pressure=
-        "yield_criterion"`` only): upsilon becomes upsilon (1 + c cot(phi) / P)
-        with the depth-averaged mean pressure P = rho g cos(beta) h / 2, capped
-        at ``upsilon_max`` where P -> 0.
-    upsilon_max : float, optional
-        Cap (-) in (0, 1] of the cohesive generalized friction coefficient.
-    stress_solve : {"implicit", "capped"}, optional
-        How the yield-criterion law is solved.  ``"implicit"`` (default):
-        the associated law on the criterion's yield set (the criterion cut
-        at the lithostatic normal stress, eigenvalues clipped to
-        [k_min, k_max]; :mod:`landlab_avalanche.physics.yield_set`), its full
-        in-plane stress tensor solved on the faces in every Runge-Kutta stage
-        (:mod:`landlab_avalanche.numerics.plastic`): frame-indifferent,
-        energy-safe, converging with the cells; gravity and basal friction
-        act inside each stage with the stress, so deposits stop exactly.
-        ``"capped"``: the pointwise law K(strain rate), capped face by face
-        (the earlier scheme, kept for comparison and for cohesion, which the
-        yield set does not take yet).
-        Savage-Hutter is always capped (its K are per-axis switches, not a
-        yield set).
-    entrainment_coefficient : float, array_like or str, optional
-        Entrainment coefficient k_e (-), >= 0: the flow erodes the bed-normal
-        thickness ``avalanche__erodible_depth`` at the rate ``k_e |u|`` (m/s),
-        never more than is there; the entrained mass joins the flow at rest
-        (it takes momentum from the flow, none is created).  0 turns it off.
-    curvature : bool, optional
-        Add the centrifugal load kappa |u|^2 of bed curvature along the flow
-        to the bed-normal load g cos(beta) that friction acts on.
-    peak_threshold : float, optional
-        Thickness (m), >= 0, below which a cell does not count toward the peak
-        speed and peak pressure fields: thin films (the margins of a flow and
-        the numerically smeared tail it leaves) would otherwise set them.
+    <keywords: landlab_avalanche.parameters.docstring_entries>
 
     Examples
     --------
@@ -275,6 +191,9 @@ class AvalancheFlow(Component):
     Lade, P. V., Duncan, J. M. (1975). Elastoplastic stress-strain theory for
     cohesionless soil. J. Geotech. Eng. Div. ASCE 101, 1037-1053.
     """
+
+    # the keywords' entries come from the parameter table, written once there
+    __doc__ = __doc__.replace("    <keywords: landlab_avalanche.parameters.docstring_entries>", docstring_entries())
 
     _name = "AvalancheFlow"
 

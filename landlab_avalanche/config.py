@@ -16,28 +16,19 @@ range is a ValueError naming ``table.key``) and fills in the defaults;
 can be repeated exactly; :data:`EXAMPLE` is the commented file
 ``landlab-avalanche init`` writes.
 """
-import inspect
 import math
 import os
 import tomllib
 
-from .physics import EARTH_PRESSURE_MODELS, STRESS_SOLVES, YIELD_CRITERIA
-from .physics.friction import FRICTION_LAWS
-
-#: Defaults of ``landlab-avalanche run`` that differ from AvalancheFlow's own: layers thinner than
-#: 1 cm are deposited (see cli.RUN_THIN_LAYER), and the Coulomb angle is 30 deg.
-RUN_DEFAULTS = {"thin_layer": 0.01, "basal_friction_angle": 30.0}
+from . import parameters
 
 _REQUIRED = object()
+#: The choices of the fixed tables' string keys (those of ``[physics]`` are in :mod:`landlab_avalanche.parameters`).
 _CHOICES = {
     ("dem", "boundaries"): ("open", "closed"),
     ("dem", "nodata_boundaries"): ("open", "closed"),
     ("release", "measured"): ("vertical", "bed_normal"),
     ("output", "format"): ("asc", "tif"),
-    ("physics", "earth_pressure"): EARTH_PRESSURE_MODELS,
-    ("physics", "yield_criterion"): YIELD_CRITERIA,
-    ("physics", "stress_solve"): STRESS_SOLVES,
-    ("physics", "basal_friction"): tuple(FRICTION_LAWS),
 }
 #: Each key of the fixed tables: (kind, default, units or meaning). Kinds: "path" (an existing
 #: file), "out" (a path to write), "file" (a name kept as given), "str", "number" (> 0), "real"
@@ -78,15 +69,15 @@ _RELEASE_KINDS = ("polygons", "raster", "mask", "slope")
 
 
 def physics_defaults():
-    """{keyword: default} of AvalancheFlow's physical parameters, with the defaults of ``run`` (RUN_DEFAULTS)."""
-    from .component import AvalancheFlow
+    """{keyword: default} of the ``[physics]`` table: AvalancheFlow's keywords with the defaults of a run.
 
-    defaults = {
-        name: p.default for name, p in inspect.signature(AvalancheFlow.__init__).parameters.items()
-        if name not in ("self", "grid")
-    }
-    defaults.update(RUN_DEFAULTS)
-    return defaults
+    Examples
+    --------
+    >>> from landlab_avalanche.config import physics_defaults
+    >>> physics_defaults()["thin_layer"], physics_defaults()["basal_friction_angle"]
+    (0.01, 30.0)
+    """
+    return parameters.defaults(run=True)
 
 
 def _is_number(value):
@@ -233,12 +224,21 @@ def check_config(raw, base="."):
 
 
 def _check_physics(given, defaults):
-    """The physics table: defaults filled in, each given value of the kind of its default (the component checks its range)."""
+    """The physics table: defaults filled in, each given value checked against the parameter table.
+
+    A string for a number is refused here: in a run file it would be the
+    name of a node field, which a run file has none of.
+    """
     out = dict(defaults)
     for key, value in given.items():
-        default = defaults[key]
-        kind = "bool" if isinstance(default, bool) else "str" if isinstance(default, str) else "real"
-        out[key] = _check("physics", key, kind, value, ".")
+        p = parameters.PARAMETERS[key]
+        if p.kind == "choice" and isinstance(value, str) and value not in p.choices:
+            raise ValueError(f"physics.{key}: must be one of {', '.join(p.choices)} (got {value!r})")
+        value = _check("physics", key, {"bool": "bool", "choice": "str"}.get(p.kind, "real"), value, ".")
+        message = parameters.out_of_range(p, value) if p.kind == "number" else None
+        if message:
+            raise ValueError(f"physics.{message}")
+        out[key] = value
     return out
 
 
@@ -298,63 +298,73 @@ def dump_config(config, header=None):
     return "\n".join(lines)
 
 
-#: The commented example of ``landlab-avalanche init``.
-EXAMPLE = """\
+#: The values of the ``init`` template: (table, key, value, active); an inactive key is written as a comment.
+#: The comments are the tables' meanings (:data:`_TABLES`) and the parameter table's units and meanings.
+_TEMPLATE = (
+    ("dem", "path", "dem.asc", True),
+    ("dem", "boundaries", "open", True),
+    ("dem", "nodata_boundaries", "open", True),
+    ("release", "polygons", "release.shp", True),
+    ("release", "raster", "thickness.asc", False),
+    ("release", "mask", "release_mask.asc", False),
+    ("release", "slope", {"min_angle": 28.0, "max_angle": 60.0, "min_elevation": 1800.0}, False),
+    ("release", "thickness", 1.0, True),
+    ("release", "measured", "vertical", True),
+    ("release", "clip_to_core", False, True),
+    ("physics", "density", 200.0, True),
+    ("physics", "basal_friction", "voellmy", True),
+    ("physics", "voellmy_mu", 0.155, True),
+    ("physics", "voellmy_xi", 4000.0, True),
+    ("physics", "basal_friction_angle", None, False),
+    ("physics", "earth_pressure", None, True),
+    ("physics", "yield_criterion", None, True),
+    ("physics", "internal_friction_angle", None, True),
+    ("physics", "thin_layer", None, True),
+    ("physics", "curvature", None, True),
+    ("physics", "entrainment_coefficient", None, True),
+    ("bed", "erodible_depth", 0.5, False),
+    ("run", "max_time", None, True),
+    ("run", "stop_fraction", None, True),
+    ("run", "output_interval", None, True),
+    ("run", "checkpoint_every", None, True),
+    ("run", "resume", None, True),
+    ("output", "directory", None, True),
+    ("output", "format", "tif", False),
+    ("output", "plot", "maps.png", False),
+)
+_TEMPLATE_HEAD = """\
 # landlab-avalanche run file: `landlab-avalanche run avalanche.toml`.
 # Paths are relative to this file. Every key but dem.path and one release key
 # has a default; the results directory receives config_used.toml, the complete
-# configuration of the run, to repeat it exactly.
-
-[dem]
-path = "dem.asc"              # DEM: ESRI ASCII (.asc), netCDF (.nc) or GeoTIFF (.tif), in metres
-boundaries = "open"           # DEM edges: "open" (mass leaves and is counted) or "closed" (walls)
-nodata_boundaries = "open"    # where nodata surrounds the data: "open" or "closed"
-
-[release]
-# exactly one of: polygons, raster, mask, slope
-polygons = "release.shp"      # shapefile of polygons; thickness from its 'thickness' attribute or below
-# raster = "thickness.asc"    # release thickness (m) on the DEM's grid
-# mask = "release_mask.asc"   # released where nonzero, with `thickness`
-# slope = { min_angle = 28.0, max_angle = 60.0, min_elevation = 1800.0 }  # deg, deg, m; with `thickness`
-thickness = 1.0               # m
-measured = "vertical"         # "vertical" or "bed_normal"
-clip_to_core = false          # true: release nothing on the DEM's edge nodes instead of refusing
-
-[physics]                     # any keyword of landlab_avalanche.AvalancheFlow
-density = 200.0               # kg/m3 (snow 200-400, rock and debris about 2000)
-basal_friction = "voellmy"    # "coulomb", "voellmy" or "pouliquen_forterre"
-voellmy_mu = 0.155            # Voellmy dry friction (-)
-voellmy_xi = 4000.0           # Voellmy turbulent friction (m/s2)
-# basal_friction_angle = 30.0 # Coulomb delta (deg)
-earth_pressure = "yield_criterion"  # "yield_criterion", "savage_hutter", "hydrostatic" or "none"
-yield_criterion = "matsuoka_nakai"
-internal_friction_angle = 35.0      # phi (deg)
-thin_layer = 0.01             # m: thinner layers are deposited (their mass is kept)
-curvature = false             # centrifugal load of the bed's curvature in the friction
-entrainment_coefficient = 0.0 # 1/m; > 0 needs bed.erodible_depth
-
-[bed]
-# erodible_depth = 0.5        # m, or a raster of it (entrainment only)
-
-[run]
-max_time = 300.0              # s
-stop_fraction = 0.01          # stop below 1 % of the peak kinetic energy (0: wait for a true stop)
-output_interval = 5.0         # s between snapshots in run.nc
-checkpoint_every = 1          # write checkpoint.nc every N snapshots (0: never), to resume a stopped run
-resume = false                # true (or --resume): continue from checkpoint.nc if the directory has one
-
-[output]
-directory = "avalanche_out"   # run.nc, the peak rasters and config_used.toml
-# format = "tif"              # "asc" or "tif"; default the DEM's own
-# plot = "maps.png"           # maps of the peaks over a hillshade, in the directory
+# configuration of the run, to repeat it exactly. Uncomment a key to set it.
 """
+_TEMPLATE_NOTES = {
+    "release": "# exactly one of: polygons, raster, mask, slope",
+    "physics": "# any keyword of landlab_avalanche.AvalancheFlow (the documentation's parameter reference)",
+}
+
+
+def _template():
+    """The text of :data:`EXAMPLE`, from :data:`_TEMPLATE`, :data:`_TABLES` and the parameter table."""
+    lines, table = [_TEMPLATE_HEAD.rstrip("\n")], None
+    for name, key, value, active in _TEMPLATE:
+        if name != table:
+            table = name
+            lines += ["", f"[{name}]"] + ([_TEMPLATE_NOTES[name]] if name in _TEMPLATE_NOTES else [])
+        if name == "physics":
+            line = parameters.template_line(key, value)
+        else:
+            kind, default, meaning = _TABLES[name][key]
+            line = f"{key} = {_toml_value(default if value is None else value)}  # {meaning}"
+        lines.append(line if active else "# " + line)
+    return "\n".join(lines) + "\n"
 
 
 def build_flow(config):
     """The grid with its release and the AvalancheFlow of a checked run configuration (the first part of a run).
 
     Loads the DEM, releases the material and adds the erodible bed as
-    every run does (:func:`landlab_avalanche.cli.run_config`, the members of
+    every run does (:func:`landlab_avalanche.runs.run_config`, the members of
     :mod:`landlab_avalanche.ensemble`); writes nothing.
 
     Parameters
@@ -404,3 +414,7 @@ def build_flow(config):
     if flow.initial_volume <= 0.0:
         raise ValueError(f"release: {source} releases no mass on the DEM's core nodes")
     return flow
+
+
+#: The commented example of ``landlab-avalanche init`` (:func:`_template`).
+EXAMPLE = _template()

@@ -8,6 +8,7 @@ import numpy as np
 
 from .config import build_flow  # noqa: F401 (also ensemble.build_flow, as documented)
 from .fields import FLOW_DEPTH, MAX_FLOW_DEPTH, MAX_PRESSURE, MAX_SPEED, TOPOGRAPHY
+from .parameters import PARAMETERS
 
 #: The ``[vary]`` key of the release thickness (m); every other key is a physics keyword.
 RELEASE_THICKNESS = "release_thickness"
@@ -208,7 +209,6 @@ def members_of(vary, config):
         raise ValueError(f"vary.combine: must be one of {', '.join(COMBINATIONS)} (got {combine!r})")
     if not vary:
         raise ValueError("[vary]: names no parameter to vary (give e.g. voellmy_mu = [0.15, 0.2])")
-    physics = config["physics"]
     grid_axes, random = {}, {}
     for key, spec in vary.items():
         if key == RELEASE_THICKNESS:
@@ -216,13 +216,12 @@ def members_of(vary, config):
                 raise ValueError("vary.release_thickness: a thickness raster gives its own thickness; release by "
                                  "polygons, a mask or the slope rule to vary it")
             kind = "number"
-        elif key in physics:
-            default = physics[key]
-            kind = "bool" if isinstance(default, bool) else "str" if isinstance(default, str) else "number"
+        elif key in PARAMETERS:
+            kind = {"choice": "str"}.get(PARAMETERS[key].kind, PARAMETERS[key].kind)
         else:
             import difflib
 
-            known = [*physics, RELEASE_THICKNESS]
+            known = [*PARAMETERS, RELEASE_THICKNESS]
             close = difflib.get_close_matches(key, known, n=1)
             hint = f"did you mean {close[0]}?" if close else "vary a keyword of AvalancheFlow or release_thickness"
             raise ValueError(f"vary.{key}: unknown parameter; {hint}")
@@ -792,7 +791,7 @@ def run_ensemble(
         error (True) or on the stream given.
     reach_threshold : float, optional
         Peak thickness (m) from which a node counts as reached
-        (default :data:`landlab_avalanche.cli.RUNOUT_THRESHOLD`, 0.01 m).
+        (default :data:`landlab_avalanche.runs.RUNOUT_THRESHOLD`, 0.01 m).
     pressure_thresholds : sequence of float
         Peak pressures (kPa) whose exceedance probability is mapped.
     percentiles : sequence of float
@@ -845,7 +844,7 @@ def run_ensemble(
         raise ValueError("members: the ensemble has no member")
     _check_where(scheduler, security, dashboard)
     if reach_threshold is None:
-        from .cli import RUNOUT_THRESHOLD
+        from .runs import RUNOUT_THRESHOLD
 
         reach_threshold = RUNOUT_THRESHOLD
     reach_threshold = positive("reach_threshold", reach_threshold, "m")
@@ -1119,18 +1118,8 @@ def _dataset(config, members, tally):
 
 
 def _physics_units():
-    """Units of the physics keywords, from the help of ``run`` (the text in parentheses)."""
-    import re
-
-    from .cli import _PHYSICS_UNITS
-
-    out = {"basal_friction_angle": "degree"}
-    for key, text in _PHYSICS_UNITS.items():
-        found = re.search(r"\(([^;)]*)", text)
-        if found and found.group(1).strip() in ("-", "deg", "m", "Pa", "1/m", "m/s2", "1/s", "kg/m3", "m/s2"):
-            out[key] = {"-": "1", "deg": "degree", "1/m": "m-1", "m/s2": "m s-2", "1/s": "s-1",
-                        "kg/m3": "kg m-3"}.get(found.group(1).strip(), found.group(1).strip())
-    return out
+    """UDUNITS units of the physics keywords that have units (:mod:`landlab_avalanche.parameters`)."""
+    return {name: p.units for name, p in PARAMETERS.items() if p.units is not None}
 
 
 def write_netcdf(ds, path):

@@ -250,7 +250,7 @@ def test_release_must_fit_on_the_plane():
 
 
 def test_example_records_why_it_ended():
-    from landlab_avalanche.cli import STOP_FRACTION, run_example
+    from landlab_avalanche.runs import STOP_FRACTION, run_example
 
     assert STOP_FRACTION == 0.01  # AvaFrame's default, the same for example and run
     results, grid = run_example(cell_size=20.0, max_time=5.0)

@@ -128,7 +128,7 @@ def test_run_stop_fraction_and_nodata_boundaries_are_checked(capsys, tmp_path):
             main(["run", str(dem), str(release), option, bad])
         err = capsys.readouterr().err
         assert option in err
-    from landlab_avalanche.cli import run_files
+    from landlab_avalanche.runs import run_files
 
     with pytest.raises(ValueError, match=r"^run.stop_fraction: must lie in \[0, 1\)"):
         run_files(dem, release, out=tmp_path / "o", stop_fraction=2.0)

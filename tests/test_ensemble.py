@@ -10,7 +10,8 @@ import xarray as xr
 from landlab import RasterModelGrid
 
 from landlab_avalanche import ensemble
-from landlab_avalanche.cli import RUNOUT_THRESHOLD, main
+from landlab_avalanche.cli import main
+from landlab_avalanche.runs import RUNOUT_THRESHOLD
 from landlab_avalanche.config import check_config, dump_config
 from landlab_avalanche.io import write_raster
 

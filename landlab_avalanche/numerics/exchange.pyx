@@ -21,8 +21,12 @@ cdef int8_t _CORE = CORE
 cdef Py_ssize_t _MASS = MASS, _MX = MOMENTUM_X, _MY = MOMENTUM_Y, _BX = B_X, _BY = B_Y, _COS = COS_BETA
 cdef Py_ssize_t _PXX = P_XX, _PYY = P_YY
 
-#: ``model`` codes of ``deviatoric_exchange``: the earth-pressure laws whose K varies.
-EXCHANGE_MODELS = {"yield_criterion": 1, "savage_hutter": 2}
+from ..physics.earth_pressure import EARTH_PRESSURE_LAWS
+
+#: ``model`` codes of ``deviatoric_exchange``: the laws whose K varies, by their code here (``physics.earth_pressure.EARTH_PRESSURE_LAWS``): 1 the
+#: yield criterion, 2 Savage-Hutter (the kernels test these two codes).
+EXCHANGE_MODELS = {name: law.exchange for name, law in EARTH_PRESSURE_LAWS.items() if law.exchange}
+assert EXCHANGE_MODELS == {"yield_criterion": 1, "savage_hutter": 2}
 
 cdef enum:
     #: Whether the faces exchange the tangential (shear) part of the deviatoric

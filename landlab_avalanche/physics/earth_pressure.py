@@ -51,6 +51,8 @@ Hydrostatic (``earth_pressure="hydrostatic"``): K_x = K_y = 1.  ``"none"``:
 K_x = K_y = 0, no lateral pressure at all (pressureless flow, used by the
 energy-line check).
 """
+from typing import NamedTuple
+
 import numpy as np
 
 from ._earth_pressure import SH_DEAD_BAND  # noqa: F401  (re-exported: the dead band of savage_hutter_k)
@@ -59,7 +61,31 @@ from ._earth_pressure import k_of_yield_criterion as yield_criterion_k
 from ._earth_pressure import k_tensor_of_yield_criterion as yield_criterion_tensor
 from ._earth_pressure import savage_hutter_k_many, yield_k_many
 
-EARTH_PRESSURE_MODELS = ("yield_criterion", "savage_hutter", "hydrostatic", "none")
+class EarthPressureLaw(NamedTuple):
+    """One earth-pressure law: how the scheme applies it, and the keywords of AvalancheFlow it reads.
+
+    ``exchange`` is the law's code in the capped face exchange of
+    :mod:`landlab_avalanche.numerics.exchange` (0: K is constant and nothing
+    is exchanged); ``k`` the constant K (None where K varies with the
+    strain rate); ``keywords`` the parameters of
+    :mod:`landlab_avalanche.parameters` the law reads besides the bed's.
+    """
+
+    exchange: int
+    k: float
+    keywords: tuple
+
+
+#: The one registry of the earth-pressure laws, by name (AvalancheFlow's ``earth_pressure``).
+EARTH_PRESSURE_LAWS = {
+    "yield_criterion": EarthPressureLaw(1, None, (
+        "internal_friction_angle", "yield_criterion", "stress_solve", "k_min", "k_max",
+        "strain_rate_regularization", "cohesion", "upsilon_max")),
+    "savage_hutter": EarthPressureLaw(2, None, ("internal_friction_angle", "basal_friction_angle")),
+    "hydrostatic": EarthPressureLaw(0, 1.0, ()),
+    "none": EarthPressureLaw(0, 0.0, ()),
+}
+EARTH_PRESSURE_MODELS = tuple(EARTH_PRESSURE_LAWS)
 
 #: How the yield-criterion law is solved (AvalancheFlow's ``stress_solve``): the associated law on its
 #: yield set, implicitly (numerics.plastic), or the pointwise law capped face by face (numerics.exchange).
