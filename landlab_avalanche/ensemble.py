@@ -498,11 +498,11 @@ class MemberProgress:
     """
 
     def __init__(self, total, stream=None, terminal=None, line_fraction=0.1, line_interval=30.0):
-        from .progress import _is_terminal
+        from .progress import is_terminal
 
         self._total = int(total)
         self._stream = sys.stderr if stream is None else stream
-        self._terminal = _is_terminal(self._stream) if terminal is None else bool(terminal)
+        self._terminal = is_terminal(self._stream) if terminal is None else bool(terminal)
         self._fraction, self._interval = float(line_fraction), float(line_interval)
         self._began = self._shown = time.perf_counter()
         self._next = self._fraction
@@ -1164,7 +1164,7 @@ def plot_probability(ds, path=None, pressure_threshold=None, title=None):
     """
     import matplotlib.pyplot as plt
 
-    from .plot import _shade_and_nodata, _show_or_save
+    from .plot import draw_hillshade, show_or_save
 
     if pressure_threshold is None:
         p = ds["reach_probability"].values
@@ -1185,7 +1185,7 @@ def plot_probability(ds, path=None, pressure_threshold=None, title=None):
     width = 9.0  # the map takes about 7 in of it, the colour bar the rest
     height = max(3.0, min(10.0, 7.0 * (extent[3] - extent[2]) / (extent[1] - extent[0]) + 0.9))
     fig, ax = plt.subplots(figsize=(width, height), layout="constrained")
-    _shade_and_nodata(ax, ds[TOPOGRAPHY].values, closed, dx, dy, extent)
+    draw_hillshade(ax, ds[TOPOGRAPHY].values, closed, dx, dy, extent)
     shown = np.ma.masked_less_equal(p, 0.0)
     image = ax.imshow(shown, origin="lower", extent=extent, cmap="YlOrRd", vmin=0.0, vmax=1.0, alpha=0.85,
                       interpolation="nearest")
@@ -1198,4 +1198,4 @@ def plot_probability(ds, path=None, pressure_threshold=None, title=None):
     ax.set_xlabel("x (m)")
     ax.set_ylabel("y (m)")
     ax.set_aspect("equal")
-    return _show_or_save(fig, path)
+    return show_or_save(fig, path)

@@ -26,7 +26,7 @@ NODATA_COLOUR = "#9db4cc"
 RELEASE_COLOUR = "#00d5ff"
 
 
-def _show_or_save(fig, path, dpi=120):
+def show_or_save(fig, path, dpi=120):
     """Save ``fig`` to ``path`` and close it (returns None), or return it."""
     import matplotlib.pyplot as plt
 
@@ -101,7 +101,7 @@ def _release_mask(grid, release):
     return release.reshape(grid.shape)
 
 
-def _shade_and_nodata(ax, z, closed, dx, dy, extent):
+def draw_hillshade(ax, z, closed, dx, dy, extent):
     """Draw the hillshade of ``z`` and the nodes without data (``closed``, or None) in :data:`NODATA_COLOUR`."""
     from matplotlib.colors import ListedColormap
 
@@ -116,7 +116,7 @@ def _shade_and_nodata(ax, z, closed, dx, dy, extent):
 def _terrain_background(ax, grid, extent, contour_interval=None):
     """Hillshade of the terrain, nodata in :data:`NODATA_COLOUR` and contour lines; returns the closed mask."""
     x, y, z, closed = _grid_arrays(grid)
-    _shade_and_nodata(ax, z, closed, grid.dx, grid.dy, extent)
+    draw_hillshade(ax, z, closed, grid.dx, grid.dy, extent)
     z_open = np.where(closed, np.nan, z)
     finite = z_open[np.isfinite(z_open)]
     if finite.size and finite.max() > finite.min():
@@ -264,7 +264,7 @@ def plot_maps(grid, fields=(MAX_FLOW_DEPTH, MAX_SPEED, MAX_PRESSURE,
                bbox_to_anchor=(0.5, 0.0))
     bottom = (0.25 * legend_rows + 0.15) / fig.get_figheight()  # room for the legend (inches to a fraction)
     fig.get_layout_engine().set(rect=(0, bottom, 1, 1 - bottom))
-    return _show_or_save(fig, path)
+    return show_or_save(fig, path)
 
 
 def plot_mass_log(dataset, path=None):
@@ -294,7 +294,7 @@ def plot_mass_log(dataset, path=None):
     bottom.plot(t, dataset["kinetic_energy"].values / 1e6)
     bottom.set_ylabel("kinetic energy (MJ)")
     bottom.set_xlabel("time (s)")
-    return _show_or_save(fig, path)
+    return show_or_save(fig, path)
 
 
 def _require(dataset, names):
@@ -444,7 +444,7 @@ def plot_profile(dataset, line=None, path=None, spacing=None, exaggeration=None,
     bottom.set_xlabel("distance along the path (m, horizontal)")
     for ax in (middle, bottom):
         ax.set_ylim(bottom=0.0)
-    return _show_or_save(fig, path)
+    return show_or_save(fig, path)
 
 
 def plot_energy_line(dataset, friction_angle=None, path=None):
@@ -499,7 +499,7 @@ def plot_energy_line(dataset, friction_angle=None, path=None):
     ax.set_ylabel("elevation (m)")
     ax.set_title("Centre of mass and the energy line")
     ax.legend()
-    return _show_or_save(fig, path)
+    return show_or_save(fig, path)
 
 
 def animate(dataset, path, field=FLOW_DEPTH, fps=8, threshold=0.01, vmax=None, dpi=90):
@@ -564,7 +564,7 @@ def animate(dataset, path, field=FLOW_DEPTH, fps=8, threshold=0.01, vmax=None, d
     closed = dataset["node_status"].values == 4 if "node_status" in dataset else None
     aspect = (extent[3] - extent[2]) / (extent[1] - extent[0])
     fig, ax = plt.subplots(figsize=(7.0, 7.0 * min(max(aspect, 0.3), 2.5) * 0.85 + 0.6), constrained_layout=True)
-    _shade_and_nodata(ax, dataset[TOPOGRAPHY].values, closed, dx, dy, extent)
+    draw_hillshade(ax, dataset[TOPOGRAPHY].values, closed, dx, dy, extent)
     flowing = frames[depth >= threshold]
     top = float(vmax if vmax is not None else (np.percentile(flowing, 99.5) if flowing.size else 1.0))
     image = ax.imshow(np.ma.masked_array(frames[0], mask=depth[0] < threshold), origin="lower", extent=extent,
