@@ -9,6 +9,7 @@ import numpy as np
 
 from . import parameters
 from ._validation import angle, finite_positive
+from .config import key_choices, key_default
 from .physics import EARTH_PRESSURE_MODELS
 from .runs import RUNOUT_THRESHOLD, STOP_FRACTION, describe_stop, run_config, run_example, save_maps
 
@@ -121,16 +122,17 @@ def build_parser():
                      help="CONFIG.toml (a run file), or DEM [RELEASE]: a DEM file (.asc, .nc, .tif) and a release: polygons (.shp) or a "
                           "raster (.asc, .nc, .tif) of thickness (or of a mask, with --release-mask)")
     g = run.add_argument_group("terrain and release")
-    g.add_argument("--boundaries", choices=("open", "closed"), default=None,
-                   help="DEM edges: open (mass leaves, counted) or closed walls (default open)")
-    g.add_argument("--nodata-boundaries", choices=("open", "closed"), default=None,
+    g.add_argument("--boundaries", choices=key_choices("dem", "boundaries"), default=None,
+                   help=f"DEM edges: open (mass leaves, counted) or closed walls (default {key_default('dem', 'boundaries')})")
+    g.add_argument("--nodata-boundaries", choices=key_choices("dem", "nodata_boundaries"), default=None,
                    help="where nodata surrounds the DEM's data: open (the DEM ends there, mass leaves, "
-                        "counted) or closed walls (default open)")
+                        f"counted) or closed walls (default {key_default('dem', 'nodata_boundaries')})")
     g.add_argument("--release-thickness", type=_number("m"), default=None, metavar="M",
                    help="release thickness (m): of every polygon (default: the shapefile attribute "
                         "'thickness'), of a mask or of the slope rule")
-    g.add_argument("--thickness-measured", choices=("vertical", "bed_normal"), default=None,
-                   help="how the release thickness is measured (default vertical; converted with cos beta)")
+    g.add_argument("--thickness-measured", choices=key_choices("release", "measured"), default=None,
+                   help=f"how the release thickness is measured (default {key_default('release', 'measured')}; "
+                        "converted with cos beta)")
     g.add_argument("--release-mask", action="store_true", default=None,
                    help="RELEASE is a mask raster: released where nonzero, --release-thickness thick")
     g.add_argument("--release-slope", type=_number("deg", allow_zero=True), nargs=2, default=None,
@@ -158,19 +160,20 @@ def build_parser():
             p.add_argument(flag, dest=key, type=float, default=None, metavar="X", help=parameters.help_text(key))
     o = run.add_argument_group("run and output")
     o.add_argument("--max-time", type=_number("s"), default=None, metavar="S",
-                   help="longest time to simulate (s, default 300)")
+                   help=f"longest time to simulate (s, default {key_default('run', 'max_time'):g})")
     o.add_argument("--stop-fraction", type=_fraction, default=None, metavar="F",
                    help=f"the flow has stopped when its kinetic energy is below F times its peak "
-                        f"(-, default {STOP_FRACTION:g}; 0 waits for every velocity to be zero)")
+                        f"(-, default {key_default('run', 'stop_fraction'):g}; 0 waits for every velocity to be zero)")
     o.add_argument("--output-interval", type=_number("s"), default=None, metavar="S",
-                   help="time between snapshots in run.nc (s, default 5)")
+                   help=f"time between snapshots in run.nc (s, default {key_default('run', 'output_interval'):g})")
     o.add_argument("--checkpoint-every", type=_count, default=None, metavar="N",
-                   help="write OUT/checkpoint.nc every N snapshots, to resume a stopped run from (default 1; 0: never)")
+                   help="write OUT/checkpoint.nc every N snapshots, to resume a stopped run from "
+                        f"(default {key_default('run', 'checkpoint_every')}; 0: never)")
     o.add_argument("--resume", action="store_true", default=None,
                    help="continue the run from OUT/checkpoint.nc (left by a run stopped by a signal or killed), "
                         "appending to OUT/run.nc; without a checkpoint the run starts from the beginning")
-    o.add_argument("--out", default=None, metavar="DIR", help="directory for the results (default avalanche_out)")
-    o.add_argument("--format", choices=("asc", "tif"), default=None,
+    o.add_argument("--out", default=None, metavar="DIR", help=f"directory for the results (default {key_default('output', 'directory')})")
+    o.add_argument("--format", choices=key_choices("output", "format"), default=None,
                    help="format of the peak rasters (default: the DEM's, asc for netCDF DEMs)")
     o.add_argument("--plot", default=None, metavar="PNG",
                    help="save maps of the peak depth, speed and pressure to PNG (in the results directory)")

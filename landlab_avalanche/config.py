@@ -80,6 +80,23 @@ def physics_defaults():
     return parameters.defaults(run=True)
 
 
+def key_default(table, key):
+    """The default of key ``key`` of a run file's fixed table ``table`` (None: no value), e.g. for an option's help.
+
+    Examples
+    --------
+    >>> from landlab_avalanche.config import key_default, key_choices
+    >>> key_default("run", "max_time"), key_choices("dem", "boundaries")
+    (300.0, ('open', 'closed'))
+    """
+    return _TABLES[table][key][1]
+
+
+def key_choices(table, key):
+    """The allowed strings of key ``key`` of a run file's fixed table ``table`` (None: any)."""
+    return _CHOICES.get((table, key))
+
+
 def _is_number(value):
     return isinstance(value, (int, float)) and not isinstance(value, bool)
 

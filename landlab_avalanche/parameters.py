@@ -78,7 +78,8 @@ def _p(name, default, kind, units=None, lower=None, upper=None, bounds="()", cho
 
 #: The longer explanations of the docstring's entries (by keyword).
 _DETAILS = {
-    "earth_pressure": "From a yield criterion (the model of Fei et al. 2016), the classical Savage-Hutter "
+    "yield_criterion": "See :mod:`landlab_avalanche.physics.yield_criteria`.",
+    "earth_pressure": "See :data:`landlab_avalanche.physics.earth_pressure.EARTH_PRESSURE_LAWS`. From a yield criterion (the model of Fei et al. 2016), the classical Savage-Hutter "
                       "active/passive values, K = 1, or K = 0 (no lateral pressure).",
     "density": "Used for the dynamic pressure rho |u|^2 and the kinetic energy.",
     "cfl": "The wave speed of a cell is ``|u| + sqrt(K g_z h)``: K = 1 when the stress is solved implicitly "
@@ -119,13 +120,13 @@ PARAMETERS = {p.name: p for p in (
     _p("internal_friction_angle", 35.0, "number", "degree", 0.0, 90.0,
        meaning="internal friction angle phi of the flowing material"),
     _p("basal_friction_angle", 25.0, "number", "degree", 0.0, 90.0, per_node=True,
-       meaning="Coulomb basal friction angle delta (also the bed's friction at rest)", run_default=30.0),
+       meaning="Coulomb basal friction angle delta, also the bed's friction at rest", run_default=30.0),
     _p("earth_pressure", "yield_criterion", "choice", choices=EARTH_PRESSURE_MODELS,
-       meaning="law of the earth-pressure coefficients (physics.earth_pressure.EARTH_PRESSURE_LAWS)"),
+       meaning="law of the earth-pressure coefficients"),
     _p("yield_criterion", "matsuoka_nakai", "choice", choices=YIELD_CRITERIA,
-       meaning="yield criterion of the earth-pressure law (physics.yield_criteria)"),
+       meaning="yield criterion of the earth-pressure law"),
     _p("density", 2000.0, "number", "kg m-3", 0.0, INF,
-       meaning="bulk density rho of the flow (snow 200-400, rock and debris about 2000)"),
+       meaning="bulk density rho of the flow: snow 200-400, rock and debris about 2000"),
     _p("g", 9.81, "number", "m s-2", 0.0, INF, meaning="gravitational acceleration"),
     _p("cfl", 0.4, "number", "1", 0.0, 0.5, bounds="(]", meaning="Courant number of the adaptive sub-steps"),
     _p("thin_layer", 1e-6, "number", "m", 0.0, INF,
@@ -140,24 +141,24 @@ PARAMETERS = {p.name: p for p in (
     _p("peak_threshold", 0.01, "number", "m", 0.0, INF, bounds="[)",
        meaning="thickness from which speed, pressure and arrival count in the peak fields"),
     _p("basal_friction", "coulomb", "choice", choices=tuple(FRICTION_LAWS),
-       meaning="basal friction law (physics.friction.FRICTION_LAWS)"),
+       meaning="basal friction law"),
     _p("voellmy_mu", 0.155, "number", "1", 0.0, INF, per_node=True, meaning="Voellmy dry-friction coefficient mu"),
     _p("voellmy_xi", 1000.0, "number", "m s-2", 0.0, INF, per_node=True,
        meaning="Voellmy turbulent-friction coefficient xi"),
     _p("yield_stress", 0.0, "number", "Pa", 0.0, INF, bounds="[)", per_node=True,
        meaning="Voellmy-Salm yield stress tau_0"),
     _p("pouliquen_delta1", 20.9, "number", "degree", 0.0, 90.0, per_node=True,
-       meaning="Pouliquen-Forterre angle delta_1 (friction of thick, slow flow)"),
+       meaning="Pouliquen-Forterre angle delta_1, the friction of thick slow flow"),
     _p("pouliquen_delta2", 32.76, "number", "degree", 0.0, 90.0, per_node=True,
-       meaning="Pouliquen-Forterre angle delta_2 (>= delta_1)"),
+       meaning="Pouliquen-Forterre angle delta_2, at least delta_1"),
     _p("pouliquen_beta", 0.136, "number", "1", 0.0, INF, per_node=True, meaning="Pouliquen-Forterre beta"),
     _p("pouliquen_length", 6.5e-4, "number", "m", 0.0, INF, per_node=True,
        meaning="Pouliquen-Forterre length L of the grains"),
     _p("curvature", False, "bool", meaning="centrifugal load of the bed's curvature in the basal friction"),
     _p("entrainment_coefficient", 0.0, "number", "1", 0.0, INF, bounds="[)", per_node=True,
-       meaning="entrainment coefficient k_e: the bed erodes at k_e |u| (needs the erodible depth; 0: off)"),
+       meaning="entrainment coefficient k_e: the bed erodes at k_e |u|; needs the erodible depth, 0 turns it off"),
     _p("cohesion", 0.0, "number", "Pa", 0.0, INF, bounds="[)",
-       meaning="cohesion of the yield criterion (only with stress_solve 'capped')"),
+       meaning="cohesion of the yield criterion, only with stress_solve capped"),
     _p("upsilon_max", 0.95, "number", "1", 0.0, 1.0, bounds="(]",
        meaning="cap of the cohesive generalised friction coefficient upsilon"),
     _p("stress_solve", "implicit", "choice", choices=STRESS_SOLVES,
@@ -301,7 +302,7 @@ def template_line(name, value=None, comment=True):
     --------
     >>> from landlab_avalanche.parameters import template_line
     >>> template_line("density", 200.0)
-    'density = 200.0  # kg/m3; bulk density rho of the flow (snow 200-400, rock and debris about 2000)'
+    'density = 200.0  # kg/m3; bulk density rho of the flow: snow 200-400, rock and debris about 2000'
     >>> template_line("stress_solve")
     'stress_solve = "implicit"  # implicit or capped; how the yield criterion is solved: its yield set implicitly, or the pointwise law capped'
     """
