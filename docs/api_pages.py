@@ -42,6 +42,7 @@ SECTIONS = [
     ]),
     ("The command line, run files and ensembles", [
         "landlab_avalanche.cli",
+        "landlab_avalanche.runs",
         "landlab_avalanche.config",
         "landlab_avalanche.parameters",
         "landlab_avalanche.ensemble",
@@ -158,7 +159,7 @@ def write_pages(outdir):
     for module in modules:
         for name, text in _attribute_docs(module).items():
             docs_of.setdefault(id(getattr(module, name, None)), text)
-    written = []
+    written, stubs = [], set()
     for module in modules:
         title = module.__name__
         lines = [title, "=" * len(title), "", f".. automodule:: {module.__name__}", "   :no-members:", ""]
@@ -168,6 +169,8 @@ def write_pages(outdir):
             full = f"{module.__name__}.{name}"
             documented = where[_home(obj, kind, module, name)]
             (own[kind] if documented == full else elsewhere).append((name, obj, kind, documented))
+            if documented == full and kind != "data":
+                stubs.add(f"{full}.rst")
         for kind, heading in (("class", "Classes"), ("function", "Functions")):
             if own[kind]:
                 lines += [heading, "-" * len(heading), "", ".. autosummary::", "   :toctree: generated",
@@ -224,4 +227,11 @@ def write_pages(outdir):
     path = outdir / "index.rst"
     _write(path, index)
     written.append(path)
+    # pages of modules and objects that are gone (autosummary writes the stubs, never removes them)
+    for stale in outdir.glob("*.rst"):
+        if stale not in written:
+            stale.unlink()
+    for stale in (outdir / "generated").glob("*.rst"):
+        if stale.name not in stubs:
+            stale.unlink()
     return written

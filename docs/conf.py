@@ -4,6 +4,8 @@ Before Sphinx reads anything, this file writes the pages that come from the
 code (all git-ignored):
 
 * ``docs/api/*.rst``: one page per public module (``docs/api_pages.py``);
+* ``docs/_generated/parameters.md``: the parameter and run-file reference, from
+  ``landlab_avalanche.parameters.reference_markdown()``;
 * ``docs/_generated/cli_help.md``: what ``landlab-avalanche COMMAND --help`` prints;
 * ``docs/tutorials/*.ipynb``: the six teaching notebooks of ``tutorials/``,
   copied with a fingerprint of their cells and of the package, which myst-nb
@@ -64,9 +66,17 @@ def _cli_help():
             os.environ["COLUMNS"] = columns
 
 
+def _parameter_reference():
+    """Every keyword of AvalancheFlow and every table and key of a run file, from the package's table."""
+    from landlab_avalanche.parameters import reference_markdown
+
+    return reference_markdown()
+
+
 api_pages.write_pages(DOCS / "api")
 notebook_runs.copy_notebooks()
 _write_if_changed(GENERATED / "cli_help.md", _cli_help())
+_write_if_changed(GENERATED / "parameters.md", _parameter_reference())
 
 project = "landlab_avalanche"
 author = "the landlab_avalanche developers"
@@ -161,7 +171,12 @@ html_theme_options = {
     "navbar_align": "left",
     "footer_start": ["copyright"],
     "footer_end": ["sphinx-version"],
-    "secondary_sidebar_items": ["page-toc", "sourcelink"],
+    # pages of wide tables keep the whole width for them
+    "secondary_sidebar_items": {
+        "**": ["page-toc", "sourcelink"],
+        "user-guide/reference": [],
+        "verification": [],
+    },
 }
-html_sidebars = {"index": [], "changelog": []}
+html_sidebars = {page: [] for page in ("index", "getting-started", "verification", "performance", "changelog")}
 html_show_sourcelink = True
