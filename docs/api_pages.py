@@ -130,7 +130,8 @@ def _home(obj, kind, module, name):
 
 def _title(module):
     summary = (inspect.getdoc(module) or "").strip().splitlines()
-    return summary[0].rstrip(".") if summary else ""
+    first = summary[0].rstrip(".") if summary else ""
+    return first.removeprefix(f"{module.__name__}: ")  # the package's docstring starts with its name
 
 
 def _write(path, lines):
