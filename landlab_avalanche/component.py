@@ -1,27 +1,34 @@
-"""AvalancheFlow: the Landlab component that advances a rapid granular mass flow over a DEM."""
+"""AvalancheFlow: the Landlab component that advances a rapid granular mass flow over a DEM.
+
+The component is the Landlab glue: its fields (``_info``), its constructor,
+its properties, :meth:`~AvalancheFlow.run_one_step` and the keeping of the
+fields and the solver in step.  The checks of what it is given and the
+parameters at nodes are in :mod:`landlab_avalanche._inputs`, the scheme in
+:mod:`landlab_avalanche.numerics.solver`, what the state holds (volumes,
+energy) in :mod:`landlab_avalanche.diagnostics` and the loop of a run and
+its stop rule in :mod:`landlab_avalanche.stop_rule`.
+"""
 import math
 
 import numpy as np
 from landlab import Component, RasterModelGrid
 
+from . import diagnostics
+from ._inputs import (  # noqa: F401 (REST_K_RANGE and core_mask: the names this module has always offered)
+    REST_K_RANGE, basal_friction_tangent, check_erodible_depth, check_flow_fields, check_topography_finite,
+    checked_topography, choice, core_mask, entrainment_at_nodes, friction_coefficients, largest_k, rest_k_range,
+)
 from ._validation import acute_angle as _angle
-from ._validation import as_number, positive as _positive, real_array, show, warn_if_radians, warn_if_small_cells
-from .numerics.codes import FacePart
+from ._validation import as_number, positive as _positive, show, warn_if_radians, warn_if_small_cells
 from .numerics.exchange import EXCHANGE_MODELS
 from .numerics.solver import FlowSolver
-from .numerics.state import any_momentum, checksum, fields_in_sync, momentum_energy, update_peaks, write_fields
+from .numerics.state import any_momentum, checksum, fields_in_sync, update_peaks, write_fields
 from .numerics.terrain import bed_geometry
-from .physics.earth_pressure import (
-    STRESS_SOLVES,
-    EARTH_PRESSURE_MODELS,
-    check_k_bounds,
-    largest_savage_hutter_k,
-    largest_yield_criterion_k,
-)
+from .physics.earth_pressure import STRESS_SOLVES, EARTH_PRESSURE_MODELS, check_k_bounds
 from .physics.friction import FRICTION_LAWS
 from .physics.yield_criteria import YIELD_CRITERIA, upsilon_table
 from .physics.yield_set import yield_set_table
-from .progress import progress_bar
+from .stop_rule import StopRule, run_for
 from .fields import (
     ARRIVAL_TIME, ERODIBLE_DEPTH, FLOW_DEPTH, MAX_FLOW_DEPTH, MAX_PRESSURE, MAX_SPEED, SLOPE_ANGLE,
     SPEED, TOPOGRAPHY, X_VELOCITY, Y_VELOCITY,
@@ -42,18 +49,10 @@ _U = X_VELOCITY
 _V = Y_VELOCITY
 _ERODIBLE = ERODIBLE_DEPTH
 
-
-#: Widest factor K_r by which a law whose K varies may depart from K = 1 to hold a cell at rest
-#: (``numerics.rest.classify_motion``).  At rest a Coulomb material can take any lateral stress between its
-#: active and passive values; the full range (K_p about 4.6 at phi = 35 deg) lets the deposit that a
-#: stopping shock leaves freeze in steps (10 % of its height in the bend case of the tests), 1.5 keeps it
-#: smooth (0.8 %) and still lets a wedge against a wall come to rest.
-REST_K_RANGE = 1.5
-
-
-def core_mask(grid):
-    """Boolean node array: True at the grid's core nodes (the cells that carry mass)."""
-    return grid.status_at_node == grid.BC_NODE_IS_CORE
+#: The names of the state's arrays (:meth:`AvalancheFlow.save_state`): the solver's, then the parameters at nodes.
+STATE_ARRAYS = ("H", "QX", "QY", "P", "mu", "entrainment", "stress_x", "stress_y")
+#: The names of the state's numbers: the clocks, the sub-step count, the volume bookkeeping, the CFL number.
+STATE_SCALARS = ("elapsed", "clock", "n_substeps", "volume_out", "volume_entrained", "initial_volume", "cfl")
 
 
 class AvalancheFlow(Component):
@@ -402,7 +401,7 @@ class AvalancheFlow(Component):
         upsilon_max=0.95,
         stress_solve="implicit",
     ):
-        # the constructor's keywords, kept for checkpoints (see landlab_avalanche.io.checkpoint)
+        # the constructor's keywords, kept for checkpoints (see save_state)
         self._parameters = {k: v for k, v in locals().items() if k not in ("self", "grid", "__class__")}
         if not isinstance(grid, RasterModelGrid):
             raise ValueError(
@@ -416,19 +415,21 @@ class AvalancheFlow(Component):
         if ARRIVAL_TIME in grid.at_node:
             grid.at_node[ARRIVAL_TIME].fill(np.nan)
 
+        # the material and the scheme, one number each
         self._shape = grid.shape
         self._dx = float(grid.dx)
         self._dy = float(grid.dy)
         warn_if_small_cells(self._dx, self._dy)
         self._phi = _angle("internal_friction_angle", internal_friction_angle)
         warn_if_radians("internal_friction_angle", self._phi)
-        self._earth_pressure = self._choice("earth_pressure", earth_pressure, EARTH_PRESSURE_MODELS)
+        self._earth_pressure = choice("earth_pressure", earth_pressure, EARTH_PRESSURE_MODELS)
         self._cos2_phi = math.cos(math.radians(self._phi)) ** 2
         # laws whose K varies act through numerics.exchange.deviatoric_exchange (0: constant K, no exchange)
         self._exchange_model = EXCHANGE_MODELS.get(self._earth_pressure, 0)
-        self._criterion = self._choice("yield_criterion", yield_criterion, YIELD_CRITERIA)
+        self._criterion = choice("yield_criterion", yield_criterion, YIELD_CRITERIA)
         self._density = _positive("density", density, "kg/m3")
         self._g = _positive("g", g, "m/s2")
+        self._solver = FlowSolver(self._shape, self._dx, self._dy, self._g)
         self.cfl = cfl
         self._thin_layer = _positive("thin_layer", thin_layer, "m")
         self._gamma0 = _positive("strain_rate_regularization", strain_rate_regularization, "1/s")
@@ -442,7 +443,7 @@ class AvalancheFlow(Component):
         if not 0.0 < self._upsilon_max <= 1.0:
             raise ValueError(f"upsilon_max: must lie in (0, 1] (got {upsilon_max})")
         self._cohesion_length = 2.0 * cohesion / math.tan(math.radians(self._phi)) / (self._density * self._g)
-        self._stress_solve = self._choice("stress_solve", stress_solve, STRESS_SOLVES)
+        self._stress_solve = choice("stress_solve", stress_solve, STRESS_SOLVES)
         self._yield_table = None
         if self._earth_pressure == "yield_criterion" and self._stress_solve == "implicit":
             if cohesion > 0.0:
@@ -453,53 +454,48 @@ class AvalancheFlow(Component):
             self._yield_table = yield_set_table(self._criterion, self._phi, self._k_min, self._k_max)
             self._exchange_model = 0  # no capped exchange: the stress is solved
 
+        # the grid's boundaries (looped ones are refused here), then the parameters at nodes
+        self._bc_code = None
+        self._refresh_boundaries()
+        self._mu = basal_friction_tangent(grid, basal_friction_angle, self._earth_pressure, self._phi)
+        self._set_largest_k()
+        self._friction_name = choice("basal_friction", basal_friction, tuple(FRICTION_LAWS))
+        if not isinstance(curvature, (bool, np.bool_)):
+            raise ValueError(f"curvature: must be True or False (got {show(curvature)})")
+        self._curvature = 1.0 if curvature else 0.0
+        coefficients = {
+            "voellmy_mu": voellmy_mu, "voellmy_xi": voellmy_xi, "yield_stress": yield_stress,
+            "pouliquen_delta1": pouliquen_delta1, "pouliquen_delta2": pouliquen_delta2,
+            "pouliquen_beta": pouliquen_beta, "pouliquen_length": pouliquen_length,
+        }
+        self._law, self._P = friction_coefficients(grid, self._friction_name, self._mu, coefficients, self._density)
+        self._entrainment, self._entrains = entrainment_at_nodes(grid, entrainment_coefficient)
+
+        # the state: the solver takes the parameters, then the fields
         self._elapsed = 0.0
         self._clock = 0.0  # time within the current call, sub-step by sub-step (s)
         self._n_substeps = 0
         self._volume_out = 0.0
-        self._allocate()
-        self._bc_code = None
-        self._z_sum = None  # checksum of the DEM the geometry was derived from
-        self.basal_friction_angle = basal_friction_angle
-        self._friction_name = self._choice("basal_friction", basal_friction, tuple(FRICTION_LAWS))
-        if not isinstance(curvature, (bool, np.bool_)):
-            raise ValueError(f"curvature: must be True or False (got {show(curvature)})")
-        self._curvature = 1.0 if curvature else 0.0
-        self._set_friction_law(
-            {
-                "basal_friction_angle": basal_friction_angle,
-                "voellmy_mu": voellmy_mu,
-                "voellmy_xi": voellmy_xi,
-                "yield_stress": yield_stress,
-                "pouliquen_delta1": pouliquen_delta1,
-                "pouliquen_delta2": pouliquen_delta2,
-                "pouliquen_beta": pouliquen_beta,
-                "pouliquen_length": pouliquen_length,
-            }
-        )
-        self._entrainment = self._node_values(
-            "entrainment_coefficient", entrainment_coefficient, "(-)", 0.0, np.inf, closed_lower=True
-        ).reshape(self._shape)
-        self._entrains = bool(np.any(self._entrainment > 0.0))
-        if not self._entrains:
-            self._entrainment = np.zeros((1, 1))  # not used: keep no array of it
         self._volume_entrained = 0.0
+        self._initial_volume = 0.0
+        self._stop_reason = None
+        self._z_sum = None  # checksum of the DEM the geometry was derived from
+        self._stale = True  # the fields may differ from the state: read them at the next call
         self._configure_solver()
         self._read_fields(check=True)
         self._initial_volume = self.volume
         self._update_outputs()
 
     # ------------------------------------------------------------------ setup
-    @staticmethod
-    def _choice(name, value, allowed):
-        if not isinstance(value, str) or value not in allowed:
-            raise ValueError(f"{name}: unknown value {show(value)}; valid values are {', '.join(allowed)}")
-        return value
-
-    def _allocate(self):
-        self._solver = FlowSolver(self._shape, self._dx, self._dy, self._g)
-        self._mu = np.zeros(self._shape)
-        self._stale = True  # the fields may differ from the state: read them at the next call
+    def _set_largest_k(self):
+        """K_sup, the largest K of the law (it bounds the time step), and the range of K that holds a cell at rest."""
+        cohesive = self._cohesion_length > 0.0
+        self._k_sup = largest_k(
+            self._earth_pressure, self._upsilon, self._k_min, self._k_max,
+            self._upsilon_max if cohesive else None, self._cos2_phi, self._mu,
+        )
+        varies = self._exchange_model or self._yield_table is not None
+        self._k_rest_lo, self._k_rest_hi = rest_k_range(self._k_sup, varies)
 
     def _configure_solver(self):
         """Hand the solver the parameters it steps with (at creation, and whenever one of them changes)."""
@@ -536,21 +532,11 @@ class AvalancheFlow(Component):
 
     def _refresh_terrain(self, force=False):
         """Recompute slope angles and metric when the DEM (or the boundaries) changed."""
-        z = self._grid.at_node[TOPOGRAPHY]
-        if z.dtype != np.float64:
-            raise ValueError(
-                f"topographic__elevation: must be float64 (got {z.dtype}); convert it with .astype(float)"
-            )
+        z = checked_topography(self._grid)
         z_sum = checksum(z)
         if not force and self._z_sum is not None and z_sum == self._z_sum:
             return
-        active = self._grid.status_at_node != self._grid.BC_NODE_IS_CLOSED
-        if not np.all(np.isfinite(z[active])):
-            bad = np.flatnonzero(~np.isfinite(z) & active)
-            raise ValueError(
-                f"topographic__elevation: must be finite at every node that is not closed "
-                f"(found {z[bad[0]]} at node {bad[0]}; close nodata nodes first)"
-            )
+        check_topography_finite(self._grid, z)
         geo = bed_geometry(z.reshape(self._shape), self._status, self._dx, self._dy)
         self._z_sum = z_sum
         c = np.ascontiguousarray
@@ -607,8 +593,7 @@ class AvalancheFlow(Component):
         if not (math.isfinite(value) and 0.0 < value <= 0.5):
             raise ValueError(f"cfl: must lie in (0, 0.5] (got {value})")
         self._cfl = value
-        if hasattr(self, "_solver"):
-            self._solver.cfl = value
+        self._solver.cfl = value
 
     @property
     def basal_friction_angle(self):
@@ -619,108 +604,10 @@ class AvalancheFlow(Component):
 
     @basal_friction_angle.setter
     def basal_friction_angle(self, value):
-        delta = self._node_values("basal_friction_angle", value, "deg", 0.0, 90.0)
-        if self._earth_pressure == "savage_hutter" and delta.max() > self._phi:
-            raise ValueError(
-                "basal_friction_angle: earth_pressure='savage_hutter' needs delta <= phi "
-                f"(delta up to {delta.max()} deg > internal_friction_angle {self._phi} deg)"
-            )
-        self._mu[:] = np.tan(np.radians(delta)).reshape(self._shape)
-        if getattr(self, "_friction_name", None) == "coulomb":
-            self._P[0] = self._mu
-        if self._earth_pressure == "savage_hutter" or not hasattr(self, "_k_sup"):  # only S-H's depends on delta
-            self._k_sup = self._largest_k()
-            # at rest a law whose K varies may hold the mass with K in [1 / K_r, K_r] (numerics.rest.classify_motion)
-            varies = self._exchange_model or self._yield_table is not None
-            k_rest = min(self._k_sup, REST_K_RANGE) if varies else 1.0
-            self._k_rest_lo, self._k_rest_hi = (1.0 / k_rest, k_rest) if self._k_sup > 0.0 else (0.0, 0.0)
-        if hasattr(self, "_law"):
-            self._configure_solver()
-
-    def _largest_k(self):
-        """Largest K the earth-pressure law can reach (-): it sets the pressure wave speed of the time step."""
-        if self._earth_pressure == "yield_criterion":
-            cohesive = self._cohesion_length > 0.0
-            return largest_yield_criterion_k(
-                self._upsilon, self._k_min, self._k_max, self._upsilon_max if cohesive else None
-            )
-        if self._earth_pressure == "savage_hutter":
-            return largest_savage_hutter_k(self._cos2_phi, self._mu)
-        return 1.0 if self._earth_pressure == "hydrostatic" else 0.0
-
-    def _node_values(self, name, value, units, lower, upper, closed_lower=False):
-        """One value per node of a parameter given as a number, a node array or a field name.
-
-        A string is the name of a node field, never a number; an array must
-        hold numbers (not strings or bools).  Values at core nodes must be
-        finite and lie in (lower, upper) ([lower, upper) with
-        ``closed_lower``); other nodes take a harmless in-range value.  Angles
-        (``units`` "deg") below a few degrees are taken, with a warning
-        (:func:`~landlab_avalanche._validation.warn_if_radians`).
-        """
-        allowed = f"a number in {units}, an array of one number per node or the name of a node field"
-        scalar = False
-        if isinstance(value, str):
-            if value not in self._grid.at_node:
-                try:
-                    float(value)
-                    hint = f"; give a number as a number ({value}), not as a string: a string names a node field"
-                except ValueError:
-                    hint = f"; the grid's node fields are {', '.join(sorted(self._grid.at_node))}"
-                raise ValueError(f"{name}: no node field named {value!r}{hint}")
-            values = np.asarray(self._grid.at_node[value])
-            if values.dtype.kind not in "iuf":
-                raise ValueError(f"{name}: node field {value!r} must hold numbers in {units} (dtype {values.dtype})")
-            values = values.astype(float)
-        else:
-            try:
-                scalar = np.ndim(value) == 0
-            except ValueError:  # a ragged list: real_array names it
-                scalar = False
-            if scalar:
-                values = np.full(self._grid.number_of_nodes, as_number(name, value, units))
-            else:
-                values = real_array(name, value, units, allowed=allowed)
-        if values.shape != (self._grid.number_of_nodes,):
-            raise ValueError(
-                f"{name}: expected a scalar or one value per node "
-                f"({self._grid.number_of_nodes}), got shape {np.shape(value)}"
-            )
-        self._refresh_boundaries()
-        core = core_mask(self._grid)
-        v = values[core]
-        low_ok = (v >= lower) if closed_lower else (v > lower)
-        if v.size and not (np.all(np.isfinite(v)) and np.all(low_ok) and np.all(v < upper)):
-            bound = "[" if closed_lower else "("
-            raise ValueError(
-                f"{name}: must lie in {bound}{lower}, {upper}) {units} at core nodes "
-                f"(got values from {v.min()} to {v.max()})"
-            )
-        if units == "deg":
-            warn_if_radians(name, v[0] if scalar and v.size else v)
-        fill = v.min() if v.size else (lower + 1.0 if np.isinf(upper) else 0.5 * (lower + upper))
-        return np.where(core, values, fill)
-
-    def _set_friction_law(self, values):
-        """Compile-time law and the stack of its coefficients at nodes (see physics.friction)."""
-        self._law, coefficients = FRICTION_LAWS[self._friction_name]
-        if self._friction_name == "coulomb":  # its one coefficient is tan(delta) itself: share the array
-            self._P = self._mu[np.newaxis]
-            return
-        self._P = np.zeros((max(len(coefficients), 1),) + self._shape)
-        for k, (name, units, lower, upper, transform) in enumerate(coefficients):
-            if name == "basal_friction_angle":
-                self._P[k] = self._mu
-                continue
-            closed = name == "yield_stress"
-            v = self._node_values(name, values[name], units, 0.0 if closed else lower, upper, closed_lower=closed)
-            if transform == "tan":
-                v = np.tan(np.radians(v))
-            elif transform == "per_density":
-                v = v / self._density
-            self._P[k] = v.reshape(self._shape)
-        if self._friction_name == "pouliquen_forterre" and np.any(self._P[1] < self._P[0]):
-            raise ValueError("pouliquen_delta2: must not be smaller than pouliquen_delta1")
+        self._mu[:] = basal_friction_tangent(self._grid, value, self._earth_pressure, self._phi)
+        if self._earth_pressure == "savage_hutter":  # only Savage-Hutter's largest K depends on delta
+            self._set_largest_k()
+        self._configure_solver()
 
     @property
     def basal_friction(self):
@@ -732,62 +619,41 @@ class AvalancheFlow(Component):
         """Whether the centrifugal load of bed curvature enters the friction."""
         return bool(self._curvature)
 
+    @property
+    def entrains(self):
+        """Whether the flow entrains bed material: True if ``entrainment_coefficient`` is > 0 at some node.
+
+        Only then does it erode ``avalanche__erodible_depth`` (and a
+        :class:`~landlab_avalanche.io.Recorder` write that field).
+
+        Examples
+        --------
+        >>> from landlab import RasterModelGrid
+        >>> from landlab_avalanche import AvalancheFlow
+        >>> grid = RasterModelGrid((4, 4))
+        >>> _ = grid.add_zeros("topographic__elevation", at="node")
+        >>> _ = grid.add_zeros("avalanche__flow_depth", at="node")
+        >>> AvalancheFlow(grid).entrains, AvalancheFlow(grid, entrainment_coefficient=0.01).entrains
+        (False, True)
+        """
+        return self._entrains
+
     # ------------------------------------------------------------- state sync
     def _read_fields(self, check=False):
         """Load the state from the fields if a user (or another component) changed them."""
         changed_bc = self._refresh_boundaries()
         self._refresh_terrain(force=changed_bc)
         self._take_outputs()
-        h = self._grid.at_node[_DEPTH]
-        u = self._grid.at_node[_U]
-        v = self._grid.at_node[_V]
-        erodible = self._grid.at_node[_ERODIBLE]
-        if erodible.dtype != np.float64 or not np.all(np.isfinite(erodible)) or np.any(erodible < 0.0):
-            raise ValueError(f"{_ERODIBLE}: must be float64, finite and >= 0 m everywhere")
-        if (
-            not check
-            and not self._stale
-            and fields_in_sync(
-                h.reshape(self._shape), u.reshape(self._shape), v.reshape(self._shape),
-                self._solver.U, self._solver.T,
-            )
-        ):
+        check_erodible_depth(self._grid)
+        h, u, v = (self._node2d(name) for name in (_DEPTH, _U, _V))
+        if not check and not self._stale and fields_in_sync(h, u, v, self._solver.U, self._solver.T):
             return
-        for name, values in ((_DEPTH, h), (_U, u), (_V, v)):
-            if values.dtype != np.float64:
-                raise ValueError(f"{name}: must be float64 (got {values.dtype})")
-            if not np.all(np.isfinite(values)):
-                bad = np.flatnonzero(~np.isfinite(values))[0]
-                raise ValueError(f"{name}: must be finite everywhere (found {values[bad]} at node {bad})")
-        if np.any(h < 0.0):
-            bad = np.flatnonzero(h < 0.0)[0]
-            raise ValueError(f"{_DEPTH}: must be >= 0 m (found {h[bad]} at node {bad})")
-        core = core_mask(self._grid)
-        if np.any(h[~core] > 0.0):
-            bad = np.flatnonzero((h > 0.0) & ~core)[0]
-            raise ValueError(
-                f"{_DEPTH}: must be 0 at boundary nodes, which are not part of the flow domain "
-                f"(found {h[bad]} m at node {bad}); put the release on core nodes"
-            )
-        moving_dry = (h == 0.0) & ((u != 0.0) | (v != 0.0))
-        if np.any(moving_dry):
-            bad = np.flatnonzero(moving_dry)[0]
-            raise ValueError(
-                f"{_U}, {_V}: velocity given where there is no mass "
-                f"(node {bad} has u={u[bad]}, v={v[bad]} m/s but {_DEPTH} = 0)"
-            )
-        H = h.reshape(self._shape) / self._solver.cos_beta
-        before = self._held_volume()
-        self._solver.load(H, H * u.reshape(self._shape), H * v.reshape(self._shape))
-        self._credit_volume(before)
-
-    def _held_volume(self):
-        """Volume of the state (m3): sum of H x cell area (H is 0 off the core nodes)."""
-        return float(np.sum(self._solver.H)) * self._dx * self._dy
-
-    def _credit_volume(self, before):
-        """Book the volume the fields brought in (or took out) since the last state, ``before`` (m3)."""
-        self._initial_volume = getattr(self, "_initial_volume", 0.0) + (self._held_volume() - before)
+        check_flow_fields(self._grid)
+        H = h / self._solver.cos_beta
+        before = diagnostics.held_volume(self._solver)
+        self._solver.load(H, H * u, H * v)
+        # the volume the fields brought in (or took out) since the last state
+        self._initial_volume += diagnostics.held_volume(self._solver) - before
 
     def _write_fields(self, state=True):
         """Write h, u, v from the state (unless ``state`` is False) and the speed derived from them."""
@@ -877,6 +743,58 @@ class AvalancheFlow(Component):
         self._clock = self._elapsed
         self._write_fields()
 
+    def run_until(self, time, stop_rule=None, progress=False):
+        """Run until the model time :attr:`elapsed_time` reaches ``time``, or until ``stop_rule`` ends the run.
+
+        The run lasts ``time - elapsed_time`` seconds, so :attr:`elapsed_time`
+        is ``time`` at the end (to round-off) unless the rule ended the run
+        before; why it ended is kept in :attr:`stop_reason`.
+
+        Parameters
+        ----------
+        time : float
+            Model time to run to (s), finite and later than :attr:`elapsed_time`.
+        stop_rule : StopRule, optional
+            What may end the run before (:class:`~landlab_avalanche.stop_rule.StopRule`),
+            asked after every sub-step.  Its peak kinetic energy lasts as long
+            as the rule, so that one rule carries through several calls (a
+            :class:`~landlab_avalanche.io.Recorder` recording between output
+            times).  None (default): only ``time`` ends the run.
+        progress : bool, text stream or Progress, optional
+            As in :meth:`run_until_stopped`; a
+            :class:`~landlab_avalanche.progress.Progress` given is updated at
+            every sub-step and left open for its owner to close.
+
+        Returns
+        -------
+        float
+            The duration run in this call (s).
+
+        Examples
+        --------
+        >>> import numpy as np
+        >>> from landlab import RasterModelGrid
+        >>> from landlab_avalanche import AvalancheFlow
+        >>> from landlab_avalanche.stop_rule import StopRule
+        >>> grid = RasterModelGrid((5, 5), xy_spacing=1.0)
+        >>> _ = grid.add_zeros("topographic__elevation", at="node")
+        >>> h = grid.add_zeros("avalanche__flow_depth", at="node")
+        >>> h[12] = 0.5
+        >>> flow = AvalancheFlow(grid, basal_friction_angle=30.0)
+        >>> flow.run_until(0.25), flow.elapsed_time, flow.stop_reason
+        (0.25, 0.25, 'max_time')
+        >>> rule = StopRule()  # ends the run when the column has stopped
+        >>> t = flow.run_until(60.0, rule)
+        >>> flow.stop_reason, 0.25 < flow.elapsed_time < 60.0
+        ('stopped', True)
+        """
+        time = as_number("time", time, "s")
+        if not (math.isfinite(time) and time > self._elapsed):
+            raise ValueError(f"time: must be finite and later than elapsed_time ({self._elapsed} s) (got {time})")
+        if stop_rule is not None and not isinstance(stop_rule, StopRule):
+            raise ValueError(f"stop_rule: must be a StopRule or None (got {type(stop_rule).__name__})")
+        return self._run_for(time - self._elapsed, stop_rule, progress)
+
     def run_until_stopped(self, max_time, kinetic_energy_fraction=0.0, progress=False):
         """Run until the flow has stopped, or for at most ``max_time`` seconds.
 
@@ -920,58 +838,31 @@ class AvalancheFlow(Component):
         >>> 0.0 < t < 60.0, float(np.abs(grid.at_node["avalanche__speed"]).max()), flow.stop_reason
         (True, 0.0, 'stopped')
         """
-        from .stop_rule import StopRule
-
         max_time = _positive("max_time", max_time, "s")
-        rule = StopRule(kinetic_energy_fraction)
-        return self._run_until(max_time, rule, progress)
+        return self._run_for(max_time, StopRule(kinetic_energy_fraction), progress)
 
-    def _run_until(self, max_time, rule, progress=False):
-        """Run for at most ``max_time`` s until ``rule`` (a StopRule) ends the run; sets :attr:`stop_reason`.
-
-        The rule's peak kinetic energy lasts across calls: a recording runs
-        one rule through several calls.
-        """
+    def _run_for(self, duration, rule, progress):
+        """Run for at most ``duration`` s until ``rule`` (a StopRule, or None) ends the run (:func:`~landlab_avalanche.stop_rule.run_for`)."""
         self._read_fields()
-        if not rule.begun:
-            rule.begin(self._kinetic_energy)
-        run = 0.0
-        reason = "max_time"
-        # progress: False, True, a stream, or the Progress of a caller (a Recorder), which closes it
-        bar = progress_bar(progress, max_time, lambda: (self.volume, self._kinetic_energy()), self._elapsed)
-        finished = False
-        try:
-            while run < max_time:
-                taken = self._substep(max_time - run)
-                run = run + taken if taken < max_time - run else max_time
-                if bar is not None:
-                    bar.update(self._elapsed + run)
-                # the energy test costs a pass over the wet region: the rule asks for it only when needed
-                ended = rule.reason(any_momentum(self._solver.U, self._solver.box, self._solver.spans),
-                                    self._kinetic_energy)
-                if ended is not None:
-                    reason = ended
-                    break
-            finished = True
-        finally:
-            if bar is not None and bar is not progress:
-                bar.close(f"ended: {reason}" if finished else None)
+        s = self._solver
+        run, self._stop_reason = run_for(
+            duration, self._substep, lambda: any_momentum(s.U, s.box, s.spans), lambda: self.kinetic_energy,
+            rule, progress, lambda: (self.volume, self.kinetic_energy), self._elapsed,
+        )
         self._elapsed += run
         self._clock = self._elapsed
-        self._stop_reason = reason
         self._write_fields()
         return run
 
-    _stop_reason = None
-
     @property
     def stop_reason(self):
-        """Why the last :meth:`run_until_stopped` ended (None before the first).
+        """Why the last :meth:`run_until_stopped` or :meth:`run_until` ended (None before the first).
 
         ``"stopped"``: every velocity was exactly zero; ``"kinetic_energy"``:
         the kinetic energy fell below ``kinetic_energy_fraction`` times its
-        peak; ``"max_time"``: ``max_time`` was reached first; ``"interrupted"``:
-        the stop rule's ``interrupt`` asked to stop (a recording's run, on a signal).
+        peak; ``"max_time"``: ``max_time`` (or the time asked) was reached first;
+        ``"interrupted"``: the stop rule's ``interrupt`` asked to stop (a
+        recording's run, on a signal).
         """
         return self._stop_reason
 
@@ -989,7 +880,7 @@ class AvalancheFlow(Component):
     @property
     def volume(self):
         """Volume of flowing and deposited mass in the domain, sum of h x bed area (m3)."""
-        return float(np.sum(self._solver.H[self._status == 0])) * self._dx * self._dy
+        return diagnostics.volume(self._solver)
 
     @property
     def initial_volume(self):
@@ -1056,83 +947,145 @@ class AvalancheFlow(Component):
         :func:`~landlab_avalanche.runout.runout` and the built-in example all
         take this one. Like :attr:`volume`, it is the state of the last call.
         """
-        H = self._solver.H.ravel()
-        wet = H > 0.0  # closed nodata nodes may hold NaN elevations: only wet (core) cells count
-        total = float(H[wet].sum())
-        if total <= 0.0:
-            return (math.nan, math.nan, math.nan)
-        z = self._grid.at_node[TOPOGRAPHY]
-        return tuple(float(np.dot(H[wet], q[wet]) / total) for q in (self._grid.x_of_node, self._grid.y_of_node, z))
+        grid = self._grid
+        return diagnostics.centre_of_mass(self._solver, grid.x_of_node, grid.y_of_node, grid.at_node[TOPOGRAPHY])
 
     @property
     def flowing_volume(self):
         """Volume of the mass that is moving, in cells with a nonzero velocity (m3)."""
-        moving = (self._status == 0) & ((self._solver.QX != 0.0) | (self._solver.QY != 0.0))
-        return float(np.sum(self._solver.H[moving])) * self._dx * self._dy
-
-    # ------------------------------------------------------------- checkpoints
-    _STATE_ARRAYS = ("_H", "_QX", "_QY", "_P", "_mu", "_entrainment", "_stress_x", "_stress_y")
-
-    def _state_arrays(self):
-        """The arrays of :attr:`_STATE_ARRAYS` (the state is the solver's), by name.
-
-        With the implicit stress solve the faces' stress tensors are part of
-        the state (the warm start of the next solve: a restart without them
-        would not repeat the run bit for bit); otherwise they are placeholders.
-        """
-        s = self._solver
-        own = {"_H": s.H, "_QX": s.QX, "_QY": s.QY}
-        if s.plastic_work is not None:
-            # the stress and where the face's yield-set searches start (codes.FacePart S_XX .. HINT)
-            kept = FacePart.HINT + 1
-            own["_stress_x"], own["_stress_y"] = s.plastic_work[2][:kept], s.plastic_work[3][:kept]
-        else:
-            own["_stress_x"], own["_stress_y"] = np.zeros((1, 1, 1)), np.zeros((1, 1, 1))
-        return {name: own[name] if name in own else getattr(self, name) for name in self._STATE_ARRAYS}
-    _STATE_SCALARS = (
-        "_elapsed", "_clock", "_n_substeps", "_volume_out", "_volume_entrained", "_initial_volume", "_cfl",
-    )
-
-    def _state(self):
-        """Everything a restart needs beyond the grid's fields: (keywords, arrays, scalars, fields in sync)."""
-        fields = self._grid.at_node
-        in_sync = not self._stale and fields_in_sync(
-            *(fields[name].reshape(self._shape) for name in (_DEPTH, _U, _V)), self._solver.U, self._solver.T
-        )
-        arrays = {name: array.copy() for name, array in self._state_arrays().items()}
-        scalars = {name: getattr(self, name) for name in self._STATE_SCALARS}
-        return dict(self._parameters), arrays, scalars, in_sync
-
-    def _restore_state(self, arrays, scalars, in_sync):
-        """Put back what :meth:`_state` returned, on a component built with the same keywords and fields."""
-        targets = self._state_arrays()
-        for name, values in arrays.items():
-            target = targets[name]
-            if target.shape != values.shape:
-                raise ValueError(f"checkpoint: {name.lstrip('_')} has shape {values.shape}, expected {target.shape}")
-            target[...] = values
-        for name, value in scalars.items():
-            setattr(self, name, type(getattr(self, name))(value))
-        self._entrains = bool(np.any(self._entrainment > 0.0))
-        self._configure_solver()
-        self._solver.load(self._solver.H.copy(), self._solver.QX.copy(), self._solver.QY.copy())
-        self._stale = not in_sync
-
-    def _kinetic_energy(self):
-        energy = momentum_energy(self._solver.U, self._solver.T, self._status, self._solver.box, self._solver.spans)
-        return 0.5 * self._density * energy * self._dx * self._dy
+        return diagnostics.flowing_volume(self._solver)
 
     @property
     def kinetic_energy(self):
         """Kinetic energy of the flow, sum of rho h |u|^2 / 2 x bed area (J)."""
-        return self._kinetic_energy()
+        return diagnostics.kinetic_energy(self._solver, self._density)
 
     @property
     def slope_angle_x(self):
         """Angle zeta of the bed-parallel x axis to the horizontal at nodes (rad), positive downhill."""
-        return np.arcsin(-self._solver.b_x / np.sqrt(1.0 + self._solver.b_x**2)).ravel()
+        return diagnostics.slope_angles(self._solver)[0]
 
     @property
     def slope_angle_y(self):
         """Angle theta of the bed-parallel y axis to the horizontal at nodes (rad), positive downhill."""
-        return np.arcsin(-self._solver.b_y * self._solver.cos_beta / np.sqrt(1.0 + self._solver.b_x**2)).ravel()
+        return diagnostics.slope_angles(self._solver)[1]
+
+    # ------------------------------------------------------------- save and load
+    def _state_arrays(self):
+        """The arrays of :data:`STATE_ARRAYS`, by name, as views (the solver's and the parameters at nodes)."""
+        arrays = dict(self._solver.state_arrays(), P=self._P, mu=self._mu, entrainment=self._entrainment)
+        return {name: arrays[name] for name in STATE_ARRAYS}
+
+    def save_state(self):
+        """Everything needed to continue this run later, as a copy that later steps leave alone.
+
+        :meth:`load_state` puts it back, on this component (to rewind the
+        run) or on one built with the same keywords on a grid of the same
+        shape and boundaries (to continue it elsewhere: what
+        :func:`~landlab_avalanche.io.write_checkpoint` saves to a file).
+
+        Returns
+        -------
+        dict
+            ``"parameters"``: the constructor's keywords (but the grid);
+            ``"arrays"``: copies of the arrays of :data:`STATE_ARRAYS` (the
+            solver's conserved state and face stresses, the coefficients at
+            nodes), by name; ``"scalars"``: the numbers of
+            :data:`STATE_SCALARS` (the clocks, the sub-step count, the volume
+            bookkeeping, the CFL number); ``"fields"``: copies of the
+            component's node fields on the grid, by name;
+            ``"fields_in_sync"``: whether those fields are the state (False
+            if they were changed since the last call: the next call reads them).
+
+        Examples
+        --------
+        Rewind a run by one second and run that second again:
+
+        >>> import numpy as np
+        >>> from landlab import RasterModelGrid
+        >>> from landlab_avalanche import AvalancheFlow
+        >>> grid = RasterModelGrid((5, 8), xy_spacing=2.0)
+        >>> _ = grid.add_field("topographic__elevation", -0.7 * grid.x_of_node, at="node")
+        >>> h = grid.add_zeros("avalanche__flow_depth", at="node")
+        >>> h[grid.core_nodes[:3]] = 1.0
+        >>> flow = AvalancheFlow(grid, basal_friction_angle=30.0)
+        >>> flow.run_one_step(1.0)
+        >>> state = flow.save_state()
+        >>> flow.run_one_step(1.0)
+        >>> after = h.copy()
+        >>> flow.load_state(state)
+        >>> flow.elapsed_time, bool(np.array_equal(h, state["fields"]["avalanche__flow_depth"]))
+        (1.0, True)
+        >>> flow.run_one_step(1.0)
+        >>> bool(np.array_equal(h, after))
+        True
+        """
+        fields = self._grid.at_node
+        in_sync = not self._stale and fields_in_sync(
+            *(fields[name].reshape(self._shape) for name in (_DEPTH, _U, _V)), self._solver.U, self._solver.T
+        )
+        return {
+            "parameters": dict(self._parameters),
+            "arrays": {name: array.copy() for name, array in self._state_arrays().items()},
+            "scalars": {name: getattr(self, "_" + name) for name in STATE_SCALARS},
+            "fields": {name: np.array(fields[name]) for name in self._info if name in fields},
+            "fields_in_sync": bool(in_sync),
+        }
+
+    def load_state(self, state):
+        """Put back a state that :meth:`save_state` returned (a rewind, or a run continued on another component).
+
+        The component must have been built with the state's
+        ``"parameters"`` on a grid of the same shape and boundaries; its
+        node fields, arrays and numbers become the state's, and the run goes
+        on from there (its sub-steps start afresh: the motion of the last
+        sub-step before the state is not kept).
+
+        Parameters
+        ----------
+        state : dict
+            What :meth:`save_state` returned; ``"arrays"`` and ``"scalars"``
+            may hold a part of :data:`STATE_ARRAYS` and :data:`STATE_SCALARS`,
+            ``"fields"`` any node fields of the grid (a checkpoint's all of
+            them); ``"parameters"`` is not read.
+
+        Examples
+        --------
+        >>> import numpy as np
+        >>> from landlab import RasterModelGrid
+        >>> from landlab_avalanche import AvalancheFlow
+        >>> grid = RasterModelGrid((4, 6), xy_spacing=2.0)
+        >>> _ = grid.add_zeros("topographic__elevation", at="node")
+        >>> h = grid.add_zeros("avalanche__flow_depth", at="node")
+        >>> h[grid.core_nodes[0]] = 1.0
+        >>> flow = AvalancheFlow(grid)
+        >>> state = flow.save_state()
+        >>> flow.run_one_step(2.0)
+        >>> flow.load_state(state)
+        >>> flow.elapsed_time, flow.number_of_substeps, float(h.max())
+        (0.0, 0, 1.0)
+        >>> flow.load_state({"arrays": {"H": np.zeros((2, 2))}, "scalars": {}, "fields": {}})
+        Traceback (most recent call last):
+        ...
+        ValueError: checkpoint: H has shape (2, 2), expected (4, 6)
+        """
+        at_node = self._grid.at_node
+        for name, values in state["fields"].items():
+            if name not in at_node:
+                raise ValueError(f"state: the grid has no node field {name!r}")
+            at_node[name][:] = values
+        targets = self._state_arrays()
+        for name, values in state["arrays"].items():
+            if name not in targets:
+                raise ValueError(f"state: unknown array {name!r}; the state's arrays are {', '.join(STATE_ARRAYS)}")
+            if targets[name].shape != values.shape:
+                raise ValueError(f"checkpoint: {name} has shape {values.shape}, expected {targets[name].shape}")
+            targets[name][...] = values
+        for name, value in state["scalars"].items():
+            if name not in STATE_SCALARS:
+                raise ValueError(f"state: unknown number {name!r}; the state's numbers are {', '.join(STATE_SCALARS)}")
+            setattr(self, "_" + name, type(getattr(self, "_" + name))(value))
+        self._entrains = bool(np.any(self._entrainment > 0.0))
+        self._configure_solver()
+        self._solver.load(self._solver.H.copy(), self._solver.QX.copy(), self._solver.QY.copy())
+        self._stale = not state.get("fields_in_sync", False)

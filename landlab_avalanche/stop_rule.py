@@ -1,7 +1,8 @@
-"""When a run ends: the one stop rule of ``run_until_stopped``, ``Recorder.run`` and the command line."""
+"""When a run ends: the one stop rule of ``run_until_stopped``, ``Recorder.run`` and the command line, and the loop it ends."""
 import math
 
 from ._validation import as_number, parse_number
+from .progress import progress_bar
 
 #: Why a run ended: every speed is exactly zero; the kinetic energy fell below
 #: the chosen fraction of its peak; the longest duration was reached; a signal
@@ -126,3 +127,82 @@ class StopRule:
         if self._interrupt is not None and self._interrupt():  # a run that has ended anyway says why
             return "interrupted"
         return None
+
+
+def run_for(duration, substep, moving, kinetic_energy, rule=None, progress=False, measure=None, start=0.0):
+    """Take sub-steps for ``duration`` seconds, or until ``rule`` ends the run: the loop of a run.
+
+    :meth:`~landlab_avalanche.AvalancheFlow.run_until` and
+    :meth:`~landlab_avalanche.AvalancheFlow.run_until_stopped` run it with
+    the component's sub-step.  The rule (begun here with the kinetic energy
+    now, unless it has begun already) is asked after every sub-step; the
+    last sub-step is cut to end the run at ``duration`` exactly.
+
+    Parameters
+    ----------
+    duration : float
+        Longest duration to run (s), > 0.
+    substep : callable
+        ``substep(max_dt)`` takes one sub-step of at most ``max_dt`` seconds
+        and returns the step taken (s).
+    moving : callable
+        ``moving()`` is True while any velocity is nonzero.
+    kinetic_energy : callable
+        ``kinetic_energy()`` is the kinetic energy now (J); asked only by a
+        rule with a fraction > 0.
+    rule : StopRule, optional
+        What ends the run early; None: only ``duration`` does.
+    progress : bool, text stream or Progress, optional
+        As :func:`~landlab_avalanche.progress.progress_bar` takes it; a
+        :class:`~landlab_avalanche.progress.Progress` given is updated but
+        left open (its owner closes it), one made here is closed with the
+        reason the run ended.
+    measure : callable, optional
+        ``measure()`` is (volume, kinetic energy) for the progress display.
+    start : float, optional
+        Model time at the start of the run (s), for the progress display.
+
+    Returns
+    -------
+    run : float
+        The duration run (s): ``duration`` unless the rule ended the run.
+    reason : str
+        Why the run ended, one of :data:`STOP_REASONS`.
+
+    Examples
+    --------
+    A flow that stops moving after 0.7 s, in sub-steps of 0.25 s:
+
+    >>> from landlab_avalanche.stop_rule import StopRule, run_for
+    >>> clock = [0.0]
+    >>> def substep(max_dt):
+    ...     dt = min(0.25, max_dt)
+    ...     clock[0] += dt
+    ...     return dt
+    >>> run_for(2.0, substep, lambda: clock[0] < 0.7, lambda: 1.0, StopRule())
+    (0.75, 'stopped')
+    >>> run_for(0.6, substep, lambda: True, lambda: 1.0)  # no rule: to the end, the last step cut
+    (0.6, 'max_time')
+    """
+    if rule is not None and not rule.begun:
+        rule.begin(kinetic_energy)
+    run = 0.0
+    reason = "max_time"
+    bar = progress_bar(progress, duration, measure, start)
+    finished = False
+    try:
+        while run < duration:
+            taken = substep(duration - run)
+            run = run + taken if taken < duration - run else duration
+            if bar is not None:
+                bar.update(start + run)
+            # the energy test costs a pass over the wet region: the rule asks for it only when needed
+            ended = None if rule is None else rule.reason(moving(), kinetic_energy)
+            if ended is not None:
+                reason = ended
+                break
+        finished = True
+    finally:
+        if bar is not None and bar is not progress:
+            bar.close(f"ended: {reason}" if finished else None)
+    return run, reason

@@ -10,6 +10,8 @@ from ..component import AvalancheFlow
 from .dem import get_crs_wkt, set_crs_wkt
 
 _FORMAT = "landlab_avalanche checkpoint 1"
+#: What the file puts before the names of the state's arrays (``state:_H``) and numbers (``_elapsed``).
+_FILE_PREFIX = "_"
 
 
 def _json_value(name, value):
@@ -79,7 +81,11 @@ def write_checkpoint(flow, path, run_state=None):
         raise ValueError(f"flow: must be an AvalancheFlow (got {type(flow).__name__})")
     grid = flow.grid
     shape = grid.shape
-    parameters, arrays, scalars, in_sync = flow._state()
+    state = flow.save_state()
+    parameters, in_sync = state["parameters"], state["fields_in_sync"]
+    # the file names the state's arrays and numbers as format 1 always has: with a leading underscore
+    arrays = {_FILE_PREFIX + name: values for name, values in state["arrays"].items()}
+    scalars = {_FILE_PREFIX + name: value for name, value in state["scalars"].items()}
     data = {}
     for name in grid.at_node.keys():
         data[f"at_node:{name}"] = (
@@ -216,8 +222,12 @@ def read_checkpoint(path):
         if name.startswith("parameter:"):
             parameters[name[len("parameter:"):]] = ds[name].values.copy()
     flow = AvalancheFlow(grid, **parameters)
-    for name, values in fields.items():  # building the component re-derives outputs: put the saved ones back
-        grid.at_node[name][:] = values
-    arrays = {name[len("state:"):]: ds[name].values for name in ds.data_vars if name.startswith("state:")}
-    flow._restore_state(arrays, json.loads(ds.attrs["scalars"]), bool(ds.attrs["fields_in_sync"]))
+    prefix = "state:" + _FILE_PREFIX
+    flow.load_state({
+        # building the component re-derives outputs: the saved fields go back with the state
+        "fields": fields,
+        "arrays": {name[len(prefix):]: ds[name].values for name in ds.data_vars if name.startswith(prefix)},
+        "scalars": {name[len(_FILE_PREFIX):]: value for name, value in json.loads(ds.attrs["scalars"]).items()},
+        "fields_in_sync": bool(ds.attrs["fields_in_sync"]),
+    })
     return flow

@@ -412,7 +412,7 @@ class Recorder:
                     target, label = end, (target if abs(target - end) <= tol else None)
                 stopped = False
                 if until_stopped:
-                    flow._run_until(target - now, rule, bar)  # the bar follows every sub-step
+                    flow.run_until(target, rule, bar)  # the bar follows every sub-step
                     stopped = flow.stop_reason != "max_time"
                 else:
                     flow.run_one_step(target - now)
@@ -675,7 +675,7 @@ class Recorder:
         """The fields written once: those the grid has, the erodible depth only if the component entrains."""
         at_node = self._flow.grid.at_node
         return [name for name in _FINAL_FIELDS
-                if name in at_node and (name != ERODIBLE_DEPTH or self._flow._entrains)]
+                if name in at_node and (name != ERODIBLE_DEPTH or self._flow.entrains)]
 
     def _attrs(self, name):
         """CF attributes of the variable ``name`` on (y, x) or (time, y, x)."""
@@ -707,7 +707,7 @@ class Recorder:
             "dx": float(grid.dx),
             "dy": float(grid.dy),
             "density": float(self._flow.density),  # kg/m3: turns kinetic energy into the energy head
-            "g": float(self._flow._g),
+            "g": float(self._flow.g),
         }
 
     def _run_attrs(self):

@@ -121,7 +121,7 @@ from . import exchange
 from .advection import (
     advect_momentum, face_fluxes, flux_stage, limit_outflow, max_threads, pressure_forces, update_mass,
 )
-from .codes import Part, Terrain
+from .codes import FacePart, Part, Terrain
 from .exchange import deviatoric_exchange_solved
 from .plastic import N_CELL_PARTS, N_FACE_PARTS, face_frames, plastic_solve, snap_to_rest
 from .rest import classify_motion, rest_state
@@ -307,6 +307,31 @@ class FlowSolver:
         self.spans[:, 0] = 0
         self.spans[:, 1] = self.shape[1]
         self.unzeroed = True
+
+    def state_arrays(self):
+        """The solver's arrays that a restart needs, by name, as views (write into them to restore a state).
+
+        ``H``, ``QX``, ``QY`` are the conserved state.  With a yield set
+        (:meth:`set_yield_set`) the faces' stress tensors and where their
+        yield-set searches start (``codes.FacePart`` S_XX .. HINT) are part
+        of it too, ``stress_x`` and ``stress_y``: they are the warm start of
+        the next solve, and a restart without them would not repeat the run
+        bit for bit; otherwise both are (1, 1, 1) placeholders.
+
+        Examples
+        --------
+        >>> from landlab_avalanche.numerics.solver import FlowSolver
+        >>> solver = FlowSolver((3, 4), 1.0, 1.0, 9.81)
+        >>> {name: array.shape for name, array in solver.state_arrays().items()}
+        {'H': (3, 4), 'QX': (3, 4), 'QY': (3, 4), 'stress_x': (1, 1, 1), 'stress_y': (1, 1, 1)}
+        """
+        arrays = {"H": self.H, "QX": self.QX, "QY": self.QY}
+        if self.plastic_work is not None:
+            kept = FacePart.HINT + 1
+            arrays["stress_x"], arrays["stress_y"] = self.plastic_work[2][:kept], self.plastic_work[3][:kept]
+        else:
+            arrays["stress_x"], arrays["stress_y"] = np.zeros((1, 1, 1)), np.zeros((1, 1, 1))
+        return arrays
 
     # ------------------------------------------------------------ steps
     def zero_thin_layers(self):
