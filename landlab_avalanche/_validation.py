@@ -16,10 +16,10 @@ Values that are legal but probably a mistake (an angle in radians, a grid in
 degrees) run, with a ``UserWarning`` from :func:`warn_if_radians` and
 :func:`warn_if_small_cells`.
 """
+import inspect
 import math
 import numbers
 import os
-import sys
 import warnings
 
 import numpy as np
@@ -177,7 +177,7 @@ def angle(name, value):
 
 def warn(message):
     """A UserWarning, shown at the first caller outside this package (the user's line)."""
-    frame = sys._getframe(1)
+    frame = inspect.currentframe().f_back
     level = 2
     while frame is not None and frame.f_code.co_filename.startswith(_PACKAGE_DIR):
         frame = frame.f_back

@@ -58,7 +58,8 @@ from landlab import Component, RasterModelGrid
 from ._validation import acute_angle as _angle
 from ._validation import as_number, show, warn_if_radians
 from ._validation import positive as _positive
-from .component import _CITE_AS, AvalancheFlow, core_mask
+from ._inputs import core_mask
+from .component import AvalancheFlow
 from .numerics.terrain import bed_geometry
 from .fields import ERODIBLE_DEPTH, FLOW_DEPTH, SOIL_DEPTH, SPEED, TOPOGRAPHY, X_VELOCITY, Y_VELOCITY
 
@@ -82,10 +83,12 @@ _SOIL_DOC = "Depth of soil or weathered bedrock"  # Landlab's own definition of 
 
 
 def _flow_info(name, intent="inout", optional=True):
-    """AvalancheFlow's entry for ``name``, with this component's intent."""
-    info = dict(AvalancheFlow._info[name])
-    info.update(intent=intent, optional=optional)
-    return info
+    """AvalancheFlow's entry for ``name`` (from Landlab's public accessors of a component's fields), with this component's intent."""
+    return {
+        "dtype": AvalancheFlow.var_type(name), "intent": intent, "optional": optional,
+        "units": AvalancheFlow.var_units(name), "mapping": AvalancheFlow.var_loc(name),
+        "doc": AvalancheFlow.var_definition(name),
+    }
 
 
 def _check_raster(grid, component):
@@ -222,7 +225,7 @@ class AvalancheRelease(Component):
 
     _unit_agnostic = False
 
-    _cite_as = _CITE_AS
+    _cite_as = AvalancheFlow.cite_as  # a class property of Landlab components
 
     _info = {
         _Z: dict(_Z_INFO),
@@ -418,7 +421,7 @@ class AvalancheDeposition(Component):
 
     _unit_agnostic = False
 
-    _cite_as = _CITE_AS
+    _cite_as = AvalancheFlow.cite_as  # a class property of Landlab components
 
     _info = {
         _Z: dict(_Z_INFO),

@@ -14,7 +14,7 @@ from landlab import RasterModelGrid
 from ._validation import acute_angle as _angle
 from ._validation import show
 from ._validation import positive as _positive
-from .component import core_mask
+from ._inputs import core_mask
 from .fields import FLOW_DEPTH, TOPOGRAPHY
 
 __all__ = ["inclined_plane_to_flat", "mountain_path", "plane_to_flat_profile"]

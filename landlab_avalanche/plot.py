@@ -26,8 +26,33 @@ NODATA_COLOUR = "#9db4cc"
 RELEASE_COLOUR = "#00d5ff"
 
 
-def _show_or_save(fig, path, dpi=120):
-    """Save ``fig`` to ``path`` and close it (returns None), or return it."""
+def show_or_save(fig, path, dpi=120):
+    """Save ``fig`` to ``path`` and close it (returns None), or return it (``path`` None): the end of every map here.
+
+    Parameters
+    ----------
+    fig : matplotlib.figure.Figure
+        The figure.
+    path : str, os.PathLike or None
+        File to save it to (its format from the suffix); None: keep the figure open.
+    dpi : int, optional
+        Resolution of the saved picture.
+
+    Returns
+    -------
+    Figure or None
+
+    Examples
+    --------
+    >>> import matplotlib
+    >>> matplotlib.use("Agg")
+    >>> import matplotlib.pyplot as plt
+    >>> from landlab_avalanche.plot import show_or_save
+    >>> fig = plt.figure()
+    >>> show_or_save(fig, None) is fig
+    True
+    >>> plt.close(fig)
+    """
     import matplotlib.pyplot as plt
 
     if path is None:
@@ -101,8 +126,38 @@ def _release_mask(grid, release):
     return release.reshape(grid.shape)
 
 
-def _shade_and_nodata(ax, z, closed, dx, dy, extent):
-    """Draw the hillshade of ``z`` and the nodes without data (``closed``, or None) in :data:`NODATA_COLOUR`."""
+def shade_and_nodata(ax, z, closed, dx, dy, extent):
+    """Draw the hillshade of ``z`` and the nodes without data (``closed``, or None) in :data:`NODATA_COLOUR`.
+
+    Parameters
+    ----------
+    ax : matplotlib.axes.Axes
+        Where to draw.
+    z : ndarray
+        Elevations (m), (rows, cols).
+    closed : ndarray of bool or None
+        The nodes without data, (rows, cols).
+    dx, dy : float
+        Node spacing (m).
+    extent : tuple
+        (left, right, bottom, top) of the picture (m), as ``imshow`` takes it.
+
+    Examples
+    --------
+    >>> import matplotlib
+    >>> matplotlib.use("Agg")
+    >>> import matplotlib.pyplot as plt
+    >>> import numpy as np
+    >>> from landlab_avalanche.plot import shade_and_nodata
+    >>> fig, ax = plt.subplots()
+    >>> z = np.add.outer(np.arange(4.0), np.arange(5.0))
+    >>> closed = np.zeros((4, 5), dtype=bool)
+    >>> closed[0, 0] = True
+    >>> shade_and_nodata(ax, z, closed, 1.0, 1.0, (0.0, 5.0, 0.0, 4.0))
+    >>> len(ax.images)  # the hillshade and the nodata layer
+    2
+    >>> plt.close(fig)
+    """
     from matplotlib.colors import ListedColormap
 
     shade = hillshade(z, dx, dy, closed)
@@ -116,7 +171,7 @@ def _shade_and_nodata(ax, z, closed, dx, dy, extent):
 def _terrain_background(ax, grid, extent, contour_interval=None):
     """Hillshade of the terrain, nodata in :data:`NODATA_COLOUR` and contour lines; returns the closed mask."""
     x, y, z, closed = _grid_arrays(grid)
-    _shade_and_nodata(ax, z, closed, grid.dx, grid.dy, extent)
+    shade_and_nodata(ax, z, closed, grid.dx, grid.dy, extent)
     z_open = np.where(closed, np.nan, z)
     finite = z_open[np.isfinite(z_open)]
     if finite.size and finite.max() > finite.min():
@@ -264,7 +319,7 @@ def plot_maps(grid, fields=(MAX_FLOW_DEPTH, MAX_SPEED, MAX_PRESSURE,
                bbox_to_anchor=(0.5, 0.0))
     bottom = (0.25 * legend_rows + 0.15) / fig.get_figheight()  # room for the legend (inches to a fraction)
     fig.get_layout_engine().set(rect=(0, bottom, 1, 1 - bottom))
-    return _show_or_save(fig, path)
+    return show_or_save(fig, path)
 
 
 def plot_mass_log(dataset, path=None):
@@ -294,7 +349,7 @@ def plot_mass_log(dataset, path=None):
     bottom.plot(t, dataset["kinetic_energy"].values / 1e6)
     bottom.set_ylabel("kinetic energy (MJ)")
     bottom.set_xlabel("time (s)")
-    return _show_or_save(fig, path)
+    return show_or_save(fig, path)
 
 
 def _require(dataset, names):
@@ -444,7 +499,7 @@ def plot_profile(dataset, line=None, path=None, spacing=None, exaggeration=None,
     bottom.set_xlabel("distance along the path (m, horizontal)")
     for ax in (middle, bottom):
         ax.set_ylim(bottom=0.0)
-    return _show_or_save(fig, path)
+    return show_or_save(fig, path)
 
 
 def plot_energy_line(dataset, friction_angle=None, path=None):
@@ -499,7 +554,7 @@ def plot_energy_line(dataset, friction_angle=None, path=None):
     ax.set_ylabel("elevation (m)")
     ax.set_title("Centre of mass and the energy line")
     ax.legend()
-    return _show_or_save(fig, path)
+    return show_or_save(fig, path)
 
 
 def animate(dataset, path, field=FLOW_DEPTH, fps=8, threshold=0.01, vmax=None, dpi=90):
@@ -564,7 +619,7 @@ def animate(dataset, path, field=FLOW_DEPTH, fps=8, threshold=0.01, vmax=None, d
     closed = dataset["node_status"].values == 4 if "node_status" in dataset else None
     aspect = (extent[3] - extent[2]) / (extent[1] - extent[0])
     fig, ax = plt.subplots(figsize=(7.0, 7.0 * min(max(aspect, 0.3), 2.5) * 0.85 + 0.6), constrained_layout=True)
-    _shade_and_nodata(ax, dataset[TOPOGRAPHY].values, closed, dx, dy, extent)
+    shade_and_nodata(ax, dataset[TOPOGRAPHY].values, closed, dx, dy, extent)
     flowing = frames[depth >= threshold]
     top = float(vmax if vmax is not None else (np.percentile(flowing, 99.5) if flowing.size else 1.0))
     image = ax.imshow(np.ma.masked_array(frames[0], mask=depth[0] < threshold), origin="lower", extent=extent,
@@ -588,3 +643,7 @@ def animate(dataset, path, field=FLOW_DEPTH, fps=8, threshold=0.01, vmax=None, d
     movie.save(path, writer=writer, dpi=dpi)
     plt.close(fig)
     return path
+
+
+# the names ensemble.py imports, until it takes the public ones
+_show_or_save, _shade_and_nodata = show_or_save, shade_and_nodata

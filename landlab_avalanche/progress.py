@@ -98,7 +98,7 @@ class Progress:
             raise ValueError(f"line_fraction: must be in (0, 1] (-) (got {line_fraction!r})")
         self._line_fraction = fraction
         self._line_interval = finite_positive("line_interval", line_interval, "s")
-        self._terminal = _is_terminal(self._stream) if terminal is None else bool(terminal)
+        self._terminal = is_terminal(self._stream) if terminal is None else bool(terminal)
         self._began = time.perf_counter()
         self._time = start
         self._closed = False
@@ -229,9 +229,21 @@ def progress_bar(progress, total, measure, start=0.0):
     raise ValueError(f"progress: must be True, False or a text stream to write to (got {progress!r})")
 
 
-def _is_terminal(stream):
+def is_terminal(stream):
+    """Whether ``stream`` is a terminal (its ``isatty()`` is true); False for a closed or detached stream.
+
+    Examples
+    --------
+    >>> import io
+    >>> from landlab_avalanche.progress import is_terminal
+    >>> is_terminal(io.StringIO())
+    False
+    """
     isatty = getattr(stream, "isatty", None)
     try:
         return bool(isatty()) if callable(isatty) else False
     except (OSError, ValueError):  # a closed or detached stream
         return False
+
+
+_is_terminal = is_terminal  # the name ensemble.py imports, until it takes the public one

@@ -343,7 +343,8 @@ def _check_crs_units(wkt, path):
                 )
 
 
-def _import_rasterio():
+def import_rasterio():
+    """The ``rasterio`` module (GeoTIFF), or an ImportError that says how to install it (``landlab_avalanche[geotiff]``)."""
     try:
         import rasterio
     except ImportError:
@@ -354,7 +355,7 @@ def _import_rasterio():
 
 
 def _read_tif(path, band, variable):
-    rasterio = _import_rasterio()
+    rasterio = import_rasterio()
     with rasterio.open(path) as src:
         if not 1 <= band <= src.count:
             raise ValueError(f"band: must lie between 1 and {src.count} for {str(path)!r} (got {band})")

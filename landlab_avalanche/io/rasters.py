@@ -5,7 +5,7 @@ import numpy as np
 from landlab import RasterModelGrid
 
 from landlab_avalanche._validation import as_number, show
-from landlab_avalanche.io.dem import _import_rasterio, get_crs_wkt
+from landlab_avalanche.io.dem import get_crs_wkt, import_rasterio
 from ..fields import ARRIVAL_TIME, MAX_FLOW_DEPTH, MAX_PRESSURE, MAX_SPEED
 
 __all__ = ["PEAK_RASTERS", "write_peak_rasters", "write_raster"]
@@ -175,7 +175,7 @@ def _write_asc(grid, data, path, nodata):
 
 
 def _write_tif(grid, data, path, nodata):
-    rasterio = _import_rasterio()
+    rasterio = import_rasterio()
     from rasterio.crs import CRS
     from rasterio.errors import CRSError
     from rasterio.transform import Affine

@@ -57,7 +57,18 @@ YIELD_CRITERIA = (
 LODE_DEPENDENT = ("mohr_coulomb", "matsuoka_nakai", "lade_duncan")
 
 
-def _check_criterion(criterion):
+def check_criterion(criterion):
+    """Require ``criterion`` to be one of :data:`YIELD_CRITERIA`, else a ValueError naming the valid ones.
+
+    Examples
+    --------
+    >>> from landlab_avalanche.physics.yield_criteria import check_criterion
+    >>> check_criterion("mohr_coulomb")
+    >>> check_criterion("tresca")
+    Traceback (most recent call last):
+    ...
+    ValueError: yield_criterion: unknown criterion 'tresca'; valid criteria are drucker_prager_compression, drucker_prager_extension, drucker_prager_plane_strain, mohr_coulomb, matsuoka_nakai, lade_duncan
+    """
     if criterion not in YIELD_CRITERIA:
         raise ValueError(
             f"yield_criterion: unknown criterion {show(criterion)}; "
@@ -199,7 +210,7 @@ def generalized_friction_coefficient(
 
 def _cohesionless(internal_friction_angle, criterion, e3):
     """upsilon of a criterion without cohesion (see generalized_friction_coefficient)."""
-    _check_criterion(criterion)
+    check_criterion(criterion)
     phi = np.radians(_check_angle("internal_friction_angle", internal_friction_angle))
     e3 = np.asarray(e3, dtype=float)
     if np.any(np.abs(e3) > E3_TRIAXIAL_EXTENSION * (1.0 + 1e-12)):

@@ -36,7 +36,7 @@ import numpy as np
 
 from .._validation import acute_angle, as_number, show
 from ._yield_set import project, project_pair, support
-from .yield_criteria import _check_criterion, generalized_friction_coefficient
+from .yield_criteria import check_criterion, generalized_friction_coefficient
 
 __all__ = ["criterion_function", "project", "project_pair", "section_extremes", "support", "yield_set_table"]
 
@@ -70,7 +70,7 @@ def criterion_function(criterion, internal_friction_angle):
     >>> bool(f(1.0, 1.0) < 0.0), bool(f(3.1, 1.0) > 0.0)  # the boundary is at k1 = (1 + sin 30) / (1 - sin 30) = 3
     (True, True)
     """
-    _check_criterion(criterion)
+    check_criterion(criterion)
     phi = np.radians(acute_angle("internal_friction_angle", internal_friction_angle))
     s = np.sin(phi)
     if criterion.startswith("drucker_prager"):
