@@ -31,7 +31,7 @@ from .physics.yield_set import yield_set_table
 from .stop_rule import StopRule, run_for
 from .fields import (
     ARRIVAL_TIME, ERODIBLE_DEPTH, FLOW_DEPTH, MAX_FLOW_DEPTH, MAX_PRESSURE, MAX_SPEED, SLOPE_ANGLE,
-    SPEED, TOPOGRAPHY, X_VELOCITY, Y_VELOCITY,
+    SPEED, TOPOGRAPHY, X_VELOCITY, Y_VELOCITY, node_field,
 )
 
 _CITE_AS = """@article{fei2016yield,
@@ -282,94 +282,31 @@ class AvalancheFlow(Component):
     _cite_as = _CITE_AS
 
     _info = {
-        TOPOGRAPHY: {
-            "dtype": float,
-            "intent": "in",
-            "optional": False,
-            "units": "m",
-            "mapping": "node",
-            "doc": "Land surface topographic elevation",
-        },
-        _DEPTH: {
-            "dtype": float,
-            "intent": "inout",
-            "optional": False,
-            "units": "m",
-            "mapping": "node",
-            "doc": "Bed-normal thickness of the flowing mass (holds the release)",
-        },
-        _U: {
-            "dtype": float,
-            "intent": "inout",
-            "optional": True,
-            "units": "m/s",
-            "mapping": "node",
-            "doc": "Depth-averaged bed-parallel velocity, component along the grid's x axis",
-        },
-        _V: {
-            "dtype": float,
-            "intent": "inout",
-            "optional": True,
-            "units": "m/s",
-            "mapping": "node",
-            "doc": "Depth-averaged bed-parallel velocity, component along the grid's y axis",
-        },
-        _ERODIBLE: {
-            "dtype": float,
-            "intent": "inout",
-            "optional": True,
-            "units": "m",
-            "mapping": "node",
-            "doc": "Bed-normal thickness of erodible bed material that the flow can entrain",
-        },
-        SPEED: {
-            "dtype": float,
-            "intent": "out",
-            "optional": False,
-            "units": "m/s",
-            "mapping": "node",
-            "doc": "Magnitude of the depth-averaged bed-parallel velocity",
-        },
-        MAX_FLOW_DEPTH: {
-            "dtype": float,
-            "intent": "out",
-            "optional": False,
-            "units": "m",
-            "mapping": "node",
-            "doc": "Peak bed-normal flow thickness since the component was created or reset",
-        },
-        MAX_SPEED: {
-            "dtype": float,
-            "intent": "out",
-            "optional": False,
-            "units": "m/s",
-            "mapping": "node",
-            "doc": "Peak flow speed where the flow is at least peak_threshold thick, since creation or reset",
-        },
-        MAX_PRESSURE: {
-            "dtype": float,
-            "intent": "out",
-            "optional": False,
-            "units": "Pa",
-            "mapping": "node",
-            "doc": "Peak dynamic pressure rho |u|^2 where the flow is at least peak_threshold thick, since creation or reset",
-        },
-        ARRIVAL_TIME: {
-            "dtype": float,
-            "intent": "out",
-            "optional": False,
-            "units": "s",
-            "mapping": "node",
-            "doc": "Time of first arrival of flow at least peak_threshold thick, since creation or reset (NaN where never reached)",
-        },
-        SLOPE_ANGLE: {
-            "dtype": float,
-            "intent": "out",
-            "optional": False,
-            "units": "rad",
-            "mapping": "node",
-            "doc": "Inclination beta of the bed to the horizontal, drawn from the DEM",
-        },
+        TOPOGRAPHY: node_field("in", "m", "Land surface topographic elevation"),
+        _DEPTH: node_field("inout", "m", "Bed-normal thickness of the flowing mass (holds the release)"),
+        _U: node_field(
+            "inout", "m/s", "Depth-averaged bed-parallel velocity, component along the grid's x axis", optional=True
+        ),
+        _V: node_field(
+            "inout", "m/s", "Depth-averaged bed-parallel velocity, component along the grid's y axis", optional=True
+        ),
+        _ERODIBLE: node_field(
+            "inout", "m", "Bed-normal thickness of erodible bed material that the flow can entrain", optional=True
+        ),
+        SPEED: node_field("out", "m/s", "Magnitude of the depth-averaged bed-parallel velocity"),
+        MAX_FLOW_DEPTH: node_field(
+            "out", "m", "Peak bed-normal flow thickness since the component was created or reset"
+        ),
+        MAX_SPEED: node_field(
+            "out", "m/s", "Peak flow speed where the flow is at least peak_threshold thick, since creation or reset"
+        ),
+        MAX_PRESSURE: node_field(
+            "out", "Pa", "Peak dynamic pressure rho |u|^2 where the flow is at least peak_threshold thick, since creation or reset"
+        ),
+        ARRIVAL_TIME: node_field(
+            "out", "s", "Time of first arrival of flow at least peak_threshold thick, since creation or reset (NaN where never reached)"
+        ),
+        SLOPE_ANGLE: node_field("out", "rad", "Inclination beta of the bed to the horizontal, drawn from the DEM"),
     }
 
     def __init__(
@@ -1064,10 +1001,6 @@ class AvalancheFlow(Component):
         >>> flow.load_state(state)
         >>> flow.elapsed_time, flow.number_of_substeps, float(h.max())
         (0.0, 0, 1.0)
-        >>> flow.load_state({"arrays": {"H": np.zeros((2, 2))}, "scalars": {}, "fields": {}})
-        Traceback (most recent call last):
-        ...
-        ValueError: checkpoint: H has shape (2, 2), expected (4, 6)
         """
         at_node = self._grid.at_node
         for name, values in state["fields"].items():

@@ -25,3 +25,26 @@ SOIL_DEPTH = "soil__depth"
 
 #: The peak fields, in the order the maps and rasters list them.
 PEAK_FIELDS = (MAX_FLOW_DEPTH, MAX_SPEED, MAX_PRESSURE, ARRIVAL_TIME)
+
+
+def node_field(intent, units, doc, optional=False):
+    """A component's ``_info`` entry (Landlab's description of a field it uses) for a float field at nodes.
+
+    Parameters
+    ----------
+    intent : {"in", "out", "inout"}
+        Whether the component reads the field, writes it, or both.
+    units : str
+        Its units.
+    doc : str
+        What it holds.
+    optional : bool, optional
+        Whether the component runs without it.
+
+    Examples
+    --------
+    >>> from landlab_avalanche.fields import node_field
+    >>> node_field("in", "m", "Land surface topographic elevation")
+    {'dtype': <class 'float'>, 'intent': 'in', 'optional': False, 'units': 'm', 'mapping': 'node', 'doc': 'Land surface topographic elevation'}
+    """
+    return {"dtype": float, "intent": intent, "optional": optional, "units": units, "mapping": "node", "doc": doc}

@@ -14,7 +14,9 @@ from ..fields import (
     MAX_SPEED, SPEED, TOPOGRAPHY, X_VELOCITY, Y_VELOCITY,
 )
 
-_CF_VERSION = "CF-1.8"
+#: The CF conventions the recorded netCDF files follow (their ``Conventions`` attribute).
+CF_VERSION = "CF-1.8"
+_CF_VERSION = CF_VERSION  # the name ensemble.py imports, until it takes the public one
 
 #: (units, long name) of the variables a recording holds; CF standard names where one exists.
 _VARIABLES = {
@@ -701,7 +703,7 @@ class Recorder:
     def _file_attrs(self):
         grid = self._flow.grid
         return {
-            "Conventions": _CF_VERSION,
+            "Conventions": CF_VERSION,
             "title": "landlab_avalanche run",
             "source": "landlab_avalanche AvalancheFlow",
             "dx": float(grid.dx),
