@@ -14,6 +14,7 @@ from ._validation import as_number, real_array, show, warn_if_radians
 from .fields import ERODIBLE_DEPTH, FLOW_DEPTH, TOPOGRAPHY, X_VELOCITY, Y_VELOCITY
 from .physics.earth_pressure import largest_savage_hutter_k, largest_yield_criterion_k
 from .physics.friction import FRICTION_LAWS
+from .physics.yield_set import yield_set_table
 
 #: Widest factor K_r by which a law whose K varies may depart from K = 1 to hold a cell at rest
 #: (``numerics.rest.classify_motion``).  At rest a Coulomb material can take any lateral stress between its
@@ -248,6 +249,34 @@ def entrainment_at_nodes(grid, value):
     if not np.any(k > 0.0):
         return np.zeros((1, 1)), False  # not used: keep no array of it
     return k, True
+
+
+def yield_set(earth_pressure, stress_solve, criterion, phi, k_min, k_max, cohesion):
+    """The table of the yield set that the stress is solved on (:mod:`~landlab_avalanche.physics.yield_set`), or None.
+
+    Only the yield-criterion law solved implicitly has one; that solve is
+    cohesionless, so a cohesion > 0 (Pa) there is refused.
+
+    Examples
+    --------
+    >>> from landlab_avalanche._inputs import yield_set
+    >>> yield_set("yield_criterion", "capped", "matsuoka_nakai", 35.0, 0.05, 20.0, 0.0) is None
+    True
+    >>> yield_set("yield_criterion", "implicit", "matsuoka_nakai", 35.0, 0.05, 20.0, 0.0).ndim
+    2
+    >>> yield_set("yield_criterion", "implicit", "matsuoka_nakai", 35.0, 0.05, 20.0, 500.0)
+    Traceback (most recent call last):
+    ...
+    ValueError: cohesion: the implicit yield-set solve is cohesionless (got 500.0 Pa); use stress_solve='capped' for a cohesive yield criterion
+    """
+    if earth_pressure != "yield_criterion" or stress_solve != "implicit":
+        return None
+    if cohesion > 0.0:
+        raise ValueError(
+            f"cohesion: the implicit yield-set solve is cohesionless (got {show(cohesion)} Pa); "
+            "use stress_solve='capped' for a cohesive yield criterion"
+        )
+    return yield_set_table(criterion, phi, k_min, k_max)
 
 
 def largest_k(earth_pressure, upsilon, k_min, k_max, upsilon_max, cos2_phi, mu):

@@ -17,6 +17,7 @@ from . import diagnostics
 from ._inputs import (  # noqa: F401 (REST_K_RANGE and core_mask: the names this module has always offered)
     REST_K_RANGE, basal_friction_tangent, check_erodible_depth, check_flow_fields, check_topography_finite,
     checked_topography, choice, core_mask, entrainment_at_nodes, friction_coefficients, largest_k, rest_k_range,
+    yield_set,
 )
 from ._validation import acute_angle as _angle
 from ._validation import as_number, positive as _positive, show, warn_if_radians, warn_if_small_cells
@@ -27,7 +28,6 @@ from .numerics.terrain import bed_geometry
 from .physics.earth_pressure import STRESS_SOLVES, EARTH_PRESSURE_MODELS, check_k_bounds
 from .physics.friction import FRICTION_LAWS
 from .physics.yield_criteria import YIELD_CRITERIA, upsilon_table
-from .physics.yield_set import yield_set_table
 from .stop_rule import StopRule, run_for
 from .fields import (
     ARRIVAL_TIME, ERODIBLE_DEPTH, FLOW_DEPTH, MAX_FLOW_DEPTH, MAX_PRESSURE, MAX_SPEED, SLOPE_ANGLE,
@@ -361,8 +361,6 @@ class AvalancheFlow(Component):
         warn_if_radians("internal_friction_angle", self._phi)
         self._earth_pressure = choice("earth_pressure", earth_pressure, EARTH_PRESSURE_MODELS)
         self._cos2_phi = math.cos(math.radians(self._phi)) ** 2
-        # laws whose K varies act through numerics.exchange.deviatoric_exchange (0: constant K, no exchange)
-        self._exchange_model = EXCHANGE_MODELS.get(self._earth_pressure, 0)
         self._criterion = choice("yield_criterion", yield_criterion, YIELD_CRITERIA)
         self._density = _positive("density", density, "kg/m3")
         self._g = _positive("g", g, "m/s2")
@@ -381,15 +379,11 @@ class AvalancheFlow(Component):
             raise ValueError(f"upsilon_max: must lie in (0, 1] (got {upsilon_max})")
         self._cohesion_length = 2.0 * cohesion / math.tan(math.radians(self._phi)) / (self._density * self._g)
         self._stress_solve = choice("stress_solve", stress_solve, STRESS_SOLVES)
-        self._yield_table = None
-        if self._earth_pressure == "yield_criterion" and self._stress_solve == "implicit":
-            if cohesion > 0.0:
-                raise ValueError(
-                    f"cohesion: the implicit yield-set solve is cohesionless (got {show(cohesion)} Pa); "
-                    "use stress_solve='capped' for a cohesive yield criterion"
-                )
-            self._yield_table = yield_set_table(self._criterion, self._phi, self._k_min, self._k_max)
-            self._exchange_model = 0  # no capped exchange: the stress is solved
+        self._yield_table = yield_set(
+            self._earth_pressure, self._stress_solve, self._criterion, self._phi, self._k_min, self._k_max, cohesion
+        )
+        # laws whose K varies act through numerics.exchange.deviatoric_exchange (0: constant K, or the stress solved)
+        self._exchange_model = 0 if self._yield_table is not None else EXCHANGE_MODELS.get(self._earth_pressure, 0)
 
         # the grid's boundaries (looped ones are refused here), then the parameters at nodes
         self._bc_code = None
