@@ -8,6 +8,7 @@ import numpy as np
 
 from .config import build_flow  # noqa: F401 (also ensemble.build_flow, as documented)
 from .fields import FLOW_DEPTH, MAX_FLOW_DEPTH, MAX_PRESSURE, MAX_SPEED, TOPOGRAPHY
+from .parameters import PARAMETERS
 
 #: The ``[vary]`` key of the release thickness (m); every other key is a physics keyword.
 RELEASE_THICKNESS = "release_thickness"
@@ -208,7 +209,6 @@ def members_of(vary, config):
         raise ValueError(f"vary.combine: must be one of {', '.join(COMBINATIONS)} (got {combine!r})")
     if not vary:
         raise ValueError("[vary]: names no parameter to vary (give e.g. voellmy_mu = [0.15, 0.2])")
-    physics = config["physics"]
     grid_axes, random = {}, {}
     for key, spec in vary.items():
         if key == RELEASE_THICKNESS:
@@ -216,13 +216,12 @@ def members_of(vary, config):
                 raise ValueError("vary.release_thickness: a thickness raster gives its own thickness; release by "
                                  "polygons, a mask or the slope rule to vary it")
             kind = "number"
-        elif key in physics:
-            default = physics[key]
-            kind = "bool" if isinstance(default, bool) else "str" if isinstance(default, str) else "number"
+        elif key in PARAMETERS:
+            kind = {"choice": "str"}.get(PARAMETERS[key].kind, PARAMETERS[key].kind)
         else:
             import difflib
 
-            known = [*physics, RELEASE_THICKNESS]
+            known = [*PARAMETERS, RELEASE_THICKNESS]
             close = difflib.get_close_matches(key, known, n=1)
             hint = f"did you mean {close[0]}?" if close else "vary a keyword of AvalancheFlow or release_thickness"
             raise ValueError(f"vary.{key}: unknown parameter; {hint}")
@@ -499,11 +498,11 @@ class MemberProgress:
     """
 
     def __init__(self, total, stream=None, terminal=None, line_fraction=0.1, line_interval=30.0):
-        from .progress import _is_terminal
+        from .progress import is_terminal
 
         self._total = int(total)
         self._stream = sys.stderr if stream is None else stream
-        self._terminal = _is_terminal(self._stream) if terminal is None else bool(terminal)
+        self._terminal = is_terminal(self._stream) if terminal is None else bool(terminal)
         self._fraction, self._interval = float(line_fraction), float(line_interval)
         self._began = self._shown = time.perf_counter()
         self._next = self._fraction
@@ -792,7 +791,7 @@ def run_ensemble(
         error (True) or on the stream given.
     reach_threshold : float, optional
         Peak thickness (m) from which a node counts as reached
-        (default :data:`landlab_avalanche.cli.RUNOUT_THRESHOLD`, 0.01 m).
+        (default :data:`landlab_avalanche.runs.RUNOUT_THRESHOLD`, 0.01 m).
     pressure_thresholds : sequence of float
         Peak pressures (kPa) whose exceedance probability is mapped.
     percentiles : sequence of float
@@ -845,7 +844,7 @@ def run_ensemble(
         raise ValueError("members: the ensemble has no member")
     _check_where(scheduler, security, dashboard)
     if reach_threshold is None:
-        from .cli import RUNOUT_THRESHOLD
+        from .runs import RUNOUT_THRESHOLD
 
         reach_threshold = RUNOUT_THRESHOLD
     reach_threshold = positive("reach_threshold", reach_threshold, "m")
@@ -1119,18 +1118,8 @@ def _dataset(config, members, tally):
 
 
 def _physics_units():
-    """Units of the physics keywords, from the help of ``run`` (the text in parentheses)."""
-    import re
-
-    from .cli import _PHYSICS_UNITS
-
-    out = {"basal_friction_angle": "degree"}
-    for key, text in _PHYSICS_UNITS.items():
-        found = re.search(r"\(([^;)]*)", text)
-        if found and found.group(1).strip() in ("-", "deg", "m", "Pa", "1/m", "m/s2", "1/s", "kg/m3", "m/s2"):
-            out[key] = {"-": "1", "deg": "degree", "1/m": "m-1", "m/s2": "m s-2", "1/s": "s-1",
-                        "kg/m3": "kg m-3"}.get(found.group(1).strip(), found.group(1).strip())
-    return out
+    """UDUNITS units of the physics keywords that have units (:mod:`landlab_avalanche.parameters`)."""
+    return {name: p.units for name, p in PARAMETERS.items() if p.units is not None}
 
 
 def write_netcdf(ds, path):
@@ -1175,7 +1164,7 @@ def plot_probability(ds, path=None, pressure_threshold=None, title=None):
     """
     import matplotlib.pyplot as plt
 
-    from .plot import _shade_and_nodata, _show_or_save
+    from .plot import draw_hillshade, show_or_save
 
     if pressure_threshold is None:
         p = ds["reach_probability"].values
@@ -1196,7 +1185,7 @@ def plot_probability(ds, path=None, pressure_threshold=None, title=None):
     width = 9.0  # the map takes about 7 in of it, the colour bar the rest
     height = max(3.0, min(10.0, 7.0 * (extent[3] - extent[2]) / (extent[1] - extent[0]) + 0.9))
     fig, ax = plt.subplots(figsize=(width, height), layout="constrained")
-    _shade_and_nodata(ax, ds[TOPOGRAPHY].values, closed, dx, dy, extent)
+    draw_hillshade(ax, ds[TOPOGRAPHY].values, closed, dx, dy, extent)
     shown = np.ma.masked_less_equal(p, 0.0)
     image = ax.imshow(shown, origin="lower", extent=extent, cmap="YlOrRd", vmin=0.0, vmax=1.0, alpha=0.85,
                       interpolation="nearest")
@@ -1209,4 +1198,4 @@ def plot_probability(ds, path=None, pressure_threshold=None, title=None):
     ax.set_xlabel("x (m)")
     ax.set_ylabel("y (m)")
     ax.set_aspect("equal")
-    return _show_or_save(fig, path)
+    return show_or_save(fig, path)

@@ -126,7 +126,7 @@ def _release_mask(grid, release):
     return release.reshape(grid.shape)
 
 
-def shade_and_nodata(ax, z, closed, dx, dy, extent):
+def draw_hillshade(ax, z, closed, dx, dy, extent):
     """Draw the hillshade of ``z`` and the nodes without data (``closed``, or None) in :data:`NODATA_COLOUR`.
 
     Parameters
@@ -148,12 +148,12 @@ def shade_and_nodata(ax, z, closed, dx, dy, extent):
     >>> matplotlib.use("Agg")
     >>> import matplotlib.pyplot as plt
     >>> import numpy as np
-    >>> from landlab_avalanche.plot import shade_and_nodata
+    >>> from landlab_avalanche.plot import draw_hillshade
     >>> fig, ax = plt.subplots()
     >>> z = np.add.outer(np.arange(4.0), np.arange(5.0))
     >>> closed = np.zeros((4, 5), dtype=bool)
     >>> closed[0, 0] = True
-    >>> shade_and_nodata(ax, z, closed, 1.0, 1.0, (0.0, 5.0, 0.0, 4.0))
+    >>> draw_hillshade(ax, z, closed, 1.0, 1.0, (0.0, 5.0, 0.0, 4.0))
     >>> len(ax.images)  # the hillshade and the nodata layer
     2
     >>> plt.close(fig)
@@ -171,7 +171,7 @@ def shade_and_nodata(ax, z, closed, dx, dy, extent):
 def _terrain_background(ax, grid, extent, contour_interval=None):
     """Hillshade of the terrain, nodata in :data:`NODATA_COLOUR` and contour lines; returns the closed mask."""
     x, y, z, closed = _grid_arrays(grid)
-    shade_and_nodata(ax, z, closed, grid.dx, grid.dy, extent)
+    draw_hillshade(ax, z, closed, grid.dx, grid.dy, extent)
     z_open = np.where(closed, np.nan, z)
     finite = z_open[np.isfinite(z_open)]
     if finite.size and finite.max() > finite.min():
@@ -619,7 +619,7 @@ def animate(dataset, path, field=FLOW_DEPTH, fps=8, threshold=0.01, vmax=None, d
     closed = dataset["node_status"].values == 4 if "node_status" in dataset else None
     aspect = (extent[3] - extent[2]) / (extent[1] - extent[0])
     fig, ax = plt.subplots(figsize=(7.0, 7.0 * min(max(aspect, 0.3), 2.5) * 0.85 + 0.6), constrained_layout=True)
-    shade_and_nodata(ax, dataset[TOPOGRAPHY].values, closed, dx, dy, extent)
+    draw_hillshade(ax, dataset[TOPOGRAPHY].values, closed, dx, dy, extent)
     flowing = frames[depth >= threshold]
     top = float(vmax if vmax is not None else (np.percentile(flowing, 99.5) if flowing.size else 1.0))
     image = ax.imshow(np.ma.masked_array(frames[0], mask=depth[0] < threshold), origin="lower", extent=extent,
@@ -644,6 +644,3 @@ def animate(dataset, path, field=FLOW_DEPTH, fps=8, threshold=0.01, vmax=None, d
     plt.close(fig)
     return path
 
-
-# the names ensemble.py imports, until it takes the public ones
-_show_or_save, _shade_and_nodata = show_or_save, shade_and_nodata

@@ -230,7 +230,7 @@ def progress_bar(progress, total, measure, start=0.0):
 
 
 def is_terminal(stream):
-    """Whether ``stream`` is a terminal (its ``isatty()`` is true); False for a closed or detached stream.
+    """Whether ``stream`` is a terminal (False for a closed, detached or file-like stream without ``isatty``).
 
     Examples
     --------
@@ -245,5 +245,3 @@ def is_terminal(stream):
     except (OSError, ValueError):  # a closed or detached stream
         return False
 
-
-_is_terminal = is_terminal  # the name ensemble.py imports, until it takes the public one

@@ -27,18 +27,8 @@ ALLOWED = {
         "cli.py and ensemble.py are the lead's: ensemble needs a public name for the TLS security of a cluster",
     ("cli.py", "ensemble._check_dashboard"):
         "cli.py and ensemble.py are the lead's: ensemble needs a public name for the dashboard's check",
-    ("ensemble.py", "from .progress import _is_terminal"):
-        "ensemble.py is the lead's: progress.is_terminal is the public name to import",
-    ("ensemble.py", "from .plot import _shade_and_nodata"):
-        "ensemble.py is the lead's: plot.shade_and_nodata is the public name to import",
-    ("ensemble.py", "from .plot import _show_or_save"):
-        "ensemble.py is the lead's: plot.show_or_save is the public name to import",
     ("ensemble.py", "from .io.recorder import _CF_VERSION"):
         "ensemble.py is the lead's: io.recorder.CF_VERSION is the public name to import",
-    ("ensemble.py", "from .cli import _PHYSICS_UNITS"):
-        "ensemble.py and cli.py are the lead's: the units of the physics keys need a public home",
-    ("cli.py", "from .config import _CHOICES"):
-        "cli.py and config.py are the lead's: the choices of the configuration need a public name",
 }
 
 _ATTRIBUTE_FUNCTIONS = ("getattr", "setattr", "hasattr", "delattr")

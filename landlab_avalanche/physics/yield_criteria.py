@@ -58,7 +58,7 @@ LODE_DEPENDENT = ("mohr_coulomb", "matsuoka_nakai", "lade_duncan")
 
 
 def check_criterion(criterion):
-    """Require ``criterion`` to be one of :data:`YIELD_CRITERIA`, else a ValueError naming the valid ones.
+    """Refuse a name that is not one of :data:`YIELD_CRITERIA` (a one-line ValueError naming ``yield_criterion``).
 
     Examples
     --------
