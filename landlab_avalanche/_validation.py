@@ -6,7 +6,7 @@ Python ``int`` or ``float``, a NumPy integer or floating scalar (``np.int64``,
 as a number: ``density="2000"`` is a ValueError that shows the string.  So is
 a bool (``True`` is an ``int`` to Python, but never a density or an angle).
 Only the parameters that take one value per node also take a string, as the
-name of a node field (``AvalancheFlow._node_values``).
+name of a node field (:func:`landlab_avalanche._inputs.node_values`).
 
 :func:`finite_positive` and :func:`angle` also take a number written as text:
 they are the checks of the command line (``cli.py``), whose arguments are
