@@ -316,6 +316,31 @@ def rest_k_range(k_sup, varies):
     return (1.0 / k_rest, k_rest) if k_sup > 0.0 else (0.0, 0.0)
 
 
+def checked_status(grid):
+    """The grid's node status, which must hold no looped boundary node (walls and open boundaries only).
+
+    Examples
+    --------
+    >>> from landlab import RasterModelGrid
+    >>> from landlab_avalanche._inputs import checked_status
+    >>> grid = RasterModelGrid((3, 4))
+    >>> checked_status(grid).reshape(3, 4)[1]
+    array([1, 0, 0, 1], dtype=uint8)
+    >>> grid.set_looped_boundaries(True, False)
+    >>> checked_status(grid)
+    Traceback (most recent call last):
+    ...
+    ValueError: grid: looped boundary nodes are not supported by AvalancheFlow; use closed (walls) or fixed-value/fixed-gradient (open) boundaries
+    """
+    status = np.asarray(grid.status_at_node)
+    if np.any(status == grid.BC_NODE_IS_LOOPED):
+        raise ValueError(
+            "grid: looped boundary nodes are not supported by AvalancheFlow; "
+            "use closed (walls) or fixed-value/fixed-gradient (open) boundaries"
+        )
+    return status
+
+
 def checked_topography(grid):
     """The grid's ``topographic__elevation``, which must be float64 (the cheap check of every call).
 

@@ -16,8 +16,8 @@ from landlab import Component, RasterModelGrid
 from . import diagnostics
 from ._inputs import (  # noqa: F401 (REST_K_RANGE and core_mask: the names this module has always offered)
     REST_K_RANGE, basal_friction_tangent, check_erodible_depth, check_flow_fields, check_topography_finite,
-    checked_topography, choice, core_mask, entrainment_at_nodes, friction_coefficients, largest_k, rest_k_range,
-    yield_set,
+    checked_status, checked_topography, choice, core_mask, entrainment_at_nodes, friction_coefficients, largest_k,
+    rest_k_range, yield_set,
 )
 from ._validation import acute_angle as _angle
 from .parameters import docstring_entries
@@ -369,12 +369,7 @@ class AvalancheFlow(Component):
         code = self._grid.bc_set_code
         if code == self._bc_code:
             return False
-        status = np.asarray(self._grid.status_at_node)
-        if np.any(status == self._grid.BC_NODE_IS_LOOPED):
-            raise ValueError(
-                "grid: looped boundary nodes are not supported by AvalancheFlow; "
-                "use closed (walls) or fixed-value/fixed-gradient (open) boundaries"
-            )
+        status = checked_status(self._grid)
         self._status = np.ascontiguousarray(status.reshape(self._shape), dtype=np.int8)
         self._solver.status = self._status
         self._bc_code = code
