@@ -12,6 +12,7 @@ import numpy as np
 
 from ._validation import as_number, real_array, show, warn_if_radians
 from .fields import ERODIBLE_DEPTH, FLOW_DEPTH, TOPOGRAPHY, X_VELOCITY, Y_VELOCITY
+from .parameters import PARAMETERS, short_units
 from .physics.earth_pressure import largest_savage_hutter_k, largest_yield_criterion_k
 from .physics.friction import FRICTION_LAWS
 from .physics.yield_set import yield_set_table
@@ -57,28 +58,23 @@ def choice(name, value, allowed):
     return value
 
 
-def node_values(grid, name, value, units, lower, upper, closed_lower=False):
-    """One value per node of a parameter given as a number, a node array or a field name.
+def node_values(grid, name, value):
+    """One value per node of a per-node parameter given as a number, a node array or a field name.
 
     A string is the name of a node field, never a number; an array must
     hold numbers (not strings or bools).  Values at core nodes must be
-    finite and lie in (lower, upper) ([lower, upper) with ``closed_lower``);
-    other nodes take a harmless in-range value.  Angles (``units`` "deg")
-    below a few degrees are taken, with a warning
-    (:func:`~landlab_avalanche._validation.warn_if_radians`).
+    finite and lie in the parameter's range (:mod:`landlab_avalanche.parameters`);
+    other nodes take a harmless in-range value.  Angles below a few degrees
+    are taken, with a warning (:func:`~landlab_avalanche._validation.warn_if_radians`).
 
     Parameters
     ----------
     grid : RasterModelGrid
         The grid whose nodes the values are for.
-    name, units : str
-        The parameter and its units, for the messages.
+    name : str
+        A keyword of :data:`~landlab_avalanche.parameters.PARAMETERS` (its units and range).
     value : float, array_like or str
         A number, one number per node, or the name of a node field.
-    lower, upper : float
-        The range the values at core nodes must lie in.
-    closed_lower : bool, optional
-        Whether ``lower`` itself is allowed.
 
     Returns
     -------
@@ -90,14 +86,16 @@ def node_values(grid, name, value, units, lower, upper, closed_lower=False):
     >>> from landlab import RasterModelGrid
     >>> from landlab_avalanche._inputs import node_values
     >>> grid = RasterModelGrid((3, 4))
-    >>> node_values(grid, "voellmy_mu", 0.2, "(-)", 0.0, 1.0)[:4]
+    >>> node_values(grid, "voellmy_mu", 0.2)[:4]
     array([0.2, 0.2, 0.2, 0.2])
-    >>> _ = grid.add_ones("mu", at="node")
-    >>> node_values(grid, "voellmy_mu", "mu", "(-)", 0.0, 1.0)
+    >>> _ = grid.add_zeros("mu", at="node")
+    >>> node_values(grid, "voellmy_mu", "mu")
     Traceback (most recent call last):
     ...
-    ValueError: voellmy_mu: must lie in (0.0, 1.0) (-) at core nodes (got values from 1.0 to 1.0)
+    ValueError: voellmy_mu: must lie in (0.0, inf) (-) at core nodes (got values from 0.0 to 0.0)
     """
+    p = PARAMETERS[name]
+    units, lower, upper, closed_lower = short_units(p.units), p.lower, p.upper, p.bounds[0] == "["
     allowed = f"a number in {units}, an array of one number per node or the name of a node field"
     scalar = False
     if isinstance(value, str):
@@ -135,7 +133,7 @@ def node_values(grid, name, value, units, lower, upper, closed_lower=False):
             f"{name}: must lie in {bound}{lower}, {upper}) {units} at core nodes "
             f"(got values from {v.min()} to {v.max()})"
         )
-    if units == "deg":
+    if p.units == "degree":
         warn_if_radians(name, v[0] if scalar and v.size else v)
     fill = v.min() if v.size else (lower + 1.0 if np.isinf(upper) else 0.5 * (lower + upper))
     return np.where(core, values, fill)
@@ -160,7 +158,7 @@ def basal_friction_tangent(grid, value, earth_pressure, internal_friction_angle)
     ...
     ValueError: basal_friction_angle: earth_pressure='savage_hutter' needs delta <= phi (delta up to 40.0 deg > internal_friction_angle 35.0 deg)
     """
-    delta = node_values(grid, "basal_friction_angle", value, "deg", 0.0, 90.0)
+    delta = node_values(grid, "basal_friction_angle", value)
     if earth_pressure == "savage_hutter" and delta.max() > internal_friction_angle:
         raise ValueError(
             "basal_friction_angle: earth_pressure='savage_hutter' needs delta <= phi "
@@ -213,12 +211,11 @@ def friction_coefficients(grid, law, mu, values, density):
     if law == "coulomb":  # its one coefficient is tan(delta) itself: share the array
         return code, mu[np.newaxis]
     P = np.zeros((max(len(coefficients), 1),) + tuple(grid.shape))
-    for k, (name, units, lower, upper, transform) in enumerate(coefficients):
+    for k, (name, transform) in enumerate(coefficients):
         if name == "basal_friction_angle":
             P[k] = mu
             continue
-        closed = name == "yield_stress"
-        v = node_values(grid, name, values[name], units, 0.0 if closed else lower, upper, closed_lower=closed)
+        v = node_values(grid, name, values[name])
         if transform == "tan":
             v = np.tan(np.radians(v))
         elif transform == "per_density":
@@ -244,7 +241,7 @@ def entrainment_at_nodes(grid, value):
     >>> k.shape, on
     ((3, 4), True)
     """
-    k = node_values(grid, "entrainment_coefficient", value, "(-)", 0.0, np.inf, closed_lower=True)
+    k = node_values(grid, "entrainment_coefficient", value)
     k = k.reshape(grid.shape)
     if not np.any(k > 0.0):
         return np.zeros((1, 1)), False  # not used: keep no array of it

@@ -532,10 +532,10 @@ def _ensemble_where(args, settings):
     if any(name.startswith("ensemble.") for name, _ in [(scheduler_name, scheduler), *tls.values()]):
         # what is missing is asked for where the rest of it is: in the table
         tls = {key: (f"ensemble.{key}", None) if path is None else (name, path) for key, (name, path) in tls.items()}
-    security = ensemble._security_for(scheduler, tls, scheduler_name)
+    security = ensemble.security_for(scheduler, tls, scheduler_name)
     dashboard_name, dashboard = pick("dashboard")
     if dashboard:
-        ensemble._check_dashboard(dashboard, scheduler, dashboard_name, scheduler_name)
+        ensemble.check_dashboard(dashboard, scheduler, dashboard_name, scheduler_name)
 
         def dashboard(link):
             print(f"landlab-avalanche ensemble: dashboard {link} (listening on 127.0.0.1 only; from another "

@@ -14,21 +14,21 @@ import numpy as np
 from landlab import Component, RasterModelGrid
 
 from . import diagnostics
+from .diagnostics import Diagnostics
+from .saved_state import STATE_ARRAYS, STATE_SCALARS, SavedState  # noqa: F401 (STATE_*: also offered here)
 from ._inputs import (  # noqa: F401 (REST_K_RANGE and core_mask: the names this module has always offered)
     REST_K_RANGE, basal_friction_tangent, check_erodible_depth, check_flow_fields, check_topography_finite,
-    checked_status, checked_topography, choice, core_mask, entrainment_at_nodes, friction_coefficients, largest_k,
+    checked_status, checked_topography, core_mask, entrainment_at_nodes, friction_coefficients, largest_k,
     rest_k_range, yield_set,
 )
-from ._validation import acute_angle as _angle
-from .parameters import docstring_entries
-from ._validation import as_number, positive as _positive, show, warn_if_radians, warn_if_small_cells
+from .parameters import check, docstring_entries, given
+from ._validation import as_number, positive as _positive, warn_if_radians, warn_if_small_cells
 from .numerics.exchange import EXCHANGE_MODELS
 from .numerics.solver import FlowSolver
 from .numerics.state import any_momentum, checksum, fields_in_sync, update_peaks, write_fields
 from .numerics.terrain import bed_geometry
-from .physics.earth_pressure import STRESS_SOLVES, EARTH_PRESSURE_MODELS, check_k_bounds
-from .physics.friction import FRICTION_LAWS
-from .physics.yield_criteria import YIELD_CRITERIA, upsilon_table
+from .physics.earth_pressure import check_k_bounds
+from .physics.yield_criteria import upsilon_table
 from .stop_rule import StopRule, run_for
 from .fields import (
     ARRIVAL_TIME, ERODIBLE_DEPTH, FLOW_DEPTH, MAX_FLOW_DEPTH, MAX_PRESSURE, MAX_SPEED, SLOPE_ANGLE,
@@ -50,13 +50,7 @@ _U = X_VELOCITY
 _V = Y_VELOCITY
 _ERODIBLE = ERODIBLE_DEPTH
 
-#: The names of the state's arrays (:meth:`AvalancheFlow.save_state`): the solver's, then the parameters at nodes.
-STATE_ARRAYS = ("H", "QX", "QY", "P", "mu", "entrainment", "stress_x", "stress_y")
-#: The names of the state's numbers: the clocks, the sub-step count, the volume bookkeeping, the CFL number.
-STATE_SCALARS = ("elapsed", "clock", "n_substeps", "volume_out", "volume_entrained", "initial_volume", "cfl")
-
-
-class AvalancheFlow(Component):
+class AvalancheFlow(Diagnostics, SavedState, Component):
     r"""Rapid granular mass flow (avalanche) over a DEM, after Fei et al. (2016).
 
     Advances the bed-normal flow thickness *h* and the depth-averaged,
@@ -276,28 +270,25 @@ class AvalancheFlow(Component):
         self._dx = float(grid.dx)
         self._dy = float(grid.dy)
         warn_if_small_cells(self._dx, self._dy)
-        self._phi = _angle("internal_friction_angle", internal_friction_angle)
+        self._phi = check("internal_friction_angle", internal_friction_angle)
         warn_if_radians("internal_friction_angle", self._phi)
-        self._earth_pressure = choice("earth_pressure", earth_pressure, EARTH_PRESSURE_MODELS)
+        self._earth_pressure = check("earth_pressure", earth_pressure)
         self._cos2_phi = math.cos(math.radians(self._phi)) ** 2
-        self._criterion = choice("yield_criterion", yield_criterion, YIELD_CRITERIA)
-        self._density = _positive("density", density, "kg/m3")
-        self._g = _positive("g", g, "m/s2")
+        self._criterion = check("yield_criterion", yield_criterion)
+        self._density = check("density", density)
+        self._g = check("g", g)
         self._solver = FlowSolver(self._shape, self._dx, self._dy, self._g)
         self.cfl = cfl
-        self._thin_layer = _positive("thin_layer", thin_layer, "m")
-        self._gamma0 = _positive("strain_rate_regularization", strain_rate_regularization, "1/s")
-        self._k_min = _positive("k_min", k_min, "(-)")
-        self._k_max = _positive("k_max", k_max, "(-)")
+        self._thin_layer = check("thin_layer", thin_layer)
+        self._gamma0 = check("strain_rate_regularization", strain_rate_regularization)
+        self._k_min, self._k_max = check("k_min", k_min), check("k_max", k_max)
         check_k_bounds(self._k_min, self._k_max)
-        self._peak_threshold = _positive("peak_threshold", peak_threshold, "m", allow_zero=True)
+        self._peak_threshold = check("peak_threshold", peak_threshold)
         self._upsilon = upsilon_table(self._phi, self._criterion)
-        cohesion = _positive("cohesion", cohesion, "Pa", allow_zero=True)
-        self._upsilon_max = as_number("upsilon_max", upsilon_max, "(-)")
-        if not 0.0 < self._upsilon_max <= 1.0:
-            raise ValueError(f"upsilon_max: must lie in (0, 1] (got {upsilon_max})")
+        cohesion = check("cohesion", cohesion)
+        self._upsilon_max = check("upsilon_max", upsilon_max)
         self._cohesion_length = 2.0 * cohesion / math.tan(math.radians(self._phi)) / (self._density * self._g)
-        self._stress_solve = choice("stress_solve", stress_solve, STRESS_SOLVES)
+        self._stress_solve = check("stress_solve", stress_solve)
         self._yield_table = yield_set(
             self._earth_pressure, self._stress_solve, self._criterion, self._phi, self._k_min, self._k_max, cohesion
         )
@@ -309,10 +300,8 @@ class AvalancheFlow(Component):
         self._refresh_boundaries()
         self._mu = basal_friction_tangent(grid, basal_friction_angle, self._earth_pressure, self._phi)
         self._set_largest_k()
-        self._friction_name = choice("basal_friction", basal_friction, tuple(FRICTION_LAWS))
-        if not isinstance(curvature, (bool, np.bool_)):
-            raise ValueError(f"curvature: must be True or False (got {show(curvature)})")
-        self._curvature = 1.0 if curvature else 0.0
+        self._friction_name = check("basal_friction", basal_friction)
+        self._curvature = 1.0 if check("curvature", curvature) else 0.0
         coefficients = {
             "voellmy_mu": voellmy_mu, "voellmy_xi": voellmy_xi, "yield_stress": yield_stress,
             "pouliquen_delta1": pouliquen_delta1, "pouliquen_delta2": pouliquen_delta2,
@@ -397,35 +386,15 @@ class AvalancheFlow(Component):
         self._stale = True
 
     # ------------------------------------------------------------- parameters
-    @property
-    def internal_friction_angle(self):
-        """Internal friction angle phi (deg)."""
-        return self._phi
-
-    @property
-    def earth_pressure(self):
-        """Name of the earth-pressure law."""
-        return self._earth_pressure
-
-    @property
-    def yield_criterion(self):
-        """Name of the yield criterion giving upsilon."""
-        return self._criterion
-
-    @property
-    def density(self):
-        """Bulk density rho (kg/m3)."""
-        return self._density
-
-    @property
-    def g(self):
-        """Gravitational acceleration (m/s2)."""
-        return self._g
-
-    @property
-    def thin_layer(self):
-        """Thin-layer thickness h_min (m) below which the velocity is zero."""
-        return self._thin_layer
+    # the parameters as given (their units and meaning: landlab_avalanche.parameters)
+    internal_friction_angle = given("internal_friction_angle", "_phi")
+    earth_pressure = given("earth_pressure", "_earth_pressure")
+    yield_criterion = given("yield_criterion", "_criterion")
+    density = given("density", "_density")
+    g = given("g", "_g")
+    thin_layer = given("thin_layer", "_thin_layer")
+    basal_friction = given("basal_friction", "_friction_name")
+    curvature = given("curvature", "_curvature", bool)
 
     @property
     def cfl(self):
@@ -434,11 +403,7 @@ class AvalancheFlow(Component):
 
     @cfl.setter
     def cfl(self, value):
-        value = as_number("cfl", value, "(-)")
-        if not (math.isfinite(value) and 0.0 < value <= 0.5):
-            raise ValueError(f"cfl: must lie in (0, 0.5] (got {value})")
-        self._cfl = value
-        self._solver.cfl = value
+        self._cfl = self._solver.cfl = check("cfl", value)
 
     @property
     def basal_friction_angle(self):
@@ -453,16 +418,6 @@ class AvalancheFlow(Component):
         if self._earth_pressure == "savage_hutter":  # only Savage-Hutter's largest K depends on delta
             self._set_largest_k()
         self._configure_solver()
-
-    @property
-    def basal_friction(self):
-        """Name of the basal friction law."""
-        return self._friction_name
-
-    @property
-    def curvature(self):
-        """Whether the centrifugal load of bed curvature enters the friction."""
-        return bool(self._curvature)
 
     @property
     def entrains(self):
@@ -721,212 +676,3 @@ class AvalancheFlow(Component):
     def number_of_substeps(self):
         """Number of adaptive sub-steps taken so far."""
         return self._n_substeps
-
-    @property
-    def volume(self):
-        """Volume of flowing and deposited mass in the domain, sum of h x bed area (m3)."""
-        return diagnostics.volume(self._solver)
-
-    @property
-    def initial_volume(self):
-        """Volume put into the domain (m3): at creation, and by every change made to the fields since.
-
-        When the component finds that ``avalanche__flow_depth`` (or the
-        velocities, or the terrain under standing mass) changed between two
-        calls, it takes the new state and adds the volume that came with it
-        (negative if mass was taken away): a second release, mass put in by
-        :class:`~landlab_avalanche.coupling.AvalancheRelease`, a deposit
-        turned into terrain by :class:`~landlab_avalanche.coupling.AvalancheDeposition`.
-        A terrain change keeps the bed-normal thickness, so the volume
-        ``h x bed area`` of standing mass follows its new slope, and that
-        change is booked here too. Hence at every moment
-
-            ``volume + volume_out == initial_volume + volume_entrained``
-
-        to round-off, across releases.
-
-        Examples
-        --------
-        A block at rest on flat ground between walls, then a second one put
-        next to it:
-
-        >>> import numpy as np
-        >>> from landlab import RasterModelGrid
-        >>> from landlab_avalanche import AvalancheFlow
-        >>> grid = RasterModelGrid((6, 6), xy_spacing=2.0)
-        >>> grid.set_closed_boundaries_at_grid_edges(True, True, True, True)
-        >>> _ = grid.add_zeros("topographic__elevation", at="node")
-        >>> h = grid.add_zeros("avalanche__flow_depth", at="node")
-        >>> h[14] = 0.5
-        >>> flow = AvalancheFlow(grid, basal_friction_angle=30.0)
-        >>> flow.initial_volume  # 0.5 m on 4 m2
-        2.0
-        >>> _ = flow.run_until_stopped(30.0)
-        >>> h[21] += 1.0  # the second release
-        >>> flow.run_one_step(1.0)
-        >>> flow.initial_volume, round(flow.volume, 12)
-        (6.0, 6.0)
-        """
-        return self._initial_volume
-
-    @property
-    def volume_entrained(self):
-        """Volume taken up from the erodible bed layer since creation (m3).
-
-        ``volume + volume_out == initial_volume + volume_entrained`` to round-off.
-        """
-        return self._volume_entrained
-
-    @property
-    def volume_out(self):
-        """Volume that has left the domain through open boundary nodes (m3)."""
-        return self._volume_out
-
-    @property
-    def centre_of_mass(self):
-        """(x, y, z) of the mass in the domain (m): x, y and the bed elevation z weighted by volume.
-
-        Each cell weighs its volume, h / cos(beta) x dx dy (the volume per
-        horizontal area H times the cell's map area); NaN when the domain
-        holds no mass. The :class:`~landlab_avalanche.io.Recorder`'s mass log,
-        :func:`~landlab_avalanche.runout.runout` and the built-in example all
-        take this one. Like :attr:`volume`, it is the state of the last call.
-        """
-        grid = self._grid
-        return diagnostics.centre_of_mass(self._solver, grid.x_of_node, grid.y_of_node, grid.at_node[TOPOGRAPHY])
-
-    @property
-    def flowing_volume(self):
-        """Volume of the mass that is moving, in cells with a nonzero velocity (m3)."""
-        return diagnostics.flowing_volume(self._solver)
-
-    @property
-    def kinetic_energy(self):
-        """Kinetic energy of the flow, sum of rho h |u|^2 / 2 x bed area (J)."""
-        return diagnostics.kinetic_energy(self._solver, self._density)
-
-    @property
-    def slope_angle_x(self):
-        """Angle zeta of the bed-parallel x axis to the horizontal at nodes (rad), positive downhill."""
-        return diagnostics.slope_angles(self._solver)[0]
-
-    @property
-    def slope_angle_y(self):
-        """Angle theta of the bed-parallel y axis to the horizontal at nodes (rad), positive downhill."""
-        return diagnostics.slope_angles(self._solver)[1]
-
-    # ------------------------------------------------------------- save and load
-    def _state_arrays(self):
-        """The arrays of :data:`STATE_ARRAYS`, by name, as views (the solver's and the parameters at nodes)."""
-        arrays = dict(self._solver.state_arrays(), P=self._P, mu=self._mu, entrainment=self._entrainment)
-        return {name: arrays[name] for name in STATE_ARRAYS}
-
-    def save_state(self):
-        """Everything needed to continue this run later, as a copy that later steps leave alone.
-
-        :meth:`load_state` puts it back, on this component (to rewind the
-        run) or on one built with the same keywords on a grid of the same
-        shape and boundaries (to continue it elsewhere: what
-        :func:`~landlab_avalanche.io.write_checkpoint` saves to a file).
-
-        Returns
-        -------
-        dict
-            ``"parameters"``: the constructor's keywords (but the grid);
-            ``"arrays"``: copies of the arrays of :data:`STATE_ARRAYS` (the
-            solver's conserved state and face stresses, the coefficients at
-            nodes), by name; ``"scalars"``: the numbers of
-            :data:`STATE_SCALARS` (the clocks, the sub-step count, the volume
-            bookkeeping, the CFL number); ``"fields"``: copies of the
-            component's node fields on the grid, by name;
-            ``"fields_in_sync"``: whether those fields are the state (False
-            if they were changed since the last call: the next call reads them).
-
-        Examples
-        --------
-        Rewind a run by one second and run that second again:
-
-        >>> import numpy as np
-        >>> from landlab import RasterModelGrid
-        >>> from landlab_avalanche import AvalancheFlow
-        >>> grid = RasterModelGrid((5, 8), xy_spacing=2.0)
-        >>> _ = grid.add_field("topographic__elevation", -0.7 * grid.x_of_node, at="node")
-        >>> h = grid.add_zeros("avalanche__flow_depth", at="node")
-        >>> h[grid.core_nodes[:3]] = 1.0
-        >>> flow = AvalancheFlow(grid, basal_friction_angle=30.0)
-        >>> flow.run_one_step(1.0)
-        >>> state = flow.save_state()
-        >>> flow.run_one_step(1.0)
-        >>> after = h.copy()
-        >>> flow.load_state(state)
-        >>> flow.elapsed_time, bool(np.array_equal(h, state["fields"]["avalanche__flow_depth"]))
-        (1.0, True)
-        >>> flow.run_one_step(1.0)
-        >>> bool(np.array_equal(h, after))
-        True
-        """
-        fields = self._grid.at_node
-        in_sync = not self._stale and fields_in_sync(
-            *(fields[name].reshape(self._shape) for name in (_DEPTH, _U, _V)), self._solver.U, self._solver.T
-        )
-        return {
-            "parameters": dict(self._parameters),
-            "arrays": {name: array.copy() for name, array in self._state_arrays().items()},
-            "scalars": {name: getattr(self, "_" + name) for name in STATE_SCALARS},
-            "fields": {name: np.array(fields[name]) for name in self._info if name in fields},
-            "fields_in_sync": bool(in_sync),
-        }
-
-    def load_state(self, state):
-        """Put back a state that :meth:`save_state` returned (a rewind, or a run continued on another component).
-
-        The component must have been built with the state's
-        ``"parameters"`` on a grid of the same shape and boundaries; its
-        node fields, arrays and numbers become the state's, and the run goes
-        on from there (its sub-steps start afresh: the motion of the last
-        sub-step before the state is not kept).
-
-        Parameters
-        ----------
-        state : dict
-            What :meth:`save_state` returned; ``"arrays"`` and ``"scalars"``
-            may hold a part of :data:`STATE_ARRAYS` and :data:`STATE_SCALARS`,
-            ``"fields"`` any node fields of the grid (a checkpoint's all of
-            them); ``"parameters"`` is not read.
-
-        Examples
-        --------
-        >>> import numpy as np
-        >>> from landlab import RasterModelGrid
-        >>> from landlab_avalanche import AvalancheFlow
-        >>> grid = RasterModelGrid((4, 6), xy_spacing=2.0)
-        >>> _ = grid.add_zeros("topographic__elevation", at="node")
-        >>> h = grid.add_zeros("avalanche__flow_depth", at="node")
-        >>> h[grid.core_nodes[0]] = 1.0
-        >>> flow = AvalancheFlow(grid)
-        >>> state = flow.save_state()
-        >>> flow.run_one_step(2.0)
-        >>> flow.load_state(state)
-        >>> flow.elapsed_time, flow.number_of_substeps, float(h.max())
-        (0.0, 0, 1.0)
-        """
-        at_node = self._grid.at_node
-        for name, values in state["fields"].items():
-            if name not in at_node:
-                raise ValueError(f"state: the grid has no node field {name!r}")
-            at_node[name][:] = values
-        targets = self._state_arrays()
-        for name, values in state["arrays"].items():
-            if name not in targets:
-                raise ValueError(f"state: unknown array {name!r}; the state's arrays are {', '.join(STATE_ARRAYS)}")
-            if targets[name].shape != values.shape:
-                raise ValueError(f"checkpoint: {name} has shape {values.shape}, expected {targets[name].shape}")
-            targets[name][...] = values
-        for name, value in state["scalars"].items():
-            if name not in STATE_SCALARS:
-                raise ValueError(f"state: unknown number {name!r}; the state's numbers are {', '.join(STATE_SCALARS)}")
-            setattr(self, "_" + name, type(getattr(self, "_" + name))(value))
-        self._entrains = bool(np.any(self._entrainment > 0.0))
-        self._configure_solver()
-        self._solver.load(self._solver.H.copy(), self._solver.QX.copy(), self._solver.QY.copy())
-        self._stale = not state.get("fields_in_sync", False)

@@ -26,6 +26,7 @@ import math
 
 import numpy as np
 
+from .fields import TOPOGRAPHY
 from .numerics.state import momentum_energy
 
 
@@ -153,3 +154,104 @@ def slope_angles(solver):
     zeta = np.arcsin(-b_x / np.sqrt(1.0 + b_x**2)).ravel()
     theta = np.arcsin(-b_y * cos_beta / np.sqrt(1.0 + b_x**2)).ravel()
     return zeta, theta
+
+
+class Diagnostics:
+    """The diagnostics of :class:`~landlab_avalanche.AvalancheFlow`, as its properties (a mixin of the component).
+
+    They read the component's solver, grid, density and volume bookkeeping
+    (set by the component) through the functions above.
+    """
+
+    @property
+    def volume(self):
+        """Volume of flowing and deposited mass in the domain, sum of h x bed area (m3)."""
+        return volume(self._solver)
+
+    @property
+    def initial_volume(self):
+        """Volume put into the domain (m3): at creation, and by every change made to the fields since.
+
+        When the component finds that ``avalanche__flow_depth`` (or the
+        velocities, or the terrain under standing mass) changed between two
+        calls, it takes the new state and adds the volume that came with it
+        (negative if mass was taken away): a second release, mass put in by
+        :class:`~landlab_avalanche.coupling.AvalancheRelease`, a deposit
+        turned into terrain by :class:`~landlab_avalanche.coupling.AvalancheDeposition`.
+        A terrain change keeps the bed-normal thickness, so the volume
+        ``h x bed area`` of standing mass follows its new slope, and that
+        change is booked here too. Hence at every moment
+
+            ``volume + volume_out == initial_volume + volume_entrained``
+
+        to round-off, across releases.
+
+        Examples
+        --------
+        A block at rest on flat ground between walls, then a second one put
+        next to it:
+
+        >>> import numpy as np
+        >>> from landlab import RasterModelGrid
+        >>> from landlab_avalanche import AvalancheFlow
+        >>> grid = RasterModelGrid((6, 6), xy_spacing=2.0)
+        >>> grid.set_closed_boundaries_at_grid_edges(True, True, True, True)
+        >>> _ = grid.add_zeros("topographic__elevation", at="node")
+        >>> h = grid.add_zeros("avalanche__flow_depth", at="node")
+        >>> h[14] = 0.5
+        >>> flow = AvalancheFlow(grid, basal_friction_angle=30.0)
+        >>> flow.initial_volume  # 0.5 m on 4 m2
+        2.0
+        >>> _ = flow.run_until_stopped(30.0)
+        >>> h[21] += 1.0  # the second release
+        >>> flow.run_one_step(1.0)
+        >>> flow.initial_volume, round(flow.volume, 12)
+        (6.0, 6.0)
+        """
+        return self._initial_volume
+
+    @property
+    def volume_entrained(self):
+        """Volume taken up from the erodible bed layer since creation (m3).
+
+        ``volume + volume_out == initial_volume + volume_entrained`` to round-off.
+        """
+        return self._volume_entrained
+
+    @property
+    def volume_out(self):
+        """Volume that has left the domain through open boundary nodes (m3)."""
+        return self._volume_out
+
+    @property
+    def centre_of_mass(self):
+        """(x, y, z) of the mass in the domain (m): x, y and the bed elevation z weighted by volume.
+
+        Each cell weighs its volume, h / cos(beta) x dx dy (the volume per
+        horizontal area H times the cell's map area); NaN when the domain
+        holds no mass. The :class:`~landlab_avalanche.io.Recorder`'s mass log,
+        :func:`~landlab_avalanche.runout.runout` and the built-in example all
+        take this one. Like :attr:`volume`, it is the state of the last call.
+        """
+        grid = self._grid
+        return centre_of_mass(self._solver, grid.x_of_node, grid.y_of_node, grid.at_node[TOPOGRAPHY])
+
+    @property
+    def flowing_volume(self):
+        """Volume of the mass that is moving, in cells with a nonzero velocity (m3)."""
+        return flowing_volume(self._solver)
+
+    @property
+    def kinetic_energy(self):
+        """Kinetic energy of the flow, sum of rho h |u|^2 / 2 x bed area (J)."""
+        return kinetic_energy(self._solver, self._density)
+
+    @property
+    def slope_angle_x(self):
+        """Angle zeta of the bed-parallel x axis to the horizontal at nodes (rad), positive downhill."""
+        return slope_angles(self._solver)[0]
+
+    @property
+    def slope_angle_y(self):
+        """Angle theta of the bed-parallel y axis to the horizontal at nodes (rad), positive downhill."""
+        return slope_angles(self._solver)[1]

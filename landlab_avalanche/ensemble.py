@@ -232,7 +232,7 @@ def members_of(vary, config):
             grid_axes[key] = values
     if random:
         if not (isinstance(draws, int) and not isinstance(draws, bool) and draws >= 1):
-            raise ValueError(f"vary.members: needed with a distribution (the number of random draws, an integer >= 1)"
+            raise ValueError("vary.members: needed with a distribution (the number of random draws, an integer >= 1)"
                              + ("" if draws is None else f"; got {draws!r}"))
         if not (isinstance(seed, int) and not isinstance(seed, bool) and seed >= 0):
             raise ValueError("vary.seed: needed with a distribution (an integer >= 0, so that the draws repeat)"
@@ -652,7 +652,7 @@ def _tls_security(files):
                                 tls_client_key=os.path.abspath(key), require_encryption=True)
 
 
-def _security_for(scheduler, files, scheduler_name="scheduler"):
+def security_for(scheduler, files, scheduler_name="scheduler"):
     """The Security for ``scheduler`` from ``files`` ({key of TLS_KEYS: (name, path or None)}): None unless tls://.
 
     A tls:// scheduler needs the three files; any of them with another
@@ -673,7 +673,7 @@ def _security_for(scheduler, files, scheduler_name="scheduler"):
     return _tls_security(files)
 
 
-def _check_dashboard(dashboard, scheduler, name="dashboard", scheduler_name="scheduler"):
+def check_dashboard(dashboard, scheduler, name="dashboard", scheduler_name="scheduler"):
     """Refuse a dashboard where there is none to start (not the local cluster), or without bokeh."""
     if not (dashboard is None or isinstance(dashboard, bool) or callable(dashboard)):
         raise ValueError(f"{name}: must be True, False or a function to call with the link, got {dashboard!r}")
@@ -705,7 +705,7 @@ def _check_where(scheduler, security, dashboard):
     elif _is_tls(scheduler):
         raise ValueError(f"security: the tls:// scheduler {scheduler} needs a distributed.Security with its CA and "
                          "this client's certificate and key: security=tls_security(tls_ca_file, tls_cert, tls_key)")
-    _check_dashboard(dashboard, scheduler)
+    check_dashboard(dashboard, scheduler)
 
 
 def _client(scheduler, n_workers, security=None, dashboard=False):
@@ -1018,7 +1018,7 @@ def _dataset(config, members, tally):
 
     from . import io
     from .config import dump_config
-    from .io.recorder import _CF_VERSION
+    from .io.recorder import CF_VERSION
 
     not_run = sum(r is None for r in tally.results)  # an ensemble stopped by a signal: members never finished
     results = [{"error": None, "stop_reason": "not_run"} if r is None else r for r in tally.results]
@@ -1101,7 +1101,7 @@ def _dataset(config, members, tally):
     if crs is not None:
         data["crs"] = ((), np.int32(0), {"crs_wkt": crs, "spatial_ref": crs})
     attrs = {
-        "Conventions": _CF_VERSION,
+        "Conventions": CF_VERSION,
         "title": "landlab_avalanche ensemble",
         "source": "landlab_avalanche AvalancheFlow, landlab_avalanche.ensemble",
         "dem": dem["path"],

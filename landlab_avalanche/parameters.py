@@ -286,6 +286,21 @@ def help_text(name):
     return f"{p.meaning} ({units}default {shown})"
 
 
+def given(name, attribute, convert=None):
+    """A read-only property of the component: the parameter ``name`` as given, stored in ``attribute``.
+
+    Its docstring is the table's meaning and units, written once here.
+    """
+    p = PARAMETERS[name]
+    units = f" ({short_units(p.units)})" if p.kind == "number" else ""
+
+    def get(self):
+        value = getattr(self, attribute)
+        return convert(value) if convert else value
+
+    return property(get, doc=f"{_sentence(p.meaning)}{units}, as given to the constructor.")
+
+
 def toml_value(value):
     """A parameter's value as TOML writes it (``0.01``, ``"coulomb"``, ``false``)."""
     if isinstance(value, bool):

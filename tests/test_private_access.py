@@ -19,17 +19,8 @@ import landlab_avalanche
 
 PACKAGE = pathlib.Path(landlab_avalanche.__file__).parent
 
-#: (file, what it reads) -> why it may stay.  Each entry is in a module that another session owns, to be
-#: replaced there by a public name (issue 23); an entry that no longer matches a read fails the test, so the
-#: list shrinks with the code.
-ALLOWED = {
-    ("cli.py", "ensemble._security_for"):
-        "cli.py and ensemble.py are the lead's: ensemble needs a public name for the TLS security of a cluster",
-    ("cli.py", "ensemble._check_dashboard"):
-        "cli.py and ensemble.py are the lead's: ensemble needs a public name for the dashboard's check",
-    ("ensemble.py", "from .io.recorder import _CF_VERSION"):
-        "ensemble.py is the lead's: io.recorder.CF_VERSION is the public name to import",
-}
+#: (file, what it reads) -> why it may stay: none.  An entry that no longer matches a read fails the test.
+ALLOWED = {}
 
 _ATTRIBUTE_FUNCTIONS = ("getattr", "setattr", "hasattr", "delattr")
 

@@ -16,7 +16,6 @@ from ..fields import (
 
 #: The CF conventions the recorded netCDF files follow (their ``Conventions`` attribute).
 CF_VERSION = "CF-1.8"
-_CF_VERSION = CF_VERSION  # the name ensemble.py imports, until it takes the public one
 
 #: (units, long name) of the variables a recording holds; CF standard names where one exists.
 _VARIABLES = {

@@ -82,11 +82,11 @@ COULOMB, VOELLMY, POULIQUEN_FORTERRE = 0, 1, 2
 class FrictionLaw(NamedTuple):
     """One basal friction law: its code in the compiled kernels and its coefficients.
 
-    ``coefficients`` are ``(keyword, units, lower, upper, transform)``: the
-    keyword of :class:`~landlab_avalanche.AvalancheFlow` that sets it, its
-    units, the open range its values must lie in (``yield_stress``: >= 0),
-    and how the user's value becomes the stored coefficient (``"tan"`` for
-    angles in deg, ``"per_density"`` for stresses, or None).
+    ``coefficients`` are ``(keyword, transform)``: the keyword of
+    :class:`~landlab_avalanche.AvalancheFlow` that sets it (its units and
+    range are in :mod:`landlab_avalanche.parameters`) and how the user's
+    value becomes the stored coefficient (``"tan"`` for angles in deg,
+    ``"per_density"`` for stresses, or None).
     """
 
     code: int
@@ -95,23 +95,12 @@ class FrictionLaw(NamedTuple):
 
 #: The one registry of the friction laws, by name.
 FRICTION_LAWS = {
-    "coulomb": FrictionLaw(COULOMB, (("basal_friction_angle", "deg", 0.0, 90.0, "tan"),)),
-    "voellmy": FrictionLaw(
-        VOELLMY,
-        (
-            ("voellmy_mu", "(-)", 0.0, np.inf, None),
-            ("voellmy_xi", "m/s2", 0.0, np.inf, None),
-            ("yield_stress", "Pa", -1.0, np.inf, "per_density"),
-        ),
-    ),
+    "coulomb": FrictionLaw(COULOMB, (("basal_friction_angle", "tan"),)),
+    "voellmy": FrictionLaw(VOELLMY, (("voellmy_mu", None), ("voellmy_xi", None), ("yield_stress", "per_density"))),
     "pouliquen_forterre": FrictionLaw(
         POULIQUEN_FORTERRE,
-        (
-            ("pouliquen_delta1", "deg", 0.0, 90.0, "tan"),
-            ("pouliquen_delta2", "deg", 0.0, 90.0, "tan"),
-            ("pouliquen_beta", "(-)", 0.0, np.inf, None),
-            ("pouliquen_length", "m", 0.0, np.inf, None),
-        ),
+        (("pouliquen_delta1", "tan"), ("pouliquen_delta2", "tan"), ("pouliquen_beta", None),
+         ("pouliquen_length", None)),
     ),
 }
 
