@@ -13,7 +13,7 @@ import numpy as np
 from ._validation import as_number, real_array, show, warn_if_radians
 from .fields import ERODIBLE_DEPTH, FLOW_DEPTH, TOPOGRAPHY, X_VELOCITY, Y_VELOCITY
 from .parameters import PARAMETERS, short_units
-from .physics.earth_pressure import largest_savage_hutter_k, largest_yield_criterion_k
+from .physics.earth_pressure import EARTH_PRESSURE_LAWS, largest_savage_hutter_k, largest_yield_criterion_k
 from .physics.friction import FRICTION_LAWS
 from .physics.yield_set import yield_set_table
 
@@ -292,7 +292,7 @@ def largest_k(earth_pressure, upsilon, k_min, k_max, upsilon_max, cos2_phi, mu):
         return largest_yield_criterion_k(upsilon, k_min, k_max, upsilon_max)
     if earth_pressure == "savage_hutter":
         return largest_savage_hutter_k(cos2_phi, mu)
-    return 1.0 if earth_pressure == "hydrostatic" else 0.0
+    return EARTH_PRESSURE_LAWS[earth_pressure].k  # a law of constant K
 
 
 def rest_k_range(k_sup, varies):
