@@ -6,7 +6,7 @@ Python ``int`` or ``float``, a NumPy integer or floating scalar (``np.int64``,
 as a number: ``density="2000"`` is a ValueError that shows the string.  So is
 a bool (``True`` is an ``int`` to Python, but never a density or an angle).
 Only the parameters that take one value per node also take a string, as the
-name of a node field (``AvalancheFlow._node_values``).
+name of a node field (:func:`landlab_avalanche._inputs.node_values`).
 
 :func:`finite_positive` and :func:`angle` also take a number written as text:
 they are the checks of the command line (``cli.py``), whose arguments are
@@ -16,10 +16,10 @@ Values that are legal but probably a mistake (an angle in radians, a grid in
 degrees) run, with a ``UserWarning`` from :func:`warn_if_radians` and
 :func:`warn_if_small_cells`.
 """
+import inspect
 import math
 import numbers
 import os
-import sys
 import warnings
 
 import numpy as np
@@ -177,7 +177,7 @@ def angle(name, value):
 
 def warn(message):
     """A UserWarning, shown at the first caller outside this package (the user's line)."""
-    frame = sys._getframe(1)
+    frame = inspect.currentframe().f_back
     level = 2
     while frame is not None and frame.f_code.co_filename.startswith(_PACKAGE_DIR):
         frame = frame.f_back

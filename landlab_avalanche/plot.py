@@ -27,7 +27,32 @@ RELEASE_COLOUR = "#00d5ff"
 
 
 def show_or_save(fig, path, dpi=120):
-    """Save ``fig`` to ``path`` and close it (returns None), or return it."""
+    """Save ``fig`` to ``path`` and close it (returns None), or return it (``path`` None): the end of every map here.
+
+    Parameters
+    ----------
+    fig : matplotlib.figure.Figure
+        The figure.
+    path : str, os.PathLike or None
+        File to save it to (its format from the suffix); None: keep the figure open.
+    dpi : int, optional
+        Resolution of the saved picture.
+
+    Returns
+    -------
+    Figure or None
+
+    Examples
+    --------
+    >>> import matplotlib
+    >>> matplotlib.use("Agg")
+    >>> import matplotlib.pyplot as plt
+    >>> from landlab_avalanche.plot import show_or_save
+    >>> fig = plt.figure()
+    >>> show_or_save(fig, None) is fig
+    True
+    >>> plt.close(fig)
+    """
     import matplotlib.pyplot as plt
 
     if path is None:
@@ -102,7 +127,37 @@ def _release_mask(grid, release):
 
 
 def draw_hillshade(ax, z, closed, dx, dy, extent):
-    """Draw the hillshade of ``z`` and the nodes without data (``closed``, or None) in :data:`NODATA_COLOUR`."""
+    """Draw the hillshade of ``z`` and the nodes without data (``closed``, or None) in :data:`NODATA_COLOUR`.
+
+    Parameters
+    ----------
+    ax : matplotlib.axes.Axes
+        Where to draw.
+    z : ndarray
+        Elevations (m), (rows, cols).
+    closed : ndarray of bool or None
+        The nodes without data, (rows, cols).
+    dx, dy : float
+        Node spacing (m).
+    extent : tuple
+        (left, right, bottom, top) of the picture (m), as ``imshow`` takes it.
+
+    Examples
+    --------
+    >>> import matplotlib
+    >>> matplotlib.use("Agg")
+    >>> import matplotlib.pyplot as plt
+    >>> import numpy as np
+    >>> from landlab_avalanche.plot import draw_hillshade
+    >>> fig, ax = plt.subplots()
+    >>> z = np.add.outer(np.arange(4.0), np.arange(5.0))
+    >>> closed = np.zeros((4, 5), dtype=bool)
+    >>> closed[0, 0] = True
+    >>> draw_hillshade(ax, z, closed, 1.0, 1.0, (0.0, 5.0, 0.0, 4.0))
+    >>> len(ax.images)  # the hillshade and the nodata layer
+    2
+    >>> plt.close(fig)
+    """
     from matplotlib.colors import ListedColormap
 
     shade = hillshade(z, dx, dy, closed)
@@ -588,3 +643,4 @@ def animate(dataset, path, field=FLOW_DEPTH, fps=8, threshold=0.01, vmax=None, d
     movie.save(path, writer=writer, dpi=dpi)
     plt.close(fig)
     return path
+

@@ -230,9 +230,18 @@ def progress_bar(progress, total, measure, start=0.0):
 
 
 def is_terminal(stream):
-    """Whether ``stream`` is a terminal (False for a closed, detached or file-like stream without ``isatty``)."""
+    """Whether ``stream`` is a terminal (False for a closed, detached or file-like stream without ``isatty``).
+
+    Examples
+    --------
+    >>> import io
+    >>> from landlab_avalanche.progress import is_terminal
+    >>> is_terminal(io.StringIO())
+    False
+    """
     isatty = getattr(stream, "isatty", None)
     try:
         return bool(isatty()) if callable(isatty) else False
     except (OSError, ValueError):  # a closed or detached stream
         return False
+

@@ -14,7 +14,8 @@ from ..fields import (
     MAX_SPEED, SPEED, TOPOGRAPHY, X_VELOCITY, Y_VELOCITY,
 )
 
-_CF_VERSION = "CF-1.8"
+#: The CF conventions the recorded netCDF files follow (their ``Conventions`` attribute).
+CF_VERSION = "CF-1.8"
 
 #: (units, long name) of the variables a recording holds; CF standard names where one exists.
 _VARIABLES = {
@@ -412,7 +413,7 @@ class Recorder:
                     target, label = end, (target if abs(target - end) <= tol else None)
                 stopped = False
                 if until_stopped:
-                    flow._run_until(target - now, rule, bar)  # the bar follows every sub-step
+                    flow.run_until(target, rule, bar)  # the bar follows every sub-step
                     stopped = flow.stop_reason != "max_time"
                 else:
                     flow.run_one_step(target - now)
@@ -675,7 +676,7 @@ class Recorder:
         """The fields written once: those the grid has, the erodible depth only if the component entrains."""
         at_node = self._flow.grid.at_node
         return [name for name in _FINAL_FIELDS
-                if name in at_node and (name != ERODIBLE_DEPTH or self._flow._entrains)]
+                if name in at_node and (name != ERODIBLE_DEPTH or self._flow.entrains)]
 
     def _attrs(self, name):
         """CF attributes of the variable ``name`` on (y, x) or (time, y, x)."""
@@ -701,13 +702,13 @@ class Recorder:
     def _file_attrs(self):
         grid = self._flow.grid
         return {
-            "Conventions": _CF_VERSION,
+            "Conventions": CF_VERSION,
             "title": "landlab_avalanche run",
             "source": "landlab_avalanche AvalancheFlow",
             "dx": float(grid.dx),
             "dy": float(grid.dy),
             "density": float(self._flow.density),  # kg/m3: turns kinetic energy into the energy head
-            "g": float(self._flow._g),
+            "g": float(self._flow.g),
         }
 
     def _run_attrs(self):

@@ -58,7 +58,17 @@ LODE_DEPENDENT = ("mohr_coulomb", "matsuoka_nakai", "lade_duncan")
 
 
 def check_criterion(criterion):
-    """Refuse a name that is not one of :data:`YIELD_CRITERIA` (a one-line ValueError naming ``yield_criterion``)."""
+    """Refuse a name that is not one of :data:`YIELD_CRITERIA` (a one-line ValueError naming ``yield_criterion``).
+
+    Examples
+    --------
+    >>> from landlab_avalanche.physics.yield_criteria import check_criterion
+    >>> check_criterion("mohr_coulomb")
+    >>> check_criterion("tresca")
+    Traceback (most recent call last):
+    ...
+    ValueError: yield_criterion: unknown criterion 'tresca'; valid criteria are drucker_prager_compression, drucker_prager_extension, drucker_prager_plane_strain, mohr_coulomb, matsuoka_nakai, lade_duncan
+    """
     if criterion not in YIELD_CRITERIA:
         raise ValueError(
             f"yield_criterion: unknown criterion {show(criterion)}; "
