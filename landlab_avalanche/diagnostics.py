@@ -110,9 +110,9 @@ def centre_of_mass(solver, x, y, z):
 
 
 def kinetic_energy(solver, density):
-    """Kinetic energy of the core cells (J): the sum of rho H |u|^2 / 2 x cell area, ``density`` rho (kg/m3).
+    """Kinetic energy of the core cells (J): the sum of ``rho H |u|^2 / 2`` x cell area, ``density`` rho (kg/m3).
 
-    |u| is the full bed-parallel speed (with its vertical component on a
+    ``|u|`` is the full bed-parallel speed (with its vertical component on a
     slope).  The sum runs over the solver's wet region only.
 
     Examples
@@ -243,7 +243,7 @@ class Diagnostics:
 
     @property
     def kinetic_energy(self):
-        """Kinetic energy of the flow, sum of rho h |u|^2 / 2 x bed area (J)."""
+        """Kinetic energy of the flow, sum of ``rho h |u|^2 / 2`` x bed area (J)."""
         return kinetic_energy(self._solver, self._density)
 
     @property
