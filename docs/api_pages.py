@@ -13,6 +13,7 @@ in the reference without editing the docs.
 import importlib
 import inspect
 import pathlib
+import pkgutil
 
 from sphinx.pycode import ModuleAnalyzer
 
@@ -21,6 +22,8 @@ SECTIONS = [
     ("The package", [
         "landlab_avalanche",
         "landlab_avalanche.component",
+        "landlab_avalanche.diagnostics",
+        "landlab_avalanche.saved_state",
         "landlab_avalanche.coupling",
         "landlab_avalanche.fields",
     ]),
@@ -94,6 +97,16 @@ def _importable(names):
     return found
 
 
+def _unlisted():
+    """Public modules of the package that no section lists (a module added since): they still get a page."""
+    import landlab_avalanche
+
+    listed = {m for _, ms in SECTIONS for m in ms} | set(KERNEL_MODULES)
+    names = [info.name for info in pkgutil.walk_packages(landlab_avalanche.__path__, "landlab_avalanche.")
+             if info.name not in listed and not any(part.startswith("_") for part in info.name.split("."))]
+    return _importable(sorted(names))
+
+
 def _attribute_docs(module):
     try:
         analyzer = ModuleAnalyzer.for_module(module.__name__)
@@ -146,10 +159,18 @@ def _page_name(module_name):
 
 
 def write_pages(outdir):
-    """Write ``outdir/index.rst`` and one page per module; returns the paths written."""
+    """Write ``outdir/index.rst`` and one page per module.
+
+    Returns the documented names of the classes that inherit from another
+    class of the package (AvalancheFlow from its mixins): their pages show the
+    members they inherit from those, not those of Landlab's ``Component``.
+    """
     outdir = pathlib.Path(outdir)
     outdir.mkdir(parents=True, exist_ok=True)
     sections = [(title, _importable(names)) for title, names in SECTIONS]
+    others = _unlisted()
+    if others:
+        sections.append(("Other modules", others))
     modules = [m for _, ms in sections for m in ms]
     # the shortest public path of every object
     where = {}
@@ -160,7 +181,7 @@ def write_pages(outdir):
     for module in modules:
         for name, text in _attribute_docs(module).items():
             docs_of.setdefault(id(getattr(module, name, None)), text)
-    written, stubs = [], set()
+    written, stubs, with_package_bases = [], set(), []
     for module in modules:
         title = module.__name__
         lines = [title, "=" * len(title), "", f".. automodule:: {module.__name__}", "   :no-members:", ""]
@@ -172,6 +193,9 @@ def write_pages(outdir):
             (own[kind] if documented == full else elsewhere).append((name, obj, kind, documented))
             if documented == full and kind != "data":
                 stubs.add(f"{full}.rst")
+            if documented == full and kind == "class" and any(
+                    base.__module__.startswith("landlab_avalanche") for base in obj.__mro__[1:]):
+                with_package_bases.append(full)
         for kind, heading in (("class", "Classes"), ("function", "Functions")):
             if own[kind]:
                 lines += [heading, "-" * len(heading), "", ".. autosummary::", "   :toctree: generated",
@@ -235,4 +259,4 @@ def write_pages(outdir):
     for stale in (outdir / "generated").glob("*.rst"):
         if stale.name not in stubs:
             stale.unlink()
-    return written
+    return with_package_bases

@@ -73,7 +73,7 @@ def _parameter_reference():
     return reference_markdown()
 
 
-api_pages.write_pages(DOCS / "api")
+WITH_PACKAGE_BASES = api_pages.write_pages(DOCS / "api")
 notebook_runs.copy_notebooks()
 _write_if_changed(GENERATED / "cli_help.md", _cli_help())
 _write_if_changed(GENERATED / "parameters.md", _parameter_reference())
@@ -113,6 +113,7 @@ nb_merge_streams = True
 # --- API reference ---------------------------------------------------------
 autosummary_generate = True
 autosummary_imported_members = False
+autosummary_context = {"with_package_bases": WITH_PACKAGE_BASES}  # see _templates/autosummary/class.rst
 autodoc_default_options = {"member-order": "bysource"}
 autodoc_typehints = "none"
 numpydoc_show_class_members = False
