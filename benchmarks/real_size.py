@@ -26,7 +26,7 @@ the DEM's range of elevations unless ``--min-elevation`` says otherwise.
 Each of ``--repeats`` rounds runs the case twice from a fresh component:
 once as it is, once with timers (the best wall of each is kept). The timers
 replace, for that run only, every kernel the solver module
-(``numerics.solver``) and the component module call (the module-level names
+(``numerics.solver``), the component module and its diagnostics module call (the module-level names
 they import from ``numerics``), and the solver's ``track`` and ``substep``,
 by wrappers that add their ``time.perf_counter`` time to an accumulator; a
 nested call's time is its own, not its caller's (``substep``'s row is the
@@ -237,7 +237,11 @@ class Profile:
             module = None
         from landlab_avalanche import component
 
-        for mod, label in ((module, ""), (component, "component: ")):
+        try:  # the component's diagnostics (volumes, energy) moved to their own module
+            from landlab_avalanche import diagnostics
+        except ImportError:
+            diagnostics = None
+        for mod, label in ((module, ""), (component, "component: "), (diagnostics, "diagnostics: ")):
             if mod is None:
                 continue
             for name, fn in _numerics_callables(mod).items():
