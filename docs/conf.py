@@ -15,7 +15,6 @@ code (all git-ignored):
 import inspect
 import os
 import pathlib
-import re
 import sys
 
 DOCS = pathlib.Path(__file__).resolve().parent
@@ -68,9 +67,10 @@ def _cli_help():
 
 def _parameter_reference():
     """Every keyword of AvalancheFlow and every table and key of a run file, from the package's table."""
+    from landlab_avalanche.config import run_file_markdown
     from landlab_avalanche.parameters import reference_markdown
 
-    return reference_markdown()
+    return reference_markdown() + "\n" + run_file_markdown()
 
 
 WITH_PACKAGE_BASES = api_pages.write_pages(DOCS / "api")
@@ -120,34 +120,6 @@ numpydoc_show_class_members = False
 numpydoc_class_members_toctree = False
 numpydoc_xref_param_type = False
 
-# Docstrings of files that others are editing now (the lead fixes their text) write |u| as plain
-# text, which reST reads as a substitution reference: a warning. For these objects only, pipes
-# outside inline literals and literal blocks are escaped before the docstring is parsed (shown
-# as written). Remove an entry when its docstrings are fixed; every other docstring is parsed
-# as it is.
-ESCAPE_PIPES_IN = ("landlab_avalanche.AvalancheFlow", "landlab_avalanche.component")
-
-
-def _escape_pipes(line):
-    parts = re.split(r"(``.*?``)", line)
-    return "".join(p if p.startswith("``") else re.sub(r"(?<!\\)\|", r"\\|", p) for p in parts)
-
-
-def _escape_plain_pipes(app, what, name, obj, options, lines):
-    if not name.startswith(ESCAPE_PIPES_IN):
-        return
-    literal_indent = None  # the indentation of the paragraph that opened a literal block
-    for i, line in enumerate(lines):
-        indent = len(line) - len(line.lstrip())
-        if literal_indent is not None:
-            if not line.strip() or indent > literal_indent:
-                continue
-            literal_indent = None
-        lines[i] = _escape_pipes(line)
-        if line.rstrip().endswith("::"):
-            literal_indent = indent
-
-
 def _constructor_signature(app, what, name, obj, options, signature, return_annotation):
     """A Landlab component's signature is its ``__init__``'s: ``Component.__new__(cls, *args, **kwds)`` hides it."""
     if what == "class" and signature == "(*args, **kwds)" and "__init__" in vars(obj):
@@ -157,7 +129,6 @@ def _constructor_signature(app, what, name, obj, options, signature, return_anno
 
 
 def setup(app):
-    app.connect("autodoc-process-docstring", _escape_plain_pipes, priority=400)
     app.connect("autodoc-process-signature", _constructor_signature)
 
 

@@ -539,7 +539,7 @@ def _ensemble_where(args, settings):
 
         def dashboard(link):
             print(f"landlab-avalanche ensemble: dashboard {link} (listening on 127.0.0.1 only; from another "
-                  "machine through an SSH tunnel, see the README)", file=sys.stderr, flush=True)
+                  "machine through an SSH tunnel, see the documentation's Ensembles page)", file=sys.stderr, flush=True)
 
     return {"scheduler": scheduler, "n_workers": pick("workers")[1], "security": security,
             "dashboard": dashboard or False}

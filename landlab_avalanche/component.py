@@ -66,7 +66,7 @@ class AvalancheFlow(Diagnostics, SavedState, Component):
     volume that leaves is counted in :attr:`volume_out`.
 
     Besides the state, the component keeps peak fields (thickness, speed,
-    dynamic pressure rho |u|^2) and the first-arrival time
+    dynamic pressure ``rho |u|^2``) and the first-arrival time
     ``avalanche__arrival_time`` (s, NaN where the flow never came), all
     counted where the flow is at least ``peak_threshold`` thick.  The
     kernels work on the wet region plus a halo of three cells, so the cost

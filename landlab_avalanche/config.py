@@ -97,6 +97,30 @@ def key_choices(table, key):
     return _CHOICES.get((table, key))
 
 
+def run_file_markdown():
+    """The reference of a run file's fixed tables, in Markdown (headings from level 2): each key's default and meaning.
+
+    The ``[physics]`` table takes the keywords of the parameter table
+    (:func:`landlab_avalanche.parameters.reference_markdown`).
+    """
+    kinds = {"path": "an existing file", "out": "a directory to write", "file": "a file name", "str": "text",
+             "number": "a number > 0", "real": "a number", "fraction": "a number in [0, 1)",
+             "count": "an integer >= 0", "bool": "true or false", "number_or_path": "a number or a file",
+             "slope": "a table: min_angle, max_angle (deg), min_elevation, max_elevation (m)"}
+    lines = ["## The tables of a run file", "",
+             "Paths are relative to the run file's directory; `[physics]` takes the keywords above. "
+             "Exactly one of the `[release]` keys `polygons`, `raster`, `mask`, `slope` is given.", ""]
+    for table, keys in _TABLES.items():
+        lines += [f"### `[{table}]`", "", "| key | default | value | meaning |", "|---|---|---|---|"]
+        for key, (kind, default, meaning) in keys.items():
+            shown = "required" if default is _REQUIRED else "" if default is None else f"`{_toml_value(default)}`"
+            choices = _CHOICES.get((table, key))
+            value = "one of " + ", ".join(f"`{c}`" for c in choices) if choices else kinds[kind]
+            lines.append(f"| `{key}` | {shown} | {value} | {meaning} |")
+        lines.append("")
+    return "\n".join(lines)
+
+
 def _is_number(value):
     return isinstance(value, (int, float)) and not isinstance(value, bool)
 

@@ -81,7 +81,7 @@ _DETAILS = {
     "yield_criterion": "See :mod:`landlab_avalanche.physics.yield_criteria`.",
     "earth_pressure": "See :data:`landlab_avalanche.physics.earth_pressure.EARTH_PRESSURE_LAWS`. From a yield criterion (the model of Fei et al. 2016), the classical Savage-Hutter "
                       "active/passive values, K = 1, or K = 0 (no lateral pressure).",
-    "density": "Used for the dynamic pressure rho |u|^2 and the kinetic energy.",
+    "density": "Used for the dynamic pressure ``rho |u|^2`` and the kinetic energy.",
     "cfl": "The wave speed of a cell is ``|u| + sqrt(K g_z h)``: K = 1 when the stress is solved implicitly "
            "on the law's yield set (the default: only the explicit K = 1 flux stage is bound by the CFL "
            "condition), else the largest value the law can reach (its passive value), since an explicit K "
@@ -90,12 +90,12 @@ _DETAILS = {
              "the raw ratio unbounded); the yield set's eigenvalues are clipped likewise.",
     "peak_threshold": "Thin films (the margins of a flow and the numerically smeared tail it leaves) would "
                       "otherwise set the peak speed and pressure.",
-    "basal_friction": "Coulomb with ``basal_friction_angle``; Voellmy tau_b = mu rho g_n h + rho g |u|^2 / xi "
-                      "+ tau_0; Pouliquen-Forterre mu(h, Fr) rising from tan(delta_1) to tan(delta_2) (see "
+    "basal_friction": "Coulomb with ``basal_friction_angle``; Voellmy ``tau_b = mu rho g_n h + rho g |u|^2 / xi "
+                      "+ tau_0``; Pouliquen-Forterre mu(h, Fr) rising from tan(delta_1) to tan(delta_2) (see "
                       ":mod:`landlab_avalanche.physics.friction`).",
     "yield_stress": "Holds a layer thinner than tau_0 / (rho g (sin b - mu cos b)) at rest.",
     "pouliquen_length": "The h_stop scale: 0.65 mm for glass beads in the laboratory, metres for natural debris.",
-    "curvature": "Adds the centrifugal load kappa |u|^2 of bed curvature along the flow to the bed-normal "
+    "curvature": "Adds the centrifugal load ``kappa |u|^2`` of bed curvature along the flow to the bed-normal "
                  "load g cos(beta) that friction acts on.",
     "entrainment_coefficient": "The flow erodes the bed-normal thickness ``avalanche__erodible_depth`` at the "
                                "rate ``k_e |u|`` (m/s), never more than is there; the entrained mass joins "
@@ -156,7 +156,7 @@ PARAMETERS = {p.name: p for p in (
        meaning="Pouliquen-Forterre length L of the grains"),
     _p("curvature", False, "bool", meaning="centrifugal load of the bed's curvature in the basal friction"),
     _p("entrainment_coefficient", 0.0, "number", "1", 0.0, INF, bounds="[)", per_node=True,
-       meaning="entrainment coefficient k_e: the bed erodes at k_e |u|; needs the erodible depth, 0 turns it off"),
+       meaning="entrainment coefficient k_e: the bed erodes at k_e times the speed; needs the erodible depth, 0 turns it off"),
     _p("cohesion", 0.0, "number", "Pa", 0.0, INF, bounds="[)",
        meaning="cohesion of the yield criterion, only with stress_solve capped"),
     _p("upsilon_max", 0.95, "number", "1", 0.0, 1.0, bounds="(]",

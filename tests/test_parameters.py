@@ -146,3 +146,17 @@ def test_the_reference_lists_every_keyword_once():
         assert len(rows) == 1, p.name
         assert (p.units or "") in rows[0] and p.allowed in rows[0]
     assert np.all([f"- `{p.name}`: {p.meaning}" in text for p in PARAMETERS.values()])
+
+
+def test_the_run_file_reference_lists_every_key_of_the_template():
+    from landlab_avalanche.config import run_file_markdown
+
+    text, table = run_file_markdown(), None
+    for line in EXAMPLE.splitlines():
+        heading = re.match(r"^\[(\w+)\]", line)
+        key = re.match(r"^(?:# )?(\w+) = ", line)
+        if heading:
+            table = heading.group(1)
+            assert table == "physics" or f"### `[{table}]`" in text, table
+        elif key and table != "physics":
+            assert f"| `{key.group(1)}` |" in text, (table, key.group(1))

@@ -44,7 +44,7 @@ cdef enum:
 #: from the last impulses; the shear traction is exchanged; which parts of the traction may drive
 #: their relative motion where the law says so (1: normal, 2: tangential; never reversed either way).
 #: (Shear driving, 2, gives the smallest rotation dependence but fails the shock and rest tests;
-#: README, verification.)  Read at each call (Python level).
+#: the documentation's verification page.)  Read at each call (Python level).
 EXCHANGE_SWEEPS = 0  # opt-in: 8 solves the yield criterion's faces (benchmarks/exchange_solve.py measures it)
 EXCHANGE_TRIAL = True
 EXCHANGE_WARM = True
