@@ -4,11 +4,13 @@ from .dem import get_crs_wkt, load_dem, read_raster_values, set_crs_wkt
 from .rasters import write_peak_rasters, write_raster
 from .recorder import Recorder
 from .release import (
-    nodes_in_polygon, raster_on_grid, release_from_mask, release_from_polygons, release_from_raster, release_from_slope,
+    erodible_depth_from_polygons, nodes_in_polygon, raster_on_grid, release_from_mask, release_from_polygons,
+    release_from_raster, release_from_slope,
 )
 
 __all__ = [
     "Recorder",
+    "erodible_depth_from_polygons",
     "get_crs_wkt",
     "load_dem",
     "nodes_in_polygon",

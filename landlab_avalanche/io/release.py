@@ -8,9 +8,10 @@ import numpy as np
 
 from landlab_avalanche._validation import as_number, show
 from landlab_avalanche.io.dem import read_raster_values
-from ..fields import FLOW_DEPTH, TOPOGRAPHY
+from ..fields import ERODIBLE_DEPTH, FLOW_DEPTH, TOPOGRAPHY
 
 __all__ = [
+    "erodible_depth_from_polygons",
     "nodes_in_polygon",
     "raster_on_grid",
     "release_from_mask",
@@ -548,49 +549,173 @@ def nodes_in_polygon(grid, rings):
 
 _POLYGON_TYPES = (5, 15, 25)  # POLYGON, POLYGONZ, POLYGONM
 _NULL_TYPE = 0
+#: What a shapefile of another shape type holds, for the error that refuses it.
+_SHAPE_KINDS = {0: "null shapes", 1: "points", 11: "points", 21: "points", 3: "polylines", 13: "polylines",
+                23: "polylines", 8: "multipoints", 18: "multipoints", 28: "multipoints", 31: "multipatches"}
 
 
-def _read_polygons(shapefile_path, thickness_field, thickness):
+def _read_polygons(shapefile_path, value_field, value, *, path_name="shapefile_path",
+                   field_name="thickness_field", value_name="thickness"):
+    """The polygons of a shapefile: its .shp path and [(index, rings, value (m), bbox)], null shapes left out.
+
+    ``value`` (a number) is every polygon's value; without it each polygon's
+    attribute ``value_field``. The errors name the caller's arguments
+    (``path_name``, ``field_name``, ``value_name``).
+    """
     import shapefile
 
     path = pathlib.Path(shapefile_path)
     shp = path if path.suffix.lower() == ".shp" else path.with_name(path.name + ".shp")
     if not shp.is_file():
-        raise FileNotFoundError(f"shapefile_path: no such shapefile {str(shp)!r}")
+        raise FileNotFoundError(f"{path_name}: no such shapefile {str(shp)!r}")
     polygons = []
     with shapefile.Reader(str(shp)) as reader:
         if reader.shapeType not in _POLYGON_TYPES:
+            kind = _SHAPE_KINDS.get(reader.shapeType, "other shapes")
             raise ValueError(
-                f"shapefile_path: {str(shp)!r} holds shape type {reader.shapeType} "
-                "(need polygons: type 5, 15 or 25)"
+                f"{path_name}: {str(shp)!r} must hold polygons, got {kind} "
+                f"(shape type {reader.shapeType}; need polygons: type 5, 15 or 25)"
             )
         for index, item in enumerate(reader.iterShapeRecords()):
             shape, record = item.shape, item.record
             if shape.shapeType == _NULL_TYPE or not shape.points:
                 continue
-            if thickness is not None:
-                value = as_number("thickness", thickness, "m")
+            if value is not None:
+                number = as_number(value_name, value, "m")
             else:
                 attrs = record.as_dict()
-                if thickness_field not in attrs:
+                if value_field not in attrs:
                     raise ValueError(
-                        f"thickness_field: {thickness_field!r} is not an attribute of {str(shp)!r} "
-                        f"(attributes: {sorted(attrs)}); name the field or pass thickness="
+                        f"{field_name}: {value_field!r} is not an attribute of {str(shp)!r} "
+                        f"(attributes: {sorted(attrs)}); name the field or pass {value_name}="
                     )
-                value = attrs[thickness_field]
-            raw = value
+                number = attrs[value_field]
+            raw = number
             try:
-                value = float(value)
+                number = float(number)
             except (TypeError, ValueError):
-                value = math.nan
-            if not (math.isfinite(value) and value >= 0.0):
-                what = "thickness" if thickness is not None else f"thickness_field {thickness_field!r} of polygon {index}"
+                number = math.nan
+            if not (math.isfinite(number) and number >= 0.0):
+                what = value_name if value is not None else f"{field_name} {value_field!r} of polygon {index}"
                 raise ValueError(f"{what}: must be a finite number >= 0 m (got {show(raw)})")
             points = np.asarray(shape.points, dtype=float)
             parts = list(shape.parts) + [len(points)]
             rings = [points[a:b] for a, b in itertools.pairwise(parts) if b - a >= 3]
-            polygons.append((index, rings, value, tuple(shape.bbox)))
+            polygons.append((index, rings, number, tuple(shape.bbox)))
     return shp, polygons
+
+
+def _paint(grid, shp, polygons, path_name, what):
+    """The node array of the polygons' values (0 outside) and the mask of the nodes they cover.
+
+    Overlapping polygons must give the same value (``what`` names it in the error).
+    """
+    depth = np.zeros(grid.number_of_nodes)
+    owner = np.full(grid.number_of_nodes, -1)
+    for index, rings, value, _ in polygons:
+        inside = nodes_in_polygon(grid, rings)
+        clash = inside & (owner >= 0) & (depth != value)
+        if clash.any():
+            node = int(np.flatnonzero(clash)[0])
+            raise ValueError(
+                f"{path_name}: polygons {owner[node]} and {index} of {str(shp)!r} overlap "
+                f"(e.g. at node {node}) with different {what} ({depth[node]} m and {value} m)"
+            )
+        depth[inside] = value
+        owner[inside] = np.where(owner[inside] >= 0, owner[inside], index)
+    return depth, owner >= 0
+
+
+def erodible_depth_from_polygons(grid, path, *, depth=None, depth_field="thickness", out=ERODIBLE_DEPTH):
+    """The erodible bed of entrainment: each polygon of a shapefile with its depth, 0 outside the polygons.
+
+    A node takes the depth of the polygon it lies in (the even-odd rule over
+    the polygon's parts, so holes are honoured: :func:`nodes_in_polygon`).
+    The depth is the bed-normal thickness of the layer the flow can erode
+    (m), what ``avalanche__erodible_depth`` holds and what AvaFrame's
+    entrainment areas (``Inputs/ENT``) give in their ``thickness`` attribute.
+    The polygons must be in the grid's coordinates (no reprojection is
+    done); where they overlap they must give the same depth.
+
+    Parameters
+    ----------
+    grid : RasterModelGrid
+        Grid the erodible bed goes on.
+    path : str or path-like
+        The ``.shp`` file (or its name without extension) of a polygon
+        shapefile, read with pyshp.
+    depth : float, optional
+        One depth (m) for every polygon, instead of the attribute.
+    depth_field : str, optional
+        Attribute holding each polygon's erodible depth (m); default
+        ``"thickness"``, AvaFrame's name.
+    out : str or None, optional
+        Node field that receives the depth (created or overwritten, float64);
+        ``None`` leaves the grid unchanged.
+
+    Returns
+    -------
+    ndarray of float
+        Erodible depth (m) at every node (a new array).
+
+    Raises
+    ------
+    FileNotFoundError
+        If the shapefile does not exist.
+    ValueError
+        If it holds no polygons (points, polylines, or none at all), the
+        attribute is missing or a depth is not a finite number >= 0, two
+        overlapping polygons disagree, or a polygon covers no node of the
+        grid that has data (it lies outside the DEM, on its nodata, or in
+        another coordinate system).
+
+    Examples
+    --------
+    >>> import pathlib, tempfile
+    >>> import shapefile
+    >>> from landlab import RasterModelGrid
+    >>> from landlab_avalanche.io.release import erodible_depth_from_polygons
+    >>> grid = RasterModelGrid((4, 5), xy_spacing=10.0)
+    >>> with tempfile.TemporaryDirectory() as tmp:
+    ...     path = pathlib.Path(tmp) / "ent.shp"
+    ...     with shapefile.Writer(str(path), shapeType=shapefile.POLYGON) as w:
+    ...         w.field("thickness", "N", decimal=2)
+    ...         w.poly([[(5, 5), (5, 25), (25, 25), (25, 5), (5, 5)]])
+    ...         w.record(0.3)
+    ...     erodible = erodible_depth_from_polygons(grid, path)
+    >>> erodible.reshape(grid.shape)
+    array([[0. , 0. , 0. , 0. , 0. ],
+           [0. , 0.3, 0.3, 0. , 0. ],
+           [0. , 0.3, 0.3, 0. , 0. ],
+           [0. , 0. , 0. , 0. , 0. ]])
+    >>> grid.at_node["avalanche__erodible_depth"].max()
+    np.float64(0.3)
+    """
+    if depth is None and (not isinstance(depth_field, str) or not depth_field):
+        raise ValueError(f"depth_field: must be an attribute name (got {show(depth_field)})")
+    if depth is not None:
+        depth = as_number("depth", depth, "m")
+        if not (math.isfinite(depth) and depth >= 0.0):
+            raise ValueError(f"depth: must be a finite number >= 0 m (got {show(depth)})")
+    if out is not None and (not isinstance(out, str) or not out):
+        raise ValueError(f"out: must be a node field name or None (got {show(out)})")
+    shp, polygons = _read_polygons(path, depth_field, depth, path_name="path", field_name="depth_field",
+                                   value_name="depth")
+    if not polygons:
+        raise ValueError(f"path: {str(shp)!r} holds no polygons")
+    data = np.asarray(grid.status_at_node) != grid.BC_NODE_IS_CLOSED
+    x, y = grid.x_of_node, grid.y_of_node
+    for index, rings, _, bbox in polygons:
+        if not (nodes_in_polygon(grid, rings) & data).any():
+            raise ValueError(
+                f"path: polygon {index} of {str(shp)!r} lies wholly outside the DEM: it covers no node with "
+                f"data (polygon extent {tuple(float(b) for b in bbox)}, grid nodes span x {x.min()}..{x.max()}, "
+                f"y {y.min()}..{y.max()}); check that both use the same coordinate system"
+            )
+    values, _ = _paint(grid, shp, polygons, "path", "depths")
+    if out is not None:
+        grid.add_field(out, values.copy(), at="node", clobber=True)
+    return values
 
 
 def release_from_polygons(
@@ -689,20 +814,7 @@ def release_from_polygons(
     if thickness is None and (not isinstance(thickness_field, str) or not thickness_field):
         raise ValueError(f"thickness_field: must be an attribute name (got {show(thickness_field)})")
     shp, polygons = _read_polygons(shapefile_path, thickness_field, thickness)
-    depth = np.zeros(grid.number_of_nodes)
-    owner = np.full(grid.number_of_nodes, -1)
-    for index, rings, value, _ in polygons:
-        inside = nodes_in_polygon(grid, rings)
-        clash = inside & (owner >= 0) & (depth != value)
-        if clash.any():
-            node = int(np.flatnonzero(clash)[0])
-            raise ValueError(
-                f"shapefile_path: polygons {owner[node]} and {index} of {str(shp)!r} overlap "
-                f"(e.g. at node {node}) with different thickness ({depth[node]} m and {value} m)"
-            )
-        depth[inside] = value
-        owner[inside] = np.where(owner[inside] >= 0, owner[inside], index)
-    released = owner >= 0
+    depth, released = _paint(grid, shp, polygons, "shapefile_path", "thickness")
     if not released.any():
         if polygons:
             bbox = np.array([p[3] for p in polygons])
