@@ -8,7 +8,7 @@ from landlab_avalanche._validation import as_number, show
 from landlab_avalanche.io.dem import get_crs_wkt, import_rasterio
 from ..fields import ARRIVAL_TIME, MAX_FLOW_DEPTH, MAX_PRESSURE, MAX_SPEED
 
-__all__ = ["PEAK_RASTERS", "write_peak_rasters", "write_raster"]
+__all__ = ["AVAFRAME_PEAKS", "PEAK_RASTERS", "write_avaframe_peaks", "write_peak_rasters", "write_raster"]
 
 _WRITE_FORMATS = {".asc": "asc", ".tif": "tif", ".tiff": "tif"}
 _FMT_ALIASES = {"asc": "asc", "esri_ascii": "asc", "tif": "tif", "tiff": "tif", "geotiff": "tif"}
@@ -21,6 +21,13 @@ PEAK_RASTERS = (
     (ARRIVAL_TIME, "arrival_time_s", 1.0),
 )
 _OPTIONAL_PEAKS = (ARRIVAL_TIME,)
+#: Peak fields written by :func:`write_avaframe_peaks` under the result types of AvaFrame's names:
+#: (field, result type, scale to file units): peak pressure (kPa), flow thickness (m), flow velocity (m/s).
+AVAFRAME_PEAKS = (
+    (MAX_PRESSURE, "ppr", 1.0e-3),
+    (MAX_FLOW_DEPTH, "pft", 1.0),
+    (MAX_SPEED, "pfv", 1.0),
+)
 
 
 def _write_format(path, fmt):
@@ -278,6 +285,77 @@ def write_peak_rasters(grid, directory, *, fmt="asc", prefix=""):
         if field not in grid.at_node:
             continue
         path = directory / f"{prefix}{stem}.{kind}"
-        values = np.where(grid.status_at_node == grid.BC_NODE_IS_CLOSED, np.nan, grid.at_node[field])
-        paths.append(write_raster(grid, values, path, fmt=kind, scale=scale))  # closed (nodata) nodes: nodata
+        paths.append(write_raster(grid, _peak_values(grid, field), path, fmt=kind, scale=scale))
     return paths
+
+
+def _peak_values(grid, field):
+    """A peak field as written: closed nodes (walls, the DEM's nodata) NaN, so nodata in the file."""
+    return np.where(grid.status_at_node == grid.BC_NODE_IS_CLOSED, np.nan, grid.at_node[field])
+
+
+def write_avaframe_peaks(grid, directory, simulation_name, *, fmt="asc"):
+    """Write the peak fields of a run under the names AvaFrame's analysis tools read.
+
+    Files (in `directory`, created if needed; existing files are
+    overwritten), with ``<ext>`` ``asc`` or ``tif``:
+
+    * ``<simulation_name>_ppr.<ext>``: peak pressure, kPa (``avalanche__max_pressure`` / 1000);
+    * ``<simulation_name>_pft.<ext>``: peak flow thickness, m (``avalanche__max_flow_depth``);
+    * ``<simulation_name>_pfv.<ext>``: peak flow velocity, m/s (``avalanche__max_speed``).
+
+    The values are those :func:`write_peak_rasters` writes
+    (``max_pressure_kpa``, ``max_flow_depth_m``, ``max_speed_m_per_s``),
+    closed nodes as nodata. AvaFrame's tools split the name at its
+    underscores: ``<release>_<hash>_<simulation type>_<model type>``, as
+    :func:`landlab_avalanche.io.case.simulation_name` makes it.
+
+    Parameters
+    ----------
+    grid : RasterModelGrid
+        Grid on which AvalancheFlow has run.
+    directory : str or path-like
+        Output directory, ``<case>/Outputs/<module>/peakFiles`` in AvaFrame's layout.
+    simulation_name : str
+        The name before the result type.
+    fmt : {'asc', 'tif'}, optional
+        ESRI ASCII or GeoTIFF (needs rasterio).
+
+    Returns
+    -------
+    list of pathlib.Path
+        The files written, in the order above.
+
+    Examples
+    --------
+    >>> import tempfile
+    >>> from landlab import RasterModelGrid
+    >>> from landlab_avalanche.io.rasters import write_avaframe_peaks
+    >>> grid = RasterModelGrid((3, 3), xy_spacing=5.0)
+    >>> _ = grid.add_ones("avalanche__max_flow_depth", at="node")
+    >>> _ = grid.add_full("avalanche__max_speed", 2.0, at="node")
+    >>> _ = grid.add_full("avalanche__max_pressure", 8000.0, at="node")
+    >>> with tempfile.TemporaryDirectory() as tmp:
+    ...     paths = write_avaframe_peaks(grid, tmp, "relA_0123456789_null_dfa")
+    ...     names = [p.name for p in paths]
+    ...     ppr = paths[0].read_text().splitlines()[-1]
+    >>> names
+    ['relA_0123456789_null_dfa_ppr.asc', 'relA_0123456789_null_dfa_pft.asc', 'relA_0123456789_null_dfa_pfv.asc']
+    >>> ppr
+    '8 8 8'
+    """
+    key = str(fmt).lower().lstrip(".")
+    if key not in _FMT_ALIASES:
+        raise ValueError(f"fmt: must be 'asc' (ESRI ASCII) or 'tif' (GeoTIFF) (got {show(fmt)})")
+    kind = _FMT_ALIASES[key]
+    if not isinstance(simulation_name, str) or not simulation_name or any(c in simulation_name for c in "/\\"):
+        raise ValueError(f"simulation_name: must be a file name without directories (got {show(simulation_name)})")
+    missing = [f for f, _, _ in AVAFRAME_PEAKS if f not in grid.at_node]
+    if missing:
+        raise ValueError(
+            f"grid: missing peak field(s) {missing}; run AvalancheFlow on this grid before writing peak rasters"
+        )
+    directory = pathlib.Path(directory)
+    directory.mkdir(parents=True, exist_ok=True)
+    return [write_raster(grid, _peak_values(grid, field), directory / f"{simulation_name}_{result}.{kind}",
+                         fmt=kind, scale=scale) for field, result, scale in AVAFRAME_PEAKS]
