@@ -115,12 +115,27 @@ def build_parser():
             "thickness raster, a mask raster (--release-mask) or a slope rule (--release-slope), run "
             "AvalancheFlow until the flow stops, and write OUT/run.nc (time slices, peaks, arrival time, "
             "deposit, mass log), the peak fields as rasters in the DEM's format and OUT/config_used.toml "
-            "(the complete configuration, to repeat the run). Options given with a run file override it."
+            "(the complete configuration, to repeat the run). Or `run --case DIR [CONFIG.toml]`: the DEM, "
+            "release and entrainment polygons of a case folder in AvaFrame's layout, the rest from the run "
+            "file and the options. Options given with a run file override it."
         ),
     )
-    run.add_argument("inputs", nargs="+", metavar="INPUT",
+    run.add_argument("inputs", nargs="*", metavar="INPUT",
                      help="CONFIG.toml (a run file), or DEM [RELEASE]: a DEM file (.asc, .nc, .tif) and a release: polygons (.shp) or a "
-                          "raster (.asc, .nc, .tif) of thickness (or of a mask, with --release-mask)")
+                          "raster (.asc, .nc, .tif) of thickness (or of a mask, with --release-mask); with --case, "
+                          "nothing or CONFIG.toml")
+    c = run.add_argument_group("case folder (AvaFrame's layout)")
+    c.add_argument("--case", default=None, metavar="DIR",
+                   help="run the case folder DIR: the DEM in DIR/Inputs (one .asc or .tif), the release polygons of "
+                        "DIR/Inputs/REL/*.shp (attribute 'thickness', m, normal to the bed unless --thickness-measured "
+                        "says otherwise), the entrainment polygons of DIR/Inputs/ENT/*.shp (attribute 'thickness', m), "
+                        "if any; results in DIR/Outputs/landlab_avalanche (unless --out), and the peaks again as "
+                        "DIR/Outputs/landlab_avalanche/peakFiles/<release>_<id>_<type>_dfa_ppr/_pft/_pfv")
+    c.add_argument("--release", default=None, metavar="NAME",
+                   help="with --case: the shapefile DIR/Inputs/REL/NAME.shp to run (needed when REL holds several)")
+    c.add_argument("--ignore-unsupported", action="store_true", default=None,
+                   help="with --case: run without the shapefiles of DIR/Inputs/RES, SECREL and DAM (resistance "
+                        "areas, secondary releases, dams: not supported yet), with a warning, instead of refusing them")
     g = run.add_argument_group("terrain and release")
     g.add_argument("--boundaries", choices=key_choices("dem", "boundaries"), default=None,
                    help=f"DEM edges: open (mass leaves, counted) or closed walls (default {key_default('dem', 'boundaries')})")
@@ -145,7 +160,11 @@ def build_parser():
     g.add_argument("--clip-to-core", action="store_true", default=None,
                    help="release nothing on the DEM's edge and nodata-edge nodes instead of refusing such a release")
     g.add_argument("--erodible-depth", default=None, metavar="M_OR_RASTER",
-                   help="erodible bed thickness (m, or a raster of it) for --entrainment-coefficient")
+                   help="erodible bed thickness (m, bed-normal, or a raster of it) for --entrainment-coefficient; "
+                        "with --erodible-polygons the depth of every polygon")
+    g.add_argument("--erodible-polygons", default=None, metavar="SHP",
+                   help="entrainment areas: shapefile polygons, each with its erodible depth (m, bed-normal) in the "
+                        "attribute 'thickness' (or --erodible-depth M for all), 0 outside them")
     p = run.add_argument_group("physics (the keywords of AvalancheFlow, with the defaults of a run: "
                                "landlab_avalanche.parameters)")
     for key, par in parameters.PARAMETERS.items():
@@ -323,7 +342,7 @@ def _overrides(args):
     def path(value):
         return None if value is None else os.path.abspath(value)
 
-    raw = {"dem": {}, "release": {}, "physics": {}, "bed": {}, "run": {}, "output": {}}
+    raw = {"dem": {}, "release": {}, "physics": {}, "bed": {}, "run": {}, "output": {}, "case": {}}
     for key in ("boundaries", "nodata_boundaries"):
         if getattr(args, key) is not None:
             raw["dem"][key] = getattr(args, key)
@@ -347,6 +366,14 @@ def _overrides(args):
             raw["bed"]["erodible_depth"] = float(args.erodible_depth)
         except ValueError:
             raw["bed"]["erodible_depth"] = path(args.erodible_depth)
+    if args.erodible_polygons is not None:
+        raw["bed"]["erodible_polygons"] = path(args.erodible_polygons)
+    if args.case is not None:
+        raw["case"]["directory"] = path(args.case)
+    if args.release is not None:
+        raw["case"]["release"] = args.release
+    if args.ignore_unsupported:
+        raw["case"]["ignore_unsupported"] = True
     for key in parameters.PARAMETERS:
         if getattr(args, key, None) is not None:
             raw["physics"][key] = getattr(args, key)
@@ -362,6 +389,10 @@ def _overrides(args):
     return raw
 
 
+#: The release keys that name where the material is: the ones a case folder given with --case replaces.
+_RELEASE_FILES = ("polygons", "raster", "mask", "slope")
+
+
 def _configuration(args):
     """The checked configuration of ``run``: the run file's (if one is given) with the options over it."""
     import os
@@ -370,10 +401,27 @@ def _configuration(args):
 
     overrides = _overrides(args)
     inputs = args.inputs
+    if args.case is not None:
+        for option, given in (("--release-mask", args.release_mask), ("--release-slope", args.release_slope)):
+            if given is not None:
+                raise ValueError(f"{option}: the case folder gives the release (DIR/Inputs/REL); give one of them")
     if len(inputs) == 1 and inputs[0].lower().endswith(".toml"):
         if args.release_mask:
             raise ValueError("--release-mask: the run file says what its release is (release.mask)")
         raw, base = read_toml(inputs[0])
+        if args.case is not None:  # the case folder given here replaces the file's DEM, release and entrainment areas
+            for table, keys in (("dem", ("path",)), ("release", _RELEASE_FILES), ("bed", ("erodible_polygons",)),
+                                ("case", ("release",))):
+                if isinstance(raw.get(table), dict):
+                    for key in keys:
+                        raw[table].pop(key, None)
+    elif args.case is not None:
+        if inputs:
+            raise ValueError(f"--case: the case folder gives the DEM and the release; give no DEM or RELEASE "
+                             f"(a run file, CONFIG.toml, may give the rest), got {' '.join(inputs)}")
+        raw, base = {}, os.getcwd()
+    elif not inputs:
+        raise ValueError("inputs: give CONFIG.toml, DEM [RELEASE] or --case DIR")
     elif len(inputs) <= 2:
         raw = {"dem": {"path": os.path.abspath(inputs[0])}, "release": {}}
         if len(inputs) == 2:
@@ -390,7 +438,7 @@ def _configuration(args):
             raise ValueError("RELEASE: give a release file (polygons or a raster) or --release-slope MIN MAX")
         base = os.getcwd()
     else:
-        raise ValueError(f"inputs: give CONFIG.toml or DEM [RELEASE], got {len(inputs)} files")
+        raise ValueError(f"inputs: give CONFIG.toml, DEM [RELEASE] or --case DIR, got {len(inputs)} files")
     for table, keys in overrides.items():
         if keys:
             merged = raw.setdefault(table, {})
@@ -421,7 +469,9 @@ def _run(args):
               f"{result['netcdf']}, the peak rasters and config_used.toml; {then}", file=sys.stderr)
         return stop.exit_status
     stopped = describe_stop(result["stop_reason"], config["run"]["stop_fraction"])
-    print(f"landlab-avalanche run: {config['dem']['path']}")
+    case = config["case"]
+    print(f"landlab-avalanche run: {config['dem']['path']}" + (
+        "" if case["directory"] is None else f" (case {case['directory']}, release {case['release']})"))
     print(f"simulated {flow.elapsed_time:.2f} s in {flow.number_of_substeps} sub-steps "
           f"({time.perf_counter() - start:.2f} s wall); flow stopped: {stopped}")
     print(f"released {flow.initial_volume:.1f} m3, in domain {flow.volume:.1f} m3, out {flow.volume_out:.1f} m3")
@@ -429,7 +479,7 @@ def _run(args):
           f"{summary.com_path_length:.1f} m, {summary.com_travel_angle:.2f} deg")
     print(f"reached area {summary.reached_area:.0f} m2 (peak depth > {RUNOUT_THRESHOLD:g} m), "
           f"{summary.pressure_area:.0f} m2 above 1 kPa")
-    for path in (result["netcdf"], *result["rasters"], result["config"], result["plot"]):
+    for path in (result["netcdf"], *result["rasters"], result["config"], result["plot"], *result["peak_files"]):
         if path is not None:
             print(f"wrote {path}")
     return 0
@@ -493,6 +543,14 @@ def main(argv=None):
             f"{error.strerror or error}: {error.filename}")
         # the library's advice in the command line's words
         message = message.replace("pass clip_to_core=True", "pass --clip-to-core (clip_to_core = true in [release])")
+        message = message.replace("set case.ignore_unsupported = true",
+                                  "pass --ignore-unsupported (case.ignore_unsupported = true)")
+        message = message.replace("name the one to run with case.release",
+                                  "name the one to run with --release NAME (case.release)")
+        message = message.replace("only with case.directory", "only with --case DIR (case.directory)")
+        message = message.replace("not supported yet by case folders", "not supported yet by --case")
+        message = message.replace("name the field or pass thickness=",
+                                  "name the field or give --release-thickness M (release.thickness)")
         print(f"{parser.prog}: error: {message}", file=sys.stderr)
         return 1
     except Exception as error:  # noqa: BLE001 - a reader's own exception (pyshp, netCDF4) as one line too

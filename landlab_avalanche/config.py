@@ -1,13 +1,15 @@
 """Runs described in a TOML file: the keys, their checks and defaults, the commented example, and the record of a run.
 
-A run file has six tables (every key is optional unless marked)::
+A run file has seven tables (every key is optional unless marked)::
 
-    [dem]      path (required), boundaries, nodata_boundaries
+    [dem]      path (required, but with [case]), boundaries, nodata_boundaries
     [release]  one of polygons / raster / mask / slope; thickness, measured, clip_to_core
     [physics]  any keyword of AvalancheFlow (density, basal_friction, voellmy_mu, ...)
-    [bed]      erodible_depth (m, or a raster), for entrainment
+    [bed]      erodible_depth (m, or a raster), erodible_polygons (.shp), for entrainment
     [run]      max_time, stop_fraction, output_interval, checkpoint_every, resume
     [output]   directory, format, plot
+    [case]     directory (a case folder in AvaFrame's layout: the DEM, release and
+               entrainment polygons), release, ignore_unsupported
 
 Paths are relative to the file's own directory. :func:`load_config` checks
 every key (an unknown key, a wrong type, a missing file or a value out of
@@ -31,11 +33,12 @@ _CHOICES = {
     ("output", "format"): ("asc", "tif"),
 }
 #: Each key of the fixed tables: (kind, default, units or meaning). Kinds: "path" (an existing
-#: file), "out" (a path to write), "file" (a name kept as given), "str", "number" (> 0), "real"
-#: (any number), "fraction" ([0, 1)), "count" (an integer >= 0), "bool", "number_or_path", "slope" (a table).
+#: file), "dir" (an existing directory), "out" (a path to write), "file" (a name kept as given), "str",
+#: "number" (> 0), "real" (any number), "fraction" ([0, 1)), "count" (an integer >= 0), "bool",
+#: "number_or_path", "slope" (a table).
 _TABLES = {
     "dem": {
-        "path": ("path", _REQUIRED, "DEM file (.asc, .nc, .tif)"),
+        "path": ("path", _REQUIRED, "DEM file (.asc, .nc, .tif); with case.directory the case folder's"),
         "boundaries": ("str", "open", "DEM edges: open (mass leaves, counted) or closed walls"),
         "nodata_boundaries": ("str", "open", "where nodata surrounds the data: open or closed walls"),
     },
@@ -49,7 +52,10 @@ _TABLES = {
         "clip_to_core": ("bool", False, "set the release to 0 on boundary nodes instead of refusing it"),
     },
     "bed": {
-        "erodible_depth": ("number_or_path", None, "erodible bed thickness (m, or a raster of it), for entrainment"),
+        "erodible_depth": ("number_or_path", None, "erodible bed thickness (m, bed-normal, or a raster of it), for "
+                           "entrainment; with erodible_polygons the depth of every polygon, instead of their attribute"),
+        "erodible_polygons": ("path", None, "shapefile of entrainment areas (.shp): each polygon's erodible depth "
+                              "(m, bed-normal) from its 'thickness' attribute, 0 outside them"),
     },
     "run": {
         "max_time": ("number", 300.0, "longest time simulated (s)"),
@@ -62,6 +68,15 @@ _TABLES = {
         "directory": ("out", "avalanche_out", "directory of the results"),
         "format": ("str", None, "raster format of the peaks: asc or tif (default: the DEM's)"),
         "plot": ("file", None, "PNG of the maps of the peaks (a path relative to the directory, or absolute)"),
+    },
+    "case": {
+        "directory": ("dir", None, "case folder in AvaFrame's layout (Inputs/ with one DEM, REL/*.shp, ENT/*.shp): "
+                      "gives dem.path, release.polygons and bed.erodible_polygons; peaks also in "
+                      "Outputs/landlab_avalanche/peakFiles"),
+        "release": ("str", None, "the shapefile of Inputs/REL to run, by its name without .shp (needed when REL "
+                    "holds several)"),
+        "ignore_unsupported": ("bool", False, "run without the case's RES, SECREL and DAM shapefiles (with a "
+                               "warning) instead of refusing them"),
     },
 }
 _SLOPE_KEYS = {"min_angle": _REQUIRED, "max_angle": 90.0, "min_elevation": -math.inf, "max_elevation": math.inf}
@@ -103,13 +118,14 @@ def run_file_markdown():
     The ``[physics]`` table takes the keywords of the parameter table
     (:func:`landlab_avalanche.parameters.reference_markdown`).
     """
-    kinds = {"path": "an existing file", "out": "a directory to write", "file": "a file name", "str": "text",
+    kinds = {"path": "an existing file", "dir": "an existing directory", "out": "a directory to write", "file": "a file name", "str": "text",
              "number": "a number > 0", "real": "a number", "fraction": "a number in [0, 1)",
              "count": "an integer >= 0", "bool": "true or false", "number_or_path": "a number or a file",
              "slope": "a table: min_angle, max_angle (deg), min_elevation, max_elevation (m)"}
     lines = ["## The tables of a run file", "",
              "Paths are relative to the run file's directory; `[physics]` takes the keywords above. "
-             "Exactly one of the `[release]` keys `polygons`, `raster`, `mask`, `slope` is given.", ""]
+             "Exactly one of the `[release]` keys `polygons`, `raster`, `mask`, `slope` is given, "
+             "or `[case] directory`, a case folder that gives the DEM and the release.", ""]
     for table, keys in _TABLES.items():
         lines += [f"### `[{table}]`", "", "| key | default | value | meaning |", "|---|---|---|---|"]
         for key, (kind, default, meaning) in keys.items():
@@ -128,12 +144,14 @@ def _is_number(value):
 def _check(table, key, kind, value, base):
     """The value of ``table.key`` checked for its kind (paths made absolute against ``base``)."""
     name = f"{table}.{key}"
-    if kind in ("path", "out"):
+    if kind in ("path", "out", "dir"):
         if not isinstance(value, str) or not value:
             raise ValueError(f"{name}: must be a path (a string), got {value!r}")
         path = value if os.path.isabs(value) else os.path.normpath(os.path.join(base, value))
         if kind == "path" and not os.path.isfile(path):
             raise ValueError(f"{name}: no such file: {path}")
+        if kind == "dir" and not os.path.isdir(path):
+            raise ValueError(f"{name}: no such directory: {path}")
         return path
     if kind == "file":
         if not isinstance(value, str) or not value:
@@ -238,17 +256,23 @@ def check_config(raw, base="."):
                 hint = f"did you mean {close[0]}?" if close else f"known keys are {', '.join(allowed)}"
                 raise ValueError(f"{table}.{key}: unknown key; {hint}")
     out = {}
-    for table, keys in _TABLES.items():
-        given = raw.get(table, {})
+    has_case = raw.get("case", {}).get("directory") is not None
+    for table in ("case", *(t for t in _TABLES if t != "case")):  # the case folder first: it gives dem.path
+        keys, given = _TABLES[table], raw.get(table, {})
         out[table] = {}
         for key, (kind, default, _) in keys.items():
             if key in given:
                 out[table][key] = _check(table, key, kind, given[key], base)
-            elif default is _REQUIRED:
+            elif default is _REQUIRED and not (has_case and (table, key) == ("dem", "path")):
                 raise ValueError(f"{table}.{key}: missing ({keys[key][2]})")
             else:
-                out[table][key] = default
+                out[table][key] = None if default is _REQUIRED else default
+    out = {table: out[table] for table in _TABLES}  # the tables in their order, for the record of a run
     out["physics"] = _check_physics(raw.get("physics", {}), physics)
+    if out["case"]["directory"] is not None:
+        _take_case(out, raw)
+    elif out["case"]["release"] is not None:
+        raise ValueError("case.release: names a release shapefile of a case folder; only with case.directory")
     kinds = [k for k in _RELEASE_KINDS if out["release"][k] is not None]
     if len(kinds) != 1:
         raise ValueError(
@@ -259,9 +283,73 @@ def check_config(raw, base="."):
         raise ValueError(f"release.thickness: needed with release.{kinds[0]} (m)")
     if kinds[0] == "raster" and out["release"]["thickness"] is not None:
         raise ValueError("release.thickness: a thickness raster gives its own thickness; remove one of them")
-    if out["physics"]["entrainment_coefficient"] and out["bed"]["erodible_depth"] is None:
-        raise ValueError("bed.erodible_depth: needed with physics.entrainment_coefficient > 0 (m, or a raster)")
+    bed = out["bed"]
+    if isinstance(bed["erodible_depth"], str) and bed["erodible_polygons"] is not None:
+        raise ValueError(f"bed.erodible_depth: a raster of the erodible depth and bed.erodible_polygons "
+                         f"({bed['erodible_polygons']}) both give the erodible bed; give one of them")
+    if out["physics"]["entrainment_coefficient"]:
+        if bed["erodible_depth"] is None and bed["erodible_polygons"] is None:
+            raise ValueError("bed.erodible_depth: needed with physics.entrainment_coefficient > 0 "
+                             "(m, or a raster; or bed.erodible_polygons)")
+    elif bed["erodible_polygons"] is not None:
+        import warnings
+
+        warnings.warn(f"bed.erodible_polygons: {bed['erodible_polygons']} gives entrainment areas but "
+                      "physics.entrainment_coefficient is 0: nothing is entrained", stacklevel=2)
     return out
+
+
+def _take_case(out, raw):
+    """Fill ``dem.path``, ``release.polygons`` and ``bed.erodible_polygons`` from the case folder (in place).
+
+    A key the run file gives too must name the same file (so that the record
+    of a run, which holds both, repeats it); the release thickness is then
+    measured normal to the bed unless ``release.measured`` says otherwise
+    (AvaFrame's thicknesses are), and the results go to
+    ``<case>/Outputs/landlab_avalanche`` unless ``output.directory`` is given.
+    """
+    from .io.case import MODULE, read_case
+
+    import warnings
+
+    def named(message):
+        """read_case's message in the run file's words."""
+        for name in ("directory", "release"):
+            if message.startswith(f"{name}: "):
+                message = f"case.{message}"
+        message = message.replace("pass ignore_unsupported=True", "set case.ignore_unsupported = true")
+        return message.replace("with release=NAME", "with case.release")
+
+    case = out["case"]
+    try:
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always")
+            found = read_case(case["directory"], case["release"], ignore_unsupported=case["ignore_unsupported"])
+    except ValueError as error:
+        raise ValueError(named(str(error))) from None
+    for warning in caught:
+        warnings.warn(named(str(warning.message)), warning.category, stacklevel=3)
+
+    def take(table, key, value):
+        given = out[table][key]
+        if given is not None and os.path.normpath(given) != os.path.normpath(value):
+            raise ValueError(f"{table}.{key}: the case folder {case['directory']} gives {value}; "
+                             f"remove {table}.{key} or case.directory")
+        out[table][key] = value
+
+    take("dem", "path", found.dem)
+    for kind in _RELEASE_KINDS[1:]:
+        if out["release"][kind] is not None:
+            raise ValueError(f"release.{kind}: the case folder {case['directory']} gives the release "
+                             f"({found.release}); remove release.{kind} or case.directory")
+    take("release", "polygons", found.release)
+    case["release"] = found.release_name
+    if found.entrainment is not None:
+        take("bed", "erodible_polygons", found.entrainment)
+    if "measured" not in raw.get("release", {}):
+        out["release"]["measured"] = "bed_normal"
+    if "directory" not in raw.get("output", {}):
+        out["output"]["directory"] = os.path.join(case["directory"], "Outputs", MODULE)
 
 
 def _check_physics(given, defaults):
@@ -364,6 +452,7 @@ _TEMPLATE = (
     ("physics", "curvature", None, True),
     ("physics", "entrainment_coefficient", None, True),
     ("bed", "erodible_depth", 0.5, False),
+    ("bed", "erodible_polygons", "entrainment.shp", False),
     ("run", "max_time", None, True),
     ("run", "stop_fraction", None, True),
     ("run", "output_interval", None, True),
@@ -372,6 +461,9 @@ _TEMPLATE = (
     ("output", "directory", None, True),
     ("output", "format", "tif", False),
     ("output", "plot", "maps.png", False),
+    ("case", "directory", "avaMyPath", False),
+    ("case", "release", "relA", False),
+    ("case", "ignore_unsupported", None, False),
 )
 _TEMPLATE_HEAD = """\
 # landlab-avalanche run file: `landlab-avalanche run avalanche.toml`.
@@ -382,6 +474,7 @@ _TEMPLATE_HEAD = """\
 _TEMPLATE_NOTES = {
     "release": "# exactly one of: polygons, raster, mask, slope",
     "physics": "# any keyword of landlab_avalanche.AvalancheFlow (the documentation's parameter reference)",
+    "case": "# or, instead of dem.path and the release: a case folder in AvaFrame's layout (remove those two)",
 }
 
 
@@ -391,7 +484,9 @@ def _template():
     for name, key, value, active in _TEMPLATE:
         if name != table:
             table = name
-            lines += ["", f"[{name}]"] + ([_TEMPLATE_NOTES[name]] if name in _TEMPLATE_NOTES else [])
+            # [case] replaces [dem] path and the release: its heading is a comment too
+            lines += ["", f"# [{name}]" if name == "case" else f"[{name}]"]
+            lines += [_TEMPLATE_NOTES[name]] if name in _TEMPLATE_NOTES else []
         if name == "physics":
             line = parameters.template_line(key, value)
         else:
@@ -404,8 +499,8 @@ def _template():
 def build_flow(config):
     """The grid with its release and the AvalancheFlow of a checked run configuration (the first part of a run).
 
-    Loads the DEM, releases the material and adds the erodible bed as
-    every run does (:func:`landlab_avalanche.runs.run_config`, the members of
+    Loads the DEM, releases the material and adds the erodible bed (a
+    depth, a raster or polygons) as every run does (:func:`landlab_avalanche.runs.run_config`, the members of
     :mod:`landlab_avalanche.ensemble`); writes nothing.
 
     Parameters
@@ -446,8 +541,16 @@ def build_flow(config):
         io.release_from_slope(grid, rel["thickness"], slope["min_angle"], slope["max_angle"],
                               min_elevation=slope["min_elevation"], max_elevation=slope["max_elevation"], **common)
         source = f"slopes of {slope['min_angle']:g}-{slope['max_angle']:g} deg"
-    erodible = config["bed"]["erodible_depth"]
-    if erodible is not None:
+    erodible, polygons = config["bed"]["erodible_depth"], config["bed"]["erodible_polygons"]
+    if polygons is not None:
+        try:
+            io.erodible_depth_from_polygons(grid, polygons, depth=erodible, out=ERODIBLE_DEPTH)
+        except ValueError as error:
+            message = str(error).removeprefix("path: ").replace(
+                "name the field or pass depth=", "give bed.erodible_depth, the depth of every polygon")
+            message = message.replace("depth_field ", "attribute ", 1).replace("depth: ", "bed.erodible_depth: ", 1)
+            raise ValueError(f"bed.erodible_polygons: {message}") from None
+    elif erodible is not None:
         depth = (io.raster_on_grid(grid, erodible) if isinstance(erodible, str)
                  else np.full(grid.number_of_nodes, erodible))
         grid.add_field(ERODIBLE_DEPTH, np.where(np.isnan(depth), 0.0, depth), at="node", clobber=True)

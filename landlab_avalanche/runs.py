@@ -9,6 +9,7 @@ file, the options of ``landlab-avalanche run``) and :func:`run_example`
 ``cli.py`` does that.
 """
 import math
+import pathlib
 import time
 import warnings
 
@@ -167,7 +168,12 @@ def run_config(config, progress=False, interrupt=None):
     stops, and writes into ``output.directory``: ``run.nc`` (time slices,
     peaks, arrival time, deposit, mass log), the peak rasters and
     ``config_used.toml`` (the configuration, complete, to repeat the run),
-    and the maps if ``output.plot`` is set.
+    and the maps if ``output.plot`` is set. With a case folder
+    (``case.directory``) the peaks are written again as AvaFrame's analysis
+    tools read them: ``<case>/Outputs/landlab_avalanche/peakFiles/<release>_<id>_<type>_dfa_ppr``
+    (kPa), ``_pft`` (m) and ``_pfv`` (m/s), with ``<id>`` the run's
+    :func:`simulation_id` and ``<type>`` ``ent`` with entrainment, else
+    ``null`` (:func:`landlab_avalanche.io.write_avaframe_peaks`).
 
     Every check that needs no simulation comes first (:func:`check_before_run`):
     the raster format against the DEM's cells and a writable output
@@ -199,6 +205,7 @@ def run_config(config, progress=False, interrupt=None):
     -------
     dict
         ``flow`` (the component), ``netcdf`` (path), ``rasters`` (paths),
+        ``peak_files`` (the paths of a case folder's peak files, or []),
         ``config`` (path of config_used.toml), ``plot`` (path or None),
         ``runout`` (:class:`~landlab_avalanche.runout.RunoutSummary`),
         ``stop_reason`` (``"stopped"``, ``"kinetic_energy"``, ``"max_time"``
@@ -250,6 +257,14 @@ def run_config(config, progress=False, interrupt=None):
     if recorder.stop_reason == "interrupted" and os.path.exists(checkpoint):
         left = recorder.times[io.read_run_state(checkpoint)["recorder"]["records"] - 1]
     rasters = io.write_peak_rasters(grid, out["directory"], fmt=fmt)
+    peak_files = []
+    case = config["case"]
+    if case["directory"] is not None:  # the peaks again, where and as AvaFrame's analysis tools look for them
+        from .io.case import peak_files_directory, simulation_name
+
+        name = simulation_name(case["release"], simulation_id(config),
+                               entrainment=config["physics"]["entrainment_coefficient"] > 0.0)
+        peak_files = io.write_avaframe_peaks(grid, peak_files_directory(case["directory"]), name, fmt=fmt)
     outcome = (f"This run: {recorder.stop_reason} at {flow.elapsed_time:.6g} s"
                + ("" if resumed_from is None else f", resumed from {resumed_from:.6g} s")
                + ("" if left is None else f"; `--resume` continues from the checkpoint at {left:.6g} s") + ".")
@@ -262,17 +277,60 @@ def run_config(config, progress=False, interrupt=None):
     if out["plot"] is not None:
         plot = out["plot"] if os.path.isabs(out["plot"]) else os.path.join(out["directory"], out["plot"])
         save_maps(grid, plot, fields=(MAX_FLOW_DEPTH, MAX_SPEED, MAX_PRESSURE))
-    return {"flow": flow, "netcdf": netcdf, "rasters": rasters, "config": used, "plot": plot, "runout": summary,
-            "stop_reason": recorder.stop_reason, "snapshots": snapshots, "checkpoint": left,
-            "resumed_from": resumed_from}
+    return {"flow": flow, "netcdf": netcdf, "rasters": rasters, "peak_files": peak_files, "config": used,
+            "plot": plot, "runout": summary, "stop_reason": recorder.stop_reason, "snapshots": snapshots,
+            "checkpoint": left, "resumed_from": resumed_from}
+
+
+def simulation_id(config):
+    """A run's simulation id in the names of a case folder's peak files: 10 hex digits of a hash of what it ran.
+
+    The hash (SHA-1) is of the checked configuration (as
+    :func:`~landlab_avalanche.config.dump_config` writes it) without what
+    does not change the results (the ``[output]`` and ``[case]`` tables,
+    ``run.resume``, ``run.checkpoint_every``), with the paths inside the case
+    folder relative to it: the same run of the same case has the same id
+    wherever the folder lies, another run another id, as AvaFrame's
+    ``simHash``.
+
+    Examples
+    --------
+    >>> from landlab_avalanche.runs import simulation_id
+    >>> config = {"dem": {"path": "/cases/avaA/Inputs/dem.asc"}, "physics": {"density": 200.0},
+    ...           "run": {"max_time": 60.0, "resume": False}, "case": {"directory": "/cases/avaA"}}
+    >>> moved = {**config, "dem": {"path": "/elsewhere/avaA/Inputs/dem.asc"}, "case": {"directory": "/elsewhere/avaA"}}
+    >>> simulation_id(config) == simulation_id(moved), len(simulation_id(config))
+    (True, 10)
+    >>> simulation_id(config) == simulation_id({**config, "physics": {"density": 300.0}})
+    False
+    """
+    import hashlib
+    import os
+
+    from .config import dump_config
+
+    root = config.get("case", {}).get("directory")
+
+    def relative(value):
+        if isinstance(value, str) and root is not None and os.path.isabs(value):
+            inside = os.path.relpath(value, root)
+            if not inside.startswith(os.pardir):
+                return pathlib.PurePath(inside).as_posix()
+        return value
+
+    tables = {table: {key: relative(value) for key, value in keys.items()
+                      if (table, key) not in (("run", "resume"), ("run", "checkpoint_every"))}
+              for table, keys in config.items() if table not in ("output", "case")}
+    return hashlib.sha1(dump_config(tables).encode("utf-8")).hexdigest()[:10]
 
 
 def check_before_run(config):
     """The checks of a run that need neither the DEM's values nor a step: raise a ValueError naming the key.
 
     The raster format: ESRI ASCII (``output.format = "asc"``) needs square
-    cells (the DEM file's header is read); the output directory is made if
-    needed and must take a file.
+    cells (the DEM file's header is read); the output directory (and a case
+    folder's ``Outputs/landlab_avalanche/peakFiles``) is made if needed and
+    must take a file.
 
     Parameters
     ----------
@@ -296,13 +354,18 @@ def check_before_run(config):
         if dx != dy:
             raise ValueError(f"output.format: ESRI ASCII needs square cells (the DEM has dx={dx:g}, "
                              f"dy={dy:g} m); use tif")
-    directory = out["directory"]
-    try:
-        os.makedirs(directory, exist_ok=True)
-        with tempfile.TemporaryFile(dir=directory):
-            pass
-    except OSError as error:
-        raise ValueError(f"output.directory: cannot write in {directory!r} ({error.strerror or error})") from None
+    directories = [("output.directory", out["directory"])]
+    if config.get("case", {}).get("directory") is not None:
+        from .io.case import peak_files_directory
+
+        directories.append(("case.directory", os.fspath(peak_files_directory(config["case"]["directory"]))))
+    for key, directory in directories:
+        try:
+            os.makedirs(directory, exist_ok=True)
+            with tempfile.TemporaryFile(dir=directory):
+                pass
+        except OSError as error:
+            raise ValueError(f"{key}: cannot write in {directory!r} ({error.strerror or error})") from None
     return fmt
 
 

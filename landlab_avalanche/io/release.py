@@ -596,7 +596,8 @@ def _read_polygons(shapefile_path, value_field, value, *, path_name="shapefile_p
             except (TypeError, ValueError):
                 number = math.nan
             if not (math.isfinite(number) and number >= 0.0):
-                what = value_name if value is not None else f"{field_name} {value_field!r} of polygon {index}"
+                what = (value_name if value is not None
+                        else f"{field_name} {value_field!r} of {str(shp)!r}, polygon {index}")
                 raise ValueError(f"{what}: must be a finite number >= 0 m (got {show(raw)})")
             points = np.asarray(shape.points, dtype=float)
             parts = list(shape.parts) + [len(points)]
