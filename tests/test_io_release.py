@@ -1,4 +1,6 @@
 """Tests for landlab_avalanche.io.release: release areas from masks, rasters and polygons."""
+import math
+
 import numpy as np
 import pytest
 import shapefile
@@ -329,3 +331,63 @@ def test_raster_window_of_the_grid_releases_only_inside_it(tmp_path):
     h = release_from_raster(grid, path, measured="bed_normal")
     inside = (grid.x_of_node >= 20.0) & (grid.x_of_node <= 50.0) & (grid.y_of_node >= 30.0) & (grid.y_of_node <= 50.0)
     assert np.all(h[inside] == 2.0) and np.all(h[~inside] == 0.0)
+
+
+# --------------------------------------------------------------------------- erodible depth from polygons
+def test_erodible_depth_from_polygons_per_polygon_with_holes_and_zero_outside(tmp_path):
+    from landlab_avalanche.io import erodible_depth_from_polygons
+
+    grid = plane_grid(shape=(8, 8), spacing=10.0, origin=(1000.0, 2000.0))
+    outer = [(1005.0, 2005.0), (1005.0, 2045.0), (1045.0, 2045.0), (1045.0, 2005.0)]
+    hole = [(1015.0, 2015.0), (1025.0, 2015.0), (1025.0, 2025.0), (1015.0, 2025.0)]
+    second = [(1045.0, 2055.0), (1045.0, 2065.0), (1065.0, 2065.0), (1065.0, 2055.0)]
+    path = write_shp(tmp_path / "ent.shp", [([outer, hole], 0.3), ([second], 1.25)])
+    depth = erodible_depth_from_polygons(grid, path)
+    x, y = grid.x_of_node, grid.y_of_node
+    first = (x > 1005) & (x < 1045) & (y > 2005) & (y < 2045) & ~((x == 1020.0) & (y == 2020.0))
+    other = (x > 1045) & (x < 1065) & (y > 2055) & (y < 2065)
+    # bed-normal depths as given: no slope conversion, unlike a vertical release
+    np.testing.assert_array_equal(depth, np.where(first, 0.3, np.where(other, 1.25, 0.0)))
+    field = grid.at_node["avalanche__erodible_depth"]
+    assert field.dtype == np.float64 and field is not depth
+    np.testing.assert_array_equal(field, depth)
+    # one depth for all, another attribute, no field written
+    np.testing.assert_array_equal(erodible_depth_from_polygons(grid, path, depth=0.2, out=None),
+                                  np.where(first | other, 0.2, 0.0))
+    np.testing.assert_array_equal(grid.at_node["avalanche__erodible_depth"], depth)
+    named = write_shp(tmp_path / "named.shp", [([outer], 0.7)], field="depth")
+    assert erodible_depth_from_polygons(grid, named, depth_field="depth").max() == 0.7
+
+
+def test_erodible_depth_from_polygons_refuses_bad_input(tmp_path):
+    from landlab_avalanche.io import erodible_depth_from_polygons
+
+    grid = plane_grid(shape=(8, 8))
+    square = [(5.0, 5.0), (5.0, 25.0), (25.0, 25.0), (25.0, 5.0)]
+    write_shp(tmp_path / "pt.shp", [((10.0, 10.0), 1.0)], shape_type=shapefile.POINT)
+    with pytest.raises(ValueError, match=r"^path: '.*pt\.shp' must hold polygons, got points"):
+        erodible_depth_from_polygons(grid, tmp_path / "pt.shp")
+    with shapefile.Writer(str(tmp_path / "line.shp"), shapeType=shapefile.POLYLINE) as w:
+        w.field("thickness", "N", decimal=3)
+        w.line([square])
+        w.record(1.0)
+    with pytest.raises(ValueError, match="must hold polygons, got polylines"):
+        erodible_depth_from_polygons(grid, tmp_path / "line.shp")
+    write_shp(tmp_path / "neg.shp", [([square], -0.1)])
+    with pytest.raises(ValueError, match=r"^depth_field 'thickness' of '.*neg\.shp', polygon 0: must be a finite"):
+        erodible_depth_from_polygons(grid, tmp_path / "neg.shp")
+    with pytest.raises(ValueError, match=r"^depth: must be a finite number >= 0 m"):
+        erodible_depth_from_polygons(grid, tmp_path / "neg.shp", depth=math.inf)
+    far = [(1e6, 1e6), (1e6, 1e6 + 50), (1e6 + 50, 1e6 + 50), (1e6 + 50, 1e6)]
+    write_shp(tmp_path / "far.shp", [([square], 0.5), ([far], 0.5)])
+    with pytest.raises(ValueError, match=r"^path: polygon 1 of .* lies wholly outside the DEM"):
+        erodible_depth_from_polygons(grid, tmp_path / "far.shp")
+    shifted = [(x + 10.0, y) for x, y in square]
+    write_shp(tmp_path / "clash.shp", [([square], 0.5), ([shifted], 0.6)])
+    with pytest.raises(ValueError, match=r"polygons 0 and 1 of .* overlap .* different depths"):
+        erodible_depth_from_polygons(grid, tmp_path / "clash.shp")
+    # a polygon on the DEM's nodata only lies outside its data
+    closed = plane_grid(shape=(8, 8))
+    closed.status_at_node[closed.x_of_node < 30.0] = closed.BC_NODE_IS_CLOSED
+    with pytest.raises(ValueError, match="polygon 0 of .* lies wholly outside the DEM"):
+        erodible_depth_from_polygons(closed, write_shp(tmp_path / "sq.shp", [([square], 0.5)]))
