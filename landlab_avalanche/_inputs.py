@@ -139,6 +139,32 @@ def node_values(grid, name, value):
     return np.where(core, values, fill)
 
 
+def node_array(grid, name, value, units):
+    """A node array given as one number per node or the name of a node field, as a new float array.
+
+    Examples
+    --------
+    >>> from landlab import RasterModelGrid
+    >>> from landlab_avalanche._inputs import node_array
+    >>> grid = RasterModelGrid((3, 3))
+    >>> node_array(grid, "thickness", [0.0] * 9, "m").shape
+    (9,)
+    >>> node_array(grid, "thickness", [1.0, 2.0], "m")
+    Traceback (most recent call last):
+    ...
+    ValueError: thickness: expected one value per node (9), got shape (2,)
+    """
+    if isinstance(value, str):
+        if value not in grid.at_node:
+            raise ValueError(f"{name}: no node field named {value!r}; the grid's node fields are "
+                             f"{', '.join(sorted(grid.at_node))}")
+        value = grid.at_node[value]
+    values = real_array(name, value, units, allowed=f"one number per node in {units} or the name of a node field")
+    if values.shape != (grid.number_of_nodes,):
+        raise ValueError(f"{name}: expected one value per node ({grid.number_of_nodes}), got shape {values.shape}")
+    return values.copy()
+
+
 def basal_friction_tangent(grid, value, earth_pressure, internal_friction_angle):
     """tan(delta) at nodes, as (rows, cols), of ``basal_friction_angle`` (deg; a number, node array or field name).
 

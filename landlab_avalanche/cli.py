@@ -142,6 +142,9 @@ def build_parser():
                    help="with --release-slope: only cells at or above Z m")
     g.add_argument("--release-max-elevation", type=float, default=None, metavar="Z",
                    help="with --release-slope: only cells at or below Z m")
+    g.add_argument("--secondary-release", default=None, metavar="SHP",
+                   help="shapefile of a secondary release (its 'thickness' attribute): released when the flow "
+                        "first reaches it")
     g.add_argument("--clip-to-core", action="store_true", default=None,
                    help="release nothing on the DEM's edge and nodata-edge nodes instead of refusing such a release")
     g.add_argument("--erodible-depth", default=None, metavar="M_OR_RASTER",
@@ -333,6 +336,8 @@ def _overrides(args):
         raw["release"]["measured"] = args.thickness_measured
     if args.clip_to_core:
         raw["release"]["clip_to_core"] = True
+    if args.secondary_release is not None:
+        raw["release"]["secondary"] = path(args.secondary_release)
     if args.release_slope is not None:
         slope = {"min_angle": args.release_slope[0], "max_angle": args.release_slope[1]}
         if args.release_min_elevation is not None:
@@ -429,6 +434,9 @@ def _run(args):
           f"{summary.com_path_length:.1f} m, {summary.com_travel_angle:.2f} deg")
     print(f"reached area {summary.reached_area:.0f} m2 (peak depth > {RUNOUT_THRESHOLD:g} m), "
           f"{summary.pressure_area:.0f} m2 above 1 kPa")
+    for area in flow.secondary_releases:
+        print(f"secondary release {area.name}: " + ("not reached" if area.time is None else
+              f"released at {area.time:.2f} s, {area.volume:.1f} m3"))
     for path in (result["netcdf"], *result["rasters"], result["config"], result["plot"]):
         if path is not None:
             print(f"wrote {path}")

@@ -2,11 +2,14 @@
 
 The component is the Landlab glue: its fields (``_info``), its constructor,
 its properties, :meth:`~AvalancheFlow.run_one_step` and the keeping of the
-fields and the solver in step.  The checks of what it is given and the
-parameters at nodes are in :mod:`landlab_avalanche._inputs`, the scheme in
-:mod:`landlab_avalanche.numerics.solver`, what the state holds (volumes,
-energy) in :mod:`landlab_avalanche.diagnostics` and the loop of a run and
-its stop rule in :mod:`landlab_avalanche.stop_rule`.
+fields and the solver in step.  The parameters are described and checked
+by :mod:`landlab_avalanche.parameters`, what it is given is turned into
+values at nodes by :mod:`landlab_avalanche._inputs`, the scheme is
+:mod:`landlab_avalanche.numerics.solver`; three mixins hold the rest of its
+public methods beside the code they use: the runs a stop rule may end
+(:class:`~landlab_avalanche.stop_rule.RunMethods`), what the state holds
+(:class:`~landlab_avalanche.diagnostics.Diagnostics`: volumes, energy) and
+the saved state (:class:`~landlab_avalanche.saved_state.SavedState`).
 """
 import math
 
@@ -15,6 +18,7 @@ from landlab import Component, RasterModelGrid
 
 from . import diagnostics
 from .diagnostics import Diagnostics
+from .secondary import SecondaryReleaseMethods, SecondaryReleases
 from .saved_state import STATE_ARRAYS, STATE_SCALARS, SavedState  # noqa: F401 (STATE_*: also offered here)
 from ._inputs import (  # noqa: F401 (REST_K_RANGE and core_mask: the names this module has always offered)
     REST_K_RANGE, basal_friction_tangent, check_erodible_depth, check_flow_fields, check_topography_finite,
@@ -22,14 +26,14 @@ from ._inputs import (  # noqa: F401 (REST_K_RANGE and core_mask: the names this
     rest_k_range, yield_set,
 )
 from .parameters import check, docstring_entries, given
-from ._validation import as_number, positive as _positive, warn_if_radians, warn_if_small_cells
+from ._validation import positive as _positive, warn_if_radians, warn_if_small_cells
 from .numerics.exchange import EXCHANGE_MODELS
 from .numerics.solver import FlowSolver
-from .numerics.state import any_momentum, checksum, fields_in_sync, update_peaks, write_fields
+from .numerics.state import checksum, fields_in_sync, update_peaks, write_fields
 from .numerics.terrain import bed_geometry
 from .physics.earth_pressure import check_k_bounds
 from .physics.yield_criteria import upsilon_table
-from .stop_rule import StopRule, run_for
+from .stop_rule import RunMethods
 from .fields import (
     ARRIVAL_TIME, ERODIBLE_DEPTH, FLOW_DEPTH, MAX_FLOW_DEPTH, MAX_PRESSURE, MAX_SPEED, SLOPE_ANGLE,
     SPEED, TOPOGRAPHY, X_VELOCITY, Y_VELOCITY, node_field,
@@ -50,7 +54,7 @@ _U = X_VELOCITY
 _V = Y_VELOCITY
 _ERODIBLE = ERODIBLE_DEPTH
 
-class AvalancheFlow(Diagnostics, SavedState, Component):
+class AvalancheFlow(RunMethods, SecondaryReleaseMethods, Diagnostics, SavedState, Component):
     r"""Rapid granular mass flow (avalanche) over a DEM, after Fei et al. (2016).
 
     Advances the bed-normal flow thickness *h* and the depth-averaged,
@@ -318,6 +322,7 @@ class AvalancheFlow(Diagnostics, SavedState, Component):
         self._volume_entrained = 0.0
         self._initial_volume = 0.0
         self._stop_reason = None
+        self._secondary = SecondaryReleases()
         self._z_sum = None  # checksum of the DEM the geometry was derived from
         self._stale = True  # the fields may differ from the state: read them at the next call
         self._configure_solver()
@@ -523,6 +528,8 @@ class AvalancheFlow(Diagnostics, SavedState, Component):
         self._n_substeps += 1
         self._clock += dt
         self._update_peaks()
+        if self._secondary.pending:
+            self._release_reached()
         return dt
 
     def run_one_step(self, dt):
@@ -542,129 +549,6 @@ class AvalancheFlow(Diagnostics, SavedState, Component):
         self._elapsed += dt
         self._clock = self._elapsed
         self._write_fields()
-
-    def run_until(self, time, stop_rule=None, progress=False):
-        """Run until the model time :attr:`elapsed_time` reaches ``time``, or until ``stop_rule`` ends the run.
-
-        The run lasts ``time - elapsed_time`` seconds, so :attr:`elapsed_time`
-        is ``time`` at the end (to round-off) unless the rule ended the run
-        before; why it ended is kept in :attr:`stop_reason`.
-
-        Parameters
-        ----------
-        time : float
-            Model time to run to (s), finite and later than :attr:`elapsed_time`.
-        stop_rule : StopRule, optional
-            What may end the run before (:class:`~landlab_avalanche.stop_rule.StopRule`),
-            asked after every sub-step.  Its peak kinetic energy lasts as long
-            as the rule, so that one rule carries through several calls (a
-            :class:`~landlab_avalanche.io.Recorder` recording between output
-            times).  None (default): only ``time`` ends the run.
-        progress : bool, text stream or Progress, optional
-            As in :meth:`run_until_stopped`; a
-            :class:`~landlab_avalanche.progress.Progress` given is updated at
-            every sub-step and left open for its owner to close.
-
-        Returns
-        -------
-        float
-            The duration run in this call (s).
-
-        Examples
-        --------
-        >>> import numpy as np
-        >>> from landlab import RasterModelGrid
-        >>> from landlab_avalanche import AvalancheFlow
-        >>> from landlab_avalanche.stop_rule import StopRule
-        >>> grid = RasterModelGrid((5, 5), xy_spacing=1.0)
-        >>> _ = grid.add_zeros("topographic__elevation", at="node")
-        >>> h = grid.add_zeros("avalanche__flow_depth", at="node")
-        >>> h[12] = 0.5
-        >>> flow = AvalancheFlow(grid, basal_friction_angle=30.0)
-        >>> flow.run_until(0.25), flow.elapsed_time, flow.stop_reason
-        (0.25, 0.25, 'max_time')
-        >>> rule = StopRule()  # ends the run when the column has stopped
-        >>> t = flow.run_until(60.0, rule)
-        >>> flow.stop_reason, 0.25 < flow.elapsed_time < 60.0
-        ('stopped', True)
-        """
-        time = as_number("time", time, "s")
-        if not (math.isfinite(time) and time > self._elapsed):
-            raise ValueError(f"time: must be finite and later than elapsed_time ({self._elapsed} s) (got {time})")
-        if stop_rule is not None and not isinstance(stop_rule, StopRule):
-            raise ValueError(f"stop_rule: must be a StopRule or None (got {type(stop_rule).__name__})")
-        return self._run_for(time - self._elapsed, stop_rule, progress)
-
-    def run_until_stopped(self, max_time, kinetic_energy_fraction=0.0, progress=False):
-        """Run until the flow has stopped, or for at most ``max_time`` seconds.
-
-        The flow has stopped when every velocity is exactly zero, or when the
-        kinetic energy has fallen below ``kinetic_energy_fraction`` times its
-        peak during this call (checked after every sub-step;
-        :class:`~landlab_avalanche.stop_rule.StopRule`). Which of them ended
-        the run, or that ``max_time`` did, is kept in :attr:`stop_reason`.
-
-        Parameters
-        ----------
-        max_time : float
-            Longest duration to run (s), finite and > 0.
-        kinetic_energy_fraction : float, optional
-            Fraction (-) in [0, 1) of the peak kinetic energy below which the
-            flow counts as stopped; 0 (default) waits for a true stop.
-            AvaFrame's default is 0.01.
-        progress : bool or text stream, optional
-            Show the progress (:class:`~landlab_avalanche.progress.Progress`:
-            model time, wall time, volume and kinetic energy) on standard
-            error (True) or on the text stream given: a rich progress bar
-            in a terminal, a plain line every 10 % of ``max_time`` or 30 s
-            of wall time elsewhere. False (default) prints nothing.
-
-        Returns
-        -------
-        float
-            The duration run in this call (s).
-
-        Examples
-        --------
-        >>> import numpy as np
-        >>> from landlab import RasterModelGrid
-        >>> from landlab_avalanche import AvalancheFlow
-        >>> grid = RasterModelGrid((5, 5), xy_spacing=1.0)
-        >>> _ = grid.add_zeros("topographic__elevation", at="node")
-        >>> h = grid.add_zeros("avalanche__flow_depth", at="node")
-        >>> h[12] = 0.5  # a column on flat ground collapses and stops
-        >>> flow = AvalancheFlow(grid, basal_friction_angle=30.0)
-        >>> t = flow.run_until_stopped(60.0)
-        >>> 0.0 < t < 60.0, float(np.abs(grid.at_node["avalanche__speed"]).max()), flow.stop_reason
-        (True, 0.0, 'stopped')
-        """
-        max_time = _positive("max_time", max_time, "s")
-        return self._run_for(max_time, StopRule(kinetic_energy_fraction), progress)
-
-    def _run_for(self, duration, rule, progress):
-        """Run for at most ``duration`` s until ``rule`` (a StopRule, or None) ends the run (:func:`~landlab_avalanche.stop_rule.run_for`)."""
-        self._read_fields()
-        s = self._solver
-        run, self._stop_reason = run_for(
-            duration, self._substep, lambda: any_momentum(s.U, s.box, s.spans), lambda: self.kinetic_energy,
-            rule, progress, lambda: (self.volume, self.kinetic_energy), self._elapsed,
-        )
-        self._elapsed += run
-        self._clock = self._elapsed
-        self._write_fields()
-        return run
-
-    @property
-    def stop_reason(self):
-        """Why the last :meth:`run_until_stopped` or :meth:`run_until` ended (None before the first).
-
-        ``"stopped"``: every velocity was exactly zero; ``"kinetic_energy"``:
-        the kinetic energy fell below ``kinetic_energy_fraction`` times its
-        peak; ``"max_time"``: ``max_time`` (or the time asked) was reached first;
-        ``"interrupted"``: the stop rule's ``interrupt`` asked to stop (a
-        recording's run, on a signal).
-        """
-        return self._stop_reason
 
     # ------------------------------------------------------------- diagnostics
     @property

@@ -47,6 +47,8 @@ _TABLES = {
         "thickness": ("number", None, "release thickness (m); polygons default to their 'thickness' attribute"),
         "measured": ("str", "vertical", "how the thickness is measured: vertical or bed_normal"),
         "clip_to_core": ("bool", False, "set the release to 0 on boundary nodes instead of refusing it"),
+        "secondary": ("path", None, "shapefile of a secondary release (.shp, its 'thickness' attribute, measured as "
+                                    "the release): one area, released when the flow first reaches it"),
     },
     "bed": {
         "erodible_depth": ("number_or_path", None, "erodible bed thickness (m, or a raster of it), for entrainment"),
@@ -352,6 +354,7 @@ _TEMPLATE = (
     ("release", "thickness", 1.0, True),
     ("release", "measured", "vertical", True),
     ("release", "clip_to_core", False, True),
+    ("release", "secondary", "secondary.shp", False),
     ("physics", "density", 200.0, True),
     ("physics", "basal_friction", "voellmy", True),
     ("physics", "voellmy_mu", 0.155, True),
@@ -454,6 +457,11 @@ def build_flow(config):
     flow = AvalancheFlow(grid, **config["physics"])
     if flow.initial_volume <= 0.0:
         raise ValueError(f"release: {source} releases no mass on the DEM's core nodes")
+    if rel["secondary"] is not None:
+        thickness = io.release_from_polygons(grid, rel["secondary"], out=None, clip_to_core=rel["clip_to_core"],
+                                             **common)
+        name = os.path.splitext(os.path.basename(rel["secondary"]))[0]
+        flow.add_secondary_release(thickness, name=name)
     return flow
 
 

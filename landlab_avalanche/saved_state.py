@@ -5,14 +5,21 @@ methods of the component (a mixin); :mod:`landlab_avalanche.io.checkpoint`
 writes the state to a netCDF file and reads it back, so that a stopped run
 resumes bit for bit.
 """
+import json
+
 import numpy as np
 
 from .fields import FLOW_DEPTH, X_VELOCITY, Y_VELOCITY
 from .numerics.state import fields_in_sync
+from .secondary import SecondaryReleases
 
 #: The names of the state's arrays (:meth:`AvalancheFlow.save_state`): the solver's, then the parameters at nodes.
 STATE_ARRAYS = ("H", "QX", "QY", "P", "mu", "entrainment", "stress_x", "stress_y")
 #: The names of the state's numbers: the clocks, the sub-step count, the volume bookkeeping, the CFL number.
+#: With secondary release areas (:meth:`AvalancheFlow.add_secondary_release`), the state also holds their
+#: area number and thickness at nodes, their release times and volumes (NaN while pending), and their names.
+SECONDARY_ARRAYS = ("secondary_area", "secondary_thickness", "secondary_time", "secondary_volume")
+SECONDARY_NAMES = "secondary_names"
 STATE_SCALARS = ("elapsed", "clock", "n_substeps", "volume_out", "volume_entrained", "initial_volume", "cfl")
 
 
@@ -72,13 +79,18 @@ class SavedState:
         in_sync = not self._stale and fields_in_sync(
             *(fields[name].reshape(self._shape) for name in (FLOW_DEPTH, X_VELOCITY, Y_VELOCITY)), self._solver.U, self._solver.T
         )
-        return {
+        state = {
             "parameters": dict(self._parameters),
             "arrays": {name: array.copy() for name, array in self._state_arrays().items()},
             "scalars": {name: getattr(self, "_" + name) for name in STATE_SCALARS},
             "fields": {name: np.array(fields[name]) for name in self._info if name in fields},
             "fields_in_sync": bool(in_sync),
         }
+        if self._secondary.areas:  # the secondary release areas, pending or released (SECONDARY_ARRAYS)
+            names, *arrays = self._secondary.arrays(self._shape)
+            state["arrays"].update(zip(SECONDARY_ARRAYS, arrays))
+            state["scalars"][SECONDARY_NAMES] = json.dumps(names)
+        return state
 
     def load_state(self, state):
         """Put back a state that :meth:`save_state` returned (a rewind, or a run continued on another component).
@@ -118,14 +130,19 @@ class SavedState:
             if name not in at_node:
                 raise ValueError(f"state: the grid has no node field {name!r}")
             at_node[name][:] = values
+        arrays, scalars = dict(state["arrays"]), dict(state["scalars"])
+        if SECONDARY_NAMES in scalars:
+            self._secondary = SecondaryReleases.from_arrays(
+                json.loads(scalars.pop(SECONDARY_NAMES)), *(arrays.pop(name) for name in SECONDARY_ARRAYS)
+            )
         targets = self._state_arrays()
-        for name, values in state["arrays"].items():
+        for name, values in arrays.items():
             if name not in targets:
                 raise ValueError(f"state: unknown array {name!r}; the state's arrays are {', '.join(STATE_ARRAYS)}")
             if targets[name].shape != values.shape:
                 raise ValueError(f"checkpoint: {name} has shape {values.shape}, expected {targets[name].shape}")
             targets[name][...] = values
-        for name, value in state["scalars"].items():
+        for name, value in scalars.items():
             if name not in STATE_SCALARS:
                 raise ValueError(f"state: unknown number {name!r}; the state's numbers are {', '.join(STATE_SCALARS)}")
             setattr(self, "_" + name, type(getattr(self, "_" + name))(value))

@@ -1,7 +1,8 @@
 """When a run ends: the one stop rule of ``run_until_stopped``, ``Recorder.run`` and the command line, and the loop it ends."""
 import math
 
-from ._validation import as_number, parse_number
+from ._validation import as_number, parse_number, positive
+from .numerics.state import any_momentum
 from .progress import progress_bar
 
 #: Why a run ended: every speed is exactly zero; the kinetic energy fell below
@@ -206,3 +207,134 @@ def run_for(duration, substep, moving, kinetic_energy, rule=None, progress=False
         if bar is not None and bar is not progress:
             bar.close(f"ended: {reason}" if finished else None)
     return run, reason
+
+
+class RunMethods:
+    """The runs of :class:`~landlab_avalanche.AvalancheFlow` that a stop rule may end (a mixin of the component).
+
+    They drive the component's own sub-steps (``_substep``) and field sync
+    (``_read_fields``, ``_write_fields``) through :func:`run_for`.
+    """
+
+    def run_until(self, time, stop_rule=None, progress=False):
+        """Run until the model time :attr:`elapsed_time` reaches ``time``, or until ``stop_rule`` ends the run.
+
+        The run lasts ``time - elapsed_time`` seconds, so :attr:`elapsed_time`
+        is ``time`` at the end (to round-off) unless the rule ended the run
+        before; why it ended is kept in :attr:`stop_reason`.
+
+        Parameters
+        ----------
+        time : float
+            Model time to run to (s), finite and later than :attr:`elapsed_time`.
+        stop_rule : StopRule, optional
+            What may end the run before (:class:`~landlab_avalanche.stop_rule.StopRule`),
+            asked after every sub-step.  Its peak kinetic energy lasts as long
+            as the rule, so that one rule carries through several calls (a
+            :class:`~landlab_avalanche.io.Recorder` recording between output
+            times).  None (default): only ``time`` ends the run.
+        progress : bool, text stream or Progress, optional
+            As in :meth:`run_until_stopped`; a
+            :class:`~landlab_avalanche.progress.Progress` given is updated at
+            every sub-step and left open for its owner to close.
+
+        Returns
+        -------
+        float
+            The duration run in this call (s).
+
+        Examples
+        --------
+        >>> import numpy as np
+        >>> from landlab import RasterModelGrid
+        >>> from landlab_avalanche import AvalancheFlow
+        >>> from landlab_avalanche.stop_rule import StopRule
+        >>> grid = RasterModelGrid((5, 5), xy_spacing=1.0)
+        >>> _ = grid.add_zeros("topographic__elevation", at="node")
+        >>> h = grid.add_zeros("avalanche__flow_depth", at="node")
+        >>> h[12] = 0.5
+        >>> flow = AvalancheFlow(grid, basal_friction_angle=30.0)
+        >>> flow.run_until(0.25), flow.elapsed_time, flow.stop_reason
+        (0.25, 0.25, 'max_time')
+        >>> rule = StopRule()  # ends the run when the column has stopped
+        >>> t = flow.run_until(60.0, rule)
+        >>> flow.stop_reason, 0.25 < flow.elapsed_time < 60.0
+        ('stopped', True)
+        """
+        time = as_number("time", time, "s")
+        if not (math.isfinite(time) and time > self._elapsed):
+            raise ValueError(f"time: must be finite and later than elapsed_time ({self._elapsed} s) (got {time})")
+        if stop_rule is not None and not isinstance(stop_rule, StopRule):
+            raise ValueError(f"stop_rule: must be a StopRule or None (got {type(stop_rule).__name__})")
+        return self._run_for(time - self._elapsed, stop_rule, progress)
+
+    def run_until_stopped(self, max_time, kinetic_energy_fraction=0.0, progress=False):
+        """Run until the flow has stopped, or for at most ``max_time`` seconds.
+
+        The flow has stopped when every velocity is exactly zero, or when the
+        kinetic energy has fallen below ``kinetic_energy_fraction`` times its
+        peak during this call (checked after every sub-step;
+        :class:`~landlab_avalanche.stop_rule.StopRule`). Which of them ended
+        the run, or that ``max_time`` did, is kept in :attr:`stop_reason`.
+
+        Parameters
+        ----------
+        max_time : float
+            Longest duration to run (s), finite and > 0.
+        kinetic_energy_fraction : float, optional
+            Fraction (-) in [0, 1) of the peak kinetic energy below which the
+            flow counts as stopped; 0 (default) waits for a true stop.
+            AvaFrame's default is 0.01.
+        progress : bool or text stream, optional
+            Show the progress (:class:`~landlab_avalanche.progress.Progress`:
+            model time, wall time, volume and kinetic energy) on standard
+            error (True) or on the text stream given: a rich progress bar
+            in a terminal, a plain line every 10 % of ``max_time`` or 30 s
+            of wall time elsewhere. False (default) prints nothing.
+
+        Returns
+        -------
+        float
+            The duration run in this call (s).
+
+        Examples
+        --------
+        >>> import numpy as np
+        >>> from landlab import RasterModelGrid
+        >>> from landlab_avalanche import AvalancheFlow
+        >>> grid = RasterModelGrid((5, 5), xy_spacing=1.0)
+        >>> _ = grid.add_zeros("topographic__elevation", at="node")
+        >>> h = grid.add_zeros("avalanche__flow_depth", at="node")
+        >>> h[12] = 0.5  # a column on flat ground collapses and stops
+        >>> flow = AvalancheFlow(grid, basal_friction_angle=30.0)
+        >>> t = flow.run_until_stopped(60.0)
+        >>> 0.0 < t < 60.0, float(np.abs(grid.at_node["avalanche__speed"]).max()), flow.stop_reason
+        (True, 0.0, 'stopped')
+        """
+        max_time = positive("max_time", max_time, "s")
+        return self._run_for(max_time, StopRule(kinetic_energy_fraction), progress)
+
+    def _run_for(self, duration, rule, progress):
+        """Run for at most ``duration`` s until ``rule`` (a StopRule, or None) ends the run (:func:`~landlab_avalanche.stop_rule.run_for`)."""
+        self._read_fields()
+        s = self._solver
+        run, self._stop_reason = run_for(
+            duration, self._substep, lambda: any_momentum(s.U, s.box, s.spans), lambda: self.kinetic_energy,
+            rule, progress, lambda: (self.volume, self.kinetic_energy), self._elapsed,
+        )
+        self._elapsed += run
+        self._clock = self._elapsed
+        self._write_fields()
+        return run
+
+    @property
+    def stop_reason(self):
+        """Why the last :meth:`run_until_stopped` or :meth:`run_until` ended (None before the first).
+
+        ``"stopped"``: every velocity was exactly zero; ``"kinetic_energy"``:
+        the kinetic energy fell below ``kinetic_energy_fraction`` times its
+        peak; ``"max_time"``: ``max_time`` (or the time asked) was reached first;
+        ``"interrupted"``: the stop rule's ``interrupt`` asked to stop (a
+        recording's run, on a signal).
+        """
+        return self._stop_reason

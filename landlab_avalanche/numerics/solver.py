@@ -308,6 +308,19 @@ class FlowSolver:
         self.spans[:, 1] = self.shape[1]
         self.unzeroed = True
 
+    def add_mass(self, nodes, H):
+        """Add volume per horizontal area ``H`` (m) at rest at the cells ``nodes`` (flat indices); returns the volume (m3).
+
+        The kernels then work on the whole grid until the next sub-step
+        tracks the wet region again (the mass may lie outside it).
+        """
+        flat = self.H.reshape(-1)
+        flat[nodes] += H
+        self.box[:] = (0, self.shape[0], 0, self.shape[1])
+        self.spans[:, 0] = 0
+        self.spans[:, 1] = self.shape[1]
+        return float(np.sum(H)) * self.dx * self.dy
+
     def state_arrays(self):
         """The solver's arrays that a restart needs, by name, as views (write into them to restore a state).
 
