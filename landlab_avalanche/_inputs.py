@@ -14,7 +14,7 @@ from ._validation import as_number, real_array, show, warn_if_radians
 from .fields import ERODIBLE_DEPTH, FLOW_DEPTH, TOPOGRAPHY, X_VELOCITY, Y_VELOCITY
 from .parameters import PARAMETERS, short_units
 from .physics.earth_pressure import EARTH_PRESSURE_LAWS, largest_savage_hutter_k, largest_yield_criterion_k
-from .physics.friction import FRICTION_LAWS
+from .physics.friction import DRAG, FRICTION_LAWS
 from .physics.yield_set import yield_set_table
 
 #: Widest factor K_r by which a law whose K varies may depart from K = 1 to hold a cell at rest
@@ -193,7 +193,7 @@ def basal_friction_tangent(grid, value, earth_pressure, internal_friction_angle)
     return np.tan(np.radians(delta)).reshape(grid.shape)
 
 
-def friction_coefficients(grid, law, mu, values, density):
+def friction_coefficients(grid, law, mu, values, density, resistance=None):
     """The friction law's code and the stack ``P[k, row, col]`` of its coefficients (:mod:`~landlab_avalanche.physics.friction`).
 
     Parameters
@@ -210,6 +210,9 @@ def friction_coefficients(grid, law, mu, values, density):
         The constructor's value of every coefficient, by keyword.
     density : float
         Bulk density (kg/m3), which divides the stresses.
+    resistance : ndarray, optional
+        The drag coefficient of resistance areas at nodes, (rows, cols); with
+        any value > 0 the code has ``DRAG`` added and P one more plane, this.
 
     Returns
     -------
@@ -234,9 +237,12 @@ def friction_coefficients(grid, law, mu, values, density):
     (1, [0.2, 500.0, 0.5])
     """
     code, coefficients = FRICTION_LAWS[law]
-    if law == "coulomb":  # its one coefficient is tan(delta) itself: share the array
+    drag = resistance is not None and bool(np.any(resistance > 0.0))
+    if law == "coulomb" and not drag:  # its one coefficient is tan(delta) itself: share the array
         return code, mu[np.newaxis]
-    P = np.zeros((max(len(coefficients), 1),) + tuple(grid.shape))
+    P = np.zeros((len(coefficients) + drag,) + tuple(grid.shape))
+    if drag:
+        code, P[-1] = code + DRAG, resistance
     for k, (name, transform) in enumerate(coefficients):
         if name == "basal_friction_angle":
             P[k] = mu

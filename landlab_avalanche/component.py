@@ -23,7 +23,7 @@ from .saved_state import STATE_ARRAYS, STATE_SCALARS, SavedState  # noqa: F401 (
 from ._inputs import (  # noqa: F401 (REST_K_RANGE and core_mask: the names this module has always offered)
     REST_K_RANGE, basal_friction_tangent, check_erodible_depth, check_flow_fields, check_topography_finite,
     checked_status, checked_topography, core_mask, entrainment_at_nodes, friction_coefficients, largest_k,
-    rest_k_range, yield_set,
+    node_values, rest_k_range, yield_set,
 )
 from .parameters import check, docstring_entries, given
 from ._validation import positive as _positive, warn_if_radians, warn_if_small_cells
@@ -254,6 +254,7 @@ class AvalancheFlow(RunMethods, SecondaryReleaseMethods, Diagnostics, SavedState
         cohesion=0.0,
         upsilon_max=0.95,
         stress_solve="implicit",
+        resistance_coefficient=0.0,
     ):
         # the constructor's keywords, kept for checkpoints (see save_state)
         self._parameters = {k: v for k, v in locals().items() if k not in ("self", "grid", "__class__")}
@@ -311,7 +312,10 @@ class AvalancheFlow(RunMethods, SecondaryReleaseMethods, Diagnostics, SavedState
             "pouliquen_delta1": pouliquen_delta1, "pouliquen_delta2": pouliquen_delta2,
             "pouliquen_beta": pouliquen_beta, "pouliquen_length": pouliquen_length,
         }
-        self._law, self._P = friction_coefficients(grid, self._friction_name, self._mu, coefficients, self._density)
+        resistance = node_values(grid, "resistance_coefficient", resistance_coefficient).reshape(self._shape)
+        self._law, self._P = friction_coefficients(
+            grid, self._friction_name, self._mu, coefficients, self._density, resistance
+        )
         self._entrainment, self._entrains = entrainment_at_nodes(grid, entrainment_coefficient)
 
         # the state: the solver takes the parameters, then the fields
@@ -420,6 +424,8 @@ class AvalancheFlow(RunMethods, SecondaryReleaseMethods, Diagnostics, SavedState
     @basal_friction_angle.setter
     def basal_friction_angle(self, value):
         self._mu[:] = basal_friction_tangent(self._grid, value, self._earth_pressure, self._phi)
+        if self._friction_name == "coulomb":  # P holds a copy of tan(delta) where a drag plane follows it
+            self._P[0] = self._mu
         if self._earth_pressure == "savage_hutter":  # only Savage-Hutter's largest K depends on delta
             self._set_largest_k()
         self._configure_solver()

@@ -103,6 +103,10 @@ _DETAILS = {
     "cohesion": "upsilon becomes upsilon (1 + c cot(phi) / P) with the depth-averaged mean pressure "
                 "P = rho g cos(beta) h / 2, capped at ``upsilon_max`` where P -> 0.  The implicit yield-set "
                 "solve is cohesionless: a cohesion needs ``stress_solve=\"capped\"``.",
+    "resistance_coefficient": "The drag ``tau_res = 0.5 rho c |u|^2`` acts with the basal friction, whatever "
+                              "the law (:data:`landlab_avalanche.physics.friction.DRAG`); give it at the nodes "
+                              "of a forest (an array or a node field) and 0 elsewhere.  c is dimensionless: a "
+                              "drag coefficient times the trees' frontal area per unit bed area.",
     "stress_solve": "``\"implicit\"``: the associated law on the criterion's yield set (the criterion cut at "
                     "the lithostatic normal stress, eigenvalues clipped to [k_min, k_max]; "
                     ":mod:`landlab_avalanche.physics.yield_set`), its full in-plane stress tensor solved on "
@@ -163,6 +167,9 @@ PARAMETERS = {p.name: p for p in (
        meaning="cap of the cohesive generalised friction coefficient upsilon"),
     _p("stress_solve", "implicit", "choice", choices=STRESS_SOLVES,
        meaning="how the yield criterion is solved: its yield set implicitly, or the pointwise law capped"),
+    _p("resistance_coefficient", 0.0, "number", "1", 0.0, INF, bounds="[)", per_node=True,
+       meaning="drag coefficient c of resistance areas (forest): an added basal stress of half rho c times the "
+               "speed squared; 0: none"),
 )}
 
 _SHORT = {"degree": "deg", "kg m-3": "kg/m3", "m s-2": "m/s2", "s-1": "1/s", "1": "(-)", "m s-1": "m/s"}

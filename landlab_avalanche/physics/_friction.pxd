@@ -17,12 +17,18 @@ cdef inline double reduced_speed(double speed, double c0, double c2, double dt) 
 @cython.wraparound(False)
 cdef inline (double, double) basal_law(int code, const double[:, :, ::1] P, Py_ssize_t r, Py_ssize_t c, double h,
                                        double speed, double g, double g_n) noexcept nogil:
-    """(c0, c2) of the law with this code (physics.friction.FRICTION_LAWS: 0 Coulomb, 1 Voellmy, 2 P-F) at (r, c)."""
-    cdef double t1, t2, beta, length, froude, mu
+    """(c0, c2) of the law with this code (physics.friction.FRICTION_LAWS: 0 Coulomb, 1 Voellmy, 2 P-F) at (r, c).
+
+    A code with ``DRAG`` (8) added is the law plus the drag of resistance areas, whose coefficient is P's last plane.
+    """
+    cdef double t1, t2, beta, length, froude, mu, drag = 0.0
+    if code >= 8:
+        drag = 0.5 * P[P.shape[0] - 1, r, c] / h
+        code = code - 8
     if code == 0:
-        return P[0, r, c] * g_n, 0.0
+        return P[0, r, c] * g_n, drag
     if code == 1:
-        return P[0, r, c] * g_n + P[2, r, c] / h, g / (P[1, r, c] * h)
+        return P[0, r, c] * g_n + P[2, r, c] / h, g / (P[1, r, c] * h) + drag
     t1 = P[0, r, c]
     t2 = P[1, r, c]
     beta = P[2, r, c]
@@ -32,4 +38,4 @@ cdef inline (double, double) basal_law(int code, const double[:, :, ::1] P, Py_s
         mu = t1 + (t2 - t1) / (beta * h / (length * froude) + 1.0)
     else:
         mu = t1 + (t2 - t1) / (h / length + 1.0)
-    return mu * g_n, 0.0
+    return mu * g_n, drag

@@ -6,6 +6,11 @@ mass of a layer of bed-normal thickness h it is a deceleration, written
 bed-normal load per unit mass: ``g cos(beta)``, plus the centrifugal term
 ``kappa |u|^2`` when curvature is on.
 
+Resistance areas (a forest) add a drag to any law, ``tau_res = 0.5 rho c |u|^2``
+with the dimensionless ``resistance_coefficient`` c (``c2 += c / (2 h)``); on a
+uniform slope the steady speed of Coulomb friction with drag is
+``sqrt(2 g h (sin b - tan(delta) cos b) / c)`` (:func:`drag_steady_speed`).
+
 ``"coulomb"`` (Fei et al. 2016)::
 
     tau_b = tan(delta) rho g_n h                      c0 = tan(delta) g_n,  c2 = 0
@@ -77,6 +82,10 @@ def coulomb_friction_deceleration(basal_friction_angle, slope_angle, g=9.81):
 
 #: Integer code of each law, as the compiled kernels take it (``basal_law`` in ``physics/_friction.pxd``).
 COULOMB, VOELLMY, POULIQUEN_FORTERRE = 0, 1, 2
+#: Added to a law's code where resistance areas (forest) add their drag
+#: ``tau_res = 0.5 rho c |u|^2`` (``c``: ``resistance_coefficient``, the last plane of the
+#: coefficients P): per unit mass of a layer h thick, ``c2`` grows by ``c / (2 h)``.
+DRAG = 8
 
 
 class FrictionLaw(NamedTuple):
@@ -103,6 +112,19 @@ FRICTION_LAWS = {
          ("pouliquen_length", None)),
     ),
 }
+
+
+def drag_steady_speed(h, slope_angle, basal_friction_angle, resistance_coefficient, g=9.81):
+    """Speed (m/s) of steady uniform Coulomb flow with the drag of a resistance area: g sin(b) = tan(d) g cos(b) + c u^2 / (2 h).
+
+    Examples
+    --------
+    >>> from landlab_avalanche.physics.friction import drag_steady_speed
+    >>> round(float(drag_steady_speed(1.0, 35.0, 25.0, 0.2)), 3)
+    4.335
+    """
+    b, d = np.radians(slope_angle), np.radians(basal_friction_angle)
+    return np.sqrt(2.0 * g * h * (np.sin(b) - np.tan(d) * np.cos(b)) / resistance_coefficient)
 
 
 def voellmy_steady_speed(h, slope_angle, mu, xi, g=9.81):
