@@ -14,7 +14,7 @@ from ._validation import as_number, real_array, show, warn_if_radians
 from .fields import ERODIBLE_DEPTH, FLOW_DEPTH, TOPOGRAPHY, X_VELOCITY, Y_VELOCITY
 from .parameters import PARAMETERS, short_units
 from .physics.earth_pressure import EARTH_PRESSURE_LAWS, largest_savage_hutter_k, largest_yield_criterion_k
-from .physics.friction import FRICTION_LAWS
+from .physics.friction import DRAG, FRICTION_LAWS
 from .physics.yield_set import yield_set_table
 
 #: Widest factor K_r by which a law whose K varies may depart from K = 1 to hold a cell at rest
@@ -139,6 +139,32 @@ def node_values(grid, name, value):
     return np.where(core, values, fill)
 
 
+def node_array(grid, name, value, units):
+    """A node array given as one number per node or the name of a node field, as a new float array.
+
+    Examples
+    --------
+    >>> from landlab import RasterModelGrid
+    >>> from landlab_avalanche._inputs import node_array
+    >>> grid = RasterModelGrid((3, 3))
+    >>> node_array(grid, "thickness", [0.0] * 9, "m").shape
+    (9,)
+    >>> node_array(grid, "thickness", [1.0, 2.0], "m")
+    Traceback (most recent call last):
+    ...
+    ValueError: thickness: expected one value per node (9), got shape (2,)
+    """
+    if isinstance(value, str):
+        if value not in grid.at_node:
+            raise ValueError(f"{name}: no node field named {value!r}; the grid's node fields are "
+                             f"{', '.join(sorted(grid.at_node))}")
+        value = grid.at_node[value]
+    values = real_array(name, value, units, allowed=f"one number per node in {units} or the name of a node field")
+    if values.shape != (grid.number_of_nodes,):
+        raise ValueError(f"{name}: expected one value per node ({grid.number_of_nodes}), got shape {values.shape}")
+    return values.copy()
+
+
 def basal_friction_tangent(grid, value, earth_pressure, internal_friction_angle):
     """tan(delta) at nodes, as (rows, cols), of ``basal_friction_angle`` (deg; a number, node array or field name).
 
@@ -167,7 +193,7 @@ def basal_friction_tangent(grid, value, earth_pressure, internal_friction_angle)
     return np.tan(np.radians(delta)).reshape(grid.shape)
 
 
-def friction_coefficients(grid, law, mu, values, density):
+def friction_coefficients(grid, law, mu, values, density, resistance=None):
     """The friction law's code and the stack ``P[k, row, col]`` of its coefficients (:mod:`~landlab_avalanche.physics.friction`).
 
     Parameters
@@ -184,6 +210,9 @@ def friction_coefficients(grid, law, mu, values, density):
         The constructor's value of every coefficient, by keyword.
     density : float
         Bulk density (kg/m3), which divides the stresses.
+    resistance : ndarray, optional
+        The drag coefficient of resistance areas at nodes, (rows, cols); with
+        any value > 0 the code has ``DRAG`` added and P one more plane, this.
 
     Returns
     -------
@@ -208,9 +237,12 @@ def friction_coefficients(grid, law, mu, values, density):
     (1, [0.2, 500.0, 0.5])
     """
     code, coefficients = FRICTION_LAWS[law]
-    if law == "coulomb":  # its one coefficient is tan(delta) itself: share the array
+    drag = resistance is not None and bool(np.any(resistance > 0.0))
+    if law == "coulomb" and not drag:  # its one coefficient is tan(delta) itself: share the array
         return code, mu[np.newaxis]
-    P = np.zeros((max(len(coefficients), 1),) + tuple(grid.shape))
+    P = np.zeros((len(coefficients) + drag,) + tuple(grid.shape))
+    if drag:
+        code, P[-1] = code + DRAG, resistance
     for k, (name, transform) in enumerate(coefficients):
         if name == "basal_friction_angle":
             P[k] = mu
