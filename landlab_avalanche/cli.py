@@ -134,8 +134,8 @@ def build_parser():
     c.add_argument("--release", default=None, metavar="NAME",
                    help="with --case: the shapefile DIR/Inputs/REL/NAME.shp to run (needed when REL holds several)")
     c.add_argument("--ignore-unsupported", action="store_true", default=None,
-                   help="with --case: run without the shapefiles of DIR/Inputs/RES, SECREL and DAM (resistance "
-                        "areas, secondary releases, dams: not supported yet), with a warning, instead of refusing them")
+                   help="with --case: run without the shapefiles of DIR/Inputs/DAM (dams: not supported yet), with a "
+                        "warning, instead of refusing them")
     g = run.add_argument_group("terrain and release")
     g.add_argument("--boundaries", choices=key_choices("dem", "boundaries"), default=None,
                    help=f"DEM edges: open (mass leaves, counted) or closed walls (default {key_default('dem', 'boundaries')})")
@@ -168,6 +168,8 @@ def build_parser():
     g.add_argument("--erodible-polygons", default=None, metavar="SHP",
                    help="entrainment areas: shapefile polygons, each with its erodible depth (m, bed-normal) in the "
                         "attribute 'thickness' (or --erodible-depth M for all), 0 outside them")
+    g.add_argument("--resistance-polygons", default=None, metavar="SHP",
+                   help="resistance areas (forest): shapefile polygons inside which --resistance-coefficient acts")
     p = run.add_argument_group("physics (the keywords of AvalancheFlow, with the defaults of a run: "
                                "landlab_avalanche.parameters)")
     for key, par in parameters.PARAMETERS.items():
@@ -373,6 +375,8 @@ def _overrides(args):
             raw["bed"]["erodible_depth"] = path(args.erodible_depth)
     if args.erodible_polygons is not None:
         raw["bed"]["erodible_polygons"] = path(args.erodible_polygons)
+    if args.resistance_polygons is not None:
+        raw["bed"]["resistance_polygons"] = path(args.resistance_polygons)
     if args.case is not None:
         raw["case"]["directory"] = path(args.case)
     if args.release is not None:

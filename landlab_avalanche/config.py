@@ -58,6 +58,8 @@ _TABLES = {
                            "entrainment; with erodible_polygons the depth of every polygon, instead of their attribute"),
         "erodible_polygons": ("path", None, "shapefile of entrainment areas (.shp): each polygon's erodible depth "
                               "(m, bed-normal) from its 'thickness' attribute, 0 outside them"),
+        "resistance_polygons": ("path", None, "shapefile of resistance areas (forest, .shp): physics."
+                                "resistance_coefficient inside its polygons, 0 outside them"),
     },
     "run": {
         "max_time": ("number", 300.0, "longest time simulated (s)"),
@@ -77,8 +79,8 @@ _TABLES = {
                       "Outputs/landlab_avalanche/peakFiles"),
         "release": ("str", None, "the shapefile of Inputs/REL to run, by its name without .shp (needed when REL "
                     "holds several)"),
-        "ignore_unsupported": ("bool", False, "run without the case's RES, SECREL and DAM shapefiles (with a "
-                               "warning) instead of refusing them"),
+        "ignore_unsupported": ("bool", False, "run without the case's DAM shapefiles (dams: not supported "
+                               "yet; with a warning) instead of refusing them"),
     },
 }
 _SLOPE_KEYS = {"min_angle": _REQUIRED, "max_angle": 90.0, "min_elevation": -math.inf, "max_elevation": math.inf}
@@ -286,6 +288,9 @@ def check_config(raw, base="."):
     if kinds[0] == "raster" and out["release"]["thickness"] is not None:
         raise ValueError("release.thickness: a thickness raster gives its own thickness; remove one of them")
     bed = out["bed"]
+    if bed["resistance_polygons"] is not None and not out["physics"]["resistance_coefficient"] > 0.0:
+        raise ValueError("physics.resistance_coefficient: needed > 0 with bed.resistance_polygons (the drag "
+                         "coefficient inside the resistance areas, -)")
     if isinstance(bed["erodible_depth"], str) and bed["erodible_polygons"] is not None:
         raise ValueError(f"bed.erodible_depth: a raster of the erodible depth and bed.erodible_polygons "
                          f"({bed['erodible_polygons']}) both give the erodible bed; give one of them")
@@ -302,7 +307,7 @@ def check_config(raw, base="."):
 
 
 def _take_case(out, raw):
-    """Fill ``dem.path``, ``release.polygons`` and ``bed.erodible_polygons`` from the case folder (in place).
+    """Fill ``dem.path``, ``release.polygons``, ``release.secondary``, ``bed.erodible_polygons`` and ``bed.resistance_polygons`` from the case folder (in place).
 
     A key the run file gives too must name the same file (so that the record
     of a run, which holds both, repeats it); the release thickness is then
@@ -348,6 +353,10 @@ def _take_case(out, raw):
     case["release"] = found.release_name
     if found.entrainment is not None:
         take("bed", "erodible_polygons", found.entrainment)
+    if found.resistance is not None:
+        take("bed", "resistance_polygons", found.resistance)
+    if found.secondary is not None:
+        take("release", "secondary", found.secondary)
     if "measured" not in raw.get("release", {}):
         out["release"]["measured"] = "bed_normal"
     if "directory" not in raw.get("output", {}):
@@ -456,6 +465,7 @@ _TEMPLATE = (
     ("physics", "entrainment_coefficient", None, True),
     ("bed", "erodible_depth", 0.5, False),
     ("bed", "erodible_polygons", "entrainment.shp", False),
+    ("bed", "resistance_polygons", "forest.shp", False),
     ("run", "max_time", None, True),
     ("run", "stop_fraction", None, True),
     ("run", "output_interval", None, True),
@@ -557,7 +567,14 @@ def build_flow(config):
         depth = (io.raster_on_grid(grid, erodible) if isinstance(erodible, str)
                  else np.full(grid.number_of_nodes, erodible))
         grid.add_field(ERODIBLE_DEPTH, np.where(np.isnan(depth), 0.0, depth), at="node", clobber=True)
-    flow = AvalancheFlow(grid, **config["physics"])
+    physics = dict(config["physics"])
+    if config["bed"]["resistance_polygons"] is not None:  # the coefficient inside the areas, 0 elsewhere
+        try:
+            inside = io.erodible_depth_from_polygons(grid, config["bed"]["resistance_polygons"], depth=1.0, out=None)
+        except ValueError as error:
+            raise ValueError(f"bed.resistance_polygons: {str(error).split(': ', 1)[-1]}") from None
+        physics["resistance_coefficient"] = inside * physics["resistance_coefficient"]
+    flow = AvalancheFlow(grid, **physics)
     if flow.initial_volume <= 0.0:
         raise ValueError(f"release: {source} releases no mass on the DEM's core nodes")
     if rel["secondary"] is not None:

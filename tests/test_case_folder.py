@@ -195,8 +195,7 @@ def test_several_releases_need_a_name_and_the_named_one_runs(capsys, tmp_path):
     assert all(p.name.startswith("relB_") for p in (case / "Outputs" / "landlab_avalanche" / "peakFiles").iterdir())
 
 
-@pytest.mark.parametrize("folder, what", [("RES", "resistance areas"), ("SECREL", "secondary releases"),
-                                          ("DAM", "dams")])
+@pytest.mark.parametrize("folder, what", [("DAM", "dams")])
 def test_unsupported_inputs_are_refused_unless_ignored(capsys, tmp_path, folder, what):
     case = _case(tmp_path, ent=False)
     _rectangle(case / "Inputs" / folder / "extra.shp", ENT, 1.0)
@@ -296,3 +295,16 @@ def test_erodible_polygons_without_a_case(capsys, tmp_path):
     line = _error(capsys, ["run", str(inputs / "dem.asc"), str(inputs / "REL" / "relA.shp"), "--out", str(out),
                            "--erodible-polygons", str(beside), *RUN])
     assert "bed.erodible_polygons: polygon 0 of" in line and "lies wholly outside the DEM" in line
+
+
+def test_the_case_folders_forest_and_secondary_release_are_read(capsys, tmp_path):
+    case = _case(tmp_path, ent=False)
+    _rectangle(case / "Inputs" / "RES" / "forest.shp", ENT, 1.0)
+    _rectangle(case / "Inputs" / "SECREL" / "slab.shp", ENT, 0.3)
+    line = _error(capsys, ["run", "--case", str(case), "--quiet"])
+    assert "physics.resistance_coefficient: needed > 0 with bed.resistance_polygons" in line
+    assert main(["run", "--case", str(case), "--resistance-coefficient", "0.1", "--max-time", "60"]) == 0
+    out = capsys.readouterr().out
+    assert "secondary release slab: released at" in out
+    used = (case / "Outputs" / "landlab_avalanche" / "config_used.toml").read_text()
+    assert "forest.shp" in used and "slab.shp" in used and "resistance_coefficient = 0.1" in used

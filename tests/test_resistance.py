@@ -70,3 +70,41 @@ def test_a_negative_coefficient_is_refused_in_one_line():
     grid.add_zeros("avalanche__flow_depth", at="node")
     with pytest.raises(ValueError, match=r"^resistance_coefficient: must lie in \[0.0, inf\) \(-\) at core nodes"):
         AvalancheFlow(grid, resistance_coefficient=-0.1)
+
+
+def test_a_run_file_puts_the_coefficient_inside_its_resistance_polygons(tmp_path, capsys):
+    shapefile = pytest.importorskip("shapefile")
+    from landlab_avalanche.cli import main
+    from landlab_avalanche.io import write_raster
+
+    grid = RasterModelGrid((20, 80), xy_spacing=5.0, xy_of_lower_left=(1000.0, 2000.0))
+    x = grid.x_of_node - 1000.0
+    z = np.maximum(0.7 * (150.0 - x), 0.0) + 0.01 * (grid.y_of_node - 2047.5) ** 2
+    write_raster(grid, z, str(tmp_path / "dem.asc"))
+
+    def polygon(name, x0, x1, **record):
+        with shapefile.Writer(str(tmp_path / name), shapeType=shapefile.POLYGON) as w:
+            for key in record:
+                w.field(key, "N", decimal=3)
+            w.poly([[(1000.0 + x0, 2010.0), (1000.0 + x1, 2010.0), (1000.0 + x1, 2085.0), (1000.0 + x0, 2085.0),
+                     (1000.0 + x0, 2010.0)]])
+            w.record(*record.values())
+
+    polygon("release", 10.0, 40.0, thickness=1.0)
+    polygon("forest", 160.0, 390.0, kind=1.0)
+    base = ('[dem]\npath = "dem.asc"\n[release]\npolygons = "release.shp"\n[run]\nmax_time = 120.0\n'
+            'stop_fraction = 0.0\n')
+    fronts = {}
+    for name, extra in (("open", ""), ("forest", '[bed]\nresistance_polygons = "forest.shp"\n'
+                                                 '[physics]\nresistance_coefficient = 0.2\n')):
+        (tmp_path / f"{name}.toml").write_text(base + extra + f'[output]\ndirectory = "{name}"\n')
+        assert main(["run", str(tmp_path / f"{name}.toml"), "--quiet"]) == 0
+        from landlab_avalanche.io import read_raster_values
+
+        depth = read_raster_values(str(tmp_path / name / "max_flow_depth_m.asc"))["values"].ravel()
+        fronts[name] = float(np.max(np.where(depth > 0.01, x, -np.inf)))
+    capsys.readouterr()
+    assert 160.0 < fronts["forest"] <= fronts["open"] - 20.0, fronts  # 205 m without the forest, 185 m with
+    (tmp_path / "bad.toml").write_text(base + '[bed]\nresistance_polygons = "forest.shp"\n')
+    assert main(["run", str(tmp_path / "bad.toml"), "--quiet"]) == 1
+    assert "physics.resistance_coefficient: needed > 0 with bed.resistance_polygons" in capsys.readouterr().err

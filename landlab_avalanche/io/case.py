@@ -6,7 +6,9 @@ places::
     DIR/Inputs/<one DEM>.asc (or .tif)   the terrain
     DIR/Inputs/REL/<name>.shp            release polygons, attribute thickness (m)
     DIR/Inputs/ENT/<name>.shp            entrainment polygons, attribute thickness (m); optional
-    DIR/Inputs/RES/, SECREL/, DAM/       resistance areas, secondary releases, dams: not read here
+    DIR/Inputs/RES/*.shp                 resistance areas (forest): bed.resistance_polygons
+    DIR/Inputs/SECREL/*.shp              a secondary release (its 'thickness' attribute): release.secondary
+    DIR/Inputs/DAM/                      dams: not read here
 
 and its results in ``DIR/Outputs/<module>/peakFiles/`` as
 ``<release>_<simulation id>_<result type>.asc`` with the result types
@@ -25,7 +27,7 @@ __all__ = ["MODULE", "UNSUPPORTED", "Case", "peak_files_directory", "read_case",
 #: The folder of this package's results under ``DIR/Outputs`` (AvaFrame's computational module's place).
 MODULE = "landlab_avalanche"
 #: The folders of ``DIR/Inputs`` that a run of a case folder does not read yet: {folder: what it holds}.
-UNSUPPORTED = {"RES": "resistance areas", "SECREL": "secondary releases", "DAM": "dams"}
+UNSUPPORTED = {"DAM": "dams"}
 _DEM_SUFFIXES = (".asc", ".tif", ".tiff")
 
 
@@ -42,6 +44,10 @@ class Case(NamedTuple):
     release_name: str
     #: The entrainment shapefile ``Inputs/ENT/*.shp``, or None.
     entrainment: str | None
+    #: The resistance areas (forest) ``Inputs/RES/*.shp``, or None.
+    resistance: str | None
+    #: The secondary release ``Inputs/SECREL/*.shp`` (one area, its 'thickness' attribute), or None.
+    secondary: str | None
     #: The folders of :data:`UNSUPPORTED` that hold shapefiles and were left out (with ``ignore_unsupported``).
     ignored: tuple
 
@@ -67,9 +73,10 @@ def read_case(directory, release=None, *, ignore_unsupported=False):
         The release shapefile to run, by its name without ``.shp``; needed
         when ``Inputs/REL`` holds several.
     ignore_unsupported : bool, optional
-        Shapefiles in ``Inputs/RES``, ``Inputs/SECREL`` or ``Inputs/DAM``
-        (resistance areas, secondary releases, dams) are refused, as a run
-        would leave them out; with True they are left out with a warning.
+        Shapefiles in ``Inputs/DAM`` (dams) are refused, as a run would
+        leave them out; with True they are left out with a warning.
+        ``Inputs/RES`` (resistance areas) and ``Inputs/SECREL`` (a secondary
+        release) are read, one shapefile each.
 
     Returns
     -------
@@ -145,17 +152,19 @@ def read_case(directory, release=None, *, ignore_unsupported=False):
     elif len(releases) > 1:
         raise ValueError(f"release: {str(rel)!r} holds {len(releases)} release shapefiles ({_names(releases)}); "
                          "name the one to run with release=NAME")
-    ent = inputs / "ENT"
-    entrainment = _shapefiles(ent) if ent.is_dir() else []
-    if len(entrainment) > 1:
-        raise ValueError(f"directory: {str(ent)!r} holds {len(entrainment)} shapefiles ({_names(entrainment)}); "
-                         "the entrainment areas are one shapefile")
+    found = {}
+    for sub, what in (("ENT", "entrainment areas"), ("RES", "resistance areas"), ("SECREL", "secondary release")):
+        files = _shapefiles(inputs / sub) if (inputs / sub).is_dir() else []
+        if len(files) > 1:
+            raise ValueError(f"directory: {str(inputs / sub)!r} holds {len(files)} shapefiles ({_names(files)}); "
+                             f"the {what} are one shapefile")
+        found[sub] = str(files[0]) if files else None
     name = releases[0].stem
     if "_" in name:
         warnings.warn(f"release: the name {name!r} has an underscore; AvaFrame's analysis tools read the release "
                       f"name up to the first one ({name.split('_')[0]!r}) in the peak files' names", stacklevel=2)
-    return Case(str(folder), str(dems[0]), str(releases[0]), name,
-                str(entrainment[0]) if entrainment else None, tuple(name for name, _, _ in unsupported))
+    return Case(str(folder), str(dems[0]), str(releases[0]), name, found["ENT"], found["RES"], found["SECREL"],
+                tuple(name for name, _, _ in unsupported))
 
 
 def peak_files_directory(directory):
