@@ -153,3 +153,7 @@ def test_a_run_file_takes_a_secondary_release_shapefile(tmp_path, capsys):
     printed = capsys.readouterr().out
     assert "secondary release cornice: released at" in printed
     assert "secondary = " in (tmp_path / "out" / "config_used.toml").read_text()
+    import xarray as xr
+
+    with xr.open_dataset(tmp_path / "out" / "run.nc") as ds:
+        assert ds.attrs["secondary_releases"].startswith("cornice: released at ")

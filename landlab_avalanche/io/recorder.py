@@ -718,6 +718,11 @@ class Recorder:
             attrs["stop_reason"] = self._stop_reason
             if self._stop_fraction is not None:
                 attrs["stop_kinetic_energy_fraction"] = self._stop_fraction
+        areas = self._flow.secondary_releases
+        if areas:  # when each secondary release area went (AvalancheFlow.add_secondary_release)
+            attrs["secondary_releases"] = "; ".join(
+                f"{a.name}: " + ("not reached" if a.time is None else f"released at {a.time:.6g} s, {a.volume:.6g} m3")
+                for a in areas)
         return attrs
 
     # ------------------------------------------------------------------ streaming
@@ -807,7 +812,7 @@ class Recorder:
                 nc[name][:, :] = grid.at_node[name].reshape(self._shape)
             nc[DEPOSIT_DEPTH][:, :] = self._last_h
             run_attrs = self._run_attrs()
-            for key in ("stop_reason", "stop_kinetic_energy_fraction"):
+            for key in ("stop_reason", "stop_kinetic_energy_fraction", "secondary_releases"):
                 if key in run_attrs:
                     nc.setncattr(key, run_attrs[key])
                 elif key in nc.ncattrs():
