@@ -40,24 +40,6 @@ def core_mask(grid):
     return grid.status_at_node == grid.BC_NODE_IS_CORE
 
 
-def choice(name, value, allowed):
-    """``value`` if it is one of the strings ``allowed``, else a ValueError naming ``name`` and the valid values.
-
-    Examples
-    --------
-    >>> from landlab_avalanche._inputs import choice
-    >>> choice("stress_solve", "capped", ("implicit", "capped"))
-    'capped'
-    >>> choice("stress_solve", "explicit", ("implicit", "capped"))
-    Traceback (most recent call last):
-    ...
-    ValueError: stress_solve: unknown value 'explicit'; valid values are implicit, capped
-    """
-    if not isinstance(value, str) or value not in allowed:
-        raise ValueError(f"{name}: unknown value {show(value)}; valid values are {', '.join(allowed)}")
-    return value
-
-
 def node_values(grid, name, value):
     """One value per node of a per-node parameter given as a number, a node array or a field name.
 

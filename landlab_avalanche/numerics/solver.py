@@ -303,10 +303,14 @@ class FlowSolver:
         self.H[:] = H
         self.QX[:] = QX
         self.QY[:] = QY
+        self._widen_to_grid()
+        self.unzeroed = True
+
+    def _widen_to_grid(self):
+        """Let the kernels work on the whole grid (a new state, or mass put where the region may not reach)."""
         self.box[:] = (0, self.shape[0], 0, self.shape[1])
         self.spans[:, 0] = 0
         self.spans[:, 1] = self.shape[1]
-        self.unzeroed = True
 
     def add_mass(self, nodes, H):
         """Add volume per horizontal area ``H`` (m) at rest at the cells ``nodes`` (flat indices); returns the volume (m3).
@@ -316,9 +320,7 @@ class FlowSolver:
         """
         flat = self.H.reshape(-1)
         flat[nodes] += H
-        self.box[:] = (0, self.shape[0], 0, self.shape[1])
-        self.spans[:, 0] = 0
-        self.spans[:, 1] = self.shape[1]
+        self._widen_to_grid()
         return float(np.sum(H)) * self.dx * self.dy
 
     def state_arrays(self):
