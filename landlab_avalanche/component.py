@@ -18,6 +18,7 @@ from landlab import Component, RasterModelGrid
 
 from . import diagnostics
 from .diagnostics import Diagnostics
+from .barriers import DamMethods
 from .secondary import SecondaryReleaseMethods, SecondaryReleases
 from .saved_state import STATE_ARRAYS, STATE_SCALARS, SavedState  # noqa: F401 (STATE_*: also offered here)
 from ._inputs import (  # noqa: F401 (REST_K_RANGE and core_mask: the names this module has always offered)
@@ -54,7 +55,7 @@ _U = X_VELOCITY
 _V = Y_VELOCITY
 _ERODIBLE = ERODIBLE_DEPTH
 
-class AvalancheFlow(RunMethods, SecondaryReleaseMethods, Diagnostics, SavedState, Component):
+class AvalancheFlow(RunMethods, SecondaryReleaseMethods, DamMethods, Diagnostics, SavedState, Component):
     r"""Rapid granular mass flow (avalanche) over a DEM, after Fei et al. (2016).
 
     Advances the bed-normal flow thickness *h* and the depth-averaged,
@@ -327,6 +328,7 @@ class AvalancheFlow(RunMethods, SecondaryReleaseMethods, Diagnostics, SavedState
         self._initial_volume = 0.0
         self._stop_reason = None
         self._secondary = SecondaryReleases()
+        self._dams, self._dam_faces = [], []  # the dams (barriers.Dam) and their crossed faces (DamMethods.add_dam)
         self._z_sum = None  # checksum of the DEM the geometry was derived from
         self._stale = True  # the fields may differ from the state: read them at the next call
         self._configure_solver()
@@ -391,6 +393,7 @@ class AvalancheFlow(RunMethods, SecondaryReleaseMethods, Diagnostics, SavedState
             pressure=0.0 if self._earth_pressure == "none" else 1.0,
         )
         self._grid.at_node[SLOPE_ANGLE][:] = geo["beta"].ravel()
+        self._place_dams()  # their crests stand on the bed
         # the state is kept as volume per horizontal area: re-derive it from h
         self._stale = True
 

@@ -102,3 +102,79 @@ cdef inline (double, double, double, double) bed_frame(double b_x, double b_y, b
     g_xx = 1.0 + b_x * b_x
     f = sqrt(g_xx / (g_xx + b_y * b_y))
     return 1.0 / sqrt(g_xx), 0.0, -b_x * b_y / g_xx * f, f
+
+
+# ------------------------------------------------------------------ dams: barriers on faces (numerics.dams)
+cdef enum:
+    #: the sides of a cell, in the order of the planes of a dam's sills (``Dams.sill``)
+    EAST = 0
+    NORTH = 1
+    WEST = 2
+    SOUTH = 3
+    #: bit ``1 << side`` of a cell's barrier byte: the face on that side is closed now (the flow's surface on
+    #: both sides is at or below the dam's crest); bit ``DAM_BIT << side``: a dam stands on that face
+    DAM_BIT = 16
+
+
+cdef struct Dams:
+    const unsigned char* bar   # the barrier byte of each cell (rows, cols)
+    const double* sill         # (4, rows, cols): the H a cell needs on each side before it spills over the crest
+    Py_ssize_t plane
+
+
+cdef inline bint barrier_closed(const Dams* dm, Py_ssize_t i, int side) noexcept nogil:
+    """Whether the face on ``side`` of cell i is a closed barrier now (False without dams: ``dm`` NULL)."""
+    return dm != NULL and (dm.bar[i] & (1 << side)) != 0
+
+
+cdef inline double above_crest(const Dams* dm, const double* H, Py_ssize_t i, int side) noexcept nogil:
+    """The part of cell i's H above the crest of the dam on its ``side`` (0 below it, all of H above the face)."""
+    cdef double h = H[i] - dm.sill[side * dm.plane + i]
+    if h <= 0.0:
+        return 0.0
+    return h if h < H[i] else H[i]
+
+
+cdef inline double across_dam(const Dams* dm, const double* H, Py_ssize_t i, Py_ssize_t j, int side,
+                              double value) noexcept nogil:
+    """H of the neighbour j on ``side`` of cell i as i's pressure sees it: ``value`` unless a dam stands there.
+
+    Across an open dam the part of the cell's column below the crest leans
+    on the dam (as on a wall: its own H) and only the parts above the crest
+    meet: ``H_i - above_i + above_j`` (the hydrostatic reconstruction of
+    Audusse et al. 2004 at the face).  A closed barrier is a wall and is
+    tested apart (``barrier_closed``).
+    """
+    if dm == NULL or (dm.bar[i] & (DAM_BIT << side)) == 0:
+        return value
+    return H[i] - above_crest(dm, H, i, side) + above_crest(dm, H, j, (side + 2) % 4)
+
+
+cdef inline (double, double) barrier_reaction(double qx, double qy, const Dams* dm, Py_ssize_t i) noexcept nogil:
+    """``wall_reaction`` of the closed barriers: the components of (qx, qy) into them removed."""
+    cdef unsigned char b
+    if dm == NULL:
+        return qx, qy
+    b = dm.bar[i]
+    if (qx > 0.0 and (b & (1 << EAST))) or (qx < 0.0 and (b & (1 << WEST))):
+        qx = 0.0
+    if (qy > 0.0 and (b & (1 << NORTH))) or (qy < 0.0 and (b & (1 << SOUTH))):
+        qy = 0.0
+    return qx, qy
+
+
+cdef inline Dams* dams_of(tuple dams, Dams* out) except? NULL:
+    """``out`` filled from a solver's ``dams`` (the barrier bytes, the sills; ``FlowSolver.dams``), or NULL for None.
+
+    The pointers stay valid while the caller holds ``dams``.
+    """
+    cdef const unsigned char[:, ::1] bar
+    cdef const double[:, :, ::1] sill
+    if dams is None:
+        return NULL
+    bar = dams[0]
+    sill = dams[1]
+    out.bar = &bar[0, 0]
+    out.sill = &sill[0, 0, 0]
+    out.plane = bar.shape[0] * bar.shape[1]
+    return out

@@ -12,7 +12,10 @@ from libc.math cimport nextafterf, sqrt
 from libc.stdint cimport int8_t, int64_t
 
 from .._compare cimport larger, smaller
-from ._bed cimport CORE_NODE, WALL, neighbour, pair_span, pressure_xy, wall_reaction
+from ._bed cimport (
+    CORE_NODE, DAM_BIT, EAST, NORTH, SOUTH, WALL, WEST, Dams, above_crest, across_dam, barrier_closed, barrier_reaction,
+    dams_of, neighbour, pair_span, pressure_xy, wall_reaction,
+)
 from .exchange cimport Faces, Law, exchange_row, faces_of_state, law_of
 from .fluxes cimport central_upwind
 from .reconstruct cimport limited_slope
@@ -130,12 +133,17 @@ cdef inline quad _riemann(int8_t s_l, int8_t s_r, int8_t m_l, int8_t m_r, double
 
 
 cdef inline void _face(const double* U, const double* T, const int8_t* status, const int8_t* moving, double* F,
-                       Py_ssize_t n_rows, Py_ssize_t n_cols, int axis, Py_ssize_t r, Py_ssize_t c) noexcept nogil:
+                       Py_ssize_t n_rows, Py_ssize_t n_cols, int axis, Py_ssize_t r, Py_ssize_t c,
+                       const Dams* dm) noexcept nogil:
     """The advective flux of one face: an X face (``axis`` 0, cells (r, c), (r, c + 1)) or a Y face (rows r, r + 1).
 
     Raw pointers to C-contiguous arrays (``U``, ``T`` packed (parts, rows, cols); ``F`` the face fluxes of
     the axis, (4, rows, cols - 1) or (4, rows - 1, cols)): the index arithmetic is spelt out, which the
     compiler optimises better than memoryview indexing.
+
+    A face with a dam (``dm``, ``numerics.dams``) is a wall while it is closed (no flux: the walls' reaction
+    takes up what moves into it); open, its two sides meet first order with only their thickness above
+    the crest (``_bed.above_crest``), which is what passes over the top.
     """
     cdef Py_ssize_t plane = n_rows * n_cols
     cdef Py_ssize_t f_cols = n_cols - 1 if axis == 0 else n_cols
@@ -149,6 +157,7 @@ cdef inline void _face(const double* U, const double* T, const int8_t* status, c
     cdef Py_ssize_t dr = 0 if axis == 0 else 1, dc = 1 if axis == 0 else 0
     cdef Py_ssize_t rb = r + dr, cb = c + dc, rm, rp, cm, cp, i_m, i_0, i_b, i_p, i_f
     cdef int8_t s_l = status[r * n_cols + c], s_r = status[rb * n_cols + cb]
+    cdef int side = EAST if axis == 0 else NORTH
     cdef double h, un, ut, uz
     cdef double h_l = 0.0, un_l = 0.0, ut_l = 0.0, uz_l = 0.0, pnn_l = 0.0, bn_l = 0.0
     cdef double h_r = 0.0, un_r = 0.0, ut_r = 0.0, uz_r = 0.0, pnn_r = 0.0, bn_r = 0.0
@@ -168,6 +177,28 @@ cdef inline void _face(const double* U, const double* T, const int8_t* status, c
     cp = cb + dc if cb + dc < n_cols - 1 else n_cols - 1
     i_m = rm * n_cols + cm
     i_p = rp * n_cols + cp
+    if dm != NULL and (dm.bar[i_0] & (DAM_BIT << side)):
+        if barrier_closed(dm, i_0, side):
+            F[i_f] = 0.0
+            F[f_plane + i_f] = 0.0
+            F[2 * f_plane + i_f] = 0.0
+            F[3 * f_plane + i_f] = 0.0
+            return
+        h_l, un_l, ut_l, uz_l = _face_value(
+            0.0, h_[i_0], 0.0, 0.0, qn_[i_0], 0.0, 0.0, qt_[i_0], 0.0, 0.0, bn_[i_0], 0.0, 0.0, bt_[i_0], 0.0, False, 1.0
+        )
+        h_r, un_r, ut_r, uz_r = _face_value(
+            0.0, h_[i_b], 0.0, 0.0, qn_[i_b], 0.0, 0.0, qt_[i_b], 0.0, 0.0, bn_[i_b], 0.0, 0.0, bt_[i_b], 0.0, False, -1.0
+        )
+        # what lies above the crest on each side goes over the top with its own velocity (upwind: no numerical
+        # diffusion across the crest, which would pass more over a staircase of faces than over a straight line)
+        h_l = above_crest(dm, h_, i_0, side) if moving[i_0] == _MOVING and un_l > 0.0 else 0.0
+        h_r = above_crest(dm, h_, i_b, side + 2) if moving[i_b] == _MOVING and un_r < 0.0 else 0.0
+        F[i_f] = h_l * un_l + h_r * un_r
+        F[f_plane + i_f] = h_l * un_l * un_l + h_r * un_r * un_r
+        F[2 * f_plane + i_f] = h_l * un_l * ut_l + h_r * un_r * ut_r
+        F[3 * f_plane + i_f] = h_l * un_l * uz_l + h_r * un_r * uz_r
+        return
     if s_l == _CORE:
         h, un, ut, uz = _face_value(
             h_[i_m], h_[i_0], h_[i_b], qn_[i_m], qn_[i_0], qn_[i_b], qt_[i_m], qt_[i_0], qt_[i_b],
@@ -190,29 +221,32 @@ cdef inline void _face(const double* U, const double* T, const int8_t* status, c
 
 cdef inline void _faces_row(const double* u, const double* t, const int8_t* st, const int8_t* mv, double* fx,
                             double* fy, Py_ssize_t n_rows, Py_ssize_t n_cols, const int64_t[:, ::1] spans,
-                            Py_ssize_t r, Py_ssize_t r0) noexcept nogil:
+                            Py_ssize_t r, Py_ssize_t r0, const Dams* dm) noexcept nogil:
     """``face_fluxes`` of row r: its X faces (if r >= r0, the first row of the region) and the Y faces to row r + 1."""
     cdef Py_ssize_t c, c_lo, c_hi
     if r >= r0:
         c_lo = spans[r, 0] - 1 if spans[r, 0] - 1 > 0 else 0
         c_hi = spans[r, 1] if spans[r, 1] < n_cols - 1 else n_cols - 1
         for c in range(c_lo, c_hi):
-            _face(u, t, st, mv, fx, n_rows, n_cols, 0, r, c)
+            _face(u, t, st, mv, fx, n_rows, n_cols, 0, r, c, dm)
     if r < n_rows - 1:
         c_lo, c_hi = pair_span(&spans[0, 0], spans.shape[0], r)
         for c in range(c_lo, c_hi):
-            _face(u, t, st, mv, fy, n_rows, n_cols, 1, r, c)
+            _face(u, t, st, mv, fy, n_rows, n_cols, 1, r, c, dm)
 
 
 def face_fluxes(const double[:, :, ::1] U, const double[:, :, ::1] T, const int8_t[:, ::1] status,
                 const int8_t[:, ::1] moving, double[:, :, ::1] FX, double[:, :, ::1] FY, int64_t[::1] box,
-                const int64_t[:, ::1] spans):
+                const int64_t[:, ::1] spans, *, tuple dams=None):
     """Advective fluxes on all X faces (FX, shape (4, n_rows, n_cols-1)) and Y faces (FY).
 
     Component 0 is the mass flux, 1, 2, 3 the fluxes of the face-normal,
     tangential and vertical momentum, all per unit face length; the pressure
-    acts as a force on each cell (``pressure_force``).
+    acts as a force on each cell (``pressure_force``).  ``dams``: the
+    solver's barriers on faces (``FlowSolver.dams``), None without.
     """
+    cdef Dams dams_
+    cdef const Dams* dm = dams_of(dams, &dams_)
     cdef Py_ssize_t n_rows = U.shape[1], n_cols = U.shape[2]
     cdef Py_ssize_t r, r0 = box[0], r1 = box[1]
     cdef Py_ssize_t first = r0 - 1 if r0 - 1 > 0 else 0  # (prange takes its bounds from plain variables)
@@ -223,7 +257,7 @@ def face_fluxes(const double[:, :, ::1] U, const double[:, :, ::1] T, const int8
     cdef double* fx = &FX[0, 0, 0]
     cdef double* fy = &FY[0, 0, 0]
     for r in prange(first, r1, nogil=True, schedule="static"):
-        _faces_row(u, t, st, mv, fx, fy, n_rows, n_cols, spans, r, r0)
+        _faces_row(u, t, st, mv, fx, fy, n_rows, n_cols, spans, r, r0, dm)
 
 
 cdef inline void _factor_row(const double* H, const int8_t* st, const double* fx, const double* fy, float* fac,
@@ -359,7 +393,7 @@ cdef inline double _pxy(const double* T, Py_ssize_t plane, Py_ssize_t n_cols, Py
 
 cdef inline double _difference(const double* H, const int8_t* status, const int8_t* rest, Py_ssize_t n_cols,
                                Py_ssize_t r, Py_ssize_t c, Py_ssize_t rm, Py_ssize_t cm, Py_ssize_t rp,
-                               Py_ssize_t cp, double d) noexcept nogil:
+                               Py_ssize_t cp, double d, const Dams* dm, int side_m, int side_p) noexcept nogil:
     """d H / d(axis) at a cell from its neighbours (rm, cm) and (rp, cp), spacing ``d``.
 
     Centred, except at a rest-motion interface along the axis (one
@@ -371,20 +405,26 @@ cdef inline double _difference(const double* H, const int8_t* status, const int8
     into) keeps the centred difference: it pushes back on the flow arriving
     at the shock, which otherwise overfills the cells as they stop and
     leaves one-cell notches in the deposit.  At a wall it is one-sided from the inside.
+
+    A closed barrier (``dm``; ``side_m``, ``side_p``: the sides of the two
+    neighbours) is a wall; across an open dam the neighbour's value is the
+    one the crest lets the cell see (``_bed.across_dam``).
     """
     cdef Py_ssize_t i = r * n_cols + c, im = rm * n_cols + cm, ip = rp * n_cols + cp
     cdef double own = H[i], a_m, a_p
-    cdef bint closed_m = status[im] == _CLOSED
-    cdef bint closed_p = status[ip] == _CLOSED
+    cdef bint closed_m = status[im] == _CLOSED or barrier_closed(dm, i, side_m)
+    cdef bint closed_p = status[ip] == _CLOSED or barrier_closed(dm, i, side_p)
     cdef int8_t s_m, s_p
     if closed_m != closed_p:  # one-sided from the inside at a wall
         if closed_m and status[ip] == _CORE:
-            return (H[ip] - own) / d
+            return (across_dam(dm, H, i, ip, side_p, H[ip]) - own) / d
         if closed_p and status[im] == _CORE:
-            return (own - H[im]) / d
+            return (own - across_dam(dm, H, i, im, side_m, H[im])) / d
         return 0.0
-    a_m = neighbour(H, status, n_cols, rm, cm, own)
-    a_p = neighbour(H, status, n_cols, rp, cp, own)
+    if closed_m:  # between two walls (the mirrors of both sides give 0 too)
+        return 0.0
+    a_m = across_dam(dm, H, i, im, side_m, neighbour(H, status, n_cols, rm, cm, own))
+    a_p = across_dam(dm, H, i, ip, side_p, neighbour(H, status, n_cols, rp, cp, own))
     s_m = rest[im] if status[im] == _CORE else 0
     s_p = rest[ip] if status[ip] == _CORE else 0
     if s_m == _AT_REST and s_p == _IN_MOTION and a_m < own:
@@ -396,7 +436,7 @@ cdef inline double _difference(const double* H, const int8_t* status, const int8
 
 cdef inline (double, double) _pressure_force(const double* U, const double* T, const int8_t* status,
                                              const int8_t* rest, Py_ssize_t n_rows, Py_ssize_t n_cols, Py_ssize_t r,
-                                             Py_ssize_t c, double dx, double dy) noexcept nogil:
+                                             Py_ssize_t c, double dx, double dy, const Dams* dm) noexcept nogil:
     """Horizontal components of the pressure force -d_j P^ij on a cell (m2/s2), P^ij = p_ij H^2.
 
     Written as ``-(2 p_ij H d_j H + H^2 d_j p_ij)`` with centred differences:
@@ -406,7 +446,8 @@ cdef inline (double, double) _pressure_force(const double* U, const double* T, c
     thick deposit is held back by it.  On a closed pile with constant K the
     forces sum to zero exactly.  The coefficients are those at K = 1 (0
     without lateral pressure): the deviatoric part ``(K - 1)`` of a law whose
-    K varies acts on the faces (``exchange.deviatoric_exchange``).
+    K varies acts on the faces (``exchange.deviatoric_exchange``).  A closed
+    barrier (``dm``) mirrors the cell's own coefficients, as a wall does.
     """
     cdef Py_ssize_t plane = n_rows * n_cols, i = r * n_cols + c
     cdef const double* H = U + _MASS * plane
@@ -414,19 +455,28 @@ cdef inline (double, double) _pressure_force(const double* U, const double* T, c
     cdef const double* PYY = T + _PYY * plane
     cdef double h = H[i]
     cdef double pxy = _pxy(T, plane, n_cols, r, c)
-    cdef double dh_x = _difference(H, status, rest, n_cols, r, c, r, c - 1, r, c + 1, dx)
-    cdef double dh_y = _difference(H, status, rest, n_cols, r, c, r - 1, c, r + 1, c, dy)
+    cdef double dh_x = _difference(H, status, rest, n_cols, r, c, r, c - 1, r, c + 1, dx, dm, WEST, EAST)
+    cdef double dh_y = _difference(H, status, rest, n_cols, r, c, r - 1, c, r + 1, c, dy, dm, SOUTH, NORTH)
     cdef double pxx = PXX[i]
     cdef double pyy = PYY[i]
     cdef double pxx_e = neighbour(PXX, status, n_cols, r, c + 1, pxx)
     cdef double pxx_w = neighbour(PXX, status, n_cols, r, c - 1, pxx)
     cdef double pyy_n = neighbour(PYY, status, n_cols, r + 1, c, pyy)
     cdef double pyy_s = neighbour(PYY, status, n_cols, r - 1, c, pyy)
-    cdef double dpxx_x = (pxx_e - pxx_w) / (2.0 * dx)
     cdef double pxy_e = _pxy(T, plane, n_cols, r, c + 1) if status[i + 1] == _CORE else pxy
     cdef double pxy_w = _pxy(T, plane, n_cols, r, c - 1) if status[i - 1] == _CORE else pxy
     cdef double pxy_n = _pxy(T, plane, n_cols, r + 1, c) if status[i + n_cols] == _CORE else pxy
     cdef double pxy_s = _pxy(T, plane, n_cols, r - 1, c) if status[i - n_cols] == _CORE else pxy
+    if dm != NULL:
+        if barrier_closed(dm, i, EAST):
+            pxx_e, pxy_e = pxx, pxy
+        if barrier_closed(dm, i, WEST):
+            pxx_w, pxy_w = pxx, pxy
+        if barrier_closed(dm, i, NORTH):
+            pyy_n, pxy_n = pyy, pxy
+        if barrier_closed(dm, i, SOUTH):
+            pyy_s, pxy_s = pyy, pxy
+    cdef double dpxx_x = (pxx_e - pxx_w) / (2.0 * dx)
     cdef double dpxy_x = (pxy_e - pxy_w) / (2.0 * dx)
     cdef double dpxy_y = (pxy_n - pxy_s) / (2.0 * dy)
     cdef double dpyy_y = (pyy_n - pyy_s) / (2.0 * dy)
@@ -452,7 +502,7 @@ cdef inline (double, double) _onto_bed(double qx, double qy, double qz, double b
 
 cdef inline void _momentum_cell(double* U, const double* T, const int8_t* status, const int8_t* rest,
                                 const double* FX, const double* FY, Py_ssize_t n_rows, Py_ssize_t n_cols, double dt,
-                                double dx, double dy, Py_ssize_t r, Py_ssize_t c) noexcept nogil:
+                                double dx, double dy, Py_ssize_t r, Py_ssize_t c, const Dams* dm) noexcept nogil:
     """The momentum update of one moving cell (``advect_momentum``); raw pointers, as ``_face``."""
     cdef Py_ssize_t plane = n_rows * n_cols, i = r * n_cols + c
     cdef Py_ssize_t nx = n_cols - 1, px = n_rows * (n_cols - 1), py = (n_rows - 1) * n_cols
@@ -462,7 +512,7 @@ cdef inline void _momentum_cell(double* U, const double* T, const int8_t* status
     cdef double qx0 = U[_MX * plane + i], qy0 = U[_MY * plane + i]
     cdef double fx = 0.0, fy = 0.0, qx, qy, qz
     if U[_MASS * plane + i] > 0.0:
-        fx, fy = _pressure_force(U, T, status, rest, n_rows, n_cols, r, c, dx, dy)
+        fx, fy = _pressure_force(U, T, status, rest, n_rows, n_cols, r, c, dx, dy, dm)
     qx = qx0 + dt * (fx - (FX[px + ix] - FX[px + ix - 1]) / dx - (FY[2 * py + iy] - FY[2 * py + iy - n_cols]) / dy)
     qy = qy0 + dt * (fy - (FX[2 * px + ix] - FX[2 * px + ix - 1]) / dx - (FY[py + iy] - FY[py + iy - n_cols]) / dy)
     qz = bx * qx0 + by * qy0 + dt * (
@@ -471,38 +521,45 @@ cdef inline void _momentum_cell(double* U, const double* T, const int8_t* status
     )
     qx, qy = _onto_bed(qx, qy, qz, bx, by)
     qx, qy = wall_reaction(qx, qy, status, n_cols, i)
+    qx, qy = barrier_reaction(qx, qy, dm, i)
     U[_MX * plane + i] = qx
     U[_MY * plane + i] = qy
 
 
 cdef inline void _momentum_row(double* u, const double* t, const int8_t* st, const int8_t* mv, const int8_t* rs,
                                const double* fx, const double* fy, Py_ssize_t n_rows, Py_ssize_t n_cols, double dt,
-                               double dx, double dy, const int64_t[:, ::1] spans, Py_ssize_t r) noexcept nogil:
+                               double dx, double dy, const int64_t[:, ::1] spans, Py_ssize_t r,
+                               const Dams* dm) noexcept nogil:
     """``advect_momentum`` on the moving core cells of row r."""
     cdef Py_ssize_t c
     for c in range(spans[r, 0], spans[r, 1]):
         if st[r * n_cols + c] != _CORE or mv[r * n_cols + c] == 0:
             continue
-        _momentum_cell(u, t, st, rs, fx, fy, n_rows, n_cols, dt, dx, dy, r, c)
+        _momentum_cell(u, t, st, rs, fx, fy, n_rows, n_cols, dt, dx, dy, r, c, dm)
 
 
 def advect_momentum(double[:, :, ::1] U, const double[:, :, ::1] T, const int8_t[:, ::1] status,
                     const int8_t[:, ::1] moving, const int8_t[:, ::1] rest, const double[:, :, ::1] FX,
                     const double[:, :, ::1] FY, double dt, double dx, double dy, int64_t[::1] box,
-                    const int64_t[:, ::1] spans):
-    """Momentum after the fluxes and the pressure force; cells at rest among cells at rest keep zero."""
+                    const int64_t[:, ::1] spans, *, tuple dams=None):
+    """Momentum after the fluxes and the pressure force; cells at rest among cells at rest keep zero.
+
+    ``dams``: the solver's barriers on faces (``FlowSolver.dams``), None without.
+    """
+    cdef Dams dams_
+    cdef const Dams* dm = dams_of(dams, &dams_)
     cdef Py_ssize_t n_rows = U.shape[1], n_cols = U.shape[2]
     cdef Py_ssize_t r, r0 = box[0], r1 = box[1]
     cdef double* u = &U[0, 0, 0]
     for r in prange(r0, r1, nogil=True, schedule="static"):
         _momentum_row(u, &T[0, 0, 0], &status[0, 0], &moving[0, 0], &rest[0, 0], &FX[0, 0, 0], &FY[0, 0, 0],
-                      n_rows, n_cols, dt, dx, dy, spans, r)
+                      n_rows, n_cols, dt, dx, dy, spans, r, dm)
 
 
 def flux_stage(double[:, :, ::1] U, const double[:, :, ::1] T, const int8_t[:, ::1] status,
                const int8_t[:, ::1] moving, const int8_t[:, ::1] rest, double[:, :, ::1] FX, double[:, :, ::1] FY,
                float[:, ::1] factor, const double[:, ::1] mu, table, tuple law, bint exchange, double dt, double dx,
-               double dy, int64_t[::1] box, const int64_t[:, ::1] spans, int threads):
+               double dy, int64_t[::1] box, const int64_t[:, ::1] spans, int threads, *, tuple dams=None):
     """One forward-Euler stage of the fluxes and pressure, in place, in one parallel region; the outflow rate (m3/s).
 
     The same work as ``face_fluxes``, ``limit_outflow``, the capped
@@ -513,8 +570,11 @@ def flux_stage(double[:, :, ::1] U, const double[:, :, ::1] T, const int8_t[:, :
     when all rows of the last are done: the faces; the outflow factors; the
     scaling of each row's faces with their exchange; the momentum; the mass.  One team of threads for
     the whole stage instead of one per kernel: waking the threads costs
-    more than the kernels' own work on a small flow.
+    more than the kernels' own work on a small flow.  ``dams``: the
+    solver's barriers on faces (``FlowSolver.dams``), None without.
     """
+    cdef Dams dams_
+    cdef const Dams* dm = dams_of(dams, &dams_)
     cdef Law lw
     cdef Faces ex, ey
     cdef Py_ssize_t n_rows = U.shape[1], n_cols = U.shape[2]
@@ -536,15 +596,15 @@ def flux_stage(double[:, :, ::1] U, const double[:, :, ::1] T, const int8_t[:, :
         threads = 1
     with nogil, parallel(num_threads=threads):
         for r in prange(first, r1, schedule="static"):
-            _faces_row(u, t, st, mv, fx, fy, n_rows, n_cols, spans, r, r0)
+            _faces_row(u, t, st, mv, fx, fy, n_rows, n_cols, spans, r, r0, dm)
         for r in prange(r0, r1, schedule="static"):
             _factor_row(u + _MASS * n_rows * n_cols, st, fx, fy, fac, n_rows, n_cols, dt, dx, dy, spans, r)
         for r in prange(r0, r1, schedule="static"):
             _scale_row(fx, fy, fac, n_rows, n_cols, spans, r, r1)
             if exchange:  # on the faces row r has just scaled (it reads the state, not the fluxes)
-                exchange_row(&ex, &ey, &lw, mv, fx, fy, sp, n_rows, r, dt)
+                exchange_row(&ex, &ey, &lw, mv, fx, fy, sp, n_rows, r, dt, dm)
         for r in prange(r0, r1, schedule="static"):
-            _momentum_row(u, t, st, mv, rs, fx, fy, n_rows, n_cols, dt, dx, dy, spans, r)
+            _momentum_row(u, t, st, mv, rs, fx, fy, n_rows, n_cols, dt, dx, dy, spans, r, dm)
         for r in prange(r0, r1, schedule="static"):
             _mass_row(u, st, fx, fy, n_rows, n_cols, dt, dx, dy, spans, r)
     return _boundary_outflow(status, FX, FY, dx, dy, box, spans)
@@ -557,12 +617,14 @@ def max_threads():
 
 def pressure_forces(const double[:, :, ::1] U, const double[:, :, ::1] T, const int8_t[:, ::1] status,
                     const int8_t[:, ::1] moving, const int8_t[:, ::1] rest, double dx, double dy, int64_t[::1] box,
-                    double[:, :, ::1] out):
+                    double[:, :, ::1] out, *, tuple dams=None):
     """The pressure force (fx, fy) of every wet, moving core cell of ``box`` into ``out`` (2, rows, cols), m2/s2.
 
     For the face solve of the opt-in exchange (``exchange.deviatoric_exchange_solved``), which needs
     the forces of the stage before its own update; other cells are left as they are.
     """
+    cdef Dams dams_
+    cdef const Dams* dm = dams_of(dams, &dams_)
     cdef Py_ssize_t r, c
     cdef double fx, fy
     with nogil:
@@ -570,7 +632,7 @@ def pressure_forces(const double[:, :, ::1] U, const double[:, :, ::1] T, const 
             for c in range(box[2], box[3]):
                 if status[r, c] == _CORE and U[_MASS, r, c] > 0.0 and moving[r, c] != 0:
                     fx, fy = _pressure_force(&U[0, 0, 0], &T[0, 0, 0], &status[0, 0], &rest[0, 0], U.shape[1],
-                                             U.shape[2], r, c, dx, dy)
+                                             U.shape[2], r, c, dx, dy, dm)
                     out[0, r, c] = fx
                     out[1, r, c] = fy
 
@@ -586,9 +648,13 @@ def wall_reaction_of(double qx, double qy, const int8_t[:, ::1] status, Py_ssize
 
 
 def pressure_force_at(const double[:, :, ::1] U, const double[:, :, ::1] T, const int8_t[:, ::1] status,
-                      const int8_t[:, ::1] rest, Py_ssize_t r, Py_ssize_t c, double dx, double dy):
+                      const int8_t[:, ::1] rest, Py_ssize_t r, Py_ssize_t c, double dx, double dy, *,
+                      tuple dams=None):
     """:func:`_pressure_force` from Python: the pressure force (fx, fy) on cell (r, c) (m2/s2)."""
-    return _pressure_force(&U[0, 0, 0], &T[0, 0, 0], &status[0, 0], &rest[0, 0], U.shape[1], U.shape[2], r, c, dx, dy)
+    cdef Dams dams_
+    cdef const Dams* dm = dams_of(dams, &dams_)
+    return _pressure_force(&U[0, 0, 0], &T[0, 0, 0], &status[0, 0], &rest[0, 0], U.shape[1], U.shape[2], r, c, dx, dy,
+                           dm)
 
 
 def pxy_at(const double[:, :, ::1] T, Py_ssize_t r, Py_ssize_t c):

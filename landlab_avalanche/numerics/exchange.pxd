@@ -1,6 +1,8 @@
 # The capped deviatoric exchange of one row, for the fused flux stage (advection.flux_stage); see exchange.pyx.
 from libc.stdint cimport int8_t, int64_t
 
+from ._bed cimport Dams
+
 
 ctypedef struct Law:
     # the earth-pressure law of the exchange (``FlowSolver.exchange_law``) and its upsilon table
@@ -31,4 +33,4 @@ cdef Law law_of(tuple law, table) except *
 cdef void faces_of_state(const double* u, const double* t, const double* mu, const int8_t* status, Py_ssize_t n_rows,
                          Py_ssize_t n_cols, double dx, double dy, Faces* fx, Faces* fy) noexcept nogil
 cdef void exchange_row(const Faces* fx, const Faces* fy, const Law* law, const int8_t* moving, double* FX, double* FY,
-                       const int64_t* spans, Py_ssize_t n_rows, Py_ssize_t r, double dt) noexcept nogil
+                       const int64_t* spans, Py_ssize_t n_rows, Py_ssize_t r, double dt, const Dams* dm) noexcept nogil

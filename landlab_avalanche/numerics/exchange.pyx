@@ -13,7 +13,7 @@ from libc.stdint cimport int8_t, int64_t
 
 from ..physics._earth_pressure cimport savage_hutter_k, yield_criterion_tensor
 from .._compare cimport larger, smaller
-from ._bed cimport bed_dot, bed_frame, pair_span
+from ._bed cimport EAST, NORTH, Dams, barrier_closed, bed_dot, bed_frame, pair_span
 
 from .codes import B_X, B_Y, CORE, COS_BETA, MASS, MOMENTUM_X, MOMENTUM_Y, P_XX, P_YY
 
@@ -272,8 +272,8 @@ cdef void faces_of_state(const double* u, const double* t, const double* mu, con
 
 
 cdef void exchange_row(const Faces* fx, const Faces* fy, const Law* law, const int8_t* moving, double* FX, double* FY,
-                       const int64_t* spans, Py_ssize_t n_rows, Py_ssize_t r, double dt) noexcept nogil:
-    """The capped exchange of the X faces of row r and the Y faces between rows r and r + 1."""
+                       const int64_t* spans, Py_ssize_t n_rows, Py_ssize_t r, double dt, const Dams* dm) noexcept nogil:
+    """The capped exchange of the X faces of row r and the Y faces between rows r and r + 1 (none across a closed barrier of ``dm``)."""
     cdef Py_ssize_t n_cols = fx.n_cols, c, c_lo, c_hi, ia
     cdef Py_ssize_t px = n_rows * (n_cols - 1), py = (n_rows - 1) * n_cols
     cdef double j_n, j_t
@@ -281,7 +281,7 @@ cdef void exchange_row(const Faces* fx, const Faces* fy, const Law* law, const i
     c_hi = spans[2 * r + 1] if spans[2 * r + 1] < n_cols - 1 else n_cols - 1
     for c in range(c_lo, c_hi):
         ia = r * n_cols + c
-        if _exchanging(fx.status, moving, fx.h, ia, ia + 1):
+        if _exchanging(fx.status, moving, fx.h, ia, ia + 1) and not barrier_closed(dm, ia, EAST):
             j_n, j_t = _face_impulse(fx, law, ia, ia + 1, dt, True, 0.0)
             if j_n != 0.0 or j_t != 0.0:
                 _add_impulse(FX, px, r * (n_cols - 1) + c, fx, ia, ia + 1, j_n, j_t, dt)
@@ -290,7 +290,7 @@ cdef void exchange_row(const Faces* fx, const Faces* fy, const Law* law, const i
     c_lo, c_hi = pair_span(spans, n_rows, r)
     for c in range(c_lo, c_hi):
         ia = r * n_cols + c
-        if _exchanging(fy.status, moving, fy.h, ia, ia + n_cols):
+        if _exchanging(fy.status, moving, fy.h, ia, ia + n_cols) and not barrier_closed(dm, ia, NORTH):
             j_n, j_t = _face_impulse(fy, law, ia, ia + n_cols, dt, True, 0.0)
             if j_n != 0.0 or j_t != 0.0:
                 _add_impulse(FY, py, ia, fy, ia, ia + n_cols, j_n, j_t, dt)
@@ -334,7 +334,7 @@ def deviatoric_exchange(const double[:, :, ::1] U, const double[:, :, ::1] T, co
     cdef double* fy_ = &FY[0, 0, 0]
     cdef const int64_t* sp = &spans[0, 0]
     for r in prange(r0, r1, nogil=True, schedule="static"):
-        exchange_row(&fx, &fy, &lw, mv, fx_, fy_, sp, n_rows, r, dt)
+        exchange_row(&fx, &fy, &lw, mv, fx_, fy_, sp, n_rows, r, dt, NULL)
 
 
 cdef inline double _normal_gradient(const double[:, ::1] UN, const double[:, ::1] UT, const double[:, ::1] b_n,

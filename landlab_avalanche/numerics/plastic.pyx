@@ -55,7 +55,7 @@ from libc.stdint cimport int8_t, int64_t
 import numpy as np
 
 from ..physics._yield_set cimport YieldSet, project_tensor, support_tensor, yield_set_of
-from ._bed cimport bed_dot, bed_frame, bed_norm
+from ._bed cimport EAST, NORTH, SOUTH, WEST, Dams, barrier_closed, bed_dot, bed_frame, bed_norm, dams_of
 
 from .codes import (
     B_X, B_Y, CLOSED, CORE, COS_BETA, MASS, MOMENTUM_X, MOMENTUM_Y, MOVING, PUSHED, CellPart, FacePart,
@@ -114,6 +114,7 @@ cdef struct Solve:
     double* U           # the state (3, rows, cols)
     const double* T     # the terrain (Terrain parts, rows, cols)
     const int8_t* status
+    const Dams* dm      # the barriers on faces (``FlowSolver.dams``; NULL: none): a closed one is a wall
     int8_t* act         # active cells (rows, cols)
     double* C           # cell parts (N_CELL, rows, cols)
     double* FX          # X-face parts (N_FACE, rows, cols - 1)
@@ -181,9 +182,10 @@ cdef inline bint _free(const Solve* s, Py_ssize_t r, Py_ssize_t c) noexcept nogi
 
 
 cdef inline bint _face_on(const Solve* s, bint xf, Py_ssize_t r, Py_ssize_t c) noexcept nogil:
-    """Whether face (r, c) carries stress: between two cells of the stencils, one of them free at least."""
+    """Whether face (r, c) carries stress: between two cells of the stencils, one of them free at least, and no closed barrier."""
     cdef int8_t a = s.act[r * s.n_cols + c], b = s.act[r * s.n_cols + c + 1] if xf else s.act[(r + 1) * s.n_cols + c]
-    return a != OFF and b != OFF and (a == FREE or b == FREE)
+    return (a != OFF and b != OFF and (a == FREE or b == FREE)
+            and not barrier_closed(s.dm, r * s.n_cols + c, EAST if xf else NORTH))
 
 
 cdef inline (double, double, double) _coefficients(const Solve* s, Py_ssize_t r, Py_ssize_t c, bint along_y) noexcept nogil:
@@ -285,10 +287,12 @@ cdef inline void _traction(const Solve* s, bint xf, Py_ssize_t k, Py_ssize_t r, 
 
 cdef inline (double, double) _wall_projection(const Solve* s, Py_ssize_t r, Py_ssize_t c, double ux,
                                               double uy) noexcept nogil:
-    """The nearest velocity (bed metric) of a cell that enters none of its closed neighbours."""
+    """The nearest velocity (bed metric) of a cell that enters none of its closed neighbours and closed barriers."""
     cdef Py_ssize_t i = r * s.n_cols + c
-    cdef bint east = s.status[i + 1] == _CLOSED, west = s.status[i - 1] == _CLOSED
-    cdef bint north = s.status[i + s.n_cols] == _CLOSED, south = s.status[i - s.n_cols] == _CLOSED
+    cdef bint east = s.status[i + 1] == _CLOSED or barrier_closed(s.dm, i, EAST)
+    cdef bint west = s.status[i - 1] == _CLOSED or barrier_closed(s.dm, i, WEST)
+    cdef bint north = s.status[i + s.n_cols] == _CLOSED or barrier_closed(s.dm, i, NORTH)
+    cdef bint south = s.status[i - s.n_cols] == _CLOSED or barrier_closed(s.dm, i, SOUTH)
     if not (east or west or north or south):
         return ux, uy
     if _admissible(ux, uy, east, west, north, south):
@@ -788,6 +792,7 @@ cdef Solve _solve_of(double[:, :, ::1] U, const double[:, :, ::1] T, const int8_
     act, C, FXp, FYp, row_sum, loads = work
     cdef Solve s
     s.U, s.T, s.status, s.act = &U[0, 0, 0], &T[0, 0, 0], &status[0, 0], &act[0, 0]
+    s.dm = NULL
     s.C, s.FX, s.FY, s.row_sum = &C[0, 0, 0], &FXp[0, 0, 0], &FYp[0, 0, 0], &row_sum[0]
     s.L = &loads[0, 0, 0]
     s.n_rows, s.n_cols = U.shape[1], U.shape[2]
@@ -810,7 +815,7 @@ cdef Solve _solve_of(double[:, :, ::1] U, const double[:, :, ::1] T, const int8_
 def plastic_solve(double[:, :, ::1] U, const double[:, :, ::1] T, const int8_t[:, ::1] status,
                   const int8_t[:, ::1] moving, const double[:, ::1] mu, const double[:, ::1] table,
                   tuple work, tuple parameters, const int64_t[::1] box, const int64_t[:, ::1] spans=None,
-                  int threads=1):
+                  int threads=1, *, tuple dams=None):
     """Solve the stress of the yield set on the region's faces after an explicit stage, in place on U's momentum.
 
     Parameters
@@ -829,6 +834,8 @@ def plastic_solve(double[:, :, ::1] U, const double[:, :, ::1] T, const int8_t[:
     box : the region's rows and columns (``FlowSolver.box``).
     spans : the region's columns on each row (``FlowSolver.spans``); None: the box's on every row.
     threads : OpenMP threads of the passes.
+    dams : the solver's barriers on faces (``FlowSolver.dams``), None without: a closed barrier
+        carries no stress and takes up the velocity into it, as a wall.
 
     Returns
     -------
@@ -840,6 +847,8 @@ def plastic_solve(double[:, :, ::1] U, const double[:, :, ::1] T, const int8_t[:
     cdef Py_ssize_t c, i
     g, dx, dy, thin_layer, dt, max_iter, tol, relative, snap = parameters
     cdef Solve s = _solve_of(U, T, status, work, box, spans, g, dx, dy, dt, thin_layer)
+    cdef Dams dams_
+    s.dm = dams_of(dams, &dams_)
     s.ys = yield_set_of(table)
     cdef Py_ssize_t r
     cdef int it = 0

@@ -9,7 +9,9 @@ from libc.stdint cimport int8_t, int64_t
 
 from ..physics._friction cimport basal_law
 from .._compare cimport larger, smaller
-from ._bed cimport bed_dot, bed_norm, bed_pull, neighbour, pressure_xy
+from ._bed cimport (
+    EAST, NORTH, SOUTH, WEST, Dams, across_dam, barrier_closed, bed_dot, bed_norm, bed_pull, dams_of, neighbour, pressure_xy,
+)
 
 from .codes import (
     AT_REST, B_X, B_Y, CLOSED, CORE, COS_BETA, IN_MOTION, MASS, MOMENTUM_X, MOMENTUM_Y, MOVING, P_XX, P_YY, PUSHED,
@@ -71,7 +73,7 @@ cdef inline double _least_drive(double gx, double gy, double fx, double fy, doub
 
 cdef inline double _resting_drive(const double[:, :, ::1] U, const double[:, :, ::1] T, const int8_t[:, ::1] status,
                                   double g, double k_lo, double k_hi, Py_ssize_t r, Py_ssize_t c, double dx,
-                                  double dy) noexcept nogil:
+                                  double dy, const Dams* dm) noexcept nogil:
     """Largest driving force (per unit horizontal area, m2/s2) on a cell at rest, pressure and gravity.
 
     The pressure pushes a cell with the thickness's slope along each axis:
@@ -94,7 +96,8 @@ cdef inline double _resting_drive(const double[:, :, ::1] U, const double[:, :, 
     heap it lies against, the tip of a heap its surface slope, a spike of
     deposited mass collapses unless its active push is held, and a wedge on
     a bed steeper than delta that thickens toward a wall or a deposit below
-    it is held.
+    it is held.  A closed barrier (``dm``) is a wall; across an open dam the
+    neighbour is what the crest lets the cell see (``_bed.across_dam``).
     """
     cdef const double* H = &U[_MASS, 0, 0]
     cdef const int8_t* st = &status[0, 0]
@@ -109,12 +112,15 @@ cdef inline double _resting_drive(const double[:, :, ::1] U, const double[:, :, 
     cdef double pxx = T[_PXX, r, c], pyy = T[_PYY, r, c]
     cdef double pxy = pressure_xy(pxx, pyy, bx, by, T[_COS, r, c])
     # the thickness's fall toward each neighbour (1 / m of thickness, m)
-    cdef double east = (h - neighbour(H, st, n_cols, r, c + 1, h)) / dx
-    cdef double west = (h - neighbour(H, st, n_cols, r, c - 1, h)) / dx
-    cdef double north = (h - neighbour(H, st, n_cols, r + 1, c, h)) / dy
-    cdef double south = (h - neighbour(H, st, n_cols, r - 1, c, h)) / dy
-    cdef bint w_e = status[r, c + 1] == _CLOSED, w_w = status[r, c - 1] == _CLOSED
-    cdef bint w_n = status[r + 1, c] == _CLOSED, w_s = status[r - 1, c] == _CLOSED
+    cdef Py_ssize_t i = r * n_cols + c
+    cdef double east = (h - across_dam(dm, H, i, i + 1, EAST, neighbour(H, st, n_cols, r, c + 1, h))) / dx
+    cdef double west = (h - across_dam(dm, H, i, i - 1, WEST, neighbour(H, st, n_cols, r, c - 1, h))) / dx
+    cdef double north = (h - across_dam(dm, H, i, i + n_cols, NORTH, neighbour(H, st, n_cols, r + 1, c, h))) / dy
+    cdef double south = (h - across_dam(dm, H, i, i - n_cols, SOUTH, neighbour(H, st, n_cols, r - 1, c, h))) / dy
+    cdef bint w_e = status[r, c + 1] == _CLOSED or barrier_closed(dm, i, EAST)
+    cdef bint w_w = status[r, c - 1] == _CLOSED or barrier_closed(dm, i, WEST)
+    cdef bint w_n = status[r + 1, c] == _CLOSED or barrier_closed(dm, i, NORTH)
+    cdef bint w_s = status[r - 1, c] == _CLOSED or barrier_closed(dm, i, SOUTH)
     cdef bint crest_x, crest_y
     cdef double sx0, sx1, sy0, sy1
     # at a wall the surface continues its slope from the inside (as in ``advection._difference``)
@@ -162,7 +168,8 @@ cdef inline double _axis_drive(double gx, double gy, double sx, double sy, doubl
 cdef inline void _classify_cell(double[:, :, ::1] U, const double[:, :, ::1] U0, const double[:, :, ::1] T,
                                 const int8_t[:, ::1] status, int8_t[:, ::1] moving, int law,
                                 const double[:, :, ::1] P, double g, double k_lo, double k_hi, double thin_layer,
-                                double dt, double dx, double dy, Py_ssize_t r, Py_ssize_t c) noexcept nogil:
+                                double dt, double dx, double dy, Py_ssize_t r, Py_ssize_t c,
+                                const Dams* dm) noexcept nogil:
     """The first rule of ``classify_motion`` on cell (r, c): MOVING, or at rest (0) with its momentum zeroed."""
     cdef double big_h, h, hold, c0, c2, momentum, drive, bx, by
     cdef bint turned
@@ -182,7 +189,7 @@ cdef inline void _classify_cell(double[:, :, ::1] U, const double[:, :, ::1] U0,
     if momentum > dt * hold:  # too fast for friction to stop within the step
         moving[r, c] = _MOVING
         return
-    drive = _resting_drive(U, T, status, g, k_lo, k_hi, r, c, dx, dy)
+    drive = _resting_drive(U, T, status, g, k_lo, k_hi, r, c, dx, dy, dm)
     bx = T[_BX, r, c]
     by = T[_BY, r, c]
     turned = bed_dot(U[_MX, r, c], U[_MY, r, c], U0[_MX, r, c], U0[_MY, r, c], bx, by) < 0.0
@@ -199,7 +206,7 @@ cdef inline void _classify_cell(double[:, :, ::1] U, const double[:, :, ::1] U0,
 def classify_motion(double[:, :, ::1] U, const double[:, :, ::1] U0, const double[:, :, ::1] T,
                     const int8_t[:, ::1] status, int8_t[:, ::1] moving, int law, const double[:, :, ::1] P, double g,
                     double k_lo, double k_hi, double thin_layer, double dt, double dx, double dy, int64_t[::1] box,
-                    int64_t[:, ::1] spans, int threads=1):
+                    int64_t[:, ::1] spans, int threads=1, *, tuple dams=None):
     """The state of motion of every cell at the start of a sub-step of ``dt`` seconds.
 
     ``moving`` is MOVING for a wet cell that has momentum or whose driving force
@@ -222,15 +229,18 @@ def classify_motion(double[:, :, ::1] U, const double[:, :, ::1] U0, const doubl
 
     Each cell's rule reads the mass of its neighbours and writes only its
     own state, so the rows are shared among ``threads`` OpenMP threads with
-    the same results.
+    the same results.  ``dams``: the solver's barriers on faces
+    (``FlowSolver.dams``; None without): a closed one is a wall.
     """
+    cdef Dams dams_
+    cdef const Dams* dm = dams_of(dams, &dams_)
     cdef Py_ssize_t r, c, r0 = box[0], r1 = box[1]
     if threads < 1:
         threads = 1
     with nogil, parallel(num_threads=threads):
         for r in prange(r0, r1, schedule="static"):
             for c in range(spans[r, 0], spans[r, 1]):
-                _classify_cell(U, U0, T, status, moving, law, P, g, k_lo, k_hi, thin_layer, dt, dx, dy, r, c)
+                _classify_cell(U, U0, T, status, moving, law, P, g, k_lo, k_hi, thin_layer, dt, dx, dy, r, c, dm)
         for r in prange(r0, r1, schedule="static"):
             for c in range(spans[r, 0], spans[r, 1]):
                 if status[r, c] == _CORE and moving[r, c] == 0 and (

@@ -126,7 +126,7 @@ from .exchange import deviatoric_exchange_solved
 from .plastic import N_CELL_PARTS, N_FACE_PARTS, face_frames, plastic_solve, snap_to_rest
 from .rest import classify_motion, rest_state
 from .sources import apply_sources_and_friction, entrain, stage_loads
-from .state import heun_average, save_state, zero_thin_layers
+from .state import close_barriers, heun_average, save_state, zero_thin_layers
 from .wet_region import cfl_rate, track_wet_region
 
 #: Cells in the region (the rows' spans) below which the parallel kernels run on one thread: waking the
@@ -248,6 +248,9 @@ class FlowSolver:
         self.plastic_relative = PLASTIC_RELATIVE
         self.plastic_layer = PLASTIC_LAYER
         self.plastic_stats = PlasticStats()
+        # dams: barriers on faces (``numerics.dams``): None, or (barrier bytes, sills), and the dam faces
+        self.dams = None
+        self.dam_faces = None
 
     # ------------------------------------------------------------ set-up
     def set_terrain(self, status, b_x, b_y, cos_beta, b_xx=None, b_xy=None, b_yy=None, pressure=1.0):
@@ -293,6 +296,19 @@ class FlowSolver:
                 np.zeros((3, n_rows, n_cols)),  # the stage's gravity and friction (sources.stage_loads)
             )
             face_frames(self.b_x, self.b_y, self.plastic_work[2], self.plastic_work[3])
+
+    def set_dams(self, barrier, sill, faces):
+        """The barriers on faces of ``numerics.dams.barrier_arrays`` (its bytes, sills and faces); None: no dams.
+
+        The kernels then treat a closed dam face as a wall and let an open
+        one pass what lies above its crest; ``state.close_barriers`` decides
+        which at the start of every sub-step.
+        """
+        if barrier is None or len(faces) == 0:
+            self.dams, self.dam_faces = None, None
+            return
+        self.dams = (np.ascontiguousarray(barrier, dtype=np.uint8), np.ascontiguousarray(sill, dtype=float))
+        self.dam_faces = np.ascontiguousarray(faces, dtype=np.int64)
 
     def set_friction(self, law, P, mu):
         """The friction law's code (``physics.friction.FRICTION_LAWS``), its coefficients P and tan(delta) per cell."""
@@ -405,22 +421,23 @@ class FlowSolver:
         if self.yield_set is not None:  # the explicit stage at K = 1, then the stress solved in the yield set
             out = flux_stage(
                 U, T, status, self.moving, self.rest, FX, FY, self.factor, self.mu, self.upsilon, self.exchange_law,
-                False, dt, self.dx, self.dy, box, spans, self.threads,
+                False, dt, self.dx, self.dy, box, spans, self.threads, dams=self.dams,
             )
             iterations, e_start, e_end = plastic_solve(
                 U, T, status, self.moving, self.mu, self.yield_set, self.plastic_work,
                 (self.g, self.dx, self.dy, max(self.thin_layer, self.plastic_layer), dt, self.plastic_iterations,
                  self.plastic_tolerance, self.plastic_relative, self.plastic_snap), box, spans, self.threads,
+                dams=self.dams,
             )
             self.plastic_stats.add(iterations, e_start, e_end)
             return out
         if not (self.exchange_model in exchange.EXCHANGE_SOLVED_MODELS and exchange.EXCHANGE_SWEEPS > 0):
             return flux_stage(
                 U, T, status, self.moving, self.rest, FX, FY, self.factor, self.mu, self.upsilon, self.exchange_law,
-                self.exchange_model != 0, dt, self.dx, self.dy, box, spans, self.threads,
+                self.exchange_model != 0, dt, self.dx, self.dy, box, spans, self.threads, dams=self.dams,
             )
         # the opt-in face solve of the exchange: kernel by kernel, the solve (serial) between them
-        face_fluxes(U, T, status, self.moving, FX, FY, box, spans)
+        face_fluxes(U, T, status, self.moving, FX, FY, box, spans, dams=self.dams)
         limit_outflow(U, status, FX, FY, self.factor, dt, self.dx, self.dy, box, spans)
         scratch = self._exchange_scratch
         if scratch is None:
@@ -434,12 +451,12 @@ class FlowSolver:
         options = (exchange.EXCHANGE_TRIAL, exchange.EXCHANGE_SWEEPS, exchange.EXCHANGE_WARM,
                    exchange.EXCHANGE_SOLVE_SHEAR, exchange.EXCHANGE_DRIVE)
         forces = scratch[-1]
-        pressure_forces(U, T, status, self.moving, self.rest, self.dx, self.dy, box, forces)
+        pressure_forces(U, T, status, self.moving, self.rest, self.dx, self.dy, box, forces, dams=self.dams)
         deviatoric_exchange_solved(
             U, T, status, self.moving, self.rest, FX, FY, self.mu, self.upsilon, self.exchange_law, dt,
             self.dx, self.dy, box, options, scratch[:-1], forces,
         )
-        advect_momentum(U, T, status, self.moving, self.rest, FX, FY, dt, self.dx, self.dy, box, spans)
+        advect_momentum(U, T, status, self.moving, self.rest, FX, FY, dt, self.dx, self.dy, box, spans, dams=self.dams)
         return update_mass(U, status, FX, FY, dt, self.dx, self.dy, box, spans)
 
     def _implicit_stage(self, dt):
@@ -454,7 +471,7 @@ class FlowSolver:
         """Gravity and friction over ``dt`` with the mass held fixed."""
         apply_sources_and_friction(
             self.U, self.T, self.C, self.status, self.moving, self.law, self.P, self.g, self.curvature,
-            self.thin_layer, dt, self.box, self.spans, self.threads,
+            self.thin_layer, dt, self.box, self.spans, self.threads, dams=self.dams,
         )
 
     def substep(self, max_dt, erodible=None):
@@ -475,6 +492,8 @@ class FlowSolver:
             self.QX0.fill(0.0)  # no previous velocity known (see rest.classify_motion)
             self.QY0.fill(0.0)
             self.unzeroed = False
+        if self.dams is not None:  # a dam face is closed for the sub-step while both sides are below its crest
+            close_barriers(self.U, self.dams, self.dam_faces)
         # rest and motion at the start of the sub-step, before gravity acts (see advection._difference)
         rest_state(self.U, self.status, self.rest, self.box, self.spans)
         dt = min(self.stable_step(rate), max_dt)
@@ -485,7 +504,7 @@ class FlowSolver:
         # in the second before friction (in the closing half step) has had its say
         classify_motion(
             self.U, self.U0, self.T, self.status, self.moving, self.law, self.P, self.g, self.k_rest[0],
-            self.k_rest[1], self.thin_layer, dt, self.dx, self.dy, self.box, self.spans, self.threads,
+            self.k_rest[1], self.thin_layer, dt, self.dx, self.dy, self.box, self.spans, self.threads, dams=self.dams,
         )
         if self.yield_set is not None:
             # gravity and friction inside each stage, with the stress: split half steps

@@ -11,7 +11,7 @@ from cython.parallel cimport prange
 from libc.stdint cimport int8_t, int64_t
 
 from ..physics._friction cimport basal_law, reduced_speed
-from ._bed cimport bed_norm, bed_pull, wall_reaction
+from ._bed cimport Dams, barrier_reaction, bed_norm, bed_pull, dams_of, wall_reaction
 
 from .codes import B_X, B_Y, CORE, COS_BETA, MASS, MOMENTUM_X, MOMENTUM_Y, MOVING, REST
 
@@ -22,7 +22,7 @@ cdef Py_ssize_t _MASS = MASS, _MX = MOMENTUM_X, _MY = MOMENTUM_Y, _BX = B_X, _BY
 cdef inline void _source_cell(double[:, :, ::1] U, const double[:, :, ::1] T, const double[:, :, ::1] C,
                               const int8_t[:, ::1] status, const int8_t[:, ::1] moving, int law,
                               const double[:, :, ::1] P, double g, double curvature, double thin_layer, double dt,
-                              Py_ssize_t r, Py_ssize_t c) noexcept nogil:
+                              Py_ssize_t r, Py_ssize_t c, const Dams* dm) noexcept nogil:
     """Gravity and friction on one cell (``apply_sources_and_friction``)."""
     cdef Py_ssize_t k
     cdef double big_h, cos_b, h, pull, qx, qy, q, ux, uy, g_n, u_star, speed, c0, c2, f
@@ -38,6 +38,7 @@ cdef inline void _source_cell(double[:, :, ::1] U, const double[:, :, ::1] T, co
     pull = dt * bed_pull(big_h, g, cos_b)
     qx, qy = wall_reaction(U[_MX, r, c] + pull * T[_BX, r, c], U[_MY, r, c] + pull * T[_BY, r, c], &status[0, 0],
                            status.shape[1], r * status.shape[1] + c)
+    qx, qy = barrier_reaction(qx, qy, dm, r * status.shape[1] + c)
     q = bed_norm(qx, qy, T[_BX, r, c], T[_BY, r, c])
     ux = qx / big_h
     uy = qy / big_h
@@ -59,7 +60,7 @@ cdef inline void _source_cell(double[:, :, ::1] U, const double[:, :, ::1] T, co
 def apply_sources_and_friction(double[:, :, ::1] U, const double[:, :, ::1] T, const double[:, :, ::1] C,
                                const int8_t[:, ::1] status, const int8_t[:, ::1] moving, int law,
                                const double[:, :, ::1] P, double g, double curvature, double thin_layer, double dt,
-                               int64_t[::1] box, int64_t[:, ::1] spans, int threads=1):
+                               int64_t[::1] box, int64_t[:, ::1] spans, int threads=1, *, tuple dams=None):
     """Gravity and basal friction over ``dt``, the mass held fixed, the rows shared among ``threads`` OpenMP threads.
 
     The momentum gains ``dt`` times the downslope pull of gravity; friction
@@ -71,14 +72,17 @@ def apply_sources_and_friction(double[:, :, ::1] U, const double[:, :, ::1] T, c
     Below the thin-layer thickness (m) the momentum stays zero.  A cell that
     ``classify_motion`` found held at rest and that has taken up no momentum
     since is left exactly at rest: gravity, the pressure and the walls on it
-    are within what friction holds.
+    are within what friction holds.  The closed barriers of ``dams``
+    (``FlowSolver.dams``) take up the pull into them, as walls do.
     """
+    cdef Dams dams_
+    cdef const Dams* dm = dams_of(dams, &dams_)
     cdef Py_ssize_t r, c, r0 = box[0], r1 = box[1]  # (prange takes its bounds from plain variables)
     if threads < 1:
         threads = 1
     for r in prange(r0, r1, nogil=True, schedule="static", num_threads=threads):
         for c in range(spans[r, 0], spans[r, 1]):
-            _source_cell(U, T, C, status, moving, law, P, g, curvature, thin_layer, dt, r, c)
+            _source_cell(U, T, C, status, moving, law, P, g, curvature, thin_layer, dt, r, c, dm)
 
 
 def entrain(double[:, :, ::1] U, const double[:, :, ::1] T, const int8_t[:, ::1] status, double[:, :] erodible,

@@ -9,7 +9,7 @@ node states, and the region (``box`` and its row ``spans``) of
 from libc.math cimport isnan, sqrt
 from libc.stdint cimport int8_t, int64_t, uint64_t
 
-from ._bed cimport bed_norm
+from ._bed cimport EAST, NORTH, bed_norm
 
 import numpy as np
 
@@ -178,3 +178,34 @@ def write_fields(const double[:, :, ::1] U, const double[:, :, ::1] T, double[:,
                 uy = v[r, c]
                 uz = T[_BX, r, c] * ux + T[_BY, r, c] * uy
                 speed[r, c] = sqrt(ux * ux + uy * uy + uz * uz)
+
+
+def close_barriers(const double[:, :, ::1] U, tuple dams, const int64_t[:, ::1] faces):
+    """Close or open every dam face for the next sub-step (``numerics.dams``); returns how many are closed.
+
+    ``dams`` is the solver's ``(barrier, sill)`` (``FlowSolver.dams``) and
+    ``faces`` its dam faces, (flat index of the west or south cell, 0 for an
+    X face or 1 for a Y face).  A face is closed (bit ``1 << side`` of both
+    cells' barrier bytes) while the H of each of its two cells is at or
+    below that cell's sill, i.e. the flow's surface on both sides is at or
+    below the crest; otherwise it is open.
+    """
+    cdef unsigned char[:, ::1] barrier = dams[0]
+    cdef const double[:, :, ::1] sill = dams[1]
+    cdef Py_ssize_t n_cols = U.shape[2], k, i, j, side, r_a, c_a, r_b, c_b
+    cdef unsigned char bit_a, bit_b
+    cdef Py_ssize_t closed = 0
+    for k in range(faces.shape[0]):
+        i = faces[k, 0]
+        side = EAST if faces[k, 1] == 0 else NORTH
+        j = i + 1 if faces[k, 1] == 0 else i + n_cols
+        r_a, c_a, r_b, c_b = i // n_cols, i % n_cols, j // n_cols, j % n_cols
+        bit_a, bit_b = 1 << side, 1 << (side + 2)
+        if U[_MASS, r_a, c_a] <= sill[side, r_a, c_a] and U[_MASS, r_b, c_b] <= sill[side + 2, r_b, c_b]:
+            barrier[r_a, c_a] |= bit_a
+            barrier[r_b, c_b] |= bit_b
+            closed += 1
+        else:
+            barrier[r_a, c_a] &= ~bit_a
+            barrier[r_b, c_b] &= ~bit_b
+    return closed

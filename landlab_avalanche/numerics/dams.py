@@ -1,0 +1,163 @@
+"""Dams and walls as barriers on the faces a line crosses: which faces, and the crest each face holds to.
+
+A dam is a polyline in map coordinates with a crest height above the ground.
+The barrier stands on every face (Landlab's link between two core nodes) whose
+link the line crosses: a link from node a to node b is crossed by a segment
+from A to B when a and b lie on opposite sides of the segment's line and A and
+B on opposite sides of the link's (a point on a line counts as on its left, so
+a line through a node or along a link is counted once and leaves no gap: any
+path of links from one side of the line to the other crosses a marked one).
+
+The face's crest elevation is the mean bed elevation of its two nodes plus the
+crest height.  The kernels see a face through its *sills*: the volume per
+horizontal area H a cell needs before its surface ``z + H`` reaches the crest,
+``sill = z_crest - z_cell``, one per side of each cell (``_bed.Dams``).  At the
+start of every sub-step ``state.close_barriers`` closes a dam face whose two
+sides are both at or below their sills: a closed face is a wall (no flux, the
+walls' reaction takes up the momentum into it, no stress across it in the
+stress solve).  An open face passes only what lies above the crest:
+``advection._face`` meets the two sides with ``H - sill`` (first order), and
+the pressure sees across it the hydrostatic reconstruction of Audusse et al.
+(2004), ``H_i - above_i + above_j`` (``_bed.across_dam``).
+"""
+import numpy as np
+
+#: The sides of a cell in the order of the sill planes (``_bed.pxd``: EAST, NORTH, WEST, SOUTH) and the bits of
+#: its barrier byte: ``1 << side`` closed now, ``DAM_BIT << side`` a dam stands on that face.
+EAST, NORTH, WEST, SOUTH = 0, 1, 2, 3
+DAM_BIT = 16
+
+
+def _left(ax, ay, bx, by, px, py):
+    """Whether the points (px, py) lie on the left of (or on) the line from (ax, ay) to (bx, by)."""
+    return (bx - ax) * (py - ay) - (by - ay) * (px - ax) >= 0.0
+
+
+def faces_crossed(xy, shape, spacing, origin=(0.0, 0.0)):
+    """The X faces (between columns c and c + 1) and Y faces (rows r, r + 1) of a raster that a polyline crosses.
+
+    Parameters
+    ----------
+    xy : array_like of shape (n, 2)
+        The line's vertices in map coordinates (m), n >= 2.
+    shape : (int, int)
+        Rows and columns of nodes.
+    spacing : (float, float)
+        Node spacing along y (rows) and x (columns) (m), as Landlab's ``(dy, dx)``.
+    origin : (float, float), optional
+        Map coordinates (y, x) of node 0 (m).
+
+    Returns
+    -------
+    (ndarray of bool, ndarray of bool)
+        The crossed X faces, shape (rows, cols - 1), and Y faces, shape (rows - 1, cols).
+
+    Examples
+    --------
+    A line from south to north between the second and third columns crosses
+    the X faces of column 1 on the rows it spans, and no Y face:
+
+    >>> from landlab_avalanche.numerics.dams import faces_crossed
+    >>> fx, fy = faces_crossed([(1.5, -0.5), (1.5, 2.5)], (3, 4), (1.0, 1.0))
+    >>> fx.astype(int)
+    array([[0, 1, 0],
+           [0, 1, 0],
+           [0, 1, 0]])
+    >>> int(fy.sum())
+    0
+    """
+    xy = np.asarray(xy, dtype=float)
+    n_rows, n_cols = shape
+    dy, dx = spacing
+    y0, x0 = origin
+    fx = np.zeros((n_rows, n_cols - 1), dtype=bool)
+    fy = np.zeros((n_rows - 1, n_cols), dtype=bool)
+    for (ax, ay), (bx, by) in zip(xy[:-1], xy[1:]):
+        if ax == bx and ay == by:
+            continue
+        # the nodes whose links may meet the segment: its bounding box, one node more each way
+        c_lo = max(int(np.floor((min(ax, bx) - x0) / dx)) - 1, 0)
+        c_hi = min(int(np.ceil((max(ax, bx) - x0) / dx)) + 2, n_cols)
+        r_lo = max(int(np.floor((min(ay, by) - y0) / dy)) - 1, 0)
+        r_hi = min(int(np.ceil((max(ay, by) - y0) / dy)) + 2, n_rows)
+        if c_lo >= c_hi or r_lo >= r_hi:
+            continue
+        cols = np.arange(c_lo, c_hi)
+        rows = np.arange(r_lo, r_hi)
+        x = x0 + cols[None, :] * dx
+        y = y0 + rows[:, None] * dy
+        x, y = np.broadcast_arrays(x, y)
+        side = _left(ax, ay, bx, by, x, y)
+        # X links: (r, c) to (r, c + 1)
+        px, py, qx, qy = x[:, :-1], y[:, :-1], x[:, 1:], y[:, 1:]
+        hit = (side[:, :-1] != side[:, 1:]) & (_left(px, py, qx, qy, ax, ay) != _left(px, py, qx, qy, bx, by))
+        fx[r_lo:r_hi, c_lo:c_hi - 1] |= hit
+        # Y links: (r, c) to (r + 1, c)
+        px, py, qx, qy = x[:-1, :], y[:-1, :], x[1:, :], y[1:, :]
+        hit = (side[:-1, :] != side[1:, :]) & (_left(px, py, qx, qy, ax, ay) != _left(px, py, qx, qy, bx, by))
+        fy[r_lo:r_hi - 1, c_lo:c_hi] |= hit
+    return fx, fy
+
+
+def barrier_arrays(dams, z, core):
+    """The kernels' view of a set of dams: barrier bytes, sills and the list of dam faces.
+
+    Parameters
+    ----------
+    dams : sequence of (fx, fy, crest_height)
+        Each dam's crossed faces (:func:`faces_crossed`) and its crest height above the ground (m).
+    z : ndarray of shape (rows, cols)
+        Bed elevation (m).
+    core : ndarray of bool, shape (rows, cols)
+        Core nodes: a barrier stands only on faces between two of them.
+
+    Returns
+    -------
+    (ndarray of uint8, ndarray of float, ndarray of int64)
+        ``barrier`` (rows, cols): ``DAM_BIT << side`` set on both cells of every dam face;
+        ``sill`` (4, rows, cols): per side, the H a cell needs to reach that face's crest
+        (where dams share a face, the higher crest; 0 where there is none);
+        ``faces`` (n, 2): the dam faces, as (flat index of the west or south cell, 0 for an X face or
+        1 for a Y face), in the order ``state.close_barriers`` visits them.
+
+    Examples
+    --------
+    A 2 m dam on a flat bed between columns 1 and 2 of a 3 x 4 grid's middle row:
+
+    >>> import numpy as np
+    >>> from landlab_avalanche.numerics.dams import barrier_arrays, faces_crossed
+    >>> core = np.zeros((3, 4), dtype=bool)
+    >>> core[1, 1:3] = True
+    >>> fx, fy = faces_crossed([(1.5, 0.5), (1.5, 1.5)], (3, 4), (1.0, 1.0))
+    >>> barrier, sill, faces = barrier_arrays([(fx, fy, 2.0)], np.zeros((3, 4)), core)
+    >>> faces.tolist(), float(sill[0, 1, 1]), float(sill[2, 1, 2])
+    ([[5, 0]], 2.0, 2.0)
+    """
+    n_rows, n_cols = z.shape
+    crest_x = np.full((n_rows, n_cols - 1), -np.inf)
+    crest_y = np.full((n_rows - 1, n_cols), -np.inf)
+    mean_x = 0.5 * (z[:, :-1] + z[:, 1:])
+    mean_y = 0.5 * (z[:-1, :] + z[1:, :])
+    both_x = core[:, :-1] & core[:, 1:]
+    both_y = core[:-1, :] & core[1:, :]
+    for fx, fy, height in dams:
+        crest_x = np.where(fx & both_x, np.maximum(crest_x, mean_x + height), crest_x)
+        crest_y = np.where(fy & both_y, np.maximum(crest_y, mean_y + height), crest_y)
+    on_x, on_y = np.isfinite(crest_x), np.isfinite(crest_y)
+    barrier = np.zeros((n_rows, n_cols), dtype=np.uint8)
+    sill = np.zeros((4, n_rows, n_cols))
+    barrier[:, :-1][on_x] |= DAM_BIT << EAST
+    barrier[:, 1:][on_x] |= DAM_BIT << WEST
+    barrier[:-1, :][on_y] |= DAM_BIT << NORTH
+    barrier[1:, :][on_y] |= DAM_BIT << SOUTH
+    sill[EAST, :, :-1][on_x] = (crest_x - z[:, :-1])[on_x]
+    sill[WEST, :, 1:][on_x] = (crest_x - z[:, 1:])[on_x]
+    sill[NORTH, :-1, :][on_y] = (crest_y - z[:-1, :])[on_y]
+    sill[SOUTH, 1:, :][on_y] = (crest_y - z[1:, :])[on_y]
+    rows_x, cols_x = np.nonzero(on_x)
+    rows_y, cols_y = np.nonzero(on_y)
+    faces = np.concatenate([
+        np.stack([rows_x * n_cols + cols_x, np.zeros_like(rows_x)], axis=1),
+        np.stack([rows_y * n_cols + cols_y, np.ones_like(rows_y)], axis=1),
+    ]).astype(np.int64).reshape(-1, 2)
+    return barrier, sill, np.ascontiguousarray(faces)

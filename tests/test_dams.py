@@ -1,0 +1,189 @@
+"""Dams and walls (AvalancheFlow.add_dam): the faces a line crosses, holding below the crest, passing above it.
+
+References: the crossed faces against a segment intersection solved independently
+(parametric, in plain Python) and against a flood fill (a line across the grid leaves
+no gap); the physics against what a barrier must do whatever its orientation to the
+grid: below the crest nothing crosses, above it some passes (less the higher the
+crest), the volume balance exact to 1e-12 at every step and the flow's energy never
+rising.
+"""
+import math
+
+import numpy as np
+import pytest
+from landlab import RasterModelGrid
+
+from landlab_avalanche import AvalancheFlow
+from landlab_avalanche.fields import SLOPE_ANGLE
+from landlab_avalanche.numerics.dams import faces_crossed
+
+
+# ------------------------------------------------------------------ geometry
+def _crosses(a, b, p, q):
+    """Whether the segments a-b and p-q meet at one point, solved for the parameters (the reference)."""
+    d1 = (b[0] - a[0], b[1] - a[1])
+    d2 = (q[0] - p[0], q[1] - p[1])
+    den = d1[0] * d2[1] - d1[1] * d2[0]
+    if den == 0.0:
+        return False
+    s = ((p[0] - a[0]) * d2[1] - (p[1] - a[1]) * d2[0]) / den
+    t = ((p[0] - a[0]) * d1[1] - (p[1] - a[1]) * d1[0]) / den
+    return 0.0 < s < 1.0 and 0.0 < t < 1.0
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_the_crossed_faces_are_the_links_the_line_meets(seed):
+    rng = np.random.default_rng(seed)
+    shape, dx, dy = (7, 9), 2.0, 3.0
+    xy = rng.uniform([-1.0, -1.0], [17.0, 19.0], size=(4, 2))  # vertices off the nodes (no ties)
+    fx, fy = faces_crossed(xy, shape, (dy, dx))
+    for r in range(shape[0]):
+        for c in range(shape[1]):
+            p = (c * dx, r * dy)
+            if c + 1 < shape[1]:
+                hit = any(_crosses(a, b, p, ((c + 1) * dx, r * dy)) for a, b in zip(xy[:-1], xy[1:]))
+                assert fx[r, c] == hit, (r, c)
+            if r + 1 < shape[0]:
+                hit = any(_crosses(a, b, p, (c * dx, (r + 1) * dy)) for a, b in zip(xy[:-1], xy[1:]))
+                assert fy[r, c] == hit, (r, c)
+
+
+@pytest.mark.parametrize("shift", [0.0, 0.37])
+def test_a_line_across_the_grid_leaves_no_gap(shift):
+    """A diagonal line through the nodes themselves (ties: on the line is on its left) or between them cuts the grid in two."""
+    shape = (12, 12)
+    fx, fy = faces_crossed([(-1.0 + shift, -1.0), (13.0 + shift, 13.0)], shape, (1.0, 1.0))
+    rows, cols = np.mgrid[0:12, 0:12]
+    left = rows - (cols - shift) >= 0.0  # y >= x - shift: the north-west side (and the line)
+    seen = np.zeros(shape, dtype=bool)
+    todo = [(11, 0)]  # the north-west corner
+    while todo:
+        r, c = todo.pop()
+        if seen[r, c]:
+            continue
+        seen[r, c] = True
+        if c + 1 < 12 and not fx[r, c]:
+            todo.append((r, c + 1))
+        if c > 0 and not fx[r, c - 1]:
+            todo.append((r, c - 1))
+        if r + 1 < 12 and not fy[r, c]:
+            todo.append((r + 1, c))
+        if r > 0 and not fy[r - 1, c]:
+            todo.append((r - 1, c))
+    np.testing.assert_array_equal(seen, left)
+
+
+# ------------------------------------------------------------------ physics
+def _slope(angle, dx, crest=None, law=None, length=120.0):
+    """A plane falling at 31 degrees along ``angle`` (degrees from +x) onto flat ground, a block on it, a dam across it."""
+    n = int(round(length / dx))
+    grid = RasterModelGrid((n, n), xy_spacing=dx)
+    grid.set_closed_boundaries_at_grid_edges(True, True, True, True)
+    x, y = grid.x_of_node - length / 2, grid.y_of_node - length / 2
+    a = math.radians(angle)
+    s = x * math.cos(a) + y * math.sin(a)
+    t = -x * math.sin(a) + y * math.cos(a)
+    grid.add_field("topographic__elevation", np.maximum(0.6 * (10.0 - s), 0.0), at="node")
+    h = grid.add_zeros("avalanche__flow_depth", at="node")
+    h[(s > -40) & (s < -28) & (np.abs(t) < 8) & (grid.status_at_node == 0)] = 1.5
+    flow = AvalancheFlow(grid, basal_friction_angle=20.0, **(law or {}))
+    if crest is not None:
+        ends = np.array([[30.0, -45.0], [30.0, 45.0]])
+        xy = np.c_[ends[:, 0] * math.cos(a) - ends[:, 1] * math.sin(a),
+                   ends[:, 0] * math.sin(a) + ends[:, 1] * math.cos(a)] + length / 2
+        flow.add_dam(xy, crest_height=crest, name="dam")
+    return grid, flow, s
+
+
+def _run(grid, flow, s, seconds=40):
+    """Run second by second; the share of the volume beyond the dam (s > 30 m) after each, and the energies (J)."""
+    h = grid.at_node["avalanche__flow_depth"]
+    z = grid.at_node["topographic__elevation"]
+    core = grid.status_at_node == 0
+    cos_b = np.cos(grid.at_node[SLOPE_ANGLE])
+    area = grid.dx * grid.dy
+    beyond, energy = [], []
+    for _ in range(seconds):
+        flow.run_one_step(1.0)
+        H = h / cos_b
+        assert abs(flow.volume + flow.volume_out - flow.initial_volume) <= 1e-12 * flow.initial_volume
+        beyond.append(float(np.sum(H[(s > 30.5) & core])) * area / flow.initial_volume)
+        potential = flow.density * flow.g * float(np.sum((H * (z + 0.5 * H))[core])) * area
+        energy.append(flow.kinetic_energy + potential)
+    return np.array(beyond), np.array(energy)
+
+
+@pytest.mark.parametrize("angle", [0.0, 30.0, 45.0])
+def test_a_dam_above_the_flow_holds_all_of_it_at_any_angle_to_the_grid(angle):
+    grid, flow, s = _slope(angle, 2.0)
+    free, _ = _run(grid, flow, s)
+    assert free[-1] > 0.5  # without the dam most of the block runs past the line
+    grid, flow, s = _slope(angle, 2.0, crest=4.0)
+    held, energy = _run(grid, flow, s)
+    assert held.max() == 0.0
+    assert np.all(np.diff(energy) <= 1e-9 * energy[0])
+    h = grid.at_node["avalanche__flow_depth"]
+    assert h[(s > 22) & (s < 30)].max() > 1.0  # the deposit piles up against the dam
+
+
+@pytest.mark.parametrize("angle", [0.0, 45.0])
+def test_a_lower_crest_lets_more_over_the_top(angle):
+    passed = []
+    for crest in (2.0, 1.0, 0.5):
+        grid, flow, s = _slope(angle, 2.0, crest=crest)
+        beyond, energy = _run(grid, flow, s)
+        assert np.all(np.diff(energy) <= 1e-9 * energy[0])  # no energy made at the crest
+        passed.append(beyond[-1])
+    grid, flow, s = _slope(angle, 2.0)
+    free, _ = _run(grid, flow, s)
+    assert 0.0 <= passed[0] < passed[1] < passed[2] < free[-1]
+    assert passed[1] > 0.05
+
+
+def test_an_explicit_earth_pressure_law_is_held_too():
+    grid, flow, s = _slope(30.0, 2.0, crest=4.0, law={"earth_pressure": "savage_hutter"})
+    held, _ = _run(grid, flow, s, seconds=30)
+    assert held.max() == 0.0
+
+
+def test_a_run_resumed_across_an_overtopping_is_the_run_uninterrupted():
+    grid, flow, s = _slope(30.0, 2.0, crest=1.0)
+    flow.run_one_step(6.0)
+    state = flow.save_state()
+    flow.run_one_step(6.0)
+    expected = grid.at_node["avalanche__flow_depth"].copy()
+    grid2, flow2, _ = _slope(30.0, 2.0, crest=1.0)
+    flow2.load_state(state)
+    flow2.run_one_step(6.0)
+    np.testing.assert_array_equal(grid2.at_node["avalanche__flow_depth"], expected)
+
+
+# ------------------------------------------------------------------ input
+def _flow():
+    grid = RasterModelGrid((5, 6), xy_spacing=2.0)
+    grid.add_zeros("topographic__elevation", at="node")
+    grid.add_zeros("avalanche__flow_depth", at="node")
+    return AvalancheFlow(grid)
+
+
+@pytest.mark.parametrize("xy, crest, words", [
+    ([(1.0, 1.0)], 1.0, "xy: must be the line's vertices as an (n, 2) array with n >= 2 (got shape (1, 2))"),
+    ([(1.0, 1.0, 0.0), (2.0, 2.0, 0.0)], 1.0, "xy: must be the line's vertices as an (n, 2) array"),
+    ([(1.0, 1.0), (1.0, 1.0)], 1.0, "xy: the line has one distinct vertex"),
+    ([(1.0, np.nan), (5.0, 3.0)], 1.0, "xy: the vertices must be finite"),
+    ([(3.0, -1.0), (3.0, 9.0)], -1.0, "crest_height: must be finite and >= 0 m (got -1.0)"),
+    ([(3.0, -1.0), (3.0, 9.0)], math.inf, "crest_height: must be finite and >= 0 m (got inf)"),
+    ([(100.0, -1.0), (100.0, 9.0)], 1.0, "xy: the dam 'dam 1' crosses no face between two core nodes"),
+])
+def test_bad_dams_get_a_one_line_error(xy, crest, words):
+    with pytest.raises(ValueError) as error:
+        _flow().add_dam(xy, crest)
+    assert words in str(error.value) and "\n" not in str(error.value)
+
+
+def test_the_dams_are_listed_with_the_faces_they_hold():
+    flow = _flow()
+    assert flow.add_dam([(5.0, -1.0), (5.0, 9.0)], 2.0) == 0  # between columns 2 and 3: three core rows
+    assert flow.add_dam([(-1.0, 3.0), (11.0, 3.0)], 0.5, name="wall") == 1  # between rows 1 and 2: four core columns
+    names = [(d.name, d.crest_height, d.faces) for d in flow.dams]
+    assert names == [("dam 1", 2.0, 3), ("wall", 0.5, 4)]
