@@ -24,6 +24,8 @@ SECTIONS = [
         "landlab_avalanche.component",
         "landlab_avalanche.diagnostics",
         "landlab_avalanche.saved_state",
+        "landlab_avalanche.secondary",
+        "landlab_avalanche.barriers",
         "landlab_avalanche.coupling",
         "landlab_avalanche.fields",
     ]),
@@ -65,6 +67,7 @@ SECTIONS = [
         "landlab_avalanche.numerics",
         "landlab_avalanche.numerics.solver",
         "landlab_avalanche.numerics.terrain",
+        "landlab_avalanche.numerics.dams",
         "landlab_avalanche.numerics.codes",
     ]),
 ]
