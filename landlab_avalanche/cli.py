@@ -129,13 +129,15 @@ def build_parser():
                    help="run the case folder DIR: the DEM in DIR/Inputs (one .asc or .tif), the release polygons of "
                         "DIR/Inputs/REL/*.shp (attribute 'thickness', m, normal to the bed unless --thickness-measured "
                         "says otherwise), the entrainment polygons of DIR/Inputs/ENT/*.shp (attribute 'thickness', m), "
-                        "if any; results in DIR/Outputs/landlab_avalanche (unless --out), and the peaks again as "
+                        "the resistance areas of DIR/Inputs/RES, the secondary release of DIR/Inputs/SECREL and the "
+                        "dam lines of DIR/Inputs/DAM/*.shp, if any; results in DIR/Outputs/landlab_avalanche (unless --out), and the peaks again as "
                         "DIR/Outputs/landlab_avalanche/peakFiles/<release>_<id>_<type>_dfa_ppr/_pft/_pfv")
     c.add_argument("--release", default=None, metavar="NAME",
                    help="with --case: the shapefile DIR/Inputs/REL/NAME.shp to run (needed when REL holds several)")
     c.add_argument("--ignore-unsupported", action="store_true", default=None,
-                   help="with --case: run without the shapefiles of DIR/Inputs/DAM (dams: not supported yet), with a "
-                        "warning, instead of refusing them")
+                   help="with --case: run without the inputs of DIR/Inputs that are not supported, with a warning, "
+                        "instead of refusing them; every input folder is read now (DAM too), so this changes "
+                        "nothing: kept for the scripts that pass it")
     g = run.add_argument_group("terrain and release")
     g.add_argument("--boundaries", choices=key_choices("dem", "boundaries"), default=None,
                    help=f"DEM edges: open (mass leaves, counted) or closed walls (default {key_default('dem', 'boundaries')})")
@@ -170,6 +172,13 @@ def build_parser():
                         "attribute 'thickness' (or --erodible-depth M for all), 0 outside them")
     g.add_argument("--resistance-polygons", default=None, metavar="SHP",
                    help="resistance areas (forest): shapefile polygons inside which --resistance-coefficient acts")
+    g.add_argument("--dams", action="append", default=None, metavar="SHP",
+                   help="dams and walls: a shapefile of lines, each a barrier on the grid faces it crosses that "
+                        "holds the flow below its crest and lets it over the top above it; the crest height (m above "
+                        "the ground) from the attribute crest_heig or h, else --dam-crest-height (repeat for several "
+                        "files)")
+    g.add_argument("--dam-crest-height", type=_number("m"), default=None, metavar="M",
+                   help="crest height (m above the ground) of the --dams lines that have no crest height attribute")
     p = run.add_argument_group("physics (the keywords of AvalancheFlow, with the defaults of a run: "
                                "landlab_avalanche.parameters)")
     for key, par in parameters.PARAMETERS.items():
@@ -377,6 +386,10 @@ def _overrides(args):
         raw["bed"]["erodible_polygons"] = path(args.erodible_polygons)
     if args.resistance_polygons is not None:
         raw["bed"]["resistance_polygons"] = path(args.resistance_polygons)
+    if args.dams is not None:
+        raw["bed"]["dams"] = [path(one) for one in args.dams]
+    if args.dam_crest_height is not None:
+        raw["bed"]["dam_crest_height"] = args.dam_crest_height
     if args.case is not None:
         raw["case"]["directory"] = path(args.case)
     if args.release is not None:
@@ -563,6 +576,10 @@ def main(argv=None):
         message = message.replace("not supported yet by case folders", "not supported yet by --case")
         message = message.replace("name the field or pass thickness=",
                                   "name the field or give --release-thickness M (release.thickness)")
+        message = message.replace("give release.thickness, the thickness",
+                                  "give --release-thickness M (release.thickness), the thickness")
+        message = message.replace("no bed.dam_crest_height was given",
+                                  "no --dam-crest-height M (bed.dam_crest_height) was given")
         print(f"{parser.prog}: error: {message}", file=sys.stderr)
         return 1
     except Exception as error:  # noqa: BLE001 - a reader's own exception (pyshp, netCDF4) as one line too

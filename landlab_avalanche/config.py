@@ -5,11 +5,13 @@ A run file has seven tables (every key is optional unless marked)::
     [dem]      path (required, but with [case]), boundaries, nodata_boundaries
     [release]  one of polygons / raster / mask / slope; thickness, measured, clip_to_core
     [physics]  any keyword of AvalancheFlow (density, basal_friction, voellmy_mu, ...)
-    [bed]      erodible_depth (m, or a raster), erodible_polygons (.shp), for entrainment
+    [bed]      erodible_depth (m, or a raster), erodible_polygons (.shp), for entrainment;
+               resistance_polygons (.shp); dams (.shp lines), dam_crest_height (m)
     [run]      max_time, stop_fraction, output_interval, checkpoint_every, resume
     [output]   directory, format, plot
-    [case]     directory (a case folder in AvaFrame's layout: the DEM, release and
-               entrainment polygons), release, ignore_unsupported
+    [case]     directory (a case folder in AvaFrame's layout: the DEM, release,
+               entrainment and resistance polygons, secondary release, dams), release,
+               ignore_unsupported
 
 Paths are relative to the file's own directory. :func:`load_config` checks
 every key (an unknown key, a wrong type, a missing file or a value out of
@@ -33,7 +35,7 @@ _CHOICES = {
     ("output", "format"): ("asc", "tif"),
 }
 #: Each key of the fixed tables: (kind, default, units or meaning). Kinds: "path" (an existing
-#: file), "dir" (an existing directory), "out" (a path to write), "file" (a name kept as given), "str",
+#: file), "paths" (an existing file or a list of them; checked, a list), "dir" (an existing directory), "out" (a path to write), "file" (a name kept as given), "str",
 #: "number" (> 0), "real" (any number), "fraction" ([0, 1)), "count" (an integer >= 0), "bool",
 #: "number_or_path", "slope" (a table).
 _TABLES = {
@@ -60,6 +62,11 @@ _TABLES = {
                               "(m, bed-normal) from its 'thickness' attribute, 0 outside them"),
         "resistance_polygons": ("path", None, "shapefile of resistance areas (forest, .shp): physics."
                                 "resistance_coefficient inside its polygons, 0 outside them"),
+        "dams": ("paths", None, "shapefile(s) of dams and walls (.shp, lines): each line is a barrier on the "
+                 "faces it crosses, holding the flow below its crest and letting it over the top above it; the "
+                 "crest height (m above the ground) from the attribute crest_heig or h, else dam_crest_height"),
+        "dam_crest_height": ("number", None, "crest height (m above the ground) of the dam lines that have no "
+                             "crest height attribute"),
     },
     "run": {
         "max_time": ("number", 300.0, "longest time simulated (s)"),
@@ -79,8 +86,9 @@ _TABLES = {
                       "Outputs/landlab_avalanche/peakFiles"),
         "release": ("str", None, "the shapefile of Inputs/REL to run, by its name without .shp (needed when REL "
                     "holds several)"),
-        "ignore_unsupported": ("bool", False, "run without the case's DAM shapefiles (dams: not supported "
-                               "yet; with a warning) instead of refusing them"),
+        "ignore_unsupported": ("bool", False, "run without the inputs of the case folder that are not supported "
+                               "(with a warning) instead of refusing them; every input folder is read now, so "
+                               "this changes nothing (kept for the run files that set it)"),
     },
 }
 _SLOPE_KEYS = {"min_angle": _REQUIRED, "max_angle": 90.0, "min_elevation": -math.inf, "max_elevation": math.inf}
@@ -122,7 +130,7 @@ def run_file_markdown():
     The ``[physics]`` table takes the keywords of the parameter table
     (:func:`landlab_avalanche.parameters.reference_markdown`).
     """
-    kinds = {"path": "an existing file", "dir": "an existing directory", "out": "a directory to write", "file": "a file name", "str": "text",
+    kinds = {"path": "an existing file", "paths": "an existing file or a list of them", "dir": "an existing directory", "out": "a directory to write", "file": "a file name", "str": "text",
              "number": "a number > 0", "real": "a number", "fraction": "a number in [0, 1)",
              "count": "an integer >= 0", "bool": "true or false", "number_or_path": "a number or a file",
              "slope": "a table: min_angle, max_angle (deg), min_elevation, max_elevation (m)"}
@@ -148,6 +156,18 @@ def _is_number(value):
 def _check(table, key, kind, value, base):
     """The value of ``table.key`` checked for its kind (paths made absolute against ``base``)."""
     name = f"{table}.{key}"
+    if kind == "paths":
+        values = [value] if isinstance(value, str) else value
+        if not isinstance(values, list) or not values:
+            raise ValueError(f"{name}: must be a path or a list of paths (strings), got {value!r}")
+        checked = []
+        for i, one in enumerate(values):
+            try:
+                checked.append(_check(table, key, "path", one, base))
+            except ValueError as error:
+                raise ValueError(str(error).replace(f"{name}:", f"{name}[{i}]:", 1) if len(values) > 1
+                                 else str(error)) from None
+        return checked
     if kind in ("path", "out", "dir"):
         if not isinstance(value, str) or not value:
             raise ValueError(f"{name}: must be a path (a string), got {value!r}")
@@ -291,6 +311,9 @@ def check_config(raw, base="."):
     if bed["resistance_polygons"] is not None and not out["physics"]["resistance_coefficient"] > 0.0:
         raise ValueError("physics.resistance_coefficient: needed > 0 with bed.resistance_polygons (the drag "
                          "coefficient inside the resistance areas, -)")
+    if bed["dam_crest_height"] is not None and bed["dams"] is None:
+        raise ValueError("bed.dam_crest_height: the crest height of dam lines; only with bed.dams (or a case "
+                         "folder's Inputs/DAM)")
     if isinstance(bed["erodible_depth"], str) and bed["erodible_polygons"] is not None:
         raise ValueError(f"bed.erodible_depth: a raster of the erodible depth and bed.erodible_polygons "
                          f"({bed['erodible_polygons']}) both give the erodible bed; give one of them")
@@ -307,7 +330,7 @@ def check_config(raw, base="."):
 
 
 def _take_case(out, raw):
-    """Fill ``dem.path``, ``release.polygons``, ``release.secondary``, ``bed.erodible_polygons`` and ``bed.resistance_polygons`` from the case folder (in place).
+    """Fill ``dem.path``, ``release.polygons``, ``release.secondary``, ``bed.erodible_polygons``, ``bed.resistance_polygons`` and ``bed.dams`` from the case folder (in place).
 
     A key the run file gives too must name the same file (so that the record
     of a run, which holds both, repeats it); the release thickness is then
@@ -339,7 +362,10 @@ def _take_case(out, raw):
 
     def take(table, key, value):
         given = out[table][key]
-        if given is not None and os.path.normpath(given) != os.path.normpath(value):
+        same = ([os.path.normpath(v) for v in given] == [os.path.normpath(v) for v in value]
+                if isinstance(value, list) and given is not None
+                else given is not None and os.path.normpath(given) == os.path.normpath(value))
+        if given is not None and not same:
             raise ValueError(f"{table}.{key}: the case folder {case['directory']} gives {value}; "
                              f"remove {table}.{key} or case.directory")
         out[table][key] = value
@@ -357,6 +383,8 @@ def _take_case(out, raw):
         take("bed", "resistance_polygons", found.resistance)
     if found.secondary is not None:
         take("release", "secondary", found.secondary)
+    if found.dams:
+        take("bed", "dams", list(found.dams))
     if "measured" not in raw.get("release", {}):
         out["release"]["measured"] = "bed_normal"
     if "directory" not in raw.get("output", {}):
@@ -415,6 +443,8 @@ def _toml_value(value):
         return '"' + value.replace("\\", "\\\\").replace('"', '\\"') + '"'
     if isinstance(value, dict):
         return "{ " + ", ".join(f"{k} = {_toml_value(v)}" for k, v in value.items()) + " }"
+    if isinstance(value, (list, tuple)):
+        return "[" + ", ".join(_toml_value(v) for v in value) + "]"
     raise TypeError(f"no TOML form for {value!r}")
 
 
@@ -466,6 +496,8 @@ _TEMPLATE = (
     ("bed", "erodible_depth", 0.5, False),
     ("bed", "erodible_polygons", "entrainment.shp", False),
     ("bed", "resistance_polygons", "forest.shp", False),
+    ("bed", "dams", "dams.shp", False),
+    ("bed", "dam_crest_height", 3.0, False),
     ("run", "max_time", None, True),
     ("run", "stop_fraction", None, True),
     ("run", "output_interval", None, True),
@@ -512,8 +544,10 @@ def _template():
 def build_flow(config):
     """The grid with its release and the AvalancheFlow of a checked run configuration (the first part of a run).
 
-    Loads the DEM, releases the material and adds the erodible bed (a
-    depth, a raster or polygons) as every run does (:func:`landlab_avalanche.runs.run_config`, the members of
+    Loads the DEM, releases the material, adds the erodible bed (a
+    depth, a raster or polygons), the resistance areas, the secondary
+    release and the dams (:meth:`AvalancheFlow.add_dam`, one call for each
+    line of :func:`landlab_avalanche.io.read_dams`) as every run does (:func:`landlab_avalanche.runs.run_config`, the members of
     :mod:`landlab_avalanche.ensemble`); writes nothing.
 
     Parameters
@@ -537,9 +571,24 @@ def build_flow(config):
     dem, rel = config["dem"], config["release"]
     grid = io.load_dem(dem["path"], boundaries=dem["boundaries"], nodata_boundaries=dem["nodata_boundaries"])
     common = dict(measured=rel["measured"])
+
+    def polygons_of(key, *args, **kwargs):
+        """release_from_polygons with its messages naming the run file's key ``release.<key>``."""
+        try:
+            return io.release_from_polygons(*args, **kwargs)
+        except ValueError as error:
+            message = str(error)
+            if not message.startswith(("shapefile_path: ", "thickness_field")):
+                raise  # the release itself (boundary nodes, the slope): its own words
+            message = message.removeprefix("shapefile_path: ").removeprefix("thickness_field: ")
+            message = message.replace("thickness_field ", "attribute ", 1).replace(
+                "name the field or pass thickness=", "give release.thickness, the thickness of every polygon"
+                if key == "polygons" else "give the polygons a 'thickness' attribute", 1)
+            raise ValueError(f"release.{key}: {message}") from None
+
     if rel["polygons"] is not None:
-        io.release_from_polygons(grid, rel["polygons"], thickness=rel["thickness"], clip_to_core=rel["clip_to_core"],
-                                 **common)
+        polygons_of("polygons", grid, rel["polygons"], thickness=rel["thickness"], clip_to_core=rel["clip_to_core"],
+                    **common)
         source = rel["polygons"]
     elif rel["raster"] is not None:
         io.release_from_raster(grid, rel["raster"], clip_to_core=rel["clip_to_core"], **common)
@@ -567,6 +616,14 @@ def build_flow(config):
         depth = (io.raster_on_grid(grid, erodible) if isinstance(erodible, str)
                  else np.full(grid.number_of_nodes, erodible))
         grid.add_field(ERODIBLE_DEPTH, np.where(np.isnan(depth), 0.0, depth), at="node", clobber=True)
+    dams = []
+    for path in config["bed"]["dams"] or ():
+        try:
+            dams += io.read_dams(path, crest_height=config["bed"]["dam_crest_height"], grid=grid)
+        except ValueError as error:
+            message = str(error).removeprefix("path: ").replace(
+                "no crest_height was given", "no bed.dam_crest_height was given", 1)
+            raise ValueError(f"bed.dams: {message}") from None
     physics = dict(config["physics"])
     if config["bed"]["resistance_polygons"] is not None:  # the coefficient inside the areas, 0 elsewhere
         try:
@@ -578,10 +635,12 @@ def build_flow(config):
     if flow.initial_volume <= 0.0:
         raise ValueError(f"release: {source} releases no mass on the DEM's core nodes")
     if rel["secondary"] is not None:
-        thickness = io.release_from_polygons(grid, rel["secondary"], out=None, clip_to_core=rel["clip_to_core"],
-                                             **common)
+        thickness = polygons_of("secondary", grid, rel["secondary"], out=None, clip_to_core=rel["clip_to_core"],
+                                **common)
         name = os.path.splitext(os.path.basename(rel["secondary"]))[0]
         flow.add_secondary_release(thickness, name=name)
+    for line in dams:
+        flow.add_dam(line.xy, line.crest_height, name=line.name)
     return flow
 
 

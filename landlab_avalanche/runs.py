@@ -312,6 +312,8 @@ def simulation_id(config):
     root = config.get("case", {}).get("directory")
 
     def relative(value):
+        if isinstance(value, list):  # several files (bed.dams)
+            return [relative(one) for one in value]
         if isinstance(value, str) and root is not None and os.path.isabs(value):
             inside = os.path.relpath(value, root)
             if not inside.startswith(os.pardir):

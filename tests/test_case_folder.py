@@ -195,16 +195,22 @@ def test_several_releases_need_a_name_and_the_named_one_runs(capsys, tmp_path):
     assert all(p.name.startswith("relB_") for p in (case / "Outputs" / "landlab_avalanche" / "peakFiles").iterdir())
 
 
-@pytest.mark.parametrize("folder, what", [("DAM", "dams")])
-def test_unsupported_inputs_are_refused_unless_ignored(capsys, tmp_path, folder, what):
+def test_nothing_is_unsupported_now_and_the_option_is_kept(capsys, tmp_path, monkeypatch):
+    from landlab_avalanche.io import case as case_module
+
+    assert case_module.UNSUPPORTED == {}  # Inputs/DAM is read (tests/test_dam_input.py)
     case = _case(tmp_path, ent=False)
-    _rectangle(case / "Inputs" / folder / "extra.shp", ENT, 1.0)
+    assert main(["run", "--case", str(case), "--ignore-unsupported", "--max-time", "1", "--quiet"]) == 0
+    assert "warning" not in capsys.readouterr().err
+    # the refusal stays for a folder that a later version might not read
+    monkeypatch.setitem(case_module.UNSUPPORTED, "WALLS", "walls")
+    _rectangle(case / "Inputs" / "WALLS" / "extra.shp", ENT, 1.0)
     line = _error(capsys, ["run", "--case", str(case), "--quiet"])
-    assert f"Inputs/{folder}" in line and f"{what} are not supported yet by --case" in line
+    assert "Inputs/WALLS" in line and "walls are not supported yet by --case" in line
     assert "--ignore-unsupported" in line
     assert main(["run", "--case", str(case), "--ignore-unsupported", "--max-time", "1", "--quiet"]) == 0
     err = capsys.readouterr().err
-    assert "warning:" in err and f"Inputs/{folder}" in err and "running without them" in err
+    assert "warning:" in err and "Inputs/WALLS" in err and "running without them" in err
 
 
 def _bad_ent(case, kind):

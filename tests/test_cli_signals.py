@@ -187,7 +187,8 @@ def test_a_bad_format_and_an_unwritable_directory_are_found_before_the_dem_is_lo
 def test_a_release_off_the_dem_is_refused_before_any_step(inputs, tmp_path, capsys, no_step):
     release = write_polygon(tmp_path, 5000.0, 5100.0, 5000.0, 5100.0, 1.0)
     assert main(["run", str(inputs[0]), str(release), "--out", str(tmp_path / "o"), "--no-progress"]) == 1
-    assert "no node of the grid lies inside the polygons" in capsys.readouterr().err
+    err = capsys.readouterr().err
+    assert "release.polygons: polygon 0 of" in err and "lies wholly outside the DEM" in err and err.count("\n") == 1
     assert not (tmp_path / "o" / "run.nc").exists()
 
 

@@ -310,8 +310,18 @@ def test_polygons_errors(tmp_path):
         release_from_polygons(grid, tmp_path / "pt.shp")
     far = [[(1e6, 1e6), (1e6, 1e6 + 50), (1e6 + 50, 1e6 + 50), (1e6 + 50, 1e6)]]
     write_shp(tmp_path / "far.shp", [(far, 1.0)])
-    with pytest.raises(ValueError, match="no node of the grid lies inside.*coordinate system"):
+    with pytest.raises(ValueError, match=r"^shapefile_path: polygon 0 of '.*far\.shp' lies wholly outside the DEM "
+                                         r"\(polygon extent x 1e\+06\.\.1\.00005e\+06, .*coordinate system$"):
         release_from_polygons(grid, tmp_path / "far.shp")
+    # one polygon off the DEM beside one on it is refused too, by its index
+    write_shp(tmp_path / "half.shp", [(square, 1.0), (far, 1.0)])
+    with pytest.raises(ValueError, match=r"^shapefile_path: polygon 1 of '.*half\.shp' lies wholly outside the DEM"):
+        release_from_polygons(grid, tmp_path / "half.shp")
+    # inside the DEM's extent but between its nodes: no node is released, the error says so
+    tiny = [[(11.0, 11.0), (11.0, 12.0), (12.0, 12.0), (12.0, 11.0)]]
+    write_shp(tmp_path / "tiny.shp", [(tiny, 1.0)])
+    with pytest.raises(ValueError, match="no node of the grid lies inside.*coordinate system"):
+        release_from_polygons(grid, tmp_path / "tiny.shp")
 
 
 def test_polygon_reaching_boundary(tmp_path):

@@ -1,6 +1,7 @@
 """Reading terrain and releases, recording runs and writing results for GIS and xarray users."""
 from .case import read_case
 from .checkpoint import read_checkpoint, read_run_state, write_checkpoint
+from .dams import DamLine, read_dams
 from .dem import get_crs_wkt, load_dem, read_raster_values, set_crs_wkt
 from .rasters import write_avaframe_peaks, write_peak_rasters, write_raster
 from .recorder import Recorder
@@ -10,6 +11,7 @@ from .release import (
 )
 
 __all__ = [
+    "DamLine",
     "Recorder",
     "erodible_depth_from_polygons",
     "get_crs_wkt",
@@ -17,6 +19,7 @@ __all__ = [
     "nodes_in_polygon",
     "read_case",
     "read_checkpoint",
+    "read_dams",
     "read_raster_values",
     "read_run_state",
     "raster_on_grid",

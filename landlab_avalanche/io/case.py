@@ -8,7 +8,7 @@ places::
     DIR/Inputs/ENT/<name>.shp            entrainment polygons, attribute thickness (m); optional
     DIR/Inputs/RES/*.shp                 resistance areas (forest): bed.resistance_polygons
     DIR/Inputs/SECREL/*.shp              a secondary release (its 'thickness' attribute): release.secondary
-    DIR/Inputs/DAM/                      dams: not read here
+    DIR/Inputs/DAM/*.shp                 dams and walls (lines, every shapefile): bed.dams
 
 and its results in ``DIR/Outputs/<module>/peakFiles/`` as
 ``<release>_<simulation id>_<result type>.asc`` with the result types
@@ -27,7 +27,8 @@ __all__ = ["MODULE", "UNSUPPORTED", "Case", "peak_files_directory", "read_case",
 #: The folder of this package's results under ``DIR/Outputs`` (AvaFrame's computational module's place).
 MODULE = "landlab_avalanche"
 #: The folders of ``DIR/Inputs`` that a run of a case folder does not read yet: {folder: what it holds}.
-UNSUPPORTED = {"DAM": "dams"}
+#: None now (``Inputs/DAM`` is read since issue 24); ``ignore_unsupported`` stays for the callers that pass it.
+UNSUPPORTED = {}
 _DEM_SUFFIXES = (".asc", ".tif", ".tiff")
 
 
@@ -48,6 +49,8 @@ class Case(NamedTuple):
     resistance: str | None
     #: The secondary release ``Inputs/SECREL/*.shp`` (one area, its 'thickness' attribute), or None.
     secondary: str | None
+    #: The dam lines, every shapefile of ``Inputs/DAM`` (sorted by name; empty if none).
+    dams: tuple
     #: The folders of :data:`UNSUPPORTED` that hold shapefiles and were left out (with ``ignore_unsupported``).
     ignored: tuple
 
@@ -73,10 +76,13 @@ def read_case(directory, release=None, *, ignore_unsupported=False):
         The release shapefile to run, by its name without ``.shp``; needed
         when ``Inputs/REL`` holds several.
     ignore_unsupported : bool, optional
-        Shapefiles in ``Inputs/DAM`` (dams) are refused, as a run would
-        leave them out; with True they are left out with a warning.
-        ``Inputs/RES`` (resistance areas) and ``Inputs/SECREL`` (a secondary
-        release) are read, one shapefile each.
+        Shapefiles in a folder of :data:`UNSUPPORTED` are refused, as a run
+        would leave them out; with True they are left out with a warning.
+        No folder is unsupported now, so this changes nothing; it is kept
+        for the scripts and run files that pass it. ``Inputs/RES``
+        (resistance areas) and ``Inputs/SECREL`` (a secondary release) are
+        read, one shapefile each, and ``Inputs/DAM`` (dams and walls) all
+        its shapefiles.
 
     Returns
     -------
@@ -88,7 +94,8 @@ def read_case(directory, release=None, *, ignore_unsupported=False):
     ValueError
         If the folder has no ``Inputs`` folder, ``Inputs`` holds no DEM or
         several, ``Inputs/REL`` holds no shapefile (or several and `release`
-        names none of them), ``Inputs/ENT`` holds several, or a folder of
+        names none of them), ``Inputs/ENT``, ``Inputs/RES`` or
+        ``Inputs/SECREL`` holds several, or a folder of
         :data:`UNSUPPORTED` holds shapefiles without `ignore_unsupported`.
 
     Examples
@@ -163,8 +170,9 @@ def read_case(directory, release=None, *, ignore_unsupported=False):
     if "_" in name:
         warnings.warn(f"release: the name {name!r} has an underscore; AvaFrame's analysis tools read the release "
                       f"name up to the first one ({name.split('_')[0]!r}) in the peak files' names", stacklevel=2)
+    dams = tuple(str(p) for p in _shapefiles(inputs / "DAM")) if (inputs / "DAM").is_dir() else ()
     return Case(str(folder), str(dems[0]), str(releases[0]), name, found["ENT"], found["RES"], found["SECREL"],
-                tuple(name for name, _, _ in unsupported))
+                dams, tuple(name for name, _, _ in unsupported))
 
 
 def peak_files_directory(directory):

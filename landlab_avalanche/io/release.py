@@ -2,11 +2,11 @@
 import itertools
 import math
 import os
-import pathlib
 
 import numpy as np
 
 from landlab_avalanche._validation import as_number, show
+from landlab_avalanche.io import _shapefiles as shapefiles
 from landlab_avalanche.io.dem import read_raster_values
 from ..fields import ERODIBLE_DEPTH, FLOW_DEPTH, TOPOGRAPHY
 
@@ -548,37 +548,27 @@ def nodes_in_polygon(grid, rings):
 
 
 _POLYGON_TYPES = (5, 15, 25)  # POLYGON, POLYGONZ, POLYGONM
-_NULL_TYPE = 0
-#: What a shapefile of another shape type holds, for the error that refuses it.
-_SHAPE_KINDS = {0: "null shapes", 1: "points", 11: "points", 21: "points", 3: "polylines", 13: "polylines",
-                23: "polylines", 8: "multipoints", 18: "multipoints", 28: "multipoints", 31: "multipatches"}
 
 
 def _read_polygons(shapefile_path, value_field, value, *, path_name="shapefile_path",
-                   field_name="thickness_field", value_name="thickness"):
+                   field_name="thickness_field", value_name="thickness", grid=None):
     """The polygons of a shapefile: its .shp path and [(index, rings, value (m), bbox)], null shapes left out.
 
     ``value`` (a number) is every polygon's value; without it each polygon's
     attribute ``value_field``. The errors name the caller's arguments
-    (``path_name``, ``field_name``, ``value_name``).
+    (``path_name``, ``field_name``, ``value_name``). With a ``grid``, a
+    polygon whose extent does not meet the extent of the grid's nodes with
+    data (those not closed) lies wholly outside the DEM: an error.
     """
     import shapefile
 
-    path = pathlib.Path(shapefile_path)
-    shp = path if path.suffix.lower() == ".shp" else path.with_name(path.name + ".shp")
-    if not shp.is_file():
-        raise FileNotFoundError(f"{path_name}: no such shapefile {str(shp)!r}")
+    shp = shapefiles.shp_path(shapefile_path, path_name)
     polygons = []
     with shapefile.Reader(str(shp)) as reader:
-        if reader.shapeType not in _POLYGON_TYPES:
-            kind = _SHAPE_KINDS.get(reader.shapeType, "other shapes")
-            raise ValueError(
-                f"{path_name}: {str(shp)!r} must hold polygons, got {kind} "
-                f"(shape type {reader.shapeType}; need polygons: type 5, 15 or 25)"
-            )
+        shapefiles.check_shape_type(reader.shapeType, _POLYGON_TYPES, shp, path_name, "polygons")
         for index, item in enumerate(reader.iterShapeRecords()):
             shape, record = item.shape, item.record
-            if shape.shapeType == _NULL_TYPE or not shape.points:
+            if shape.shapeType == shapefiles.NULL_TYPE or not shape.points:
                 continue
             if value is not None:
                 number = as_number(value_name, value, "m")
@@ -602,7 +592,16 @@ def _read_polygons(shapefile_path, value_field, value, *, path_name="shapefile_p
             points = np.asarray(shape.points, dtype=float)
             parts = list(shape.parts) + [len(points)]
             rings = [points[a:b] for a, b in itertools.pairwise(parts) if b - a >= 3]
-            polygons.append((index, rings, number, tuple(shape.bbox)))
+            polygons.append((index, rings, number, tuple(float(b) for b in shape.bbox)))
+    if grid is not None and polygons:
+        dem = shapefiles.extent(grid, np.asarray(grid.status_at_node) != grid.BC_NODE_IS_CLOSED)
+        for index, _, _, bbox in polygons:
+            if dem is None or not shapefiles.boxes_meet(bbox, dem):
+                where = "the DEM has no data" if dem is None else f"the DEM's data span {shapefiles.show_box(dem)}"
+                raise ValueError(
+                    f"{path_name}: polygon {index} of {str(shp)!r} lies wholly outside the DEM (polygon extent "
+                    f"{shapefiles.show_box(bbox)}, {where}); check that both use the same coordinate system"
+                )
     return shp, polygons
 
 
@@ -701,7 +700,7 @@ def erodible_depth_from_polygons(grid, path, *, depth=None, depth_field="thickne
     if out is not None and (not isinstance(out, str) or not out):
         raise ValueError(f"out: must be a node field name or None (got {show(out)})")
     shp, polygons = _read_polygons(path, depth_field, depth, path_name="path", field_name="depth_field",
-                                   value_name="depth")
+                                   value_name="depth", grid=grid)
     if not polygons:
         raise ValueError(f"path: {str(shp)!r} holds no polygons")
     data = np.asarray(grid.status_at_node) != grid.BC_NODE_IS_CLOSED
@@ -785,9 +784,11 @@ def release_from_polygons(
         If the shapefile does not exist.
     ValueError
         If it does not hold polygons, the thickness attribute is missing or
-        not a finite number >= 0, overlapping polygons disagree, no node lies
-        inside any polygon (often a coordinate-system mismatch), or the
-        release touches boundary nodes without `clip_to_core`.
+        not a finite number >= 0, overlapping polygons disagree, a polygon
+        lies wholly outside the DEM (its extent meets no node with data) or
+        no node lies inside any polygon (both often a coordinate-system
+        mismatch), or the release touches boundary nodes without
+        `clip_to_core`.
 
     Examples
     --------
@@ -814,7 +815,7 @@ def release_from_polygons(
     """
     if thickness is None and (not isinstance(thickness_field, str) or not thickness_field):
         raise ValueError(f"thickness_field: must be an attribute name (got {show(thickness_field)})")
-    shp, polygons = _read_polygons(shapefile_path, thickness_field, thickness)
+    shp, polygons = _read_polygons(shapefile_path, thickness_field, thickness, grid=grid)
     depth, released = _paint(grid, shp, polygons, "shapefile_path", "thickness")
     if not released.any():
         if polygons:
