@@ -31,6 +31,7 @@ SECTIONS = [
         "landlab_avalanche.io",
         "landlab_avalanche.io.dem",
         "landlab_avalanche.io.release",
+        "landlab_avalanche.io.dams",
         "landlab_avalanche.io.case",
         "landlab_avalanche.io.rasters",
         "landlab_avalanche.io.recorder",

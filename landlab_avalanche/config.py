@@ -82,7 +82,8 @@ _TABLES = {
     },
     "case": {
         "directory": ("dir", None, "case folder in AvaFrame's layout (Inputs/ with one DEM, REL/*.shp, ENT/*.shp): "
-                      "gives dem.path, release.polygons and bed.erodible_polygons; peaks also in "
+                      "gives dem.path, release.polygons, bed.erodible_polygons (and RES, SECREL, DAM: "
+                      "bed.resistance_polygons, release.secondary, bed.dams); peaks also in "
                       "Outputs/landlab_avalanche/peakFiles"),
         "release": ("str", None, "the shapefile of Inputs/REL to run, by its name without .shp (needed when REL "
                     "holds several)"),
@@ -546,7 +547,7 @@ def build_flow(config):
 
     Loads the DEM, releases the material, adds the erodible bed (a
     depth, a raster or polygons), the resistance areas, the secondary
-    release and the dams (:meth:`AvalancheFlow.add_dam`, one call for each
+    release and the dams (:meth:`AvalancheFlow.add_dam <landlab_avalanche.AvalancheFlow.add_dam>`, one call for each
     line of :func:`landlab_avalanche.io.read_dams`) as every run does (:func:`landlab_avalanche.runs.run_config`, the members of
     :mod:`landlab_avalanche.ensemble`); writes nothing.
 
