@@ -394,7 +394,6 @@ def test_a_case_folders_dams_without_a_crest_height_need_the_option(capsys, tmp_
     assert used["bed"]["dams"] == [str(case / "Inputs" / "DAM" / "dam.shp")] and used["bed"]["dam_crest_height"] == 4.0
 
 
-@pytest.mark.xfail(not hasattr(AvalancheFlow, "add_dam"), reason="needs AvalancheFlow.add_dam", strict=True)
 def test_a_wall_across_the_slope_holds_the_flow_end_to_end(tmp_path):
     """A 30 m wall across the whole slope below the release: no mass passes it (the run file's path to add_dam)."""
     across = [(DAM_X, ORIGIN[1] - 10.0), (DAM_X, ORIGIN[1] + 70.0)]
