@@ -35,7 +35,7 @@ from .physics.earth_pressure import check_k_bounds
 from .physics.yield_criteria import upsilon_table
 from .stop_rule import RunMethods
 from .fields import (
-    ARRIVAL_TIME, ERODIBLE_DEPTH, FLOW_DEPTH, MAX_FLOW_DEPTH, MAX_PRESSURE, MAX_SPEED, SLOPE_ANGLE,
+    ARRIVAL_TIME, DETRAINED_DEPTH, ERODIBLE_DEPTH, FLOW_DEPTH, MAX_FLOW_DEPTH, MAX_PRESSURE, MAX_SPEED, SLOPE_ANGLE,
     SPEED, TOPOGRAPHY, X_VELOCITY, Y_VELOCITY, node_field,
 )
 
@@ -224,6 +224,9 @@ class AvalancheFlow(RunMethods, SecondaryReleaseMethods, Diagnostics, SavedState
             "out", "s", "Time of first arrival of flow at least peak_threshold thick, since creation or reset (NaN where never reached)"
         ),
         SLOPE_ANGLE: node_field("out", "rad", "Inclination beta of the bed to the horizontal, drawn from the DEM"),
+        DETRAINED_DEPTH: node_field(
+            "out", "m", "Bed-normal thickness of the snow that resistance areas detrained from the flow (deposit)"
+        ),
     }
 
     def __init__(
@@ -255,6 +258,9 @@ class AvalancheFlow(RunMethods, SecondaryReleaseMethods, Diagnostics, SavedState
         upsilon_max=0.95,
         stress_solve="implicit",
         resistance_coefficient=0.0,
+        detrainment_rate=0.0,
+        detrainment_max_speed=6.0,
+        detrainment_max_thickness=0.6,
     ):
         # the constructor's keywords, kept for checkpoints (see save_state)
         self._parameters = {k: v for k, v in locals().items() if k not in ("self", "grid", "__class__")}
@@ -317,6 +323,11 @@ class AvalancheFlow(RunMethods, SecondaryReleaseMethods, Diagnostics, SavedState
             grid, self._friction_name, self._mu, coefficients, self._density, resistance
         )
         self._entrainment, self._entrains = entrainment_at_nodes(grid, entrainment_coefficient)
+        self._resistance = np.ascontiguousarray(resistance)
+        self._detrainment = tuple(check(name, value) for name, value in (
+            ("detrainment_rate", detrainment_rate), ("detrainment_max_speed", detrainment_max_speed),
+            ("detrainment_max_thickness", detrainment_max_thickness)))
+        self._detrains = self._detrainment[0] > 0.0 and bool(np.any(resistance > 0.0))
 
         # the state: the solver takes the parameters, then the fields
         self._elapsed = 0.0
@@ -324,6 +335,7 @@ class AvalancheFlow(RunMethods, SecondaryReleaseMethods, Diagnostics, SavedState
         self._n_substeps = 0
         self._volume_out = 0.0
         self._volume_entrained = 0.0
+        self._volume_detrained = 0.0
         self._initial_volume = 0.0
         self._stop_reason = None
         self._secondary = SecondaryReleases()
@@ -351,6 +363,7 @@ class AvalancheFlow(RunMethods, SecondaryReleaseMethods, Diagnostics, SavedState
         s.cfl, s.thin_layer, s.curvature = self._cfl, self._thin_layer, self._curvature
         s.k_sup, s.k_rest = self._k_sup, (self._k_rest_lo, self._k_rest_hi)
         s.entrainment = self._entrainment if self._entrains else np.zeros((1, 1))
+        s.resistance, s.detrainment = self._resistance, self._detrainment
         s.exchange_model, s.upsilon = self._exchange_model, self._upsilon
         s.set_yield_set(self._yield_table)
         s.exchange_law = (
@@ -449,6 +462,45 @@ class AvalancheFlow(RunMethods, SecondaryReleaseMethods, Diagnostics, SavedState
         """
         return self._entrains
 
+    @property
+    def detrains(self):
+        """Whether resistance areas detrain slow, thin flow: ``detrainment_rate`` > 0 and ``resistance_coefficient`` > 0 somewhere.
+
+        Only then does the flow leave snow in ``avalanche__detrained_depth``
+        (bed-normal thickness, m; a deposit, counted in
+        :attr:`volume_detrained`), where it moves no faster than
+        ``detrainment_max_speed`` and is no thicker than
+        ``detrainment_max_thickness``, at ``detrainment_rate`` times the
+        resistance coefficient (m/s); a :class:`~landlab_avalanche.io.Recorder`
+        then writes that field and adds it to the deposit.
+
+        Examples
+        --------
+        A 0.2 m layer sliding at 1 m/s across a forest on flat ground, c = 2:
+        at 0.01 m/s per unit c it leaves 2 cm of snow per second behind.
+
+        >>> import numpy as np
+        >>> from landlab import RasterModelGrid
+        >>> from landlab_avalanche import AvalancheFlow
+        >>> grid = RasterModelGrid((7, 15))
+        >>> _ = grid.add_zeros("topographic__elevation", at="node")
+        >>> h = grid.add_zeros("avalanche__flow_depth", at="node")
+        >>> h[grid.core_nodes] = 0.2
+        >>> grid.add_zeros("avalanche__x_velocity", at="node")[grid.core_nodes] = 1.0
+        >>> AvalancheFlow(grid, resistance_coefficient=2.0).detrains
+        False
+        >>> flow = AvalancheFlow(grid, resistance_coefficient=2.0, detrainment_rate=0.01, basal_friction_angle=5.0,
+        ...                      earth_pressure="none")
+        >>> flow.detrains
+        True
+        >>> flow.run_one_step(0.5)
+        >>> float(grid.at_node["avalanche__detrained_depth"][52].round(12)), float(h[52].round(12))
+        (0.01, 0.19)
+        >>> bool(np.isclose(flow.volume + flow.volume_out + flow.volume_detrained, flow.initial_volume, rtol=1e-12))
+        True
+        """
+        return self._detrains
+
     # ------------------------------------------------------------- state sync
     def _read_fields(self, check=False):
         """Load the state from the fields if a user (or another component) changed them."""
@@ -482,6 +534,7 @@ class AvalancheFlow(RunMethods, SecondaryReleaseMethods, Diagnostics, SavedState
         """
         self._peak_views = tuple(self._node2d(name) for name in (MAX_FLOW_DEPTH, MAX_SPEED, MAX_PRESSURE, ARRIVAL_TIME))
         self._erodible_view = self._node2d(_ERODIBLE) if self._entrains else None
+        self._solver.detrained_deposit = self._node2d(DETRAINED_DEPTH) if self._detrains else None
 
     def _update_outputs(self):
         """Outputs at creation: the inputs are left exactly as given, only derived fields are written."""
@@ -530,6 +583,8 @@ class AvalancheFlow(RunMethods, SecondaryReleaseMethods, Diagnostics, SavedState
             self._clock += max_dt
             return max_dt
         self._volume_entrained += taken
+        if self._detrains:
+            self._volume_detrained += self._solver.detrained
         self._volume_out += out
         self._n_substeps += 1
         self._clock += dt

@@ -182,7 +182,7 @@ class Diagnostics:
         ``h x bed area`` of standing mass follows its new slope, and that
         change is booked here too. Hence at every moment
 
-            ``volume + volume_out == initial_volume + volume_entrained``
+            ``volume + volume_out + volume_detrained == initial_volume + volume_entrained``
 
         to round-off, across releases.
 
@@ -214,9 +214,18 @@ class Diagnostics:
     def volume_entrained(self):
         """Volume taken up from the erodible bed layer since creation (m3).
 
-        ``volume + volume_out == initial_volume + volume_entrained`` to round-off.
+        ``volume + volume_out + volume_detrained == initial_volume + volume_entrained`` to round-off.
         """
         return self._volume_entrained
+
+    @property
+    def volume_detrained(self):
+        """Volume that resistance areas detrained from the flow since creation (m3): deposit, no longer flow.
+
+        It lies in ``avalanche__detrained_depth`` (bed-normal thickness);
+        ``volume + volume_out + volume_detrained == initial_volume + volume_entrained`` to round-off.
+        """
+        return self._volume_detrained
 
     @property
     def volume_out(self):

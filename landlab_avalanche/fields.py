@@ -18,7 +18,9 @@ MAX_PRESSURE = "avalanche__max_pressure"
 ARRIVAL_TIME = "avalanche__arrival_time"
 #: Bed-normal thickness of erodible bed material (m), used with entrainment.
 ERODIBLE_DEPTH = "avalanche__erodible_depth"
-#: The deposit in a Recorder's dataset: the thickness at the last record (m).
+#: Bed-normal thickness of the snow that resistance areas (forest) detrained from the flow (m): deposit.
+DETRAINED_DEPTH = "avalanche__detrained_depth"
+#: The deposit in a Recorder's dataset: the thickness at the last record, with the detrained deposit (m).
 DEPOSIT_DEPTH = "avalanche__deposit_depth"
 #: Soil thickness (m), which the coupling components release and deposit.
 SOIL_DEPTH = "soil__depth"

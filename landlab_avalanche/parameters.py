@@ -42,7 +42,8 @@ class Parameter(NamedTuple):
     array of one value per node or the name of a node field.  ``run_default``
     is the default of a run file and of ``landlab-avalanche run`` (the
     component's own ``default`` unless a run of a real path needs another),
-    ``note`` why it differs; ``meaning`` is one line, ``details`` the rest
+    ``note`` why it differs (or, when it does not, where the default comes
+    from); ``meaning`` is one line, ``details`` the rest
     of the docstring's entry.
     """
 
@@ -107,6 +108,18 @@ _DETAILS = {
                               "the law (:data:`landlab_avalanche.physics.friction.DRAG`); give it at the nodes "
                               "of a forest (an array or a node field) and 0 elsewhere.  c is dimensionless: a "
                               "drag coefficient times the trees' frontal area per unit bed area.",
+    "detrainment_rate": "Where ``resistance_coefficient`` c > 0 and the flow moves (a mass at rest is already "
+                        "deposit) no faster than ``detrainment_max_speed`` and no thicker than "
+                        "``detrainment_max_thickness``, the bed-normal thickness ``detrainment_rate * c`` (m/s) "
+                        "leaves the flow, never more than is there, with its momentum (the velocity is unchanged), "
+                        "into the deposit field ``avalanche__detrained_depth``; its volume is "
+                        "``volume_detrained``.  Feistl et al. (2014) model the rate as K / (rho |u|) with K in "
+                        "Pa (AvaFrame's detK = 5 Pa: 5 mm/s at 5 m/s and 200 kg/m3); here it does not depend on "
+                        "the speed below the threshold.",
+    "detrainment_max_speed": "The default is AvaFrame com1DFA's forestVMin, the threshold of its detrainment "
+                             "after Feistl et al. (2014).",
+    "detrainment_max_thickness": "The default is AvaFrame com1DFA's forestThMin, the threshold of its "
+                                 "detrainment after Feistl et al. (2014).",
     "stress_solve": "``\"implicit\"``: the associated law on the criterion's yield set (the criterion cut at "
                     "the lithostatic normal stress, eigenvalues clipped to [k_min, k_max]; "
                     ":mod:`landlab_avalanche.physics.yield_set`), its full in-plane stress tensor solved on "
@@ -170,6 +183,17 @@ PARAMETERS = {p.name: p for p in (
     _p("resistance_coefficient", 0.0, "number", "1", 0.0, INF, bounds="[)", per_node=True,
        meaning="drag coefficient c of resistance areas (forest): an added basal stress of half rho c times the "
                "speed squared; 0: none"),
+    _p("detrainment_rate", 0.0, "number", "m s-1", 0.0, INF, bounds="[)",
+       meaning="detrainment rate of resistance areas: the bed-normal thickness of slow, thin flow they deposit per "
+               "second and unit resistance_coefficient; 0: none"),
+    _p("detrainment_max_speed", 6.0, "number", "m s-1", 0.0, INF,
+       meaning="speed above which resistance areas detrain nothing",
+       note="AvaFrame com1DFA's forestVMin, the speed below which its resistance areas detrain (Feistl et al. "
+            "2014)"),
+    _p("detrainment_max_thickness", 0.6, "number", "m", 0.0, INF,
+       meaning="bed-normal flow thickness above which resistance areas detrain nothing",
+       note="AvaFrame com1DFA's forestThMin, the flow thickness below which its resistance areas detrain "
+            "(Feistl et al. 2014)"),
 )}
 
 _SHORT = {"degree": "deg", "kg m-3": "kg/m3", "m s-2": "m/s2", "s-1": "1/s", "1": "(-)", "m s-1": "m/s"}
@@ -418,7 +442,9 @@ def reference_markdown():
     ]
     for p in PARAMETERS.values():
         text = f"- `{p.name}`: {p.meaning}."
-        if p.note:
+        if p.note and p.run_default != p.default:
             text += f" Run default {p.run_default:g}: {p.note}."
+        elif p.note:
+            text += f" Default {p.default:g}: {p.note}."
         lines.append(text)
     return "\n".join(lines) + "\n"

@@ -20,7 +20,8 @@ STATE_ARRAYS = ("H", "QX", "QY", "P", "mu", "entrainment", "stress_x", "stress_y
 #: area number and thickness at nodes, their release times and volumes (NaN while pending), and their names.
 SECONDARY_ARRAYS = ("secondary_area", "secondary_thickness", "secondary_time", "secondary_volume")
 SECONDARY_NAMES = "secondary_names"
-STATE_SCALARS = ("elapsed", "clock", "n_substeps", "volume_out", "volume_entrained", "initial_volume", "cfl")
+STATE_SCALARS = ("elapsed", "clock", "n_substeps", "volume_out", "volume_entrained", "volume_detrained",
+                 "initial_volume", "cfl")
 
 
 class SavedState:

@@ -126,6 +126,7 @@ from .exchange import deviatoric_exchange_solved
 from .plastic import N_CELL_PARTS, N_FACE_PARTS, face_frames, plastic_solve, snap_to_rest
 from .rest import classify_motion, rest_state
 from .sources import apply_sources_and_friction, entrain, stage_loads
+from .sources import detrain
 from .state import heun_average, save_state, zero_thin_layers
 from .wet_region import cfl_rate, track_wet_region
 
@@ -232,6 +233,12 @@ class FlowSolver:
         self.k_rest = (1.0, 1.0)
         self.curvature = 0.0
         self.entrainment = np.zeros((1, 1))
+        # forest detrainment (``sources.detrain``): the resistance coefficient c per cell, (rate, max speed,
+        # max thickness), the deposit plane it fills (None: off) and the volume it took in the last sub-step (m3)
+        self.resistance = np.zeros((1, 1))
+        self.detrainment = (0.0, math.inf, math.inf)
+        self.detrained_deposit = None
+        self.detrained = 0.0
         self.exchange_model = 0
         self.upsilon = None
         # the earth-pressure law as the exchange kernels take it:
@@ -511,4 +518,7 @@ class FlowSolver:
             taken = self.dx * self.dy * entrain(
                 self.U, self.T, self.status, erodible, self.entrainment, self.thin_layer, dt, self.box, self.spans
             )
+        if self.detrained_deposit is not None:  # forest detrainment, its volume in ``detrained``
+            self.detrained = detrain(self.U, self.T, self.status, self.detrained_deposit, self.resistance,
+                                     *self.detrainment, dt, self.dx * self.dy, self.box, self.spans)
         return dt, 0.5 * dt * (out1 + out2), taken

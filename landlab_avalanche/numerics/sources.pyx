@@ -167,3 +167,54 @@ def stage_loads(const double[:, :, ::1] U, const double[:, :, ::1] T, const doub
     for r in prange(r0, r1, nogil=True, schedule="static", num_threads=threads):
         for c in range(spans[r, 0], spans[r, 1]):
             _stage_load_cell(U, T, C, status, moving, law, P, g, curvature, thin_layer, dt, out, r, c)
+
+
+def detrain(double[:, :, ::1] U, const double[:, :, ::1] T, const int8_t[:, ::1] status, double[:, :] deposit,
+            const double[:, :] resistance, double rate, double max_speed, double max_thickness, double dt,
+            double cell_area, int64_t[::1] box, int64_t[:, ::1] spans):
+    """Forest detrainment over ``dt``: slow, thin flow leaves bed-normal thickness ``rate * c`` (m/s) behind.
+
+    In every core cell of the region where the resistance coefficient c
+    (``resistance``, -) is > 0, the flow moves (speed with the bed metric
+    > 0: a mass at rest is deposit already and stays flow), no faster than
+    ``max_speed`` (m/s) and no thicker than ``max_thickness`` (bed-normal,
+    m), the bed-normal thickness ``min(h, dt * rate * c)`` leaves the flow:
+    H = h / cos(beta) shrinks by it over cos(beta), the momentum by the same
+    factor (the snow left behind takes its momentum: the velocity is
+    unchanged, no energy is made), and ``deposit`` (bed-normal thickness,
+    m) gains it.  Runs on one thread (a sum over the region, cheap beside
+    the flux stages).  Returns the detrained volume (m3): what H lost,
+    summed, times ``cell_area`` (m2).
+    """
+    cdef Py_ssize_t r, c
+    cdef double total = 0.0, coefficient, big_h, cos_b, h, speed, left, new_h, f
+    with nogil:
+        for r in range(box[0], box[1]):
+            for c in range(spans[r, 0], spans[r, 1]):
+                coefficient = resistance[r, c]
+                big_h = U[_MASS, r, c]
+                if status[r, c] != _CORE or coefficient <= 0.0 or big_h <= 0.0:
+                    continue
+                cos_b = T[_COS, r, c]
+                h = big_h * cos_b
+                if h > max_thickness:
+                    continue
+                speed = bed_norm(U[_MX, r, c], U[_MY, r, c], T[_BX, r, c], T[_BY, r, c]) / big_h
+                if speed <= 0.0 or speed > max_speed:
+                    continue
+                left = dt * rate * coefficient
+                if left <= 0.0:
+                    continue
+                if left >= h:  # all of it: the cell empties exactly
+                    new_h = 0.0
+                    U[_MX, r, c] = 0.0
+                    U[_MY, r, c] = 0.0
+                else:
+                    new_h = big_h - left / cos_b
+                    f = new_h / big_h
+                    U[_MX, r, c] = f * U[_MX, r, c]
+                    U[_MY, r, c] = f * U[_MY, r, c]
+                U[_MASS, r, c] = new_h
+                deposit[r, c] += (big_h - new_h) * cos_b
+                total += big_h - new_h
+    return total * cell_area
