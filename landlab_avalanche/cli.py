@@ -11,6 +11,7 @@ from . import parameters
 from ._validation import angle, finite_positive
 from .config import key_choices, key_default
 from .physics import EARTH_PRESSURE_MODELS
+from .fields import DETRAINED_DEPTH
 from .runs import RUNOUT_THRESHOLD, STOP_FRACTION, describe_stop, run_config, run_example, save_maps
 
 
@@ -484,6 +485,9 @@ def _run(args):
     print(f"simulated {flow.elapsed_time:.2f} s in {flow.number_of_substeps} sub-steps "
           f"({time.perf_counter() - start:.2f} s wall); flow stopped: {stopped}")
     print(f"released {flow.initial_volume:.1f} m3, in domain {flow.volume:.1f} m3, out {flow.volume_out:.1f} m3")
+    if flow.volume_detrained > 0.0:
+        print(f"detrained in resistance areas {flow.volume_detrained:.1f} m3 (deposit, in "
+              f"{DETRAINED_DEPTH} of run.nc and in its deposit)")
     print(f"runout {summary.runout_length:.1f} m, travel angle {summary.travel_angle:.2f} deg; centre of mass "
           f"{summary.com_path_length:.1f} m, {summary.com_travel_angle:.2f} deg")
     print(f"reached area {summary.reached_area:.0f} m2 (peak depth > {RUNOUT_THRESHOLD:g} m), "

@@ -61,7 +61,7 @@ from ._validation import positive as _positive
 from ._inputs import core_mask
 from .component import AvalancheFlow
 from .numerics.terrain import bed_geometry
-from .fields import ERODIBLE_DEPTH, FLOW_DEPTH, SOIL_DEPTH, SPEED, TOPOGRAPHY, X_VELOCITY, Y_VELOCITY
+from .fields import DETRAINED_DEPTH, ERODIBLE_DEPTH, FLOW_DEPTH, SOIL_DEPTH, SPEED, TOPOGRAPHY, X_VELOCITY, Y_VELOCITY
 
 _Z = TOPOGRAPHY
 _SOIL = SOIL_DEPTH
@@ -371,7 +371,9 @@ class AvalancheDeposition(Component):
     deposit and by :meth:`reset_erodible_reference`), and lowers the terrain
     by the same vertical amount the flow gained, ``(reference - now) /
     cos(beta)``, before the deposit goes on: the eroded layer is taken to be
-    part of the DEM.  The eroded thickness comes out of ``soil__depth`` first
+    part of the DEM.  The snow that resistance areas detrained from the flow
+    (``avalanche__detrained_depth``) is deposited with it, and that field set
+    to zero.  The eroded thickness comes out of ``soil__depth`` first
     and out of the bedrock below once the soil is gone.  With the DEM left
     alone from the flow's run to the deposit, the volume of terrain plus flow is then
     conserved to round-off across release, flow and deposition, apart from
@@ -554,6 +556,9 @@ class AvalancheDeposition(Component):
 
         cos_b = bed_cos_beta(grid)
         H = np.where(core, h / cos_b, 0.0)
+        if DETRAINED_DEPTH in grid.at_node:  # the snow resistance areas detrained is deposit too
+            H += np.where(core, _field(grid, DETRAINED_DEPTH, core, nonnegative=True) / cos_b, 0.0)
+            grid.at_node[DETRAINED_DEPTH].fill(0.0)
         eroded = taken / cos_b  # the vertical thickness the flow's H gained
         z[core] += H[core] - eroded[core]
         soil[core] = np.maximum(soil[core] - eroded[core], 0.0) + H[core]

@@ -453,7 +453,8 @@ def run_member(config, parameters, reach_threshold):
         "released_volume": released_volume,
         "volume_in_domain": flow.volume,
         "volume_out": flow.volume_out,
-        "volume_balance_error": (flow.volume + flow.volume_out - released_volume) / released_volume,
+        "volume_balance_error": (flow.volume + flow.volume_out + flow.volume_detrained - released_volume
+                                 - flow.volume_entrained) / released_volume,
         "simulated_time": flow.elapsed_time,
         "substeps": flow.number_of_substeps,
         "wall_time": time.perf_counter() - start,

@@ -5,7 +5,7 @@ import numpy as np
 
 from ._validation import as_number, show
 from .fields import (
-    ARRIVAL_TIME, DEPOSIT_DEPTH, FLOW_DEPTH, MAX_FLOW_DEPTH, MAX_PRESSURE, MAX_SPEED, SPEED,
+    ARRIVAL_TIME, DEPOSIT_DEPTH, DETRAINED_DEPTH, FLOW_DEPTH, MAX_FLOW_DEPTH, MAX_PRESSURE, MAX_SPEED, SPEED,
     TOPOGRAPHY, X_VELOCITY, Y_VELOCITY,
 )
 
@@ -13,6 +13,7 @@ from .fields import (
 MAP_FIELDS = {
     FLOW_DEPTH: ("Deposit (bed-normal thickness)", "h (m)", 1.0),
     DEPOSIT_DEPTH: ("Deposit (bed-normal thickness)", "h (m)", 1.0),
+    DETRAINED_DEPTH: ("Detrained in the forest (bed-normal thickness)", "h (m)", 1.0),
     MAX_FLOW_DEPTH: ("Peak flow thickness", "h_max (m)", 1.0),
     MAX_SPEED: ("Peak speed", "|u|_max (m/s)", 1.0),
     MAX_PRESSURE: ("Peak pressure", "p_max (kPa)", 1e-3),
@@ -217,7 +218,10 @@ def plot_maps(grid, fields=(MAX_FLOW_DEPTH, MAX_SPEED, MAX_PRESSURE,
         A grid AvalancheFlow has run on (``topographic__elevation`` and the fields to map).
     fields : sequence of str
         Node fields to map (see :data:`MAP_FIELDS` for titles and units;
-        peak pressure is shown in kPa).
+        peak pressure is shown in kPa). The deposit ``avalanche__flow_depth``
+        is the flow's thickness plus ``avalanche__detrained_depth``, the snow
+        that resistance areas detrained (:attr:`AvalancheFlow.detrains
+        <landlab_avalanche.AvalancheFlow.detrains>`), where the grid has it.
     path : str or path-like, optional
         Save the figure there (PNG, PDF, ... by extension) and close it;
         otherwise return the figure.
@@ -284,8 +288,10 @@ def plot_maps(grid, fields=(MAX_FLOW_DEPTH, MAX_SPEED, MAX_PRESSURE,
         title, label, scale = MAP_FIELDS.get(name, (name, name, 1.0))
         closed = _terrain_background(ax, grid, extent, contour_interval)
         values = np.asarray(grid.at_node[name], dtype=float).reshape(shape) * scale
+        if name == FLOW_DEPTH and DETRAINED_DEPTH in grid.at_node:  # the deposit: flow and detrained snow
+            values = values + grid.at_node[DETRAINED_DEPTH].reshape(shape)
         blank = closed | ~np.isfinite(values)
-        if name in (FLOW_DEPTH, MAX_FLOW_DEPTH, DEPOSIT_DEPTH):
+        if name in (FLOW_DEPTH, MAX_FLOW_DEPTH, DEPOSIT_DEPTH, DETRAINED_DEPTH):
             blank |= values < threshold
         elif reached is not None:
             blank |= ~reached

@@ -112,7 +112,8 @@ def run_example(
         warnings.simplefilter("ignore", UserWarning)
         summary = runout(recorder.to_dataset(), thickness_threshold=runout_threshold)
     released_volume = flow.initial_volume
-    balance = (flow.volume + flow.volume_out - released_volume) / released_volume
+    balance = (flow.volume + flow.volume_out + flow.volume_detrained - released_volume
+               - flow.volume_entrained) / released_volume
 
     # the deposit front: the same definition as the runout (runout.reach), on the deposit
     _, far, deposit, fall = reach(x, y, z, released, h > runout_threshold)
@@ -168,7 +169,8 @@ def run_config(config, progress=False, interrupt=None):
     stops, and writes into ``output.directory``: ``run.nc`` (time slices,
     peaks, arrival time, deposit, mass log), the peak rasters and
     ``config_used.toml`` (the configuration, complete, to repeat the run),
-    and the maps if ``output.plot`` is set. With a case folder
+    and the maps if ``output.plot`` is set (with the deposit, flow at rest
+    and detrained snow, when resistance areas detrain). With a case folder
     (``case.directory``) the peaks are written again as AvaFrame's analysis
     tools read them: ``<case>/Outputs/landlab_avalanche/peakFiles/<release>_<id>_<type>_dfa_ppr``
     (kPa), ``_pft`` (m) and ``_pfv`` (m/s), with ``<id>`` the run's
@@ -276,7 +278,9 @@ def run_config(config, progress=False, interrupt=None):
     plot = None
     if out["plot"] is not None:
         plot = out["plot"] if os.path.isabs(out["plot"]) else os.path.join(out["directory"], out["plot"])
-        save_maps(grid, plot, fields=(MAX_FLOW_DEPTH, MAX_SPEED, MAX_PRESSURE))
+        # with detrainment, the deposit too: the flow at rest and the snow the forest detrained
+        deposit = (FLOW_DEPTH,) if flow.detrains else ()
+        save_maps(grid, plot, fields=(MAX_FLOW_DEPTH, MAX_SPEED, MAX_PRESSURE, *deposit))
     return {"flow": flow, "netcdf": netcdf, "rasters": rasters, "peak_files": peak_files, "config": used,
             "plot": plot, "runout": summary, "stop_reason": recorder.stop_reason, "snapshots": snapshots,
             "checkpoint": left, "resumed_from": resumed_from}

@@ -10,7 +10,7 @@ from .._validation import finite_positive
 from ..progress import progress_bar
 from .dem import get_crs_wkt
 from ..fields import (
-    ARRIVAL_TIME, DEPOSIT_DEPTH, ERODIBLE_DEPTH, FLOW_DEPTH, MAX_FLOW_DEPTH, MAX_PRESSURE,
+    ARRIVAL_TIME, DEPOSIT_DEPTH, DETRAINED_DEPTH, ERODIBLE_DEPTH, FLOW_DEPTH, MAX_FLOW_DEPTH, MAX_PRESSURE,
     MAX_SPEED, SPEED, TOPOGRAPHY, X_VELOCITY, Y_VELOCITY,
 )
 
@@ -28,7 +28,9 @@ _VARIABLES = {
     MAX_SPEED: ("m s-1", "peak flow speed where the flow is at least peak_threshold thick", None),
     MAX_PRESSURE: ("Pa", "peak dynamic pressure rho |u|^2 where the flow is at least peak_threshold thick", None),
     ARRIVAL_TIME: ("s", "time of first arrival of flow at least peak_threshold thick", None),
-    DEPOSIT_DEPTH: ("m", "bed-normal thickness of the mass at the last record (the deposit once stopped)", None),
+    DEPOSIT_DEPTH: ("m", "bed-normal thickness of the mass at the last record (the deposit once stopped), with the "
+                    "snow detrained by resistance areas", None),
+    DETRAINED_DEPTH: ("m", "bed-normal thickness of the snow detrained by resistance areas (forest)", None),
     ERODIBLE_DEPTH: ("m", "bed-normal thickness of erodible bed material left", None),
 }
 
@@ -37,6 +39,7 @@ _LOG = {
     "flowing_volume": ("m3", "volume of the mass that is moving"),
     "volume_out": ("m3", "volume that has left through open boundaries"),
     "volume_entrained": ("m3", "volume taken up from the erodible bed"),
+    "volume_detrained": ("m3", "volume detrained by resistance areas (forest), deposited"),
     "kinetic_energy": ("J", "kinetic energy of the flow"),
     "centre_of_mass_x": ("m", "x of the centre of mass"),
     "centre_of_mass_y": ("m", "y of the centre of mass"),
@@ -46,8 +49,9 @@ _LOG = {
 
 #: The fields of every snapshot, on (time, y, x).
 _SNAPSHOT_FIELDS = (FLOW_DEPTH, X_VELOCITY, Y_VELOCITY)
-#: The fields written once, as they are when the recording is finished, on (y, x) (erodible depth: with entrainment).
-_FINAL_FIELDS = (TOPOGRAPHY, MAX_FLOW_DEPTH, MAX_SPEED, MAX_PRESSURE, ARRIVAL_TIME, ERODIBLE_DEPTH)
+#: The fields written once, as they are when the recording is finished, on (y, x) (erodible depth: with
+#: entrainment; detrained depth: with detrainment).
+_FINAL_FIELDS = (TOPOGRAPHY, MAX_FLOW_DEPTH, MAX_SPEED, MAX_PRESSURE, ARRIVAL_TIME, ERODIBLE_DEPTH, DETRAINED_DEPTH)
 #: Compression of the variables of two or more dimensions, in memory (to_netcdf) and streamed alike.
 _COMPRESSION = {"zlib": True, "complevel": 4}
 #: Length of a chunk of the time and mass-log variables of a streamed file (records).
@@ -62,11 +66,13 @@ class Recorder:
 
     Each record stores the flow thickness and the two velocity components
     on (time, y, x); every record also appends a row to the mass log
-    (volume, flowing volume, volume out, volume entrained, kinetic energy
-    and centre of mass). The Dataset also holds the terrain, the peak
-    fields, the first-arrival time, the deposit (the thickness at the
-    last record) and, when the component entrains (an entrainment
-    coefficient > 0 somewhere), the erodible depth left, with CF
+    (volume, flowing volume, volume out, volume entrained, volume
+    detrained, kinetic energy and centre of mass). The Dataset also holds
+    the terrain, the peak fields, the first-arrival time, the deposit (the
+    thickness at the last record, with the snow detrained by resistance
+    areas), when the component entrains (an entrainment coefficient > 0
+    somewhere) the erodible depth left and when it detrains
+    (:attr:`~landlab_avalanche.AvalancheFlow.detrains`) the detrained depth, with CF
     attributes and a ``crs`` grid mapping when the grid carries a CRS in
     ``grid.at_grid["crs__wkt"]``.
 
@@ -265,6 +271,7 @@ class Recorder:
             "flowing_volume": flow.flowing_volume,
             "volume_out": flow.volume_out,
             "volume_entrained": flow.volume_entrained,
+            "volume_detrained": flow.volume_detrained,
             "kinetic_energy": flow.kinetic_energy,
             "centre_of_mass_x": com[0],
             "centre_of_mass_y": com[1],
@@ -635,7 +642,7 @@ class Recorder:
             data[name] = (("time", "y", "x"), np.stack(values), self._attrs(name))
         for name in self._final_names():
             data[name] = (("y", "x"), grid.at_node[name].reshape(self._shape).copy(), self._attrs(name))
-        data[DEPOSIT_DEPTH] = (("y", "x"), self._h[-1].copy(), self._attrs(DEPOSIT_DEPTH))
+        data[DEPOSIT_DEPTH] = (("y", "x"), self._deposit(self._h[-1]), self._attrs(DEPOSIT_DEPTH))
         for name, (units, long_name) in _LOG.items():
             data[name] = ("log_time", np.array(self._log[name]), {"units": units, "long_name": long_name})
         status, status_attrs = self._node_status()
@@ -673,10 +680,21 @@ class Recorder:
 
     # ------------------------------------------------------- what both modes write
     def _final_names(self):
-        """The fields written once: those the grid has, the erodible depth only if the component entrains."""
+        """The fields written once: those the grid has, the erodible (detrained) depth only if the component entrains (detrains)."""
         at_node = self._flow.grid.at_node
         return [name for name in _FINAL_FIELDS
-                if name in at_node and (name != ERODIBLE_DEPTH or self._flow.entrains)]
+                if name in at_node and (name != ERODIBLE_DEPTH or self._flow.entrains)
+                and (name != DETRAINED_DEPTH or self._flow.detrains)]
+
+    def _deposit(self, h):
+        """The deposit: the thickness ``h`` of the last record, plus the detrained snow if the component detrains.
+
+        The detrained depth is the grid's when the recording is finished (that of the last record after a
+        :meth:`run`, which records at its end).
+        """
+        if not self._flow.detrains:
+            return h.copy()
+        return h + self._flow.grid.at_node[DETRAINED_DEPTH].reshape(self._shape)
 
     def _attrs(self, name):
         """CF attributes of the variable ``name`` on (y, x) or (time, y, x)."""
@@ -810,7 +828,7 @@ class Recorder:
                 if name not in nc.variables:
                     self._variable(nc, name, ("y", "x"), self._attrs(name), **_COMPRESSION)
                 nc[name][:, :] = grid.at_node[name].reshape(self._shape)
-            nc[DEPOSIT_DEPTH][:, :] = self._last_h
+            nc[DEPOSIT_DEPTH][:, :] = self._deposit(self._last_h)
             run_attrs = self._run_attrs()
             for key in ("stop_reason", "stop_kinetic_energy_fraction", "secondary_releases"):
                 if key in run_attrs:
