@@ -10,7 +10,7 @@ has been at least ``peak_threshold`` thick, the same test as the arrival map.
 At the end of that sub-step the whole area's thickness joins the flow, at
 rest (its momentum is the flow's: none is created), and the time is kept.
 The released volume is added to :attr:`~landlab_avalanche.AvalancheFlow.initial_volume`,
-so that ``volume + volume_out == initial_volume + volume_entrained`` holds
+so that ``volume + volume_out + volume_detrained == initial_volume + volume_entrained`` holds
 through the release, to round-off.
 """
 from typing import NamedTuple
