@@ -298,3 +298,20 @@ def test_a_run_file_with_a_forest_detrains_end_to_end_and_its_deposit_holds_the_
         '[dem]\npath = "dem.asc"\n[release]\npolygons = "release.shp"\n[physics]\ndetrainment_rate = -1.0\n')
     assert main(["run", str(tmp_path / "bad.toml"), "--quiet"]) == 1
     assert "physics.detrainment_rate: must be finite and >= 0 m/s (got -1.0)" in capsys.readouterr().err
+
+
+def test_the_deposition_component_turns_the_detrained_snow_into_terrain_too():
+    from landlab_avalanche import AvalancheDeposition
+
+    grid, flow = _into_forest()
+    flow.run_one_step(30.0)
+    assert flow.volume_detrained > 0.0
+    z = grid.at_node["topographic__elevation"]
+    core = grid.status_at_node == grid.BC_NODE_IS_CORE
+    before = float(np.sum(z[core])) * grid.dx * grid.dy
+    deposition = AvalancheDeposition(grid, if_moving="deposit")
+    deposition.run_one_step(1.0)
+    grown = float(np.sum(z[core])) * grid.dx * grid.dy - before
+    assert deposition.deposited_volume == pytest.approx(flow.volume + flow.volume_detrained, rel=1e-12)
+    assert grown == pytest.approx(flow.initial_volume, rel=1e-12)  # walls: all of it is terrain now
+    assert np.all(grid.at_node[DETRAINED_DEPTH] == 0.0)
