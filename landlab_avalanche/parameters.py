@@ -113,7 +113,7 @@ _DETAILS = {
                         "``detrainment_max_thickness``, the bed-normal thickness ``detrainment_rate * c`` (m/s) "
                         "leaves the flow, never more than is there, with its momentum (the velocity is unchanged), "
                         "into the deposit field ``avalanche__detrained_depth``; its volume is "
-                        "``volume_detrained``.  Feistl et al. (2014) model the rate as K / (rho |u|) with K in "
+                        "``volume_detrained``.  Feistl et al. (2014) model the rate as ``K / (rho |u|)`` with K in "
                         "Pa (AvaFrame's detK = 5 Pa: 5 mm/s at 5 m/s and 200 kg/m3); here it does not depend on "
                         "the speed below the threshold.",
     "detrainment_max_speed": "The default is AvaFrame com1DFA's forestVMin, the threshold of its detrainment "
