@@ -17,7 +17,7 @@ import numpy as np
 
 from .fields import TOPOGRAPHY
 from .numerics.codes import CORE
-from .numerics.dams import barrier_arrays, faces_crossed
+from .numerics.dams import barrier_arrays, faces_crossed, on_core_faces
 
 
 class Dam(NamedTuple):
@@ -95,8 +95,8 @@ class DamMethods:
         name = f"dam {len(self._dams) + 1}" if name is None else str(name)
         grid = self._grid
         fx, fy = faces_crossed(points, self._shape, (grid.dy, grid.dx), (grid.y_of_node[0], grid.x_of_node[0]))
-        core = self._status == CORE
-        n_faces = int(np.count_nonzero(fx & core[:, :-1] & core[:, 1:]) + np.count_nonzero(fy & core[:-1] & core[1:]))
+        on_x, on_y = on_core_faces(fx, fy, self._status == CORE)
+        n_faces = int(np.count_nonzero(on_x) + np.count_nonzero(on_y))
         if n_faces == 0:
             raise ValueError(f"xy: the dam {name!r} crosses no face between two core nodes of the grid")
         self._dams.append(Dam(name, points, height, n_faces))

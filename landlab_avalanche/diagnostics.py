@@ -233,6 +233,28 @@ class Diagnostics:
         return self._volume_out
 
     @property
+    def volume_balance_error(self):
+        """How far the volume balance is from closing, relative to :attr:`initial_volume` (-; round-off when it holds).
+
+        ``(volume + volume_out + volume_detrained - initial_volume - volume_entrained) / initial_volume``.
+
+        Examples
+        --------
+        >>> from landlab import RasterModelGrid
+        >>> from landlab_avalanche import AvalancheFlow
+        >>> grid = RasterModelGrid((5, 5), xy_spacing=1.0)
+        >>> _ = grid.add_zeros("topographic__elevation", at="node")
+        >>> h = grid.add_zeros("avalanche__flow_depth", at="node")
+        >>> h[12] = 0.5
+        >>> flow = AvalancheFlow(grid, basal_friction_angle=30.0)
+        >>> flow.run_one_step(1.0)
+        >>> abs(flow.volume_balance_error) < 1e-12
+        True
+        """
+        return (self.volume + self._volume_out + self._volume_detrained - self._initial_volume
+                - self._volume_entrained) / self._initial_volume
+
+    @property
     def centre_of_mass(self):
         """(x, y, z) of the mass in the domain (m): x, y and the bed elevation z weighted by volume.
 

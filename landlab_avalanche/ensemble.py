@@ -453,8 +453,7 @@ def run_member(config, parameters, reach_threshold):
         "released_volume": released_volume,
         "volume_in_domain": flow.volume,
         "volume_out": flow.volume_out,
-        "volume_balance_error": (flow.volume + flow.volume_out + flow.volume_detrained - released_volume
-                                 - flow.volume_entrained) / released_volume,
+        "volume_balance_error": flow.volume_balance_error,
         "simulated_time": flow.elapsed_time,
         "substeps": flow.number_of_substeps,
         "wall_time": time.perf_counter() - start,

@@ -112,8 +112,7 @@ def run_example(
         warnings.simplefilter("ignore", UserWarning)
         summary = runout(recorder.to_dataset(), thickness_threshold=runout_threshold)
     released_volume = flow.initial_volume
-    balance = (flow.volume + flow.volume_out + flow.volume_detrained - released_volume
-               - flow.volume_entrained) / released_volume
+    balance = flow.volume_balance_error
 
     # the deposit front: the same definition as the runout (runout.reach), on the deposit
     _, far, deposit, fall = reach(x, y, z, released, h > runout_threshold)

@@ -142,8 +142,8 @@ cdef inline void _face(const double* U, const double* T, const int8_t* status, c
     compiler optimises better than memoryview indexing.
 
     A face with a dam (``dm``, ``numerics.dams``) is a wall while it is closed (no flux: the walls' reaction
-    takes up what moves into it); open, its two sides meet first order with only their thickness above
-    the crest (``_bed.above_crest``), which is what passes over the top.
+    takes up what moves into it); open, each moving side's thickness above the crest (``_bed.above_crest``)
+    passes over the top, upwind, with that side's velocity.
     """
     cdef Py_ssize_t plane = n_rows * n_cols
     cdef Py_ssize_t f_cols = n_cols - 1 if axis == 0 else n_cols
@@ -184,12 +184,8 @@ cdef inline void _face(const double* U, const double* T, const int8_t* status, c
             F[2 * f_plane + i_f] = 0.0
             F[3 * f_plane + i_f] = 0.0
             return
-        h_l, un_l, ut_l, uz_l = _face_value(
-            0.0, h_[i_0], 0.0, 0.0, qn_[i_0], 0.0, 0.0, qt_[i_0], 0.0, 0.0, bn_[i_0], 0.0, 0.0, bt_[i_0], 0.0, False, 1.0
-        )
-        h_r, un_r, ut_r, uz_r = _face_value(
-            0.0, h_[i_b], 0.0, 0.0, qn_[i_b], 0.0, 0.0, qt_[i_b], 0.0, 0.0, bn_[i_b], 0.0, 0.0, bt_[i_b], 0.0, False, -1.0
-        )
+        un_l, ut_l, uz_l = _velocity(h_[i_0], qn_[i_0], qt_[i_0], bn_[i_0], bt_[i_0])
+        un_r, ut_r, uz_r = _velocity(h_[i_b], qn_[i_b], qt_[i_b], bn_[i_b], bt_[i_b])
         # what lies above the crest on each side goes over the top with its own velocity (upwind: no numerical
         # diffusion across the crest, which would pass more over a staircase of faces than over a straight line)
         h_l = above_crest(dm, h_, i_0, side) if moving[i_0] == _MOVING and un_l > 0.0 else 0.0

@@ -16,8 +16,8 @@ start of every sub-step ``state.close_barriers`` closes a dam face whose two
 sides are both at or below their sills: a closed face is a wall (no flux, the
 walls' reaction takes up the momentum into it, no stress across it in the
 stress solve).  An open face passes only what lies above the crest:
-``advection._face`` meets the two sides with ``H - sill`` (first order), and
-the pressure sees across it the hydrostatic reconstruction of Audusse et al.
+``advection._face`` lets each moving side's ``H - sill`` over, upwind with
+that side's velocity, and the pressure sees across it the hydrostatic reconstruction of Audusse et al.
 (2004), ``H_i - above_i + above_j`` (``_bed.across_dam``).
 """
 import numpy as np
@@ -99,6 +99,21 @@ def faces_crossed(xy, shape, spacing, origin=(0.0, 0.0)):
     return fx, fy
 
 
+def on_core_faces(fx, fy, core):
+    """The faces of ``fx``, ``fy`` (X and Y faces, as :func:`faces_crossed` gives them) that lie between two core nodes.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from landlab_avalanche.numerics.dams import on_core_faces
+    >>> core = np.array([[False, True, True], [False, True, True]])
+    >>> fx, fy = on_core_faces(np.ones((2, 2), bool), np.ones((1, 3), bool), core)
+    >>> fx.astype(int).tolist(), fy.astype(int).tolist()
+    ([[0, 1], [0, 1]], [[0, 1, 1]])
+    """
+    return fx & core[:, :-1] & core[:, 1:], fy & core[:-1, :] & core[1:, :]
+
+
 def barrier_arrays(dams, z, core):
     """The kernels' view of a set of dams: barrier bytes, sills and the list of dam faces.
 
@@ -138,11 +153,10 @@ def barrier_arrays(dams, z, core):
     crest_y = np.full((n_rows - 1, n_cols), -np.inf)
     mean_x = 0.5 * (z[:, :-1] + z[:, 1:])
     mean_y = 0.5 * (z[:-1, :] + z[1:, :])
-    both_x = core[:, :-1] & core[:, 1:]
-    both_y = core[:-1, :] & core[1:, :]
     for fx, fy, height in dams:
-        crest_x = np.where(fx & both_x, np.maximum(crest_x, mean_x + height), crest_x)
-        crest_y = np.where(fy & both_y, np.maximum(crest_y, mean_y + height), crest_y)
+        fx, fy = on_core_faces(fx, fy, core)
+        crest_x = np.where(fx, np.maximum(crest_x, mean_x + height), crest_x)
+        crest_y = np.where(fy, np.maximum(crest_y, mean_y + height), crest_y)
     on_x, on_y = np.isfinite(crest_x), np.isfinite(crest_y)
     barrier = np.zeros((n_rows, n_cols), dtype=np.uint8)
     sill = np.zeros((4, n_rows, n_cols))
