@@ -4,8 +4,9 @@
 polyline in map coordinates and a crest height above the ground.  The line
 becomes a barrier on every face it crosses (``numerics.dams``): while the
 flow's surface on both sides of a face is at or below the crest the face is a
-wall, which takes up the momentum into it; above the crest only the part of
-the flow higher than the crest passes over.  No mass is lost at a dam (the
+wall, which takes up the momentum across the line (the flow along it slides
+on, whatever the line's angle to the grid); above the crest the part of the
+flow higher than the crest spills over, as over a weir.  No mass is lost at a dam (the
 face fluxes stay conservative) and none is made.  The dams are part of the
 set-up, like the DEM: they are placed again when the DEM or the boundaries
 change, and a saved state does not hold them.
@@ -94,13 +95,14 @@ class DamMethods:
             raise ValueError(f"crest_height: must be finite and >= 0 m (got {crest_height!r})")
         name = f"dam {len(self._dams) + 1}" if name is None else str(name)
         grid = self._grid
-        fx, fy = faces_crossed(points, self._shape, (grid.dy, grid.dx), (grid.y_of_node[0], grid.x_of_node[0]))
+        fx, fy, nx, ny = faces_crossed(points, self._shape, (grid.dy, grid.dx), (grid.y_of_node[0], grid.x_of_node[0]),
+                                       normals=True)
         on_x, on_y = on_core_faces(fx, fy, self._status == CORE)
         n_faces = int(np.count_nonzero(on_x) + np.count_nonzero(on_y))
         if n_faces == 0:
             raise ValueError(f"xy: the dam {name!r} crosses no face between two core nodes of the grid")
         self._dams.append(Dam(name, points, height, n_faces))
-        self._dam_faces.append((fx, fy, height))
+        self._dam_faces.append((fx, fy, height, nx, ny))
         self._place_dams()
         return len(self._dams) - 1
 
@@ -112,8 +114,8 @@ class DamMethods:
     def _place_dams(self):
         """Hand the solver the barriers of the dams on the current DEM and boundaries (none: no barriers)."""
         if not self._dams:
-            self._solver.set_dams(None, None, ())
+            self._solver.set_dams(None, None, None, ())
             return
         z = self._grid.at_node[TOPOGRAPHY].reshape(self._shape)
-        barrier, sill, faces = barrier_arrays(self._dam_faces, np.asarray(z, dtype=float), self._status == CORE)
-        self._solver.set_dams(barrier, sill, faces)
+        barrier, sill, normal, faces = barrier_arrays(self._dam_faces, np.asarray(z, dtype=float), self._status == CORE)
+        self._solver.set_dams(barrier, sill, normal, faces)

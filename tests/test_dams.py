@@ -73,6 +73,22 @@ def test_a_line_across_the_grid_leaves_no_gap(shift):
     np.testing.assert_array_equal(seen, left)
 
 
+@pytest.mark.parametrize("angle", [0.0, 20.0, 45.0, 120.0])
+def test_each_crossed_face_carries_the_line_s_unit_normal(angle):
+    """At every crossed face, the normal of the segment, turned to point along the face's own axis (+x or +y)."""
+    a = math.radians(angle)
+    centre = np.array([10.3, 9.7])
+    xy = np.array([centre - 30.0 * np.array([math.cos(a), math.sin(a)]), centre + 30.0 * np.array([math.cos(a), math.sin(a)])])
+    fx, fy, nx, ny = faces_crossed(xy, (20, 22), (1.0, 1.0), normals=True)
+    normal = np.array([math.sin(a), -math.cos(a)])
+    along_x = normal * (1.0 if normal[0] >= 0.0 else -1.0)  # (n_x >= 0, n_y)
+    along_y = normal * (1.0 if normal[1] >= 0.0 else -1.0)
+    assert fx.any() or fy.any()
+    np.testing.assert_allclose(nx[:, fx].T, np.tile(along_x, (fx.sum(), 1)), atol=1e-12)
+    np.testing.assert_allclose(ny[:, fy].T, np.tile(along_y[::-1], (fy.sum(), 1)), atol=1e-12)
+    assert not nx[:, ~fx].any() and not ny[:, ~fy].any()
+
+
 # ------------------------------------------------------------------ physics
 def _slope(angle, dx, crest=None, law=None, length=120.0):
     """A plane falling at 31 degrees along ``angle`` (degrees from +x) onto flat ground, a block on it, a dam across it."""
@@ -156,6 +172,118 @@ def test_a_run_resumed_across_an_overtopping_is_the_run_uninterrupted():
     flow2.load_state(state)
     flow2.run_one_step(6.0)
     np.testing.assert_array_equal(grid2.at_node["avalanche__flow_depth"], expected)
+
+
+def _spill(dx, crest=1.0, head=0.5, delta=20.0, length=20.0):
+    """A layer ``head`` m above a dam's crest at rest on flat ground, in a one-row channel: m3 per m of dam spilled."""
+    n = int(round(length / dx)) + 1
+    grid = RasterModelGrid((3, n), xy_spacing=dx)
+    grid.set_closed_boundaries_at_grid_edges(True, True, True, True)
+    x = grid.x_of_node
+    grid.add_zeros("topographic__elevation", at="node")
+    h = grid.add_zeros("avalanche__flow_depth", at="node")
+    wall = (math.floor(length / 2 / dx) + 0.5) * dx  # between two columns of nodes
+    core = grid.status_at_node == 0
+    h[(x < wall) & core] = crest + head
+    flow = AvalancheFlow(grid, basal_friction_angle=delta, earth_pressure="hydrostatic")
+    flow.add_dam([(wall, -1.0), (wall, 10.0)], crest_height=crest)
+    flow.run_one_step(20.0)
+    return float(np.sum(h[(x > wall) & core])) * dx  # one row of cells, dx wide
+
+
+def test_a_layer_above_the_crest_spills_alike_at_any_cell_size():
+    """The layer above the crest spills as over a weir, whatever the cells' width and the friction under it.
+
+    Reference: at rest the layer keeps at most the heap whose surface falls
+    at the friction angle to the crest's edge, so at least ``head^2 / (2 tan
+    delta)`` per metre spills (the static wedge; the flow's inertia spills
+    more).  A closed face that let only moving cells over held all of it at
+    1 m cells, where the one-cell surface slope head / dx is below tan delta.
+    """
+    wedge = 0.5 ** 2 / (2.0 * math.tan(math.radians(20.0)))
+    spilled = np.array([_spill(dx) for dx in (1.0, 0.5, 0.25)])
+    assert np.all(spilled >= wedge)
+    assert np.all(spilled <= 2.0 * wedge)
+    assert spilled.max() - spilled.min() <= 0.1 * spilled.mean()
+
+
+def _deflector(angle, dx=1.0, crest=4.0, length=200.0):
+    """A block down a 31 degree slope onto flat ground, turned by a wall at 37 degrees to the contours.
+
+    The grid lies at ``angle`` to the fall line; returns the deposit's centre of mass (m) along the fall line s and
+    across it t.
+    """
+    n = int(round(length / dx))
+    grid = RasterModelGrid((n, n), xy_spacing=dx)
+    grid.set_closed_boundaries_at_grid_edges(True, True, True, True)
+    x, y = grid.x_of_node - length / 2, grid.y_of_node - length / 2
+    a = math.radians(angle)
+    s = x * math.cos(a) + y * math.sin(a)
+    t = -x * math.sin(a) + y * math.cos(a)
+    grid.add_field("topographic__elevation", np.maximum(-0.6 * s, 0.0), at="node")
+    h = grid.add_zeros("avalanche__flow_depth", at="node")
+    block = (s > -50) & (s < -38) & (np.abs(t + 10) < 8) & (grid.status_at_node == 0)
+    h[block] = 288.0 / (np.count_nonzero(block) * dx * dx)  # the same volume whatever the grid
+    flow = AvalancheFlow(grid, basal_friction_angle=20.0)
+    if crest is not None:
+        ends = np.array([[-35.0, -30.0], [-5.0, 10.0]])  # (s, t)
+        xy = np.c_[ends[:, 0] * math.cos(a) - ends[:, 1] * math.sin(a),
+                   ends[:, 0] * math.sin(a) + ends[:, 1] * math.cos(a)] + length / 2
+        flow.add_dam(xy, crest_height=crest)
+    flow.run_one_step(40.0)
+    H = h / np.cos(grid.at_node[SLOPE_ANGLE])
+    return float(np.sum(H * s) / np.sum(H)), float(np.sum(H * t) / np.sum(H))
+
+
+def test_a_flow_slides_along_an_oblique_wall_alike_at_any_angle_to_the_grid():
+    """The wall is the line, not its staircase of faces: what it takes up is the momentum along the line's normal.
+
+    Reference: the same terrain, block and wall, turned on the grid by 0,
+    30 and 45 degrees (the wall at 53, 83 and 98 degrees to the grid's x
+    axis).  Without the wall the block runs straight down the fall line
+    (t = -10 m); the wall turns it across the slope, and the deposit's
+    centre lies within 8 m wherever the grid is.  (Faces that stopped each
+    grid component they were closed to made a rough wall of the staircase:
+    the centres then spread over 17 m along the fall line.)
+    """
+    free_s, free_t = _deflector(0.0, crest=None)
+    assert abs(free_t + 10.0) < 0.5
+    centres = np.array([_deflector(angle) for angle in (0.0, 30.0, 45.0)])
+    assert np.all(centres[:, 1] > free_t + 20.0)  # turned across the slope
+    assert np.all(centres[:, 0] < free_s - 15.0)  # and stopped short of where it ran free
+    assert np.ptp(centres[:, 0]) < 8.0 and np.ptp(centres[:, 1]) < 8.0
+
+
+def _channel_overtopping(dx, crest=1.0):
+    """The share of a block that passes a dam across a one-row channel (no lateral spreading) after 40 s."""
+    n = int(round(120.0 / dx))
+    grid = RasterModelGrid((3, n), xy_spacing=dx)
+    grid.set_closed_boundaries_at_grid_edges(True, True, True, True)
+    s = grid.x_of_node - 60.0
+    grid.add_field("topographic__elevation", np.maximum(0.6 * (10.0 - s), 0.0), at="node")
+    h = grid.add_zeros("avalanche__flow_depth", at="node")
+    core = grid.status_at_node == 0
+    block = (s > -40) & (s < -28) & core
+    h[block] = 18.0 / (np.count_nonzero(block) * dx)  # 18 m3 per metre of channel whatever the cells
+    flow = AvalancheFlow(grid, basal_friction_angle=20.0)
+    flow.add_dam([(90.0, -10.0), (90.0, 10.0)], crest_height=crest)
+    flow.run_one_step(40.0)
+    H = h / np.cos(grid.at_node[SLOPE_ANGLE])
+    return float(np.sum(H[(s > 30.0) & core])) * dx * dx / flow.initial_volume
+
+
+def test_the_share_passing_a_crest_converges_as_the_cells_shrink():
+    """Halving the cells changes the share that passes less and less.
+
+    Reference: the differences between successive cell sizes (2, 1, 0.5
+    and 0.25 m) shrink each time, the last below 3 points (measured: 52, 63,
+    68, 71 and, at 0.125 m, 71 %).
+    """
+    shares = np.array([_channel_overtopping(dx) for dx in (2.0, 1.0, 0.5, 0.25)])
+    steps = np.abs(np.diff(shares))
+    assert steps[0] > steps[1] > steps[2]
+    assert steps[2] < 0.03
+    assert 0.3 < shares[-1] < 0.8
 
 
 # ------------------------------------------------------------------ input

@@ -119,7 +119,10 @@ cdef enum:
 cdef struct Dams:
     const unsigned char* bar   # the barrier byte of each cell (rows, cols)
     const double* sill         # (4, rows, cols): the H a cell needs on each side before it spills over the crest
+    const double* normal       # (4, rows, cols): the dam's unit normal at the X face (planes 0, 1) and Y face
+                               # (2, 3) east and north of a cell, along the face's normal and along the face
     Py_ssize_t plane
+    Py_ssize_t n_cols
 
 
 cdef inline bint barrier_closed(const Dams* dm, Py_ssize_t i, int side) noexcept nogil:
@@ -150,31 +153,83 @@ cdef inline double across_dam(const Dams* dm, const double* H, Py_ssize_t i, Py_
     return H[i] - above_crest(dm, H, i, side) + above_crest(dm, H, j, (side + 2) % 4)
 
 
-cdef inline (double, double) barrier_reaction(double qx, double qy, const Dams* dm, Py_ssize_t i) noexcept nogil:
-    """``wall_reaction`` of the closed barriers: the components of (qx, qy) into them removed."""
-    cdef unsigned char b
-    if dm == NULL:
-        return qx, qy
-    b = dm.bar[i]
-    if (qx > 0.0 and (b & (1 << EAST))) or (qx < 0.0 and (b & (1 << WEST))):
-        qx = 0.0
-    if (qy > 0.0 and (b & (1 << NORTH))) or (qy < 0.0 and (b & (1 << SOUTH))):
-        qy = 0.0
+cdef inline (double, double) _off_dam(double qx, double qy, double nx, double ny) noexcept nogil:
+    """(qx, qy) less its component along the unit normal (nx, ny) if it points that way (into the dam)."""
+    cdef double into = qx * nx + qy * ny
+    if into > 0.0:
+        return qx - into * nx, qy - into * ny
     return qx, qy
 
 
+cdef inline int closed_dam_normals(const Dams* dm, Py_ssize_t i, double* nx, double* ny) noexcept nogil:
+    """The dam's outward unit normals (``Dams.normal``) at the closed barriers beside cell i, into nx, ny (4 at most).
+
+    Returns how many: 0 without dams.  A dam's wall is the line, not the
+    faces under it, so what a closed face forbids is motion along the
+    *dam's* normal there; flow along an oblique dam then slides along its
+    staircase of faces as along a smooth wall instead of being stopped at
+    each step.
+    """
+    cdef unsigned char b
+    cdef Py_ssize_t p
+    cdef int k = 0
+    if dm == NULL:
+        return 0
+    b = dm.bar[i]
+    p = dm.plane
+    if b & (1 << EAST):
+        nx[k], ny[k] = dm.normal[i], dm.normal[p + i]
+        k += 1
+    if b & (1 << WEST):
+        nx[k], ny[k] = -dm.normal[i - 1], -dm.normal[p + i - 1]
+        k += 1
+    if b & (1 << NORTH):
+        nx[k], ny[k] = dm.normal[3 * p + i], dm.normal[2 * p + i]
+        k += 1
+    if b & (1 << SOUTH):
+        nx[k], ny[k] = -dm.normal[3 * p + i - dm.n_cols], -dm.normal[2 * p + i - dm.n_cols]
+        k += 1
+    return k
+
+
+cdef inline (double, double) off_dams(double qx, double qy, const double* nx, const double* ny, int k) noexcept nogil:
+    """(qx, qy) less, normal after normal, its component along each of the k unit normals it points along."""
+    cdef double into
+    cdef int j
+    for j in range(k):
+        into = qx * nx[j] + qy * ny[j]
+        if into > 0.0:
+            qx = qx - into * nx[j]
+            qy = qy - into * ny[j]
+    return qx, qy
+
+
+cdef inline (double, double) barrier_reaction(double qx, double qy, const Dams* dm, Py_ssize_t i) noexcept nogil:
+    """``wall_reaction`` of the closed barriers: the components of (qx, qy) into them removed (``closed_dam_normals``)."""
+    cdef double nx[4]
+    cdef double ny[4]
+    cdef int k = closed_dam_normals(dm, i, nx, ny)
+    if k == 0:
+        return qx, qy
+    return off_dams(qx, qy, nx, ny, k)
+
+
 cdef inline Dams* dams_of(tuple dams, Dams* out) except? NULL:
-    """``out`` filled from a solver's ``dams`` (the barrier bytes, the sills; ``FlowSolver.dams``), or NULL for None.
+    """``out`` filled from a solver's ``dams`` (barrier bytes, sills, normals; ``FlowSolver.dams``), or NULL for None.
 
     The pointers stay valid while the caller holds ``dams``.
     """
     cdef const unsigned char[:, ::1] bar
     cdef const double[:, :, ::1] sill
+    cdef const double[:, :, ::1] normal
     if dams is None:
         return NULL
     bar = dams[0]
     sill = dams[1]
+    normal = dams[2]
     out.bar = &bar[0, 0]
     out.sill = &sill[0, 0, 0]
+    out.normal = &normal[0, 0, 0]
     out.plane = bar.shape[0] * bar.shape[1]
+    out.n_cols = bar.shape[1]
     return out

@@ -132,6 +132,37 @@ cdef inline quad _riemann(int8_t s_l, int8_t s_r, int8_t m_l, int8_t m_r, double
     return f_h, f_n, f_t, f_z
 
 
+cdef inline double _over_crest(const Dams* dm, const double* h_, const double* pn_, Py_ssize_t plane, int axis,
+                              Py_ssize_t i_0, Py_ssize_t i_b, double un_l, double ut_l, double un_r,
+                              double ut_r) noexcept nogil:
+    """The mass flux over the crest of an open dam face (per unit face length, m2/s), from cell i_0 to i_b.
+
+    The layers above the crest on the two sides (``_bed.above_crest``) meet
+    in a Riemann problem along the *dam's* normal (``Dams.normal``), solved
+    with the central-upwind flux: the layers' velocities there, their own
+    wave speeds ``sqrt(2 p_nn h)``.  The flux is that of a weir: a layer at
+    rest above the crest spills over it at a rate set by its head, whatever
+    the width of the cells and whether friction holds the column below it,
+    and the flow along the dam crosses none.  Each face passes the line's
+    flux times the cosine between the two normals, so a staircase of faces
+    under an oblique dam passes what the straight line would.
+    """
+    cdef Py_ssize_t k = 2 * axis * plane + i_0
+    cdef double nu_n = dm.normal[k], nu_t = dm.normal[k + plane]
+    cdef int side = EAST if axis == 0 else NORTH
+    cdef double a_l = above_crest(dm, h_, i_0, side), a_r = above_crest(dm, h_, i_b, side + 2)
+    cdef double w_l = un_l * nu_n + ut_l * nu_t, w_r = un_r * nu_n + ut_r * nu_t
+    cdef double q = 0.0
+    if a_l > 0.0 or a_r > 0.0:
+        if a_l <= 0.0:  # a dry side does not bound the speeds
+            w_l = w_r
+        elif a_r <= 0.0:
+            w_r = w_l
+        q = central_upwind(a_l, w_l, 0.0, 0.0, sqrt(2.0 * pn_[i_0] * a_l),
+                           a_r, w_r, 0.0, 0.0, sqrt(2.0 * pn_[i_b] * a_r))[0]
+    return q * nu_n
+
+
 cdef inline void _face(const double* U, const double* T, const int8_t* status, const int8_t* moving, double* F,
                        Py_ssize_t n_rows, Py_ssize_t n_cols, int axis, Py_ssize_t r, Py_ssize_t c,
                        const Dams* dm) noexcept nogil:
@@ -142,8 +173,8 @@ cdef inline void _face(const double* U, const double* T, const int8_t* status, c
     compiler optimises better than memoryview indexing.
 
     A face with a dam (``dm``, ``numerics.dams``) is a wall while it is closed (no flux: the walls' reaction
-    takes up what moves into it); open, each moving side's thickness above the crest (``_bed.above_crest``)
-    passes over the top, upwind, with that side's velocity.
+    takes up what moves into it); open, what lies above the crest passes over the top as over a weir
+    (``_over_crest``), with the velocity of the side it leaves.
     """
     cdef Py_ssize_t plane = n_rows * n_cols
     cdef Py_ssize_t f_cols = n_cols - 1 if axis == 0 else n_cols
@@ -186,14 +217,13 @@ cdef inline void _face(const double* U, const double* T, const int8_t* status, c
             return
         un_l, ut_l, uz_l = _velocity(h_[i_0], qn_[i_0], qt_[i_0], bn_[i_0], bt_[i_0])
         un_r, ut_r, uz_r = _velocity(h_[i_b], qn_[i_b], qt_[i_b], bn_[i_b], bt_[i_b])
-        # what lies above the crest on each side goes over the top with its own velocity (upwind: no numerical
-        # diffusion across the crest, which would pass more over a staircase of faces than over a straight line)
-        h_l = above_crest(dm, h_, i_0, side) if moving[i_0] == _MOVING and un_l > 0.0 else 0.0
-        h_r = above_crest(dm, h_, i_b, side + 2) if moving[i_b] == _MOVING and un_r < 0.0 else 0.0
-        F[i_f] = h_l * un_l + h_r * un_r
-        F[f_plane + i_f] = h_l * un_l * un_l + h_r * un_r * un_r
-        F[2 * f_plane + i_f] = h_l * un_l * ut_l + h_r * un_r * ut_r
-        F[3 * f_plane + i_f] = h_l * un_l * uz_l + h_r * un_r * uz_r
+        h = _over_crest(dm, h_, pn_, plane, axis, i_0, i_b, un_l, ut_l, un_r, ut_r)
+        if h < 0.0:  # what passes carries the velocity of the side it leaves
+            un_l, ut_l, uz_l = un_r, ut_r, uz_r
+        F[i_f] = h
+        F[f_plane + i_f] = h * un_l
+        F[2 * f_plane + i_f] = h * ut_l
+        F[3 * f_plane + i_f] = h * uz_l
         return
     if s_l == _CORE:
         h, un, ut, uz = _face_value(

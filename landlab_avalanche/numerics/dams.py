@@ -13,12 +13,17 @@ crest height.  The kernels see a face through its *sills*: the volume per
 horizontal area H a cell needs before its surface ``z + H`` reaches the crest,
 ``sill = z_crest - z_cell``, one per side of each cell (``_bed.Dams``).  At the
 start of every sub-step ``state.close_barriers`` closes a dam face whose two
-sides are both at or below their sills: a closed face is a wall (no flux, the
-walls' reaction takes up the momentum into it, no stress across it in the
-stress solve).  An open face passes only what lies above the crest:
-``advection._face`` lets each moving side's ``H - sill`` over, upwind with
-that side's velocity, and the pressure sees across it the hydrostatic reconstruction of Audusse et al.
-(2004), ``H_i - above_i + above_j`` (``_bed.across_dam``).
+sides are both at or below their sills: a closed face is a wall (no flux, no
+stress across it in the stress solve), and what it takes up is the momentum
+along the *line's* normal, which each face keeps from the segment crossing it
+(``_bed.closed_dam_normals``): flow along an oblique dam slides along its
+staircase of faces as along a smooth wall.  An open face passes only what lies
+above the crest, as over a weir: ``advection._over_crest`` solves the layers
+above the crest on its two sides as a Riemann problem along the line's normal
+(a layer at rest spills at the rate its head sets, whatever the cells' width)
+and gives each face of the staircase its share of the line's flux; the
+pressure sees across the face the hydrostatic reconstruction of Audusse et
+al. (2004), ``H_i - above_i + above_j`` (``_bed.across_dam``).
 """
 import numpy as np
 
@@ -33,7 +38,7 @@ def _left(ax, ay, bx, by, px, py):
     return (bx - ax) * (py - ay) - (by - ay) * (px - ax) >= 0.0
 
 
-def faces_crossed(xy, shape, spacing, origin=(0.0, 0.0)):
+def faces_crossed(xy, shape, spacing, origin=(0.0, 0.0), *, normals=False):
     """The X faces (between columns c and c + 1) and Y faces (rows r, r + 1) of a raster that a polyline crosses.
 
     Parameters
@@ -46,11 +51,17 @@ def faces_crossed(xy, shape, spacing, origin=(0.0, 0.0)):
         Node spacing along y (rows) and x (columns) (m), as Landlab's ``(dy, dx)``.
     origin : (float, float), optional
         Map coordinates (y, x) of node 0 (m).
+    normals : bool, optional
+        Also give the line's unit normal at each crossed face.
 
     Returns
     -------
     (ndarray of bool, ndarray of bool)
         The crossed X faces, shape (rows, cols - 1), and Y faces, shape (rows - 1, cols).
+    (ndarray of float, ndarray of float)
+        With ``normals``: the line's unit normal at each X face, shape (2, rows, cols - 1), and Y face,
+        (2, rows - 1, cols), as its components along the face's own normal (x for an X face, y for a Y
+        face; >= 0) and along the face (y, x); where segments meet on a face, their mean.  0 elsewhere.
 
     Examples
     --------
@@ -72,6 +83,8 @@ def faces_crossed(xy, shape, spacing, origin=(0.0, 0.0)):
     y0, x0 = origin
     fx = np.zeros((n_rows, n_cols - 1), dtype=bool)
     fy = np.zeros((n_rows - 1, n_cols), dtype=bool)
+    nx = np.zeros((2, n_rows, n_cols - 1))
+    ny = np.zeros((2, n_rows - 1, n_cols))
     for (ax, ay), (bx, by) in zip(xy[:-1], xy[1:]):
         if ax == bx and ay == by:
             continue
@@ -92,11 +105,31 @@ def faces_crossed(xy, shape, spacing, origin=(0.0, 0.0)):
         px, py, qx, qy = x[:, :-1], y[:, :-1], x[:, 1:], y[:, 1:]
         hit = (side[:, :-1] != side[:, 1:]) & (_left(px, py, qx, qy, ax, ay) != _left(px, py, qx, qy, bx, by))
         fx[r_lo:r_hi, c_lo:c_hi - 1] |= hit
+        length = np.hypot(bx - ax, by - ay)
+        n_x, n_y = (by - ay) / length, (ax - bx) / length  # the segment's unit normal
+        flip = -1.0 if n_x < 0.0 else 1.0
+        nx[0, r_lo:r_hi, c_lo:c_hi - 1][hit] += flip * n_x
+        nx[1, r_lo:r_hi, c_lo:c_hi - 1][hit] += flip * n_y
         # Y links: (r, c) to (r + 1, c)
         px, py, qx, qy = x[:-1, :], y[:-1, :], x[1:, :], y[1:, :]
         hit = (side[:-1, :] != side[1:, :]) & (_left(px, py, qx, qy, ax, ay) != _left(px, py, qx, qy, bx, by))
         fy[r_lo:r_hi - 1, c_lo:c_hi] |= hit
-    return fx, fy
+        flip = -1.0 if n_y < 0.0 else 1.0
+        ny[0, r_lo:r_hi - 1, c_lo:c_hi][hit] += flip * n_y
+        ny[1, r_lo:r_hi - 1, c_lo:c_hi][hit] += flip * n_x
+    if not normals:
+        return fx, fy
+    return fx, fy, _unit(nx, fx), _unit(ny, fy)
+
+
+def _unit(n, hit):
+    """The summed normals ``n`` (2, ...) of the faces ``hit`` made unit (a face the sum cancels on: its own normal)."""
+    norm = np.hypot(n[0], n[1])
+    flat = hit & (norm <= 1e-12)
+    n[0][flat], n[1][flat] = 1.0, 0.0
+    norm[flat] = 1.0
+    n[:, hit] /= norm[hit]
+    return n
 
 
 def on_core_faces(fx, fy, core):
@@ -119,8 +152,9 @@ def barrier_arrays(dams, z, core):
 
     Parameters
     ----------
-    dams : sequence of (fx, fy, crest_height)
-        Each dam's crossed faces (:func:`faces_crossed`) and its crest height above the ground (m).
+    dams : sequence of (fx, fy, crest_height, nx, ny)
+        Each dam's crossed faces, its crest height above the ground (m) and its normals at the
+        faces (:func:`faces_crossed` with ``normals``).
     z : ndarray of shape (rows, cols)
         Bed elevation (m).
     core : ndarray of bool, shape (rows, cols)
@@ -128,10 +162,13 @@ def barrier_arrays(dams, z, core):
 
     Returns
     -------
-    (ndarray of uint8, ndarray of float, ndarray of int64)
+    (ndarray of uint8, ndarray of float, ndarray of float, ndarray of int64)
         ``barrier`` (rows, cols): ``DAM_BIT << side`` set on both cells of every dam face;
         ``sill`` (4, rows, cols): per side, the H a cell needs to reach that face's crest
         (where dams share a face, the higher crest; 0 where there is none);
+        ``normal`` (4, rows, cols): at the west or south cell of each X face (planes 0, 1) and
+        Y face (planes 2, 3), the dam's unit normal along the face's normal and along the face
+        (the higher dam's where dams share a face; 0 where there is none);
         ``faces`` (n, 2): the dam faces, as (flat index of the west or south cell, 0 for an X face or
         1 for a Y face), in the order ``state.close_barriers`` visits them.
 
@@ -143,20 +180,25 @@ def barrier_arrays(dams, z, core):
     >>> from landlab_avalanche.numerics.dams import barrier_arrays, faces_crossed
     >>> core = np.zeros((3, 4), dtype=bool)
     >>> core[1, 1:3] = True
-    >>> fx, fy = faces_crossed([(1.5, 0.5), (1.5, 1.5)], (3, 4), (1.0, 1.0))
-    >>> barrier, sill, faces = barrier_arrays([(fx, fy, 2.0)], np.zeros((3, 4)), core)
-    >>> faces.tolist(), float(sill[0, 1, 1]), float(sill[2, 1, 2])
-    ([[5, 0]], 2.0, 2.0)
+    >>> fx, fy, nx, ny = faces_crossed([(1.5, 0.5), (1.5, 1.5)], (3, 4), (1.0, 1.0), normals=True)
+    >>> barrier, sill, normal, faces = barrier_arrays([(fx, fy, 2.0, nx, ny)], np.zeros((3, 4)), core)
+    >>> faces.tolist(), float(sill[0, 1, 1]), float(sill[2, 1, 2]), normal[:2, 1, 1].tolist()
+    ([[5, 0]], 2.0, 2.0, [1.0, 0.0])
     """
     n_rows, n_cols = z.shape
     crest_x = np.full((n_rows, n_cols - 1), -np.inf)
     crest_y = np.full((n_rows - 1, n_cols), -np.inf)
     mean_x = 0.5 * (z[:, :-1] + z[:, 1:])
     mean_y = 0.5 * (z[:-1, :] + z[1:, :])
-    for fx, fy, height in dams:
+    normal = np.zeros((4, n_rows, n_cols))
+    for fx, fy, height, nx, ny in dams:
         fx, fy = on_core_faces(fx, fy, core)
-        crest_x = np.where(fx, np.maximum(crest_x, mean_x + height), crest_x)
-        crest_y = np.where(fy, np.maximum(crest_y, mean_y + height), crest_y)
+        higher_x = fx & (mean_x + height > crest_x)
+        higher_y = fy & (mean_y + height > crest_y)
+        crest_x = np.where(higher_x, mean_x + height, crest_x)
+        crest_y = np.where(higher_y, mean_y + height, crest_y)
+        normal[0:2, :, :-1][:, higher_x] = nx[:, higher_x]
+        normal[2:4, :-1, :][:, higher_y] = ny[:, higher_y]
     on_x, on_y = np.isfinite(crest_x), np.isfinite(crest_y)
     barrier = np.zeros((n_rows, n_cols), dtype=np.uint8)
     sill = np.zeros((4, n_rows, n_cols))
@@ -174,4 +216,4 @@ def barrier_arrays(dams, z, core):
         np.stack([rows_x * n_cols + cols_x, np.zeros_like(rows_x)], axis=1),
         np.stack([rows_y * n_cols + cols_y, np.ones_like(rows_y)], axis=1),
     ]).astype(np.int64).reshape(-1, 2)
-    return barrier, sill, np.ascontiguousarray(faces)
+    return barrier, sill, normal, np.ascontiguousarray(faces)

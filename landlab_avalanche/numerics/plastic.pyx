@@ -55,7 +55,9 @@ from libc.stdint cimport int8_t, int64_t
 import numpy as np
 
 from ..physics._yield_set cimport YieldSet, project_tensor, support_tensor, yield_set_of
-from ._bed cimport EAST, NORTH, SOUTH, WEST, Dams, barrier_closed, bed_dot, bed_frame, bed_norm, dams_of
+from ._bed cimport (
+    EAST, NORTH, SOUTH, WEST, Dams, barrier_closed, bed_dot, bed_frame, bed_norm, closed_dam_normals, dams_of,
+)
 
 from .codes import (
     B_X, B_Y, CLOSED, CORE, COS_BETA, MASS, MOMENTUM_X, MOMENTUM_Y, MOVING, PUSHED, CellPart, FacePart,
@@ -285,19 +287,70 @@ cdef inline void _traction(const Solve* s, bint xf, Py_ssize_t k, Py_ssize_t r, 
         _face(s, xf, TT_Y, r, c)[0] = cx2
 
 
+cdef inline bint _outside(double ux, double uy, const double* nx, const double* ny, int k, double tol) noexcept nogil:
+    """Whether (ux, uy) points along one of the k normals by more than ``tol``."""
+    cdef int j
+    for j in range(k):
+        if ux * nx[j] + uy * ny[j] > tol:
+            return True
+    return False
+
+
+cdef inline (double, double) _cone_projection(double ux, double uy, const double* nx, const double* ny, int k,
+                                              double bx, double by) noexcept nogil:
+    """The nearest velocity (bed metric) to (ux, uy) that points along none of the k unit normals.
+
+    The set is a cone with its apex at rest, so the nearest point is the
+    velocity itself, its projection onto one of the lines ``u . n = 0``
+    (along ``G^-1 n``), or rest.
+    """
+    cdef double tol = 1e-12 * (fabs(ux) + fabs(uy))
+    cdef double q = 1.0 / (1.0 + bx * bx + by * by)  # G^-1 = I - b b^T q
+    cdef double ixx = 1.0 - bx * bx * q, ixy = -bx * by * q, iyy = 1.0 - by * by * q
+    cdef double best, d, gx, gy, t, cx, cy, ox = 0.0, oy = 0.0
+    cdef int j
+    if not _outside(ux, uy, nx, ny, k, tol):
+        return ux, uy
+    best = _norm2(ux, uy, bx, by)
+    for j in range(k):
+        gx = ixx * nx[j] + ixy * ny[j]
+        gy = ixy * nx[j] + iyy * ny[j]
+        t = (ux * nx[j] + uy * ny[j]) / (nx[j] * gx + ny[j] * gy)
+        cx = ux - t * gx
+        cy = uy - t * gy
+        if not _outside(cx, cy, nx, ny, k, tol):
+            d = _norm2(ux - cx, uy - cy, bx, by)
+            if d < best:
+                best, ox, oy = d, cx, cy
+    return ox, oy
+
+
 cdef inline (double, double) _wall_projection(const Solve* s, Py_ssize_t r, Py_ssize_t c, double ux,
                                               double uy) noexcept nogil:
     """The nearest velocity (bed metric) of a cell that enters none of its closed neighbours and closed barriers."""
     cdef Py_ssize_t i = r * s.n_cols + c
-    cdef bint east = s.status[i + 1] == _CLOSED or barrier_closed(s.dm, i, EAST)
-    cdef bint west = s.status[i - 1] == _CLOSED or barrier_closed(s.dm, i, WEST)
-    cdef bint north = s.status[i + s.n_cols] == _CLOSED or barrier_closed(s.dm, i, NORTH)
-    cdef bint south = s.status[i - s.n_cols] == _CLOSED or barrier_closed(s.dm, i, SOUTH)
+    cdef bint east = s.status[i + 1] == _CLOSED
+    cdef bint west = s.status[i - 1] == _CLOSED
+    cdef bint north = s.status[i + s.n_cols] == _CLOSED
+    cdef bint south = s.status[i - s.n_cols] == _CLOSED
+    cdef double bx = s.T[_BX * s.plane + i], by = s.T[_BY * s.plane + i]
+    cdef double nx[8]
+    cdef double ny[8]
+    cdef int k = closed_dam_normals(s.dm, i, nx, ny)
+    if k > 0:  # a closed dam beside the cell: its walls are the dam's line (with the grid's own, if any)
+        if east:
+            nx[k], ny[k], k = 1.0, 0.0, k + 1
+        if west:
+            nx[k], ny[k], k = -1.0, 0.0, k + 1
+        if north:
+            nx[k], ny[k], k = 0.0, 1.0, k + 1
+        if south:
+            nx[k], ny[k], k = 0.0, -1.0, k + 1
+        return _cone_projection(ux, uy, nx, ny, k, bx, by)
     if not (east or west or north or south):
         return ux, uy
     if _admissible(ux, uy, east, west, north, south):
         return ux, uy
-    cdef double bx = s.T[_BX * s.plane + i], by = s.T[_BY * s.plane + i]
     cdef double q = 1.0 / (1.0 + bx * bx + by * by)  # G^-1 = I - b b^T q
     cdef double ixx = 1.0 - bx * bx * q, ixy = -bx * by * q, iyy = 1.0 - by * by * q
     cdef double best = INFINITY, d, cx, cy, ox = 0.0, oy = 0.0

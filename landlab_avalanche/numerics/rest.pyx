@@ -10,7 +10,8 @@ from libc.stdint cimport int8_t, int64_t
 from ..physics._friction cimport basal_law
 from .._compare cimport larger, smaller
 from ._bed cimport (
-    EAST, NORTH, SOUTH, WEST, Dams, across_dam, barrier_closed, bed_dot, bed_norm, bed_pull, dams_of, neighbour, pressure_xy,
+    EAST, NORTH, SOUTH, WEST, Dams, across_dam, barrier_closed, bed_dot, bed_norm, bed_pull, closed_dam_normals, dams_of,
+    neighbour, off_dams, pressure_xy,
 )
 
 from .codes import (
@@ -39,17 +40,25 @@ def rest_state(const double[:, :, ::1] U, const int8_t[:, ::1] status, int8_t[:,
 
 
 cdef inline double _held_norm(double fx, double fy, double bx, double by, bint east, bint west, bint north,
-                              bint south) noexcept nogil:
-    """Bed-metric magnitude of a force on a cell at rest once the walls beside it have taken their part."""
+                              bint south, const double* nx, const double* ny, int n_dams) noexcept nogil:
+    """Bed-metric magnitude of a force on a cell at rest once the walls beside it have taken their part.
+
+    The grid's walls (east, west, north, south) take the force's component
+    along their axis; closed dams, the component along the dam's normal
+    (the n_dams normals nx, ny of ``_bed.closed_dam_normals``).
+    """
     if (fx > 0.0 and east) or (fx < 0.0 and west):
         fx = 0.0
     if (fy > 0.0 and north) or (fy < 0.0 and south):
         fy = 0.0
+    if n_dams > 0:
+        fx, fy = off_dams(fx, fy, nx, ny, n_dams)
     return bed_norm(fx, fy, bx, by)
 
 
 cdef inline double _least_drive(double gx, double gy, double fx, double fy, double k_lo, double k_hi, double bx,
-                                double by, bint east, bint west, bint north, bint south) noexcept nogil:
+                                double by, bint east, bint west, bint north, bint south, const double* nx,
+                                const double* ny, int n_dams) noexcept nogil:
     """Least bed-metric magnitude of gravity (gx, gy) plus K times the push (fx, fy) at K = 1, K in [k_lo, k_hi].
 
     Each candidate force is taken after the walls beside the cell
@@ -61,13 +70,13 @@ cdef inline double _least_drive(double gx, double gy, double fx, double fy, doub
     cdef double gz = bx * gx + by * gy
     cdef double ff = fx * fx + fy * fy + fz * fz
     cdef double best, k
-    best = _held_norm(gx + k_lo * fx, gy + k_lo * fy, bx, by, east, west, north, south)
-    best = smaller(best, _held_norm(gx + k_hi * fx, gy + k_hi * fy, bx, by, east, west, north, south))
+    best = _held_norm(gx + k_lo * fx, gy + k_lo * fy, bx, by, east, west, north, south, nx, ny, n_dams)
+    best = smaller(best, _held_norm(gx + k_hi * fx, gy + k_hi * fy, bx, by, east, west, north, south, nx, ny, n_dams))
     if k_lo < 1.0 < k_hi:
-        best = smaller(best, _held_norm(gx + fx, gy + fy, bx, by, east, west, north, south))
+        best = smaller(best, _held_norm(gx + fx, gy + fy, bx, by, east, west, north, south, nx, ny, n_dams))
     if ff > 0.0:
         k = smaller(larger(-(gx * fx + gy * fy + gz * fz) / ff, k_lo), k_hi)
-        best = smaller(best, _held_norm(gx + k * fx, gy + k * fy, bx, by, east, west, north, south))
+        best = smaller(best, _held_norm(gx + k * fx, gy + k * fy, bx, by, east, west, north, south, nx, ny, n_dams))
     return best
 
 
@@ -123,6 +132,12 @@ cdef inline double _resting_drive(const double[:, :, ::1] U, const double[:, :, 
     cdef bint w_s = status[r - 1, c] == _CLOSED or barrier_closed(dm, i, SOUTH)
     cdef bint crest_x, crest_y
     cdef double sx0, sx1, sy0, sy1
+    # what takes up the push: the grid's walls along their axes, closed dams along their own normals
+    cdef bint g_e = status[r, c + 1] == _CLOSED, g_w = status[r, c - 1] == _CLOSED
+    cdef bint g_n = status[r + 1, c] == _CLOSED, g_s = status[r - 1, c] == _CLOSED
+    cdef double nx[4]
+    cdef double ny[4]
+    cdef int n_dams = closed_dam_normals(dm, i, nx, ny)
     # at a wall the surface continues its slope from the inside (as in ``advection._difference``)
     if w_e and not w_w:
         east = -west
@@ -136,10 +151,10 @@ cdef inline double _resting_drive(const double[:, :, ::1] U, const double[:, :, 
     crest_y = north > 0.0 and south > 0.0
     if crest_x and crest_y:
         return larger(
-            larger(_axis_drive(gx, gy, east, 0.0, two_h, pxx, pxy, pyy, k_lo, k_hi, bx, by, w_e, w_w, w_n, w_s),
-                   _axis_drive(gx, gy, -west, 0.0, two_h, pxx, pxy, pyy, k_lo, k_hi, bx, by, w_e, w_w, w_n, w_s)),
-            larger(_axis_drive(gx, gy, 0.0, north, two_h, pxx, pxy, pyy, k_lo, k_hi, bx, by, w_e, w_w, w_n, w_s),
-                   _axis_drive(gx, gy, 0.0, -south, two_h, pxx, pxy, pyy, k_lo, k_hi, bx, by, w_e, w_w, w_n, w_s)),
+            larger(_axis_drive(gx, gy, east, 0.0, two_h, pxx, pxy, pyy, k_lo, k_hi, bx, by, g_e, g_w, g_n, g_s, nx, ny, n_dams),
+                   _axis_drive(gx, gy, -west, 0.0, two_h, pxx, pxy, pyy, k_lo, k_hi, bx, by, g_e, g_w, g_n, g_s, nx, ny, n_dams)),
+            larger(_axis_drive(gx, gy, 0.0, north, two_h, pxx, pxy, pyy, k_lo, k_hi, bx, by, g_e, g_w, g_n, g_s, nx, ny, n_dams),
+                   _axis_drive(gx, gy, 0.0, -south, two_h, pxx, pxy, pyy, k_lo, k_hi, bx, by, g_e, g_w, g_n, g_s, nx, ny, n_dams)),
         )
     sx0 = 0.5 * (east - west)
     sx1 = sx0
@@ -152,17 +167,17 @@ cdef inline double _resting_drive(const double[:, :, ::1] U, const double[:, :, 
         sy0 = north
         sy1 = -south
     return larger(
-        _axis_drive(gx, gy, sx0, sy0, two_h, pxx, pxy, pyy, k_lo, k_hi, bx, by, w_e, w_w, w_n, w_s),
-        _axis_drive(gx, gy, sx1, sy1, two_h, pxx, pxy, pyy, k_lo, k_hi, bx, by, w_e, w_w, w_n, w_s),
+        _axis_drive(gx, gy, sx0, sy0, two_h, pxx, pxy, pyy, k_lo, k_hi, bx, by, g_e, g_w, g_n, g_s, nx, ny, n_dams),
+        _axis_drive(gx, gy, sx1, sy1, two_h, pxx, pxy, pyy, k_lo, k_hi, bx, by, g_e, g_w, g_n, g_s, nx, ny, n_dams),
     )
 
 
 cdef inline double _axis_drive(double gx, double gy, double sx, double sy, double two_h, double pxx, double pxy,
                                double pyy, double k_lo, double k_hi, double bx, double by, bint east, bint west,
-                               bint north, bint south) noexcept nogil:
+                               bint north, bint south, const double* nx, const double* ny, int n_dams) noexcept nogil:
     """``_least_drive`` of gravity and the push of the thickness slopes (sx, sy) toward +X and +Y."""
     return _least_drive(gx, gy, two_h * (pxx * sx + pxy * sy), two_h * (pxy * sx + pyy * sy), k_lo, k_hi, bx, by,
-                        east, west, north, south)
+                        east, west, north, south, nx, ny, n_dams)
 
 
 cdef inline void _classify_cell(double[:, :, ::1] U, const double[:, :, ::1] U0, const double[:, :, ::1] T,

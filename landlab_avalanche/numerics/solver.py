@@ -255,7 +255,7 @@ class FlowSolver:
         self.plastic_relative = PLASTIC_RELATIVE
         self.plastic_layer = PLASTIC_LAYER
         self.plastic_stats = PlasticStats()
-        # dams: barriers on faces (``numerics.dams``): None, or (barrier bytes, sills), and the dam faces
+        # dams: barriers on faces (``numerics.dams``): None, or (barrier bytes, sills, normals), and the dam faces
         self.dams = None
         self.dam_faces = None
 
@@ -304,8 +304,8 @@ class FlowSolver:
             )
             face_frames(self.b_x, self.b_y, self.plastic_work[2], self.plastic_work[3])
 
-    def set_dams(self, barrier, sill, faces):
-        """The barriers on faces of ``numerics.dams.barrier_arrays`` (its bytes, sills and faces); None: no dams.
+    def set_dams(self, barrier, sill, normal, faces):
+        """The barriers on faces of ``numerics.dams.barrier_arrays`` (its bytes, sills, normals, faces); None: no dams.
 
         The kernels then treat a closed dam face as a wall and let an open
         one pass what lies above its crest; ``state.close_barriers`` decides
@@ -314,7 +314,8 @@ class FlowSolver:
         if barrier is None or len(faces) == 0:
             self.dams, self.dam_faces = None, None
             return
-        self.dams = (np.ascontiguousarray(barrier, dtype=np.uint8), np.ascontiguousarray(sill, dtype=float))
+        self.dams = (np.ascontiguousarray(barrier, dtype=np.uint8), np.ascontiguousarray(sill, dtype=float),
+                     np.ascontiguousarray(normal, dtype=float))
         self.dam_faces = np.ascontiguousarray(faces, dtype=np.int64)
 
     def set_friction(self, law, P, mu):

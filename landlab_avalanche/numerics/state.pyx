@@ -183,7 +183,7 @@ def write_fields(const double[:, :, ::1] U, const double[:, :, ::1] T, double[:,
 def close_barriers(const double[:, :, ::1] U, tuple dams, const int64_t[:, ::1] faces):
     """Close or open every dam face for the next sub-step (``numerics.dams``); returns how many are closed.
 
-    ``dams`` is the solver's ``(barrier, sill)`` (``FlowSolver.dams``) and
+    ``dams`` is the solver's ``(barrier, sill, normal)`` (``FlowSolver.dams``) and
     ``faces`` its dam faces, (flat index of the west or south cell, 0 for an
     X face or 1 for a Y face).  A face is closed (bit ``1 << side`` of both
     cells' barrier bytes) while the H of each of its two cells is at or
