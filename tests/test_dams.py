@@ -90,8 +90,11 @@ def test_each_crossed_face_carries_the_line_s_unit_normal(angle):
 
 
 # ------------------------------------------------------------------ physics
-def _slope(angle, dx, crest=None, law=None, length=120.0):
-    """A plane falling at 31 degrees along ``angle`` (degrees from +x) onto flat ground, a block on it, a dam across it."""
+def _turned(angle, dx, length):
+    """A closed square grid of side ``length`` (m) and its nodes' coordinates s, t (m) turned by ``angle`` degrees.
+
+    Also the map coordinates of points given as (s, t) rows.
+    """
     n = int(round(length / dx))
     grid = RasterModelGrid((n, n), xy_spacing=dx)
     grid.set_closed_boundaries_at_grid_edges(True, True, True, True)
@@ -99,15 +102,24 @@ def _slope(angle, dx, crest=None, law=None, length=120.0):
     a = math.radians(angle)
     s = x * math.cos(a) + y * math.sin(a)
     t = -x * math.sin(a) + y * math.cos(a)
+
+    def in_map(st):
+        st = np.asarray(st, dtype=float)
+        return np.c_[st[:, 0] * math.cos(a) - st[:, 1] * math.sin(a),
+                     st[:, 0] * math.sin(a) + st[:, 1] * math.cos(a)] + length / 2
+
+    return grid, s, t, in_map
+
+
+def _slope(angle, dx, crest=None, law=None, length=120.0):
+    """A plane falling at 31 degrees along ``angle`` (degrees from +x) onto flat ground, a block on it, a dam across it."""
+    grid, s, t, in_map = _turned(angle, dx, length)
     grid.add_field("topographic__elevation", np.maximum(0.6 * (10.0 - s), 0.0), at="node")
     h = grid.add_zeros("avalanche__flow_depth", at="node")
     h[(s > -40) & (s < -28) & (np.abs(t) < 8) & (grid.status_at_node == 0)] = 1.5
     flow = AvalancheFlow(grid, basal_friction_angle=20.0, **(law or {}))
     if crest is not None:
-        ends = np.array([[30.0, -45.0], [30.0, 45.0]])
-        xy = np.c_[ends[:, 0] * math.cos(a) - ends[:, 1] * math.sin(a),
-                   ends[:, 0] * math.sin(a) + ends[:, 1] * math.cos(a)] + length / 2
-        flow.add_dam(xy, crest_height=crest, name="dam")
+        flow.add_dam(in_map([[30.0, -45.0], [30.0, 45.0]]), crest_height=crest, name="dam")
     return grid, flow, s
 
 
@@ -213,23 +225,14 @@ def _deflector(angle, dx=1.0, crest=4.0, length=200.0):
     The grid lies at ``angle`` to the fall line; returns the deposit's centre of mass (m) along the fall line s and
     across it t.
     """
-    n = int(round(length / dx))
-    grid = RasterModelGrid((n, n), xy_spacing=dx)
-    grid.set_closed_boundaries_at_grid_edges(True, True, True, True)
-    x, y = grid.x_of_node - length / 2, grid.y_of_node - length / 2
-    a = math.radians(angle)
-    s = x * math.cos(a) + y * math.sin(a)
-    t = -x * math.sin(a) + y * math.cos(a)
+    grid, s, t, in_map = _turned(angle, dx, length)
     grid.add_field("topographic__elevation", np.maximum(-0.6 * s, 0.0), at="node")
     h = grid.add_zeros("avalanche__flow_depth", at="node")
     block = (s > -50) & (s < -38) & (np.abs(t + 10) < 8) & (grid.status_at_node == 0)
     h[block] = 288.0 / (np.count_nonzero(block) * dx * dx)  # the same volume whatever the grid
     flow = AvalancheFlow(grid, basal_friction_angle=20.0)
     if crest is not None:
-        ends = np.array([[-35.0, -30.0], [-5.0, 10.0]])  # (s, t)
-        xy = np.c_[ends[:, 0] * math.cos(a) - ends[:, 1] * math.sin(a),
-                   ends[:, 0] * math.sin(a) + ends[:, 1] * math.cos(a)] + length / 2
-        flow.add_dam(xy, crest_height=crest)
+        flow.add_dam(in_map([[-35.0, -30.0], [-5.0, 10.0]]), crest_height=crest)
     flow.run_one_step(40.0)
     H = h / np.cos(grid.at_node[SLOPE_ANGLE])
     return float(np.sum(H * s) / np.sum(H)), float(np.sum(H * t) / np.sum(H))
