@@ -505,6 +505,8 @@ def _run(args):
           f"{summary.com_path_length:.1f} m, {summary.com_travel_angle:.2f} deg")
     print(f"reached area {summary.reached_area:.0f} m2 (peak depth > {RUNOUT_THRESHOLD:g} m), "
           f"{summary.pressure_area:.0f} m2 above 1 kPa")
+    for dam in flow.dams:
+        print(f"dam {dam.name}: crest {dam.crest_height:g} m above the ground, on {dam.faces} faces")
     for area in flow.secondary_releases:
         print(f"secondary release {area.name}: " + ("not reached" if area.time is None else
               f"released at {area.time:.2f} s, {area.volume:.1f} m3"))

@@ -25,6 +25,8 @@ MAP_FIELDS = {
 NODATA_COLOUR = "#9db4cc"
 #: colour of the outline of the release
 RELEASE_COLOUR = "#00d5ff"
+#: The colour the maps draw dams and walls in.
+DAM_COLOUR = "#ff2d95"
 
 
 def show_or_save(fig, path, dpi=120):
@@ -204,7 +206,8 @@ def _nice_step(raw):
 
 def plot_maps(grid, fields=(MAX_FLOW_DEPTH, MAX_SPEED, MAX_PRESSURE,
                             FLOW_DEPTH),
-              path=None, threshold=0.01, contour_interval=None, release=None, ncols=None, panel_width=4.5):
+              path=None, threshold=0.01, contour_interval=None, release=None, ncols=None, panel_width=4.5,
+              dams=()):
     """Maps of node fields over a hillshade of the terrain, side by side, each with a colour bar and units.
 
     Nodes where the flow never reached ``threshold`` show the terrain; nodes
@@ -238,6 +241,10 @@ def plot_maps(grid, fields=(MAX_FLOW_DEPTH, MAX_SPEED, MAX_PRESSURE,
         Panels per row (default: all in one row, at most 4).
     panel_width : float
         Width of one panel (inches).
+    dams : sequence, optional
+        Dams and walls to draw as lines in :data:`DAM_COLOUR`: each the
+        line's (n, 2) vertices in map coordinates (m), or an
+        :class:`~landlab_avalanche.barriers.Dam` (``AvalancheFlow.dams``).
 
     Returns
     -------
@@ -281,6 +288,10 @@ def plot_maps(grid, fields=(MAX_FLOW_DEPTH, MAX_SPEED, MAX_PRESSURE,
     fig, axes = plt.subplots(nrows, ncols, squeeze=False, constrained_layout=True,
                              figsize=(panel_width * ncols, (map_width * min(max(aspect, 0.2), 3.0) + 0.9) * nrows + 0.5))
     outline = None if release is False else _release_mask(grid, release)
+    lines = [np.asarray(getattr(dam, "xy", dam), dtype=float) for dam in dams]
+    for line in lines:
+        if line.ndim != 2 or line.shape[1] != 2 or len(line) < 2:
+            raise ValueError(f"dams: each must be a line's (n, 2) vertices with n >= 2 (got shape {line.shape})")
     reached = None
     if MAX_FLOW_DEPTH in grid.at_node:
         reached = grid.at_node[MAX_FLOW_DEPTH].reshape(shape) >= threshold
@@ -305,6 +316,8 @@ def plot_maps(grid, fields=(MAX_FLOW_DEPTH, MAX_SPEED, MAX_PRESSURE,
         fig.colorbar(image, ax=ax, label=label, shrink=0.9, extend="max" if largest > top > 0.0 else "neither")
         if outline is not None and outline.any():
             ax.contour(x, y, outline.astype(float), levels=[0.5], colors=RELEASE_COLOUR, linewidths=0.9)
+        for line in lines:
+            ax.plot(line[:, 0], line[:, 1], color=DAM_COLOUR, lw=1.6, solid_capstyle="round")
         ax.set_title(title)
         ax.set_xlabel("x (m)")
         ax.set_ylabel("y (m)")
@@ -320,6 +333,8 @@ def plot_maps(grid, fields=(MAX_FLOW_DEPTH, MAX_SPEED, MAX_PRESSURE,
                Patch(facecolor=NODATA_COLOUR, edgecolor="0.3", label="no data / closed")]
     if outline is not None and outline.any():
         handles.append(Line2D([], [], color=RELEASE_COLOUR, lw=1.5, label="release"))
+    if lines:
+        handles.append(Line2D([], [], color=DAM_COLOUR, lw=1.6, label="dam / wall"))
     legend_rows = 1 if ncols > 1 else len(handles)
     fig.legend(handles=handles, loc="lower center", ncol=len(handles) if ncols > 1 else 1, frameon=False,
                bbox_to_anchor=(0.5, 0.0))

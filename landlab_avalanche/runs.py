@@ -151,14 +151,14 @@ def run_example(
     return results, grid
 
 
-def save_maps(grid, path, fields=(FLOW_DEPTH, MAX_SPEED)):
-    """Save maps of ``fields`` (the deposit and peak speed by default) over a hillshade to ``path`` (PNG)."""
+def save_maps(grid, path, fields=(FLOW_DEPTH, MAX_SPEED), dams=()):
+    """Save maps of ``fields`` (the deposit and peak speed by default) over a hillshade to ``path`` (PNG), the dams drawn."""
     import matplotlib
 
     matplotlib.use("Agg")
     from .plot import plot_maps
 
-    plot_maps(grid, fields=fields, path=path)
+    plot_maps(grid, fields=fields, path=path, dams=dams)
 
 
 def run_config(config, progress=False, interrupt=None):
@@ -279,7 +279,7 @@ def run_config(config, progress=False, interrupt=None):
         plot = out["plot"] if os.path.isabs(out["plot"]) else os.path.join(out["directory"], out["plot"])
         # with detrainment, the deposit too: the flow at rest and the snow the forest detrained
         deposit = (FLOW_DEPTH,) if flow.detrains else ()
-        save_maps(grid, plot, fields=(MAX_FLOW_DEPTH, MAX_SPEED, MAX_PRESSURE, *deposit))
+        save_maps(grid, plot, fields=(MAX_FLOW_DEPTH, MAX_SPEED, MAX_PRESSURE, *deposit), dams=flow.dams)
     return {"flow": flow, "netcdf": netcdf, "rasters": rasters, "peak_files": peak_files, "config": used,
             "plot": plot, "runout": summary, "stop_reason": recorder.stop_reason, "snapshots": snapshots,
             "checkpoint": left, "resumed_from": resumed_from}

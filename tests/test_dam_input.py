@@ -408,3 +408,13 @@ def test_a_wall_across_the_slope_holds_the_flow_end_to_end(tmp_path):
     assert depth[grid.x_of_node < DAM_X].max() > 0.0
     assert np.all(depth[below] == 0.0)
     assert volume > 0.0
+
+
+def test_a_run_lists_its_dams_and_draws_them_on_its_maps(capsys, tmp_path):
+    across = [(DAM_X, ORIGIN[1] - 10.0), (DAM_X, ORIGIN[1] + 70.0)]
+    case = _case(tmp_path, dams=[("wall", [([across], ("wall", 30.0))])])
+    assert main(["run", "--case", str(case), "--max-time", "1", "--quiet", "--plot", "maps.png"]) == 0
+    out = capsys.readouterr().out
+    faces = re.search(r"^dam wall: crest 30 m above the ground, on (\d+) faces$", out, re.M)
+    assert faces and int(faces.group(1)) > 0
+    assert (case / "Outputs" / "landlab_avalanche" / "maps.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"

@@ -173,3 +173,20 @@ def test_animation_has_one_frame_per_snapshot(tmp_path):
             plot.animate(ds, tmp_path / "flow.mp4")
     else:
         assert plot.animate(ds, tmp_path / "flow.mp4").stat().st_size > 1000
+
+
+def test_maps_draw_the_dams_as_lines_in_their_colour():
+    grid, _ = _run()
+    flow = AvalancheFlow(grid)
+    flow.add_dam([(30.0, -1.0), (30.0, 17.0)], crest_height=2.0, name="wall")
+    line = [(10.0, 2.0), (20.0, 8.0), (25.0, 3.0)]
+    fig = plot_maps(grid, fields=("avalanche__max_speed", "avalanche__flow_depth"), dams=[flow.dams[0], line])
+    dam_rgb = matplotlib.colors.to_rgb(plot.DAM_COLOUR)
+    for ax in (ax for ax in fig.axes if ax.get_title()):
+        drawn = [artist.get_xydata() for artist in ax.lines if matplotlib.colors.to_rgb(artist.get_color()) == dam_rgb]
+        assert len(drawn) == 2
+        np.testing.assert_array_equal(drawn[0], flow.dams[0].xy)
+        np.testing.assert_array_equal(drawn[1], line)
+    assert "dam / wall" in [text.get_text() for legend in fig.legends for text in legend.get_texts()]
+    with pytest.raises(ValueError, match=r"^dams: each must be a line's \(n, 2\) vertices with n >= 2 \(got shape \(1, 2\)\)$"):
+        plot_maps(grid, dams=[[(1.0, 2.0)]])
