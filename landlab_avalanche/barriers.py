@@ -38,11 +38,14 @@ class DamMethods:
 
         While the flow's surface on both sides of a face the line crosses is at
         or below the crest, the face is a wall: no mass crosses it and the
-        momentum into it is taken up.  When the surface on either side rises
-        above the crest, what lies above the crest passes over the top.  The
-        crest of a face is the mean bed elevation of its two nodes plus
-        ``crest_height``; where two dams cross the same face the higher one
-        holds.
+        momentum across the line is taken up (the flow along an oblique line
+        slides on, as along a smooth wall).  When the surface on either side
+        rises above the crest, what lies above the crest spills over the top
+        as over a weir.  The crest of a face is the mean bed elevation of its
+        two nodes plus ``crest_height``; where two dams cross the same face
+        the higher one holds.  On a bed that falls steeply across the line the
+        upslope cell's bed can stand well above its face's crest (half the
+        fall across a cell): such a stretch of dam holds less than its height.
 
         Parameters
         ----------
