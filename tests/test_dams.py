@@ -219,42 +219,50 @@ def test_a_layer_above_the_crest_spills_alike_at_any_cell_size():
     assert spilled.max() - spilled.min() <= 0.1 * spilled.mean()
 
 
-def _deflector(angle, dx=1.0, crest=4.0, length=200.0):
+def _deflector(angle, mirrored=False, dx=1.0, crest=4.0, length=200.0):
     """A block down a 31 degree slope onto flat ground, turned by a wall at 37 degrees to the contours.
 
-    The grid lies at ``angle`` to the fall line; returns the deposit's centre of mass (m) along the fall line s and
-    across it t.
+    The grid lies at ``angle`` to the fall line; ``mirrored``: the terrain, block and wall mirrored across the
+    fall line (the wall turns the flow the other way).  Returns the deposit's centre of mass (m) along the fall
+    line s and across it t (mirrored back).
     """
     grid, s, t, in_map = _turned(angle, dx, length)
+    if mirrored:
+        t = -t
     grid.add_field("topographic__elevation", np.maximum(-0.6 * s, 0.0), at="node")
     h = grid.add_zeros("avalanche__flow_depth", at="node")
     block = (s > -50) & (s < -38) & (np.abs(t + 10) < 8) & (grid.status_at_node == 0)
     h[block] = 288.0 / (np.count_nonzero(block) * dx * dx)  # the same volume whatever the grid
     flow = AvalancheFlow(grid, basal_friction_angle=20.0)
     if crest is not None:
-        flow.add_dam(in_map([[-35.0, -30.0], [-5.0, 10.0]]), crest_height=crest)
+        ends = np.array([[-35.0, -30.0], [-5.0, 10.0]])
+        flow.add_dam(in_map(ends * [1.0, -1.0] if mirrored else ends), crest_height=crest)
     flow.run_one_step(40.0)
     H = h / np.cos(grid.at_node[SLOPE_ANGLE])
     return float(np.sum(H * s) / np.sum(H)), float(np.sum(H * t) / np.sum(H))
 
 
 def test_a_flow_slides_along_an_oblique_wall_alike_at_any_angle_to_the_grid():
-    """The wall is the line, not its staircase of faces: what it takes up is the momentum along the line's normal.
+    """The wall is the line, not its staircase of faces: the flow along it slides on and turns the steps' corners.
 
     Reference: the same terrain, block and wall, turned on the grid by 0,
-    30 and 45 degrees (the wall at 53, 83 and 98 degrees to the grid's x
-    axis).  Without the wall the block runs straight down the fall line
-    (t = -10 m); the wall turns it across the slope, and the deposit's
-    centre lies within 8 m wherever the grid is.  (Faces that stopped each
-    grid component they were closed to made a rough wall of the staircase:
-    the centres then spread over 17 m along the fall line.)
+    30 and 45 degrees and mirrored (the wall at 53, 83, 98, -53, -23 and
+    -8 degrees to the grid's x axis: its staircase's steps jut into the
+    flow along it or fall away from it).  Without the wall the block runs
+    straight down the fall line (t = -10 m); the wall turns it across the
+    slope, and the deposit's centre lies within 4.5 m wherever the grid is
+    (measured 3.2 m along the fall line, 3.8 m across it).  Faces that
+    stopped each grid component they were closed to made a rough wall of
+    the staircase, the centres spread over 17 m; with the momentum taken up
+    along the line's normal only, but the steps stopping the mass along
+    the wall, over 6 m.
     """
     free_s, free_t = _deflector(0.0, crest=None)
     assert abs(free_t + 10.0) < 0.5
-    centres = np.array([_deflector(angle) for angle in (0.0, 30.0, 45.0)])
+    centres = np.array([_deflector(angle, mirrored) for angle in (0.0, 30.0, 45.0) for mirrored in (False, True)])
     assert np.all(centres[:, 1] > free_t + 20.0)  # turned across the slope
     assert np.all(centres[:, 0] < free_s - 15.0)  # and stopped short of where it ran free
-    assert np.ptp(centres[:, 0]) < 8.0 and np.ptp(centres[:, 1]) < 8.0
+    assert np.ptp(centres[:, 0]) < 4.5 and np.ptp(centres[:, 1]) < 4.5
 
 
 def _channel_overtopping(dx, crest=1.0):

@@ -8,7 +8,7 @@ results do not depend on the number of threads.  The pressure force of the
 cells (the K = 1 part of the earth pressure) is computed here too.
 """
 from cython.parallel cimport parallel, prange
-from libc.math cimport nextafterf, sqrt
+from libc.math cimport fabs, nextafterf, sqrt
 from libc.stdint cimport int8_t, int64_t
 
 from .._compare cimport larger, smaller
@@ -163,6 +163,35 @@ cdef inline double _over_crest(const Dams* dm, const double* h_, const double* p
     return q * nu_n
 
 
+cdef inline double _turned_at_step(const Dams* dm, const double* h_, const double* qn_, const double* qt_,
+                                  const int8_t* moving, Py_ssize_t i, int axis, double toward) noexcept nogil:
+    """The mass flux (per unit face length) a step of a dam turns onto the face of cell i on the ``toward`` side.
+
+    A staircase of faces under a dam oblique to the grid has steps: faces
+    across the flow *along* the dam.  Where cell i moves along the face's
+    axis toward this face (``toward`` +1: its east or north face, -1: its
+    west or south face) and also into a closed dam face across the other
+    axis, the mass that closed face stops, ``H |u_t|``, passes through this
+    face instead, with the cell's velocity: the flow along the dam turns the
+    step's corner as along the line, rather than piling up against the step.
+    """
+    cdef double h = h_[i], un, ut
+    cdef int side
+    if moving[i] != _MOVING or h <= 0.0:
+        return 0.0
+    un = qn_[i] / h
+    ut = qt_[i] / h
+    if un * toward <= 0.0 or ut == 0.0:
+        return 0.0
+    if axis == 0:
+        side = NORTH if ut > 0.0 else SOUTH
+    else:
+        side = EAST if ut > 0.0 else WEST
+    if not barrier_closed(dm, i, side):
+        return 0.0
+    return toward * h * fabs(ut)
+
+
 cdef inline void _face(const double* U, const double* T, const int8_t* status, const int8_t* moving, double* F,
                        Py_ssize_t n_rows, Py_ssize_t n_cols, int axis, Py_ssize_t r, Py_ssize_t c,
                        const Dams* dm) noexcept nogil:
@@ -239,6 +268,14 @@ cdef inline void _face(const double* U, const double* T, const int8_t* status, c
         h_r, un_r, ut_r, uz_r, pnn_r, bn_r = h, un, ut, uz, pn_[i_b], bn_[i_b]
     f = _riemann(s_l, s_r, moving[i_0], moving[i_b], h_l, un_l, ut_l, uz_l, pnn_l, bn_l,
                  h_r, un_r, ut_r, uz_r, pnn_r, bn_r)
+    if dm != NULL and s_l == _CORE and s_r == _CORE:  # what a step of a closed dam turns onto this face
+        h_l = _turned_at_step(dm, h_, qn_, qt_, moving, i_0, axis, 1.0)
+        h_r = _turned_at_step(dm, h_, qn_, qt_, moving, i_b, axis, -1.0)
+        if h_l != 0.0 or h_r != 0.0:
+            un_l, ut_l, uz_l = _velocity(h_[i_0], qn_[i_0], qt_[i_0], bn_[i_0], bt_[i_0])
+            un_r, ut_r, uz_r = _velocity(h_[i_b], qn_[i_b], qt_[i_b], bn_[i_b], bt_[i_b])
+            f = (f[0] + h_l + h_r, f[1] + h_l * un_l + h_r * un_r, f[2] + h_l * ut_l + h_r * ut_r,
+                 f[3] + h_l * uz_l + h_r * uz_r)
     F[i_f] = f[0]
     F[f_plane + i_f] = f[1]
     F[2 * f_plane + i_f] = f[2]
