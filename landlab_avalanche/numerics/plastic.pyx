@@ -193,12 +193,14 @@ cdef inline bint _face_on(const Solve* s, bint xf, Py_ssize_t r, Py_ssize_t c) n
 cdef inline (double, double, double) _coefficients(const Solve* s, Py_ssize_t r, Py_ssize_t c, bint along_y) noexcept nogil:
     """Weights (behind, own, ahead) of the derivative of an active cell along Y (``along_y``) or X (1/m).
 
-    Centred between active neighbours, one-sided where only one is active, 0 where none is.
+    Centred between active neighbours, one-sided where only one is active, 0 where none is.  A neighbour
+    across a closed barrier (a dam) is not one: the velocity on the dam's other side does not strain the cell.
     """
     cdef Py_ssize_t step = s.n_cols if along_y else 1
     cdef Py_ssize_t i = r * s.n_cols + c
     cdef double d = s.dy if along_y else s.dx
-    cdef bint behind = s.act[i - step] != 0, ahead = s.act[i + step] != 0
+    cdef bint behind = s.act[i - step] != 0 and not barrier_closed(s.dm, i, SOUTH if along_y else WEST)
+    cdef bint ahead = s.act[i + step] != 0 and not barrier_closed(s.dm, i, NORTH if along_y else EAST)
     if behind and ahead:
         return -0.5 / d, 0.0, 0.5 / d
     if ahead:
@@ -686,12 +688,18 @@ cdef void _activate_row(Solve* s, const int8_t* moving, Py_ssize_t r) noexcept n
 
 
 cdef inline double _coverage(const Solve* s, Py_ssize_t r, Py_ssize_t c, bint xf) noexcept nogil:
-    """The share of an active cell's area its faces of one family (X: ``xf``) cover: 1, or up to 2 where the other family is missing."""
+    """The share of an active cell's area its faces of one family (X: ``xf``) cover: 1, or up to 2 where the other family is missing.
+
+    A neighbour across a closed barrier is missing.
+    """
     cdef int n = 0
+    cdef Py_ssize_t i = r * s.n_cols + c
     if xf:  # the other family: the cell's Y faces
-        n = (s.act[(r - 1) * s.n_cols + c] != 0) + (s.act[(r + 1) * s.n_cols + c] != 0)
+        n = ((s.act[i - s.n_cols] != 0 and not barrier_closed(s.dm, i, SOUTH))
+             + (s.act[i + s.n_cols] != 0 and not barrier_closed(s.dm, i, NORTH)))
     else:
-        n = (s.act[r * s.n_cols + c - 1] != 0) + (s.act[r * s.n_cols + c + 1] != 0)
+        n = ((s.act[i - 1] != 0 and not barrier_closed(s.dm, i, WEST))
+             + (s.act[i + 1] != 0 and not barrier_closed(s.dm, i, EAST)))
     return 2.0 - 0.5 * n
 
 
