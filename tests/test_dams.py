@@ -250,19 +250,20 @@ def test_a_flow_slides_along_an_oblique_wall_alike_at_any_angle_to_the_grid():
     -8 degrees to the grid's x axis: its staircase's steps jut into the
     flow along it or fall away from it).  Without the wall the block runs
     straight down the fall line (t = -10 m); the wall turns it across the
-    slope, and the deposit's centre lies within 4.5 m wherever the grid is
-    (measured 3.2 m along the fall line, 3.8 m across it).  Faces that
+    slope, and the deposit's centre lies within 3.5 m wherever the grid is
+    (measured 2.4 m along the fall line, 2.7 m across it).  Faces that
     stopped each grid component they were closed to made a rough wall of
     the staircase, the centres spread over 17 m; with the momentum taken up
     along the line's normal only, but the steps stopping the mass along
-    the wall, over 6 m.
+    the wall, over 6 m; with the steps turned but the horizontal component
+    along the normal taken up (not the bed metric's), over 3.7 m.
     """
     free_s, free_t = _deflector(0.0, crest=None)
     assert abs(free_t + 10.0) < 0.5
     centres = np.array([_deflector(angle, mirrored) for angle in (0.0, 30.0, 45.0) for mirrored in (False, True)])
     assert np.all(centres[:, 1] > free_t + 20.0)  # turned across the slope
     assert np.all(centres[:, 0] < free_s - 15.0)  # and stopped short of where it ran free
-    assert np.ptp(centres[:, 0]) < 4.5 and np.ptp(centres[:, 1]) < 4.5
+    assert np.ptp(centres[:, 0]) < 3.5 and np.ptp(centres[:, 1]) < 3.5
 
 
 def _channel_overtopping(dx, crest=1.0):

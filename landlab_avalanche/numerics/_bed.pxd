@@ -192,26 +192,42 @@ cdef inline int closed_dam_normals(const Dams* dm, Py_ssize_t i, double* nx, dou
     return k
 
 
-cdef inline (double, double) off_dams(double qx, double qy, const double* nx, const double* ny, int k) noexcept nogil:
-    """(qx, qy) less, normal after normal, its component along each of the k unit normals it points along."""
-    cdef double into
+cdef inline (double, double) off_dams(double qx, double qy, const double* nx, const double* ny, int k, double bx,
+                                      double by) noexcept nogil:
+    """(qx, qy) less, normal after normal, what it carries across each of the k unit normals it points along.
+
+    Each removal is the nearest vector in the bed metric ``G = I + b b^T``
+    (the bed slopes b_x, b_y) with no component across that normal: ``q -
+    (q . n) G^-1 n / (n . G^-1 n)``.  So it never adds kinetic energy,
+    which taking off the horizontal component along n could on a bed
+    sloping obliquely to the dam.
+    """
+    cdef double into, gx, gy, q = 1.0 / (1.0 + bx * bx + by * by), bn
     cdef int j
     for j in range(k):
         into = qx * nx[j] + qy * ny[j]
         if into > 0.0:
-            qx = qx - into * nx[j]
-            qy = qy - into * ny[j]
+            bn = (bx * nx[j] + by * ny[j]) * q
+            gx = nx[j] - bx * bn  # G^-1 n
+            gy = ny[j] - by * bn
+            into = into / (nx[j] * gx + ny[j] * gy)
+            qx = qx - into * gx
+            qy = qy - into * gy
     return qx, qy
 
 
-cdef inline (double, double) barrier_reaction(double qx, double qy, const Dams* dm, Py_ssize_t i) noexcept nogil:
-    """``wall_reaction`` of the closed barriers: the components of (qx, qy) into them removed (``closed_dam_normals``)."""
+cdef inline (double, double) barrier_reaction(double qx, double qy, const Dams* dm, Py_ssize_t i, double bx,
+                                              double by) noexcept nogil:
+    """``wall_reaction`` of the closed barriers: what (qx, qy) carries across them removed (``closed_dam_normals``).
+
+    ``bx``, ``by``: the cell's bed slopes (``off_dams``).
+    """
     cdef double nx[4]
     cdef double ny[4]
     cdef int k = closed_dam_normals(dm, i, nx, ny)
     if k == 0:
         return qx, qy
-    return off_dams(qx, qy, nx, ny, k)
+    return off_dams(qx, qy, nx, ny, k, bx, by)
 
 
 cdef inline Dams* dams_of(tuple dams, Dams* out) except? NULL:

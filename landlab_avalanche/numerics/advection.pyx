@@ -584,7 +584,7 @@ cdef inline void _momentum_cell(double* U, const double* T, const int8_t* status
     )
     qx, qy = _onto_bed(qx, qy, qz, bx, by)
     qx, qy = wall_reaction(qx, qy, status, n_cols, i)
-    qx, qy = barrier_reaction(qx, qy, dm, i)
+    qx, qy = barrier_reaction(qx, qy, dm, i, bx, by)
     U[_MX * plane + i] = qx
     U[_MY * plane + i] = qy
 

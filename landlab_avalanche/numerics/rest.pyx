@@ -52,7 +52,7 @@ cdef inline double _held_norm(double fx, double fy, double bx, double by, bint e
     if (fy > 0.0 and north) or (fy < 0.0 and south):
         fy = 0.0
     if n_dams > 0:
-        fx, fy = off_dams(fx, fy, nx, ny, n_dams)
+        fx, fy = off_dams(fx, fy, nx, ny, n_dams, bx, by)
     return bed_norm(fx, fy, bx, by)
 
 

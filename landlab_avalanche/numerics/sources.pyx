@@ -38,7 +38,7 @@ cdef inline void _source_cell(double[:, :, ::1] U, const double[:, :, ::1] T, co
     pull = dt * bed_pull(big_h, g, cos_b)
     qx, qy = wall_reaction(U[_MX, r, c] + pull * T[_BX, r, c], U[_MY, r, c] + pull * T[_BY, r, c], &status[0, 0],
                            status.shape[1], r * status.shape[1] + c)
-    qx, qy = barrier_reaction(qx, qy, dm, r * status.shape[1] + c)
+    qx, qy = barrier_reaction(qx, qy, dm, r * status.shape[1] + c, T[_BX, r, c], T[_BY, r, c])
     q = bed_norm(qx, qy, T[_BX, r, c], T[_BY, r, c])
     ux = qx / big_h
     uy = qy / big_h
