@@ -45,3 +45,34 @@ def write_polygon(directory, x0, x1, y0, y1, thickness):
         w.poly([[(x0, y0), (x0, y1), (x1, y1), (x1, y0), (x0, y0)]])
         w.record(thickness)
     return path
+
+
+def forest_slope(directory):
+    """A 5 m DEM of a slope onto a valley, a release polygon on it and a forest polygon below, written to ``directory``.
+
+    Writes ``dem.asc``, ``release.shp`` (``thickness`` 1 m, 10-40 m down the
+    slope) and ``forest.shp`` (160-390 m, attribute ``kind``); returns the
+    nodes' distance down the slope x (m) and the run file's text naming the
+    DEM and the release, with 120 s of flow and no stop rule.
+    """
+    import shapefile
+
+    from landlab_avalanche.io import write_raster
+
+    grid = RasterModelGrid((20, 80), xy_spacing=5.0, xy_of_lower_left=(1000.0, 2000.0))
+    x = grid.x_of_node - 1000.0
+    z = np.maximum(0.7 * (150.0 - x), 0.0) + 0.01 * (grid.y_of_node - 2047.5) ** 2
+    write_raster(grid, z, str(directory / "dem.asc"))
+
+    def polygon(name, x0, x1, **record):
+        with shapefile.Writer(str(directory / name), shapeType=shapefile.POLYGON) as w:
+            for key in record:
+                w.field(key, "N", decimal=3)
+            w.poly([[(1000.0 + x0, 2010.0), (1000.0 + x1, 2010.0), (1000.0 + x1, 2085.0), (1000.0 + x0, 2085.0),
+                     (1000.0 + x0, 2010.0)]])
+            w.record(*record.values())
+
+    polygon("release", 10.0, 40.0, thickness=1.0)
+    polygon("forest", 160.0, 390.0, kind=1.0)
+    return x, ('[dem]\npath = "dem.asc"\n[release]\npolygons = "release.shp"\n[run]\nmax_time = 120.0\n'
+               'stop_fraction = 0.0\n')

@@ -1,6 +1,7 @@
 """Resistance areas (forest): the drag 0.5 rho c |u|^2 against its exact steady speed, and shorter runouts."""
 import numpy as np
 import pytest
+from builders import forest_slope
 from landlab import RasterModelGrid
 
 from landlab_avalanche import AvalancheFlow
@@ -73,27 +74,10 @@ def test_a_negative_coefficient_is_refused_in_one_line():
 
 
 def test_a_run_file_puts_the_coefficient_inside_its_resistance_polygons(tmp_path, capsys):
-    shapefile = pytest.importorskip("shapefile")
+    pytest.importorskip("shapefile")
     from landlab_avalanche.cli import main
-    from landlab_avalanche.io import write_raster
 
-    grid = RasterModelGrid((20, 80), xy_spacing=5.0, xy_of_lower_left=(1000.0, 2000.0))
-    x = grid.x_of_node - 1000.0
-    z = np.maximum(0.7 * (150.0 - x), 0.0) + 0.01 * (grid.y_of_node - 2047.5) ** 2
-    write_raster(grid, z, str(tmp_path / "dem.asc"))
-
-    def polygon(name, x0, x1, **record):
-        with shapefile.Writer(str(tmp_path / name), shapeType=shapefile.POLYGON) as w:
-            for key in record:
-                w.field(key, "N", decimal=3)
-            w.poly([[(1000.0 + x0, 2010.0), (1000.0 + x1, 2010.0), (1000.0 + x1, 2085.0), (1000.0 + x0, 2085.0),
-                     (1000.0 + x0, 2010.0)]])
-            w.record(*record.values())
-
-    polygon("release", 10.0, 40.0, thickness=1.0)
-    polygon("forest", 160.0, 390.0, kind=1.0)
-    base = ('[dem]\npath = "dem.asc"\n[release]\npolygons = "release.shp"\n[run]\nmax_time = 120.0\n'
-            'stop_fraction = 0.0\n')
+    x, base = forest_slope(tmp_path)
     fronts = {}
     for name, extra in (("open", ""), ("forest", '[bed]\nresistance_polygons = "forest.shp"\n'
                                                  '[physics]\nresistance_coefficient = 0.2\n')):
