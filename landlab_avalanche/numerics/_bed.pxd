@@ -153,14 +153,6 @@ cdef inline double across_dam(const Dams* dm, const double* H, Py_ssize_t i, Py_
     return H[i] - above_crest(dm, H, i, side) + above_crest(dm, H, j, (side + 2) % 4)
 
 
-cdef inline (double, double) _off_dam(double qx, double qy, double nx, double ny) noexcept nogil:
-    """(qx, qy) less its component along the unit normal (nx, ny) if it points that way (into the dam)."""
-    cdef double into = qx * nx + qy * ny
-    if into > 0.0:
-        return qx - into * nx, qy - into * ny
-    return qx, qy
-
-
 cdef inline int closed_dam_normals(const Dams* dm, Py_ssize_t i, double* nx, double* ny) noexcept nogil:
     """The dam's outward unit normals (``Dams.normal``) at the closed barriers beside cell i, into nx, ny (4 at most).
 
@@ -192,27 +184,28 @@ cdef inline int closed_dam_normals(const Dams* dm, Py_ssize_t i, double* nx, dou
     return k
 
 
+cdef inline (double, double) off_normal(double qx, double qy, double nx, double ny, double bx,
+                                        double by) noexcept nogil:
+    """The nearest vector to (qx, qy) in the bed metric ``G = I + b b^T`` with nothing across the unit normal n.
+
+    ``q - (q . n) G^-1 n / (n . G^-1 n)``, with the bed slopes b_x, b_y: it
+    never adds kinetic energy, which taking off the horizontal component
+    along n could on a bed sloping obliquely to n.
+    """
+    cdef double bn = (bx * nx + by * ny) / (1.0 + bx * bx + by * by)
+    cdef double gx = nx - bx * bn  # G^-1 n
+    cdef double gy = ny - by * bn
+    cdef double t = (qx * nx + qy * ny) / (nx * gx + ny * gy)
+    return qx - t * gx, qy - t * gy
+
+
 cdef inline (double, double) off_dams(double qx, double qy, const double* nx, const double* ny, int k, double bx,
                                       double by) noexcept nogil:
-    """(qx, qy) less, normal after normal, what it carries across each of the k unit normals it points along.
-
-    Each removal is the nearest vector in the bed metric ``G = I + b b^T``
-    (the bed slopes b_x, b_y) with no component across that normal: ``q -
-    (q . n) G^-1 n / (n . G^-1 n)``.  So it never adds kinetic energy,
-    which taking off the horizontal component along n could on a bed
-    sloping obliquely to the dam.
-    """
-    cdef double into, gx, gy, q = 1.0 / (1.0 + bx * bx + by * by), bn
+    """(qx, qy) less, normal after normal, what it carries across each of the k unit normals it points along (``off_normal``)."""
     cdef int j
     for j in range(k):
-        into = qx * nx[j] + qy * ny[j]
-        if into > 0.0:
-            bn = (bx * nx[j] + by * ny[j]) * q
-            gx = nx[j] - bx * bn  # G^-1 n
-            gy = ny[j] - by * bn
-            into = into / (nx[j] * gx + ny[j] * gy)
-            qx = qx - into * gx
-            qy = qy - into * gy
+        if qx * nx[j] + qy * ny[j] > 0.0:
+            qx, qy = off_normal(qx, qy, nx[j], ny[j], bx, by)
     return qx, qy
 
 

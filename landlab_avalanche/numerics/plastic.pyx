@@ -57,6 +57,7 @@ import numpy as np
 from ..physics._yield_set cimport YieldSet, project_tensor, support_tensor, yield_set_of
 from ._bed cimport (
     EAST, NORTH, SOUTH, WEST, Dams, barrier_closed, bed_dot, bed_frame, bed_norm, closed_dam_normals, dams_of,
+    off_normal,
 )
 
 from .codes import (
@@ -307,19 +308,13 @@ cdef inline (double, double) _cone_projection(double ux, double uy, const double
     (along ``G^-1 n``), or rest.
     """
     cdef double tol = 1e-12 * (fabs(ux) + fabs(uy))
-    cdef double q = 1.0 / (1.0 + bx * bx + by * by)  # G^-1 = I - b b^T q
-    cdef double ixx = 1.0 - bx * bx * q, ixy = -bx * by * q, iyy = 1.0 - by * by * q
-    cdef double best, d, gx, gy, t, cx, cy, ox = 0.0, oy = 0.0
+    cdef double best, d, cx, cy, ox = 0.0, oy = 0.0
     cdef int j
     if not _outside(ux, uy, nx, ny, k, tol):
         return ux, uy
     best = _norm2(ux, uy, bx, by)
     for j in range(k):
-        gx = ixx * nx[j] + ixy * ny[j]
-        gy = ixy * nx[j] + iyy * ny[j]
-        t = (ux * nx[j] + uy * ny[j]) / (nx[j] * gx + ny[j] * gy)
-        cx = ux - t * gx
-        cy = uy - t * gy
+        cx, cy = off_normal(ux, uy, nx[j], ny[j], bx, by)
         if not _outside(cx, cy, nx, ny, k, tol):
             d = _norm2(ux - cx, uy - cy, bx, by)
             if d < best:

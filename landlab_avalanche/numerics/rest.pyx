@@ -126,15 +126,14 @@ cdef inline double _resting_drive(const double[:, :, ::1] U, const double[:, :, 
     cdef double west = (h - across_dam(dm, H, i, i - 1, WEST, neighbour(H, st, n_cols, r, c - 1, h))) / dx
     cdef double north = (h - across_dam(dm, H, i, i + n_cols, NORTH, neighbour(H, st, n_cols, r + 1, c, h))) / dy
     cdef double south = (h - across_dam(dm, H, i, i - n_cols, SOUTH, neighbour(H, st, n_cols, r - 1, c, h))) / dy
-    cdef bint w_e = status[r, c + 1] == _CLOSED or barrier_closed(dm, i, EAST)
-    cdef bint w_w = status[r, c - 1] == _CLOSED or barrier_closed(dm, i, WEST)
-    cdef bint w_n = status[r + 1, c] == _CLOSED or barrier_closed(dm, i, NORTH)
-    cdef bint w_s = status[r - 1, c] == _CLOSED or barrier_closed(dm, i, SOUTH)
-    cdef bint crest_x, crest_y
-    cdef double sx0, sx1, sy0, sy1
-    # what takes up the push: the grid's walls along their axes, closed dams along their own normals
+    # what takes up the push: the grid's walls along their axes (g_*), closed dams along their own normals
     cdef bint g_e = status[r, c + 1] == _CLOSED, g_w = status[r, c - 1] == _CLOSED
     cdef bint g_n = status[r + 1, c] == _CLOSED, g_s = status[r - 1, c] == _CLOSED
+    # where the surface's slope continues from the inside: any wall, the grid's or a closed dam (w_*)
+    cdef bint w_e = g_e or barrier_closed(dm, i, EAST), w_w = g_w or barrier_closed(dm, i, WEST)
+    cdef bint w_n = g_n or barrier_closed(dm, i, NORTH), w_s = g_s or barrier_closed(dm, i, SOUTH)
+    cdef bint crest_x, crest_y
+    cdef double sx0, sx1, sy0, sy1
     cdef double nx[4]
     cdef double ny[4]
     cdef int n_dams = closed_dam_normals(dm, i, nx, ny)
