@@ -224,7 +224,8 @@ def _deflector(angle, mirrored=False, dx=1.0, crest=4.0, length=200.0):
 
     The grid lies at ``angle`` to the fall line; ``mirrored``: the terrain, block and wall mirrored across the
     fall line (the wall turns the flow the other way).  Returns the deposit's centre of mass (m) along the fall
-    line s and across it t (mirrored back).
+    line s and across it t (mirrored back), and the largest rise of the energy (kinetic and potential, the
+    potential ``g H (z + cos^2(beta) H / 2)``) from one second to the next, as a fraction of the first.
     """
     grid, s, t, in_map = _turned(angle, dx, length)
     if mirrored:
@@ -237,9 +238,17 @@ def _deflector(angle, mirrored=False, dx=1.0, crest=4.0, length=200.0):
     if crest is not None:
         ends = np.array([[-35.0, -30.0], [-5.0, 10.0]])
         flow.add_dam(in_map(ends * [1.0, -1.0] if mirrored else ends), crest_height=crest)
-    flow.run_one_step(40.0)
-    H = h / np.cos(grid.at_node[SLOPE_ANGLE])
-    return float(np.sum(H * s) / np.sum(H)), float(np.sum(H * t) / np.sum(H))
+    z = grid.at_node["topographic__elevation"]
+    cos_b = np.cos(grid.at_node[SLOPE_ANGLE])
+    core = grid.status_at_node == 0
+    energy = []
+    for _ in range(40):
+        flow.run_one_step(1.0)
+        H = h / cos_b
+        potential = flow.density * flow.g * float(np.sum((H * (z + 0.5 * cos_b**2 * H))[core])) * dx * dx
+        energy.append(flow.kinetic_energy + potential)
+    rise = float(np.max(np.diff(energy))) / energy[0]
+    return float(np.sum(H * s) / np.sum(H)), float(np.sum(H * t) / np.sum(H)), rise
 
 
 def test_a_flow_slides_along_an_oblique_wall_alike_at_any_angle_to_the_grid():
@@ -257,13 +266,20 @@ def test_a_flow_slides_along_an_oblique_wall_alike_at_any_angle_to_the_grid():
     along the line's normal only, but the steps stopping the mass along
     the wall, over 6 m; with the steps turned but the horizontal component
     along the normal taken up (not the bed metric's), over 3.7 m.
+
+    The energy (kinetic and potential) never rises from one second to the
+    next.  It rose by up to 4.3e-5 of its first value in the slow creep
+    along the wall while the scheme's viscosity still carried mass up the
+    slope out of the held cells of the pile against it (``advection._face``).
     """
-    free_s, free_t = _deflector(0.0, crest=None)
+    free_s, free_t, _ = _deflector(0.0, crest=None)
     assert abs(free_t + 10.0) < 0.5
-    centres = np.array([_deflector(angle, mirrored) for angle in (0.0, 30.0, 45.0) for mirrored in (False, True)])
+    runs = np.array([_deflector(angle, mirrored) for angle in (0.0, 30.0, 45.0) for mirrored in (False, True)])
+    centres = runs[:, :2]
     assert np.all(centres[:, 1] > free_t + 20.0)  # turned across the slope
     assert np.all(centres[:, 0] < free_s - 15.0)  # and stopped short of where it ran free
     assert np.ptp(centres[:, 0]) < 3.5 and np.ptp(centres[:, 1]) < 3.5
+    assert np.all(runs[:, 2] <= 1e-9)  # and no energy made, in the slow creep along the wall either
 
 
 def _channel_overtopping(dx, crest=1.0):

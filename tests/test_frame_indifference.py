@@ -191,18 +191,20 @@ def _channel_difference(law, theta, ds):
 @pytest.mark.parametrize("ds, bound", [(2.0, 0.016), (1.0, 0.005)])
 def test_channel_flow_turns_with_the_grid_under_the_yield_set(ds, bound):
     # a cap in a parabolic channel: compressed across by the sides while it stretches along, sheared at the
-    # edges.  Measured at 30 and 45 deg: the implicit yield set 1.32 % (2 m) and 0.37 % (1 m, across), K = 1
-    # 0.54 % and 0.17 %, the capped pointwise law 15.9 % and 12.9 %: the case the pointwise law fails
+    # edges.  Measured at 30 and 45 deg: the implicit yield set 1.27 % (2 m, across) and 0.32 % (1 m, along),
+    # K = 1 0.54 % and 0.17 %, the capped pointwise law 15.9 % and 12.9 %: the case the pointwise law fails
     worst = max(_channel_difference("yield_criterion", theta, ds) for theta in (30.0, 45.0))
     assert worst <= bound
     assert max(_channel_difference("capped", theta, ds) for theta in (30.0, 45.0)) > 5.0 * worst
 
 
-@pytest.mark.xfail(strict=True, raises=AssertionError, reason="measured: the channel's across spread at 45 deg "
-                   "differs 2.45 times as much as K = 1's at 2 m (1.32 % against 0.54 %) and 2.25 times at 1 m "
-                   "(0.37 % against 0.17 %); the differences lie inside the flow, where it is compressed across "
-                   "(issue 20 open)")
-@pytest.mark.parametrize("ds", [2.0, 1.0])
+_TWICE_K1_AT_2M = pytest.mark.xfail(
+    strict=True, raises=AssertionError, reason="measured: the channel's across spread at 45 deg differs 2.35 times "
+    "as much as K = 1's at 2 m (1.27 % against 0.54 %); the differences lie inside the flow, where it is "
+    "compressed across. At 1 m it is 1.9 times (0.32 % against 0.17 %)")
+
+
+@pytest.mark.parametrize("ds", [pytest.param(2.0, marks=_TWICE_K1_AT_2M), 1.0])
 def test_channel_flow_within_twice_the_rotation_difference_of_k_equal_one(ds):
     yardstick = max(_channel_difference("hydrostatic", theta, ds) for theta in (30.0, 45.0))
     assert max(_channel_difference("yield_criterion", theta, ds) for theta in (30.0, 45.0)) <= 2.0 * yardstick

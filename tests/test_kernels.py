@@ -86,7 +86,8 @@ def _face_fluxes(case):
     FY[:] = np.nan
     U, _, _, _ = _U(case["H"], case["QX"], case["QY"])
     T = _T(case["b_x"], case["b_y"], PXX=case["PXX"], PYY=case["PYY"])
-    advection.face_fluxes(U, T, case["status"], case["moving"], FX, FY, _box(n_rows, n_cols), _spans(_box(n_rows, n_cols), n_rows))
+    advection.face_fluxes(U, T, case["status"], case["moving"], FX, FY, 1.0, 1.0, _box(n_rows, n_cols),
+                          _spans(_box(n_rows, n_cols), n_rows))
     return FX, FY
 
 
@@ -232,6 +233,60 @@ def test_face_fluxes_zero_between_cells_at_rest():
     others_y = np.ones(FY.shape[1:], bool)
     others_y[2, 3] = False
     assert np.all(FX[:, others_x] == 0.0) and np.all(FY[:, others_y] == 0.0)
+
+
+def _held_pair(h_a, h_b, slope, q_b=0.0, d=2.0):
+    """Two moving core cells a (west) and b (east) side by side on a plane rising ``slope`` toward b, first order.
+
+    Cell a has no momentum; b has ``q_b`` along X.  Returns the mass flux on the face between them (a to b
+    positive) and the NumPy central-upwind flux of the two cell states (its mass part, and the viscosity's
+    share of it, ``a+ a- / (a+ - a-) (H_b - H_a)``).
+    """
+    case = dict(H=np.zeros((3, 4)), QX=np.zeros((3, 4)), QY=np.zeros((3, 4)), b_x=np.full((3, 4), slope),
+                b_y=np.zeros((3, 4)), status=_status(3, 4), moving=np.full((3, 4), MOVING, dtype=np.int8))
+    case["H"][1, 1:3] = h_a, h_b
+    case["QX"][1, 2] = q_b
+    case["PXX"], case["PYY"] = _pressure(case["b_x"], case["b_y"])
+    n_rows, n_cols = 3, 4
+    FX, FY = _fluxes(n_rows, n_cols)
+    U, _, _, _ = _U(case["H"], case["QX"], case["QY"])
+    T = _T(case["b_x"], case["b_y"], PXX=case["PXX"], PYY=case["PYY"])
+    advection.face_fluxes(U, T, case["status"], case["moving"], FX, FY, d, d, _box(n_rows, n_cols),
+                          _spans(_box(n_rows, n_cols), n_rows))
+    p = case["PXX"][1, 1]
+    c_a, c_b = np.sqrt(2.0 * p * h_a), np.sqrt(2.0 * p * h_b)
+    u_b = q_b / h_b
+    a_p, a_m = max(c_a, u_b + c_b, 0.0), min(-c_a, u_b - c_b, 0.0)
+    viscosity = a_p * a_m / (a_p - a_m) * (h_b - h_a)
+    kp = _kp_flux((h_a, 0.0, 0.0, 0.0, c_a), (h_b, u_b, 0.0, slope * u_b, c_b))[0]
+    return FX[0, 1, 1], kp, viscosity
+
+
+def test_a_held_cell_gives_no_mass_up_the_head_through_the_viscosity():
+    """Mass leaves a cell without momentum through the scheme's viscosity only down the hydrostatic head.
+
+    Reference: the head is ``z + cos^2(beta) H`` (the potential energy a
+    column gains per unit of mass added, over g).  On flat ground, or a held
+    cell thicker than its neighbour downslope, the flux is the full
+    central-upwind one (NumPy reference); a held cell thicker than its
+    neighbour *upslope* (the neighbour's head higher) gives it nothing, and
+    a moving neighbour upslope takes only its own advective flux.
+    """
+    flat = _held_pair(1.0, 0.4, 0.0)
+    assert flat[0] > 0.0 and flat[0] == pytest.approx(flat[1], rel=1e-14)
+    down = _held_pair(1.0, 0.4, -0.5)  # b lies 1 m lower: its head is lower
+    assert down[0] > 0.0 and down[0] == pytest.approx(down[1], rel=1e-14)
+    up = _held_pair(1.0, 0.4, 0.5)  # b lies 1 m higher: its head 1 - 0.6 cos^2(beta) = 0.52 m above a's
+    assert up[0] == 0.0 and up[1] > 0.0
+    # a moving neighbour upslope: its advective flux stays, the viscosity's lift from the held cell goes
+    moving_up = _held_pair(1.0, 0.4, 0.5, q_b=-0.2)
+    assert moving_up[0] == pytest.approx(moving_up[1] - moving_up[2], rel=1e-12, abs=1e-15)
+    assert moving_up[0] < moving_up[1]
+    # a held cell upslope of a thicker one takes what its neighbour's viscosity brings (nothing to lift)
+    into = _held_pair(0.4, 1.0, -0.5, q_b=0.0)  # a: thin and higher, held; b: thick, held, lower
+    assert into[0] == 0.0  # b's mass would climb to a
+    assert _held_pair(0.4, 1.0, 0.5)[0] < 0.0  # b thick and higher: mass goes down to a, as the full flux
+    assert _held_pair(0.4, 1.0, 0.5)[0] == pytest.approx(_held_pair(0.4, 1.0, 0.5)[1], rel=1e-14)
 
 
 @pytest.mark.parametrize("seed", range(4))
@@ -445,7 +500,7 @@ def test_fused_flux_stage_is_the_kernels_one_after_the_other(model, threads):
             out = advection.flux_stage(U, T, case["status"], case["moving"], rest, FX, FY, factor, mu, table, law,
                                        model != 0, dt, dx, dy, box, spans, threads)
         else:
-            advection.face_fluxes(U, T, case["status"], case["moving"], FX, FY, box, spans)
+            advection.face_fluxes(U, T, case["status"], case["moving"], FX, FY, dx, dy, box, spans)
             advection.limit_outflow(U, case["status"], FX, FY, factor, dt, dx, dy, box, spans)
             if model:
                 exchange.deviatoric_exchange(U, T, case["status"], case["moving"], FX, FY, mu, table, law, dt, dx, dy,

@@ -17,7 +17,7 @@ from ._bed cimport (
     dams_of, neighbour, pair_span, pressure_xy, wall_reaction,
 )
 from .exchange cimport Faces, Law, exchange_row, faces_of_state, law_of
-from .fluxes cimport central_upwind
+from .fluxes cimport central_upwind, mass_viscosity
 from .reconstruct cimport limited_slope
 
 from .codes import (
@@ -192,8 +192,22 @@ cdef inline double _turned_at_step(const Dams* dm, const double* h_, const doubl
     return toward * h * fabs(ut)
 
 
+cdef inline bint _lifts_mass(double v, double h_a, double h_b, double b_a, double b_b, double cos_a, double cos_b,
+                             double d) noexcept nogil:
+    """Whether a mass flux ``v`` from cell a to cell b (negative: from b to a) climbs the hydrostatic head.
+
+    Mass added to a column raises its potential energy by g times the head
+    ``z + cos^2(beta) H`` (the bed's height and the column's hydrostatic
+    head, ``cos_*`` the cells' cos(beta)).  ``b_a``, ``b_b``: the bed's
+    slopes along the face normal, ``d`` the cells' spacing (m), so
+    ``z_b - z_a = d (b_a + b_b) / 2``.
+    """
+    cdef double rise = 0.5 * (b_a + b_b) * d + cos_b * cos_b * h_b - cos_a * cos_a * h_a  # the head's, a to b
+    return (v > 0.0 and rise >= 0.0) or (v < 0.0 and rise <= 0.0)
+
+
 cdef inline void _face(const double* U, const double* T, const int8_t* status, const int8_t* moving, double* F,
-                       Py_ssize_t n_rows, Py_ssize_t n_cols, int axis, Py_ssize_t r, Py_ssize_t c,
+                       Py_ssize_t n_rows, Py_ssize_t n_cols, int axis, Py_ssize_t r, Py_ssize_t c, double d,
                        const Dams* dm) noexcept nogil:
     """The advective flux of one face: an X face (``axis`` 0, cells (r, c), (r, c + 1)) or a Y face (rows r, r + 1).
 
@@ -204,6 +218,15 @@ cdef inline void _face(const double* U, const double* T, const int8_t* status, c
     A face with a dam (``dm``, ``numerics.dams``) is a wall while it is closed (no flux: the walls' reaction
     takes up what moves into it); open, what lies above the crest passes over the top as over a weir
     (``_over_crest``), with the velocity of the side it leaves.
+
+    Between two moving cells the central-upwind viscosity ``w (H_r - H_l)`` (``fluxes.mass_viscosity``)
+    carries mass from the thicker cell to the thinner whatever drives the flow.  Where it would take
+    mass out of a cell without momentum (one the last step held) up the hydrostatic head
+    (``_lifts_mass``; ``d`` the cells' spacing along the axis), it is left out: a held pile thinning up
+    a slope (against a dam, or a deposit below it) would otherwise spread up the slope step after step,
+    into its held neighbours or a film sliding past, driven by nothing in the flow, and gain energy.
+    Down the head (a heap spreading on flat ground or down its slope) the viscosity releases energy and
+    is kept, and a held cell still takes up what reaches it.
     """
     cdef Py_ssize_t plane = n_rows * n_cols
     cdef Py_ssize_t f_cols = n_cols - 1 if axis == 0 else n_cols
@@ -214,11 +237,13 @@ cdef inline void _face(const double* U, const double* T, const int8_t* status, c
     cdef const double* bn_ = T + (_BX if axis == 0 else _BY) * plane
     cdef const double* bt_ = T + (_BY if axis == 0 else _BX) * plane
     cdef const double* pn_ = T + (_PXX if axis == 0 else _PYY) * plane
+    cdef const double* cos_ = T + _COS * plane
     cdef Py_ssize_t dr = 0 if axis == 0 else 1, dc = 1 if axis == 0 else 0
     cdef Py_ssize_t rb = r + dr, cb = c + dc, rm, rp, cm, cp, i_m, i_0, i_b, i_p, i_f
     cdef int8_t s_l = status[r * n_cols + c], s_r = status[rb * n_cols + cb]
     cdef int side = EAST if axis == 0 else NORTH
     cdef double h, un, ut, uz
+    cdef bint held_l, held_r
     cdef double h_l = 0.0, un_l = 0.0, ut_l = 0.0, uz_l = 0.0, pnn_l = 0.0, bn_l = 0.0
     cdef double h_r = 0.0, un_r = 0.0, ut_r = 0.0, uz_r = 0.0, pnn_r = 0.0, bn_r = 0.0
     cdef quad f
@@ -268,6 +293,16 @@ cdef inline void _face(const double* U, const double* T, const int8_t* status, c
         h_r, un_r, ut_r, uz_r, pnn_r, bn_r = h, un, ut, uz, pn_[i_b], bn_[i_b]
     f = _riemann(s_l, s_r, moving[i_0], moving[i_b], h_l, un_l, ut_l, uz_l, pnn_l, bn_l,
                  h_r, un_r, ut_r, uz_r, pnn_r, bn_r)
+    if s_l == _CORE and s_r == _CORE and moving[i_0] == _MOVING and moving[i_b] == _MOVING:
+        # a cell without momentum gives no mass up the head through the viscosity (see the docstring)
+        held_l = qn_[i_0] == 0.0 and qt_[i_0] == 0.0
+        held_r = qn_[i_b] == 0.0 and qt_[i_b] == 0.0
+        if held_l or held_r:
+            h = mass_viscosity(h_l, un_l, sqrt(2.0 * pnn_l * h_l), h_r, un_r, sqrt(2.0 * pnn_r * h_r))
+            if ((held_l and h > 0.0) or (held_r and h < 0.0)) and _lifts_mass(
+                h, h_[i_0], h_[i_b], bn_[i_0], bn_[i_b], cos_[i_0], cos_[i_b], d
+            ):
+                f = (f[0] - h, f[1], f[2], f[3])
     if dm != NULL and s_l == _CORE and s_r == _CORE:  # what a step of a closed dam turns onto this face
         h_l = _turned_at_step(dm, h_, qn_, qt_, moving, i_0, axis, 1.0)
         h_r = _turned_at_step(dm, h_, qn_, qt_, moving, i_b, axis, -1.0)
@@ -283,30 +318,31 @@ cdef inline void _face(const double* U, const double* T, const int8_t* status, c
 
 
 cdef inline void _faces_row(const double* u, const double* t, const int8_t* st, const int8_t* mv, double* fx,
-                            double* fy, Py_ssize_t n_rows, Py_ssize_t n_cols, const int64_t[:, ::1] spans,
-                            Py_ssize_t r, Py_ssize_t r0, const Dams* dm) noexcept nogil:
+                            double* fy, Py_ssize_t n_rows, Py_ssize_t n_cols, double dx, double dy,
+                            const int64_t[:, ::1] spans, Py_ssize_t r, Py_ssize_t r0, const Dams* dm) noexcept nogil:
     """``face_fluxes`` of row r: its X faces (if r >= r0, the first row of the region) and the Y faces to row r + 1."""
     cdef Py_ssize_t c, c_lo, c_hi
     if r >= r0:
         c_lo = spans[r, 0] - 1 if spans[r, 0] - 1 > 0 else 0
         c_hi = spans[r, 1] if spans[r, 1] < n_cols - 1 else n_cols - 1
         for c in range(c_lo, c_hi):
-            _face(u, t, st, mv, fx, n_rows, n_cols, 0, r, c, dm)
+            _face(u, t, st, mv, fx, n_rows, n_cols, 0, r, c, dx, dm)
     if r < n_rows - 1:
         c_lo, c_hi = pair_span(&spans[0, 0], spans.shape[0], r)
         for c in range(c_lo, c_hi):
-            _face(u, t, st, mv, fy, n_rows, n_cols, 1, r, c, dm)
+            _face(u, t, st, mv, fy, n_rows, n_cols, 1, r, c, dy, dm)
 
 
 def face_fluxes(const double[:, :, ::1] U, const double[:, :, ::1] T, const int8_t[:, ::1] status,
-                const int8_t[:, ::1] moving, double[:, :, ::1] FX, double[:, :, ::1] FY, int64_t[::1] box,
-                const int64_t[:, ::1] spans, *, tuple dams=None):
+                const int8_t[:, ::1] moving, double[:, :, ::1] FX, double[:, :, ::1] FY, double dx, double dy,
+                int64_t[::1] box, const int64_t[:, ::1] spans, *, tuple dams=None):
     """Advective fluxes on all X faces (FX, shape (4, n_rows, n_cols-1)) and Y faces (FY).
 
     Component 0 is the mass flux, 1, 2, 3 the fluxes of the face-normal,
     tangential and vertical momentum, all per unit face length; the pressure
-    acts as a force on each cell (``pressure_force``).  ``dams``: the
-    solver's barriers on faces (``FlowSolver.dams``), None without.
+    acts as a force on each cell (``pressure_force``).  ``dx``, ``dy``: the
+    cells' spacing (m; the bed's rise between two cells, ``_lifts_mass``).
+    ``dams``: the solver's barriers on faces (``FlowSolver.dams``), None without.
     """
     cdef Dams dams_
     cdef const Dams* dm = dams_of(dams, &dams_)
@@ -320,7 +356,7 @@ def face_fluxes(const double[:, :, ::1] U, const double[:, :, ::1] T, const int8
     cdef double* fx = &FX[0, 0, 0]
     cdef double* fy = &FY[0, 0, 0]
     for r in prange(first, r1, nogil=True, schedule="static"):
-        _faces_row(u, t, st, mv, fx, fy, n_rows, n_cols, spans, r, r0, dm)
+        _faces_row(u, t, st, mv, fx, fy, n_rows, n_cols, dx, dy, spans, r, r0, dm)
 
 
 cdef inline void _factor_row(const double* H, const int8_t* st, const double* fx, const double* fy, float* fac,
@@ -659,7 +695,7 @@ def flux_stage(double[:, :, ::1] U, const double[:, :, ::1] T, const int8_t[:, :
         threads = 1
     with nogil, parallel(num_threads=threads):
         for r in prange(first, r1, schedule="static"):
-            _faces_row(u, t, st, mv, fx, fy, n_rows, n_cols, spans, r, r0, dm)
+            _faces_row(u, t, st, mv, fx, fy, n_rows, n_cols, dx, dy, spans, r, r0, dm)
         for r in prange(r0, r1, schedule="static"):
             _factor_row(u + _MASS * n_rows * n_cols, st, fx, fy, fac, n_rows, n_cols, dt, dx, dy, spans, r)
         for r in prange(r0, r1, schedule="static"):

@@ -445,7 +445,7 @@ class FlowSolver:
                 self.exchange_model != 0, dt, self.dx, self.dy, box, spans, self.threads, dams=self.dams,
             )
         # the opt-in face solve of the exchange: kernel by kernel, the solve (serial) between them
-        face_fluxes(U, T, status, self.moving, FX, FY, box, spans, dams=self.dams)
+        face_fluxes(U, T, status, self.moving, FX, FY, self.dx, self.dy, box, spans, dams=self.dams)
         limit_outflow(U, status, FX, FY, self.factor, dt, self.dx, self.dy, box, spans)
         scratch = self._exchange_scratch
         if scratch is None:
