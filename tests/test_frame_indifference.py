@@ -275,6 +275,23 @@ def test_v3_cap_converges_to_the_associated_solution_not_to_k_equal_one():
     assert errors[1] < 0.5 * errors[0]
 
 
+def test_the_opt_in_face_solve_refuses_dams(monkeypatch):
+    # its kernel has no barriers: a dam's faces would pass stress (and the run would look right)
+    from landlab import RasterModelGrid
+
+    from landlab_avalanche import AvalancheFlow
+
+    monkeypatch.setattr(exchange, "EXCHANGE_SWEEPS", 8)
+    grid = RasterModelGrid((8, 12), xy_spacing=1.0)
+    grid.add_field("topographic__elevation", 0.5 * (12.0 - grid.x_of_node), at="node")
+    grid.add_zeros("avalanche__flow_depth", at="node")[(grid.x_of_node < 4.0) & (grid.status_at_node == 0)] = 1.0
+    flow = AvalancheFlow(grid, basal_friction_angle=20.0, stress_solve="capped")
+    flow.add_dam([(6.5, -1.0), (6.5, 9.0)], crest_height=2.0)
+    with pytest.raises(ValueError, match="^exchange.EXCHANGE_SWEEPS: the opt-in face solve of the exchange does not "
+                       "take dams"):
+        flow.run_one_step(1.0)
+
+
 @pytest.mark.parametrize("ds", [2.0, 1.0])
 def test_v3_cap_with_the_faces_solved_follows_its_k_a_solution(ds, monkeypatch):
     # opt-in (exchange.EXCHANGE_SWEEPS > 0): the yield criterion's face impulses solved together in the

@@ -445,6 +445,9 @@ class FlowSolver:
                 self.exchange_model != 0, dt, self.dx, self.dy, box, spans, self.threads, dams=self.dams,
             )
         # the opt-in face solve of the exchange: kernel by kernel, the solve (serial) between them
+        if self.dams is not None:
+            raise ValueError("exchange.EXCHANGE_SWEEPS: the opt-in face solve of the exchange does not take dams "
+                             f"(got {exchange.EXCHANGE_SWEEPS} sweeps and dams); set it to 0 to run with dams")
         face_fluxes(U, T, status, self.moving, FX, FY, self.dx, self.dy, box, spans, dams=self.dams)
         limit_outflow(U, status, FX, FY, self.factor, dt, self.dx, self.dy, box, spans)
         scratch = self._exchange_scratch
