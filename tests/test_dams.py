@@ -260,7 +260,7 @@ def test_a_flow_slides_along_an_oblique_wall_alike_at_any_angle_to_the_grid():
     flow along it or fall away from it).  Without the wall the block runs
     straight down the fall line (t = -10 m); the wall turns it across the
     slope, and the deposit's centre lies within 3.5 m wherever the grid is
-    (measured 2.4 m along the fall line, 2.7 m across it).  Faces that
+    (measured 2.3 m along the fall line, 2.7 m across it).  Faces that
     stopped each grid component they were closed to made a rough wall of
     the staircase, the centres spread over 17 m; with the momentum taken up
     along the line's normal only, but the steps stopping the mass along
