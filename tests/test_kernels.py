@@ -11,7 +11,7 @@ read the neighbours of core cells without bounds checks).
 import numpy as np
 import pytest
 
-from landlab_avalanche.numerics import advection, rest, sources, state, wet_region
+from landlab_avalanche.numerics import advection, plastic, rest, sources, state, wet_region
 from landlab_avalanche.numerics.codes import WET_HALO
 from landlab_avalanche.numerics.fluxes import central_upwind_flux
 
@@ -926,3 +926,424 @@ def test_track_wet_region_spans_follow_a_diagonal_flow():
     assert np.all(moving[~inside] == 0) and np.all(start[~inside] == 0) and np.all(moving[inside] == MOVING)
     both = inside[:, :-1] & inside[:, 1:]
     assert np.all(FX[:, ~both] == 0.0) and np.all(FX[:, both] == 1.0)
+
+
+# ------------------------------------------------------------------ dams
+def _metric(b):
+    """The bed metric G = I + b b^T of the bed slopes b = (b_X, b_Y)."""
+    return np.eye(2) + np.outer(b, b)
+
+
+def _kkt_off_line(q, n, b):
+    """NumPy: the p minimising (p - q)^T G (p - q) subject to p . n = 0, from the KKT system of the problem."""
+    g = _metric(b)
+    kkt = np.zeros((3, 3))
+    kkt[:2, :2] = 2.0 * g
+    kkt[:2, 2] = kkt[2, :2] = n
+    return np.linalg.solve(kkt, np.concatenate([2.0 * g @ q, [0.0]]))[:2]
+
+
+def _unit_normals(rng, k):
+    a = rng.uniform(0.0, 2.0 * np.pi, k)
+    return np.cos(a), np.sin(a)
+
+
+def _dam_line(xy, shape, H, crest=1.5, z=None):
+    """The solver's ``dams`` (barrier bytes, sills, normals) of one dam along ``xy`` on a closed raster of unit spacing.
+
+    Built as ``AvalancheFlow.add_dam`` builds them (``numerics.dams``), the faces then closed or opened for
+    the depths H by ``state.close_barriers`` (as at the start of a sub-step).  Also returns the crossed
+    X and Y faces between core cells (the reference of where the dam stands).
+    """
+    from landlab_avalanche.numerics.dams import barrier_arrays, faces_crossed, on_core_faces
+
+    status = _status(*shape)
+    z = np.zeros(shape) if z is None else z
+    fx, fy, nx, ny = faces_crossed(xy, shape, (1.0, 1.0), normals=True)
+    barrier, sill, normal, faces = barrier_arrays([(fx, fy, crest, nx, ny)], z, status == CORE)
+    dams = (barrier, sill, normal)
+    U, _, _, _ = _U(np.broadcast_to(H, shape), np.zeros(shape), np.zeros(shape))
+    state.close_barriers(U, dams, faces)
+    fx, fy = on_core_faces(fx, fy, status == CORE)
+    return dams, fx, fy
+
+
+#: a line oblique to the grid (its faces a staircase), and one bent in a V (cells at the bend beside two normals)
+STRAIGHT = [(0.3, 1.2), (8.2, 5.9)]
+BENT = [(2.3, 8.6), (4.6, 2.3), (7.4, 8.7)]
+
+
+def _closed_normals(dams, fx, fy, H, r, c):
+    """NumPy: the outward unit normals of the dam at the closed faces of cell (r, c) (``_bed.Dams``, ``numerics.dams``).
+
+    A face is closed when the dam crosses it and H is at or below the sill on both its sides; the
+    normal of an X face (planes 0, 1 at its west cell: along X, along Y) and of a Y face (planes 2, 3
+    at its south cell: along Y, along X) points east or north, so the west and south faces' are negated.
+    """
+    _, sill, normal = dams
+    below = H <= sill  # (4, rows, cols): each side of each cell at or below its sill
+    out = []
+    if fx[r, c] and below[0, r, c] and below[2, r, c + 1]:
+        out.append((normal[0, r, c], normal[1, r, c]))
+    if fx[r, c - 1] and below[2, r, c] and below[0, r, c - 1]:
+        out.append((-normal[0, r, c - 1], -normal[1, r, c - 1]))
+    if fy[r, c] and below[1, r, c] and below[3, r + 1, c]:
+        out.append((normal[3, r, c], normal[2, r, c]))
+    if fy[r - 1, c] and below[3, r, c] and below[1, r - 1, c]:
+        out.append((-normal[3, r - 1, c], -normal[2, r - 1, c]))
+    return np.array(out).reshape(-1, 2)
+
+
+def test_off_normal_is_the_bed_metric_projection_off_the_normal():
+    """``_bed.off_normal`` against the constrained least-squares problem solved in NumPy (its KKT system).
+
+    Reference: the nearest p to q in the bed metric G = I + b b^T with p . n = 0.  Also: nothing is left
+    across n, the metric norm never grows (Pythagoras in G), a vector along the line is left as it is, and
+    on flat ground (b = 0) it is the removal of the normal component; taking off the horizontal component
+    instead would add energy on some beds sloping obliquely to n (the docstring's reason for the metric).
+    """
+    rng = np.random.default_rng(200)
+    gains = 0
+    for _ in range(400):
+        q = rng.normal(0.0, 2.0, 2)
+        n = np.array(_unit_normals(rng, 1)).ravel()
+        b = rng.normal(0.0, 1.0, 2) * rng.choice([0.0, 0.3, 1.0, 3.0])
+        g = _metric(b)
+        p = np.array(advection.off_normal_of(q[0], q[1], n[0], n[1], b[0], b[1]))
+        np.testing.assert_allclose(p, _kkt_off_line(q, n, b), rtol=1e-10, atol=1e-12 * np.linalg.norm(q))
+        assert abs(p @ n) <= 1e-14 * np.abs(q).sum()
+        assert p @ g @ p <= q @ g @ q * (1.0 + 1e-14)
+        assert p @ g @ p + (q - p) @ g @ (q - p) == pytest.approx(q @ g @ q, rel=1e-12)
+        t = np.array([-n[1], n[0]])  # along the line: t . n = 0 exactly
+        assert advection.off_normal_of(t[0], t[1], n[0], n[1], b[0], b[1]) == (t[0], t[1])
+        flat = np.array(advection.off_normal_of(q[0], q[1], n[0], n[1], 0.0, 0.0))
+        np.testing.assert_allclose(flat, q - (q @ n) * n, rtol=1e-14, atol=1e-15 * np.abs(q).sum())
+        horizontal = q - (q @ n) * n
+        gains += horizontal @ g @ horizontal > q @ g @ q * (1.0 + 1e-12)
+    assert gains > 10
+
+
+@pytest.mark.parametrize("k", [1, 2, 3])
+def test_off_dams_takes_off_each_normal_it_points_along_in_turn(k):
+    """``_bed.off_dams``: normal after normal, the bed-metric projection off each one the vector points along.
+
+    Reference: the docstring's rule in NumPy with ``_kkt_off_line`` for each projection.  The metric norm
+    never grows; with two normals whose metric product ``n_1^T G^-1 n_2`` is not negative (an admissible
+    wedge of 90 degrees or more in the bed metric) nothing across either is left.
+    """
+    rng = np.random.default_rng(210 + k)
+    acted, wide = 0, 0
+    for _ in range(300):
+        nx, ny = _unit_normals(rng, k)
+        normals = np.stack([nx, ny], axis=1)
+        q = rng.normal(0.0, 2.0, 2)
+        b = rng.normal(0.0, 1.0, 2) * rng.choice([0.0, 0.5, 2.0])
+        g = _metric(b)
+        ref = q.copy()
+        for n in normals:
+            if ref @ n > 0.0:
+                ref = _kkt_off_line(ref, n, b)
+        p = np.array(advection.off_dams_of(q[0], q[1], nx, ny, b[0], b[1]))
+        np.testing.assert_allclose(p, ref, rtol=1e-9, atol=1e-10 * np.abs(q).sum())
+        assert p @ g @ p <= q @ g @ q * (1.0 + 1e-13)
+        acted += not np.array_equal(p, q)
+        if k == 2 and normals[0] @ np.linalg.solve(g, normals[1]) >= 0.0:
+            wide += 1
+            assert np.all(normals @ p <= 1e-13 * np.abs(q).sum())
+    assert acted >= 100 and (k != 2 or wide >= 50)
+    assert advection.off_dams_of(0.3, -0.2, np.zeros(0), np.zeros(0), 0.5, 0.1) == (0.3, -0.2)
+
+
+@pytest.mark.parametrize("line", [STRAIGHT, BENT], ids=["straight", "bent"])
+def test_barrier_reaction_leaves_nothing_across_the_closed_dams(line):
+    """``_bed.barrier_reaction`` at every cell beside a closed oblique dam, random vectors and bed slopes.
+
+    Reference: the dam's normals at the cell's closed faces read in NumPy from the arrays ``numerics.dams``
+    builds (``_closed_normals``) and the NumPy projection ``_kkt_off_line``.  Nothing across any of them
+    is left; a vector pointing away from all of them, or along the line, is kept bit for bit; where one
+    normal acts the result is the bed-metric projection off it, so the momentum along the line (its
+    metric component along the line's direction) is kept; the metric norm never grows.
+    """
+    rng = np.random.default_rng(201)
+    shape, H = (10, 10), 0.5
+    dams, fx, fy = _dam_line(line, shape, H)
+    Hs = np.full(shape, H)
+    beside, pairs = 0, 0
+    for r in range(1, shape[0] - 1):
+        for c in range(1, shape[1] - 1):
+            normals = _closed_normals(dams, fx, fy, Hs, r, c)
+            if len(normals) == 0:
+                continue
+            beside += 1
+            pairs += len(normals) > 1 and not np.allclose(normals, normals[0], atol=1e-12)
+            for _ in range(30):
+                q = rng.normal(0.0, 2.0, 2)
+                b = rng.normal(0.0, 0.5, 2)
+                g = _metric(b)
+                p = np.array(advection.barrier_reaction_of(q[0], q[1], dams, r, c, b[0], b[1]))
+                assert np.all(normals @ p <= 1e-14 * np.abs(q).sum())
+                assert p @ g @ p <= q @ g @ q * (1.0 + 1e-14)
+                if np.all(normals @ q <= 0.0):
+                    assert tuple(p) == tuple(q)
+                elif np.allclose(normals, normals[0], atol=1e-12):  # one line: the projection off its normal
+                    n = normals[0]
+                    np.testing.assert_allclose(p, _kkt_off_line(q, n, b), rtol=1e-10, atol=1e-12 * np.abs(q).sum())
+                    t = np.array([-n[1], n[0]])
+                    assert t @ g @ p == pytest.approx(t @ g @ q, rel=1e-10, abs=1e-12 * np.abs(q).sum())
+            for n in normals:  # along the line and away from it
+                for q in (np.array([-n[1], n[0]]), -n, -0.3 * n + np.array([n[1], -n[0]])):
+                    if np.all(normals @ q <= 0.0):
+                        assert advection.barrier_reaction_of(q[0], q[1], dams, r, c, 0.4, -0.3) == tuple(q)
+    assert beside >= 10
+    assert pairs >= (2 if line is BENT else 0)
+
+
+def test_barrier_reaction_does_nothing_without_closed_faces():
+    """No closed face (the flow above the crest on a side of each face, or no dams): every vector is kept bit for bit.
+
+    Reference: the identity; with the faces closed the same vectors are changed at the cells beside the dam.
+    """
+    rng = np.random.default_rng(202)
+    shape = (10, 10)
+    closed, _, _ = _dam_line(STRAIGHT, shape, 0.5)
+    opened, _, _ = _dam_line(STRAIGHT, shape, 2.0)  # H above every sill (1.5): all faces open
+    assert np.all(opened[0] & 15 == 0) and np.any(opened[0] != 0)
+    changed = 0
+    for r in range(1, shape[0] - 1):
+        for c in range(1, shape[1] - 1):
+            for _ in range(10):
+                q = rng.normal(0.0, 2.0, 2)
+                b = rng.normal(0.0, 0.5, 2)
+                assert advection.barrier_reaction_of(q[0], q[1], opened, r, c, b[0], b[1]) == tuple(q)
+                assert advection.barrier_reaction_of(q[0], q[1], None, r, c, b[0], b[1]) == tuple(q)
+                changed += advection.barrier_reaction_of(q[0], q[1], closed, r, c, b[0], b[1]) != tuple(q)
+    assert changed > 20
+
+
+def _over_crest_reference(dams, H, pn, axis, r, c, un_l, ut_l, un_r, ut_r):
+    """NumPy: the central-upwind mass flux (``_kp_flux``) of the layers above the crest along the dam's normal nu.
+
+    The layers are ``min(max(H - sill, 0), H)`` on each side of the face (``_bed.above_crest``), their
+    velocities along nu ``u . nu``, their wave speeds ``sqrt(2 p_nn a)``; a dry side takes the other's
+    velocity (it bounds no speed).  The flux is the line's, times nu's component along the face's normal.
+    """
+    _, sill, normal = dams
+    rb, cb = (r, c + 1) if axis == 0 else (r + 1, c)
+    east, west = (0, 2) if axis == 0 else (1, 3)
+    nu_n, nu_t = normal[2 * axis, r, c], normal[2 * axis + 1, r, c]
+    a_l = min(max(H[r, c] - sill[east, r, c], 0.0), H[r, c])
+    a_r = min(max(H[rb, cb] - sill[west, rb, cb], 0.0), H[rb, cb])
+    if a_l <= 0.0 and a_r <= 0.0:
+        return 0.0
+    w_l, w_r = un_l * nu_n + ut_l * nu_t, un_r * nu_n + ut_r * nu_t
+    if a_l <= 0.0:
+        w_l = w_r
+    if a_r <= 0.0:
+        w_r = w_l
+    left = (a_l, w_l, 0.0, 0.0, np.sqrt(2.0 * pn[r, c] * a_l))
+    right = (a_r, w_r, 0.0, 0.0, np.sqrt(2.0 * pn[rb, cb] * a_r))
+    return _kp_flux(left, right)[0] * nu_n
+
+
+def _dam_faces(fx, fy):
+    """(axis, r, c) of every dam face: X faces (axis 0) between (r, c) and (r, c + 1), Y faces (1) to (r + 1, c)."""
+    return [(0, r, c) for r, c in np.argwhere(fx)] + [(1, r, c) for r, c in np.argwhere(fy)]
+
+
+def test_over_crest_is_the_central_upwind_flux_of_the_layers_above_the_crest():
+    """``advection._over_crest`` on every face of an oblique dam on a sloping bed, random states.
+
+    Reference: ``_over_crest_reference`` (the NumPy central-upwind flux ``_kp_flux`` of the layers above
+    the crest along the dam's normal, times its cosine with the face's normal).  The states mix both
+    sides above the crest, one side only (a spill into a dry or low side) and neither (no flux, exactly 0).
+    """
+    rng = np.random.default_rng(203)
+    shape = (10, 10)
+    rows, cols = np.mgrid[0:shape[0], 0:shape[1]].astype(float)
+    z = 0.3 * cols - 0.2 * rows  # sills differ on the two sides of a face
+    dams, fx, fy = _dam_line(STRAIGHT, shape, 0.0, crest=1.0, z=z)
+    faces = _dam_faces(fx, fy)
+    assert {a for a, _, _ in faces} == {0, 1}
+    kinds, passed = {"both": 0, "one": 0, "none": 0}, 0
+    for _ in range(40):
+        H = rng.uniform(0.0, 2.5, shape) * (rng.random(shape) > 0.15)
+        pn = rng.uniform(2.0, 5.0, shape)
+        for axis, r, c in faces:
+            un_l, ut_l, un_r, ut_r = rng.normal(0.0, 2.0, 4)
+            got = advection.over_crest(dams, H, pn, axis, r, c, un_l, ut_l, un_r, ut_r)
+            ref = _over_crest_reference(dams, H, pn, axis, r, c, un_l, ut_l, un_r, ut_r)
+            assert got == pytest.approx(ref, rel=1e-12, abs=1e-14)
+            rb, cb = (r, c + 1) if axis == 0 else (r + 1, c)
+            above = int(H[r, c] > dams[1][axis, r, c]) + int(H[rb, cb] > dams[1][axis + 2, rb, cb])
+            kinds[["none", "one", "both"][above]] += 1
+            if above == 0:
+                assert got == 0.0
+            assert (got == 0.0) == (ref == 0.0)  # a side above passes nothing only when the flow leaves it too fast
+            passed += got != 0.0
+    assert min(kinds.values()) >= 20 and passed >= 200, (kinds, passed)
+
+
+def _mirror_dams_x(dams):
+    """The mirror image X -> -X of the dams: columns reversed, east and west swapped, X components negated."""
+    barrier, sill, normal = dams
+    ew = 0b01010101  # the bits of the east and west sides (closed, and dam)
+    b = barrier[:, ::-1]
+    mirrored = (b & (0xFF ^ ew)) | ((b & 0b00010001) << 2) | ((b & 0b01000100) >> 2)
+    s = sill[[2, 1, 0, 3], :, ::-1]
+    n = np.zeros_like(normal)
+    n[0:2, :, :-1] = normal[0:2, :, -2::-1]  # an X face's normal is kept at its west cell
+    n[2:4] = normal[2:4, :, ::-1]
+    n[1] *= -1.0  # the X components: along the X faces' tangent, along the Y faces' normal
+    n[3] *= -1.0
+    return _c(mirrored.astype(np.uint8)), _c(s), _c(n)
+
+
+def test_over_crest_zero_below_the_crest_along_the_dam_and_odd_under_mirroring():
+    """``advection._over_crest``: exact properties of a weir.
+
+    Reference: exact values.  Both sides at or below the crest: 0, whatever the velocities.  Equal layers
+    above the crest moving along the dam: 0 (nothing crosses the line).  A layer at rest above the crest
+    beside a dry or low side spills toward it.  The mirror image X -> -X of the dams and the state
+    reverses the flux over the X faces and keeps that over the Y faces, bit for bit.
+    """
+    rng = np.random.default_rng(204)
+    shape = (10, 10)
+    dams, fx, fy = _dam_line(STRAIGHT, shape, 0.0, crest=1.0)  # flat bed: every sill is 1
+    _, sill, normal = dams
+    pn = rng.uniform(2.0, 5.0, shape)
+    faces = _dam_faces(fx, fy)
+    for axis, r, c in faces:
+        nu_n, nu_t = normal[2 * axis, r, c], normal[2 * axis + 1, r, c]
+        below = rng.uniform(0.0, 1.0, shape)
+        below[0, 0] = 1.0  # at the sill is below it
+        for un_l, ut_l, un_r, ut_r in rng.normal(0.0, 3.0, (5, 4)):
+            assert advection.over_crest(dams, below, pn, axis, r, c, un_l, ut_l, un_r, ut_r) == 0.0
+        level = np.full(shape, 1.4)
+        along = (-nu_t, nu_n)  # u . nu = 0 exactly
+        assert advection.over_crest(dams, level, pn, axis, r, c, *along, *along) == 0.0
+        rb, cb = (r, c + 1) if axis == 0 else (r + 1, c)
+        spill = np.full(shape, 0.3)
+        spill[r, c] = 1.6
+        assert advection.over_crest(dams, spill, pn, axis, r, c, 0.0, 0.0, 0.0, 0.0) > 0.0
+        spill[r, c], spill[rb, cb] = 0.0, 1.6
+        assert advection.over_crest(dams, spill, pn, axis, r, c, 0.0, 0.0, 0.0, 0.0) < 0.0
+    mirrored = _mirror_dams_x(dams)
+    n_cols = shape[1]
+    for _ in range(20):
+        H = rng.uniform(0.0, 2.0, shape) * (rng.random(shape) > 0.15)
+        H_m = _c(H[:, ::-1])
+        pn_m = _c(pn[:, ::-1])
+        for axis, r, c in faces:
+            un_l, ut_l, un_r, ut_r = rng.normal(0.0, 2.0, 4)
+            got = advection.over_crest(dams, H, pn, axis, r, c, un_l, ut_l, un_r, ut_r)
+            if axis == 0:  # the face between columns n - 2 - c and n - 1 - c, its sides swapped
+                image = advection.over_crest(mirrored, H_m, pn_m, 0, r, n_cols - 2 - c, -un_r, ut_r, -un_l, ut_l)
+                assert image == -got
+            else:
+                image = advection.over_crest(mirrored, H_m, pn_m, 1, r, n_cols - 1 - c, un_l, -ut_l, un_r, -ut_r)
+                assert image == got
+    assert np.array_equal(_mirror_dams_x(mirrored)[0], dams[0])
+
+
+def test_turned_at_step_is_the_mass_a_closed_step_stops():
+    """``advection._turned_at_step`` at every cell, both axes and both faces, on a dam partly closed.
+
+    Reference: the docstring's rule in NumPy.  ``toward H |u_t|`` where the cell is moving, wet, moves
+    along the axis toward the face (``u_n toward > 0``) and, across the other axis, into a face of the dam
+    that is closed (crossed by the line, both sides at or below their sills, as in ``_closed_normals``,
+    from the arrays ``numerics.dams`` builds); 0 otherwise, and 0 without dams.  The random states meet
+    each case on each side: turned, a pushed or resting cell, an open face (the cell or its neighbour above).
+    """
+    rng = np.random.default_rng(205)
+    shape = (10, 10)
+    seen = dict(turned=[0] * 4, held=[0] * 4, above_here=[0] * 4, above_there=[0] * 4)  # by side
+    for _ in range(20):
+        H = rng.uniform(0.2, 2.0, shape) * (rng.random(shape) > 0.1)
+        dams, fx, fy = _dam_line([(0.6, 0.3), (8.1, 8.6)], shape, H, crest=1.4)  # near the diagonal: X and Y faces
+        below = H <= dams[1]
+        moving = rng.choice(np.array([REST, PUSHED, MOVING], dtype=np.int8), shape, p=[0.2, 0.2, 0.6])
+        QX, QY = rng.normal(0.0, 1.0, shape) * H, rng.normal(0.0, 1.0, shape) * H
+        QX[2, :] = 0.0  # no motion along X (u_n = 0 on the X faces), or along Y
+        QY[4, :] = 0.0
+        # on each side of a cell: (a dam there, this side at or below its sill, the other side too)
+        faces = {0: lambda r, c: (fx[r, c], below[0, r, c], below[2, r, c + 1]),
+                 2: lambda r, c: (fx[r, c - 1], below[2, r, c], below[0, r, c - 1]),
+                 1: lambda r, c: (fy[r, c], below[1, r, c], below[3, r + 1, c]),
+                 3: lambda r, c: (fy[r - 1, c], below[3, r, c], below[1, r - 1, c])}
+        for axis in (0, 1):
+            QN, QT = (QX, QY) if axis == 0 else (QY, QX)
+            for r in range(1, shape[0] - 1):
+                for c in range(1, shape[1] - 1):
+                    for toward in (1.0, -1.0):
+                        got = advection.turned_at_step(dams, H, QN, QT, moving, r, c, axis, toward)
+                        ref = 0.0
+                        if H[r, c] > 0.0:
+                            un, ut = QN[r, c] / H[r, c], QT[r, c] / H[r, c]
+                            side = (1 if ut > 0.0 else 3) if axis == 0 else (0 if ut > 0.0 else 2)
+                            dam, here, there = faces[side](r, c)
+                            if un * toward > 0.0 and ut != 0.0 and dam:
+                                if moving[r, c] != MOVING:
+                                    seen["held"][side] += here and there
+                                elif here and there:
+                                    ref = toward * H[r, c] * abs(ut)
+                                    seen["turned"][side] += 1
+                                elif here:  # open: the neighbour above its sill
+                                    seen["above_there"][side] += 1
+                                else:
+                                    seen["above_here"][side] += 1
+                        assert got == ref, (axis, r, c, toward)
+                        assert got == 0.0 or got == pytest.approx(toward * abs(QT[r, c]), rel=1e-14)
+                        assert advection.turned_at_step(None, H, QN, QT, moving, r, c, axis, toward) == 0.0
+    assert min(min(counts) for counts in seen.values()) >= 3, seen
+
+
+def _cone_reference(u, nx, ny, b):
+    """NumPy: the nearest admissible velocity (u . n <= 0 for every normal) in the bed metric, from the KKT candidates.
+
+    In the plane the nearest point of the cone is u itself, its metric projection onto one of the lines
+    u . n = 0 (``_kkt_off_line``), or the apex 0: the admissible candidate of least metric distance.
+    """
+    g = _metric(b)
+    normals = np.stack([nx, ny], axis=1)
+    tol = 1e-12 * np.abs(u).sum()
+    candidates = [u] + [_kkt_off_line(u, n, b) for n in normals] + [np.zeros(2)]
+    admissible = [p for p in candidates if np.all(normals @ p <= tol)]
+    return min(admissible, key=lambda p: (u - p) @ g @ (u - p))
+
+
+@pytest.mark.parametrize("k", [1, 2, 3])
+def test_cone_projection_is_the_nearest_admissible_velocity(k):
+    """``plastic._cone_projection`` against the brute-force nearest point of the cone, random normals and beds.
+
+    Reference: ``_cone_reference`` (the KKT candidates, solved in NumPy), and the variational inequality
+    of a projection onto a convex set: (x - p)^T G (u - p) <= 0 for admissible velocities x sampled at
+    random and on the cone's edges.  The result is admissible; the velocity itself, a line's projection
+    and (with two normals or more) rest are all met.
+    """
+    rng = np.random.default_rng(206 + k)
+    kinds = {"kept": 0, "line": 0, "rest": 0}
+    for _ in range(300):
+        nx, ny = _unit_normals(rng, k)
+        normals = np.stack([nx, ny], axis=1)
+        u = rng.normal(0.0, 2.0, 2)
+        b = rng.normal(0.0, 1.0, 2) * rng.choice([0.0, 0.5, 2.0])
+        g = _metric(b)
+        p = np.array(plastic.cone_projection(u[0], u[1], nx, ny, b[0], b[1]))
+        scale = np.abs(u).sum()
+        assert np.all(normals @ p <= 1e-12 * scale)
+        ref = _cone_reference(u, nx, ny, b)
+        d, d_ref = (u - p) @ g @ (u - p), (u - ref) @ g @ (u - ref)
+        assert d <= d_ref * (1.0 + 1e-10) + 1e-24 * scale**2
+        np.testing.assert_allclose(p, ref, rtol=1e-9, atol=1e-10 * scale)
+        x = rng.normal(0.0, 3.0, (200, 2))
+        edges = np.array([[-n[1], n[0]] for n in normals] + [[n[1], -n[0]] for n in normals])
+        x = np.concatenate([x, edges * rng.uniform(0.0, 3.0, (len(edges), 1))])
+        x = x[np.all(x @ normals.T <= 1e-12 * np.abs(x).sum(axis=1, keepdims=True), axis=1)]
+        assert np.all((x - p) @ g @ (u - p) <= 1e-10 * scale * (1.0 + np.abs(x).sum(axis=1)))
+        if np.array_equal(p, u):
+            kinds["kept"] += 1
+        elif np.all(p == 0.0):
+            kinds["rest"] += 1
+        else:
+            kinds["line"] += 1
+    assert kinds["kept"] >= 20 and kinds["line"] >= 20 and (k == 1 or kinds["rest"] >= 20), kinds

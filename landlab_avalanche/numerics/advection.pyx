@@ -14,7 +14,7 @@ from libc.stdint cimport int8_t, int64_t
 from .._compare cimport larger, smaller
 from ._bed cimport (
     CORE_NODE, DAM_BIT, EAST, NORTH, SOUTH, WALL, WEST, Dams, above_crest, across_dam, barrier_closed, barrier_reaction,
-    dams_of, neighbour, pair_span, pressure_xy, wall_reaction,
+    dams_of, neighbour, off_dams, off_normal, pair_span, pressure_xy, wall_reaction,
 )
 from .exchange cimport Faces, Law, exchange_row, faces_of_state, law_of
 from .fluxes cimport central_upwind, mass_viscosity
@@ -759,3 +759,43 @@ def pressure_force_at(const double[:, :, ::1] U, const double[:, :, ::1] T, cons
 def pxy_at(const double[:, :, ::1] T, Py_ssize_t r, Py_ssize_t c):
     """:func:`_pxy` from Python: p_XY of cell (r, c)."""
     return _pxy(&T[0, 0, 0], T.shape[1] * T.shape[2], T.shape[2], r, c)
+
+
+def off_normal_of(double qx, double qy, double nx, double ny, double bx, double by):
+    """``_bed.off_normal`` from Python: the nearest vector to (qx, qy) in the bed metric with nothing across n."""
+    return off_normal(qx, qy, nx, ny, bx, by)
+
+
+def off_dams_of(double qx, double qy, const double[::1] nx, const double[::1] ny, double bx, double by):
+    """``_bed.off_dams`` from Python: (qx, qy) less, normal after normal, what it carries across the normals."""
+    if nx.shape[0] != ny.shape[0]:
+        raise ValueError("nx and ny must have the same length")
+    return off_dams(qx, qy, &nx[0], &ny[0], nx.shape[0], bx, by)
+
+
+def barrier_reaction_of(double qx, double qy, tuple dams, Py_ssize_t r, Py_ssize_t c, double bx, double by):
+    """``_bed.barrier_reaction`` from Python: (qx, qy) of cell (r, c) less what it carries across its closed dams."""
+    cdef Dams dams_
+    cdef const Dams* dm = dams_of(dams, &dams_)
+    cdef Py_ssize_t n_cols = dams_.n_cols if dm != NULL else 0
+    return barrier_reaction(qx, qy, dm, r * n_cols + c, bx, by)
+
+
+def over_crest(tuple dams, const double[:, ::1] H, const double[:, ::1] pn, int axis, Py_ssize_t r, Py_ssize_t c,
+               double un_l, double ut_l, double un_r, double ut_r):
+    """:func:`_over_crest` from Python: the mass flux over the dam face east (``axis`` 0) or north (1) of (r, c)."""
+    cdef Dams dams_
+    cdef const Dams* dm = dams_of(dams, &dams_)
+    cdef Py_ssize_t n_cols = H.shape[1], i_0 = r * n_cols + c
+    if dm == NULL:
+        raise ValueError("over_crest needs dams")
+    return _over_crest(dm, &H[0, 0], &pn[0, 0], H.shape[0] * n_cols, axis, i_0, i_0 + (1 if axis == 0 else n_cols),
+                       un_l, ut_l, un_r, ut_r)
+
+
+def turned_at_step(tuple dams, const double[:, ::1] H, const double[:, ::1] QN, const double[:, ::1] QT,
+                   const int8_t[:, ::1] moving, Py_ssize_t r, Py_ssize_t c, int axis, double toward):
+    """:func:`_turned_at_step` from Python: the mass flux a closed dam's step turns onto a face of cell (r, c)."""
+    cdef Dams dams_
+    cdef const Dams* dm = dams_of(dams, &dams_)
+    return _turned_at_step(dm, &H[0, 0], &QN[0, 0], &QT[0, 0], &moving[0, 0], r * H.shape[1] + c, axis, toward)

@@ -1120,3 +1120,11 @@ def _family_mask(act, bint xf):
     if xf:
         return on[:, :n_cols - 1] & on[:, 1:] & (free[:, :n_cols - 1] | free[:, 1:])
     return on[:n_rows - 1] & on[1:] & (free[:n_rows - 1] | free[1:])
+
+
+# Python-level access to the cell helpers above, for their unit tests (tests/test_kernels.py).
+def cone_projection(double ux, double uy, const double[::1] nx, const double[::1] ny, double bx, double by):
+    """:func:`_cone_projection` from Python: the nearest velocity (bed metric) along none of the normals (nx, ny)."""
+    if nx.shape[0] != ny.shape[0]:
+        raise ValueError("nx and ny must have the same length")
+    return _cone_projection(ux, uy, &nx[0], &ny[0], nx.shape[0], bx, by)
