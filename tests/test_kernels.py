@@ -968,9 +968,12 @@ def _dam_line(xy, shape, H, crest=1.5, z=None):
     return dams, fx, fy
 
 
-#: a line oblique to the grid (its faces a staircase), and one bent in a V (cells at the bend beside two normals)
+#: a line oblique to the grid (its faces a staircase), one bent in a V (cells at the bend beside two normals), and
+#: a sharper V, whose inside corner has normals more than 90 degrees apart (projecting off one after the other
+#: pushed the vector back across the first)
 STRAIGHT = [(0.3, 1.2), (8.2, 5.9)]
 BENT = [(2.3, 8.6), (4.6, 2.3), (7.4, 8.7)]
+SHARP = [(1.3, 8.6), (4.6, 2.3), (8.4, 8.7)]
 
 
 def _closed_normals(dams, fx, fy, H, r, c):
@@ -992,6 +995,16 @@ def _closed_normals(dams, fx, fy, H, r, c):
     if fy[r - 1, c] and below[3, r, c] and below[1, r - 1, c]:
         out.append((-normal[3, r - 1, c], -normal[2, r - 1, c]))
     return np.array(out).reshape(-1, 2)
+
+
+def _wall_normals(dams, fx, fy, H, status, r, c):
+    """NumPy: ``_closed_normals`` and, where there are any, the outward normals of the cell's closed grid neighbours."""
+    out = _closed_normals(dams, fx, fy, H, r, c)
+    if len(out) == 0:
+        return out
+    grid = [n for n, (rr, cc) in zip([(1.0, 0.0), (-1.0, 0.0), (0.0, 1.0), (0.0, -1.0)],
+                                      [(r, c + 1), (r, c - 1), (r + 1, c), (r - 1, c)]) if status[rr, cc] == CLOSED]
+    return np.concatenate([out, np.array(grid).reshape(-1, 2)])
 
 
 def test_off_normal_is_the_bed_metric_projection_off_the_normal():
@@ -1023,66 +1036,41 @@ def test_off_normal_is_the_bed_metric_projection_off_the_normal():
     assert gains > 10
 
 
-@pytest.mark.parametrize("k", [1, 2, 3])
-def test_off_dams_takes_off_each_normal_it_points_along_in_turn(k):
-    """``_bed.off_dams``: normal after normal, the bed-metric projection off each one the vector points along.
-
-    Reference: the docstring's rule in NumPy with ``_kkt_off_line`` for each projection.  The metric norm
-    never grows; with two normals whose metric product ``n_1^T G^-1 n_2`` is not negative (an admissible
-    wedge of 90 degrees or more in the bed metric) nothing across either is left.
-    """
-    rng = np.random.default_rng(210 + k)
-    acted, wide = 0, 0
-    for _ in range(300):
-        nx, ny = _unit_normals(rng, k)
-        normals = np.stack([nx, ny], axis=1)
-        q = rng.normal(0.0, 2.0, 2)
-        b = rng.normal(0.0, 1.0, 2) * rng.choice([0.0, 0.5, 2.0])
-        g = _metric(b)
-        ref = q.copy()
-        for n in normals:
-            if ref @ n > 0.0:
-                ref = _kkt_off_line(ref, n, b)
-        p = np.array(advection.off_dams_of(q[0], q[1], nx, ny, b[0], b[1]))
-        np.testing.assert_allclose(p, ref, rtol=1e-9, atol=1e-10 * np.abs(q).sum())
-        assert p @ g @ p <= q @ g @ q * (1.0 + 1e-13)
-        acted += not np.array_equal(p, q)
-        if k == 2 and normals[0] @ np.linalg.solve(g, normals[1]) >= 0.0:
-            wide += 1
-            assert np.all(normals @ p <= 1e-13 * np.abs(q).sum())
-    assert acted >= 100 and (k != 2 or wide >= 50)
-    assert advection.off_dams_of(0.3, -0.2, np.zeros(0), np.zeros(0), 0.5, 0.1) == (0.3, -0.2)
-
-
-@pytest.mark.parametrize("line", [STRAIGHT, BENT], ids=["straight", "bent"])
+@pytest.mark.parametrize("line", [STRAIGHT, BENT, SHARP], ids=["straight", "bent", "sharp"])
 def test_barrier_reaction_leaves_nothing_across_the_closed_dams(line):
     """``_bed.barrier_reaction`` at every cell beside a closed oblique dam, random vectors and bed slopes.
 
     Reference: the dam's normals at the cell's closed faces read in NumPy from the arrays ``numerics.dams``
-    builds (``_closed_normals``) and the NumPy projection ``_kkt_off_line``.  Nothing across any of them
-    is left; a vector pointing away from all of them, or along the line, is kept bit for bit; where one
-    normal acts the result is the bed-metric projection off it, so the momentum along the line (its
-    metric component along the line's direction) is kept; the metric norm never grows.
+    builds, with the grid's closed neighbours where the cell lies on the ring (``_wall_normals``), and the
+    nearest admissible vector of the NumPy cone projection (``_cone_reference``).  Nothing across any of
+    them is left, also in the sharp V's inside corner and where the dam meets the grid's wall; a vector
+    pointing away from all of them, or along the line, is kept bit for bit; where one normal acts the
+    result is the bed-metric projection off it, so the momentum along the line (its metric component
+    along the line's direction) is kept; the metric norm never grows.
     """
     rng = np.random.default_rng(201)
     shape, H = (10, 10), 0.5
+    status = _status(*shape)
     dams, fx, fy = _dam_line(line, shape, H)
     Hs = np.full(shape, H)
-    beside, pairs = 0, 0
+    beside, pairs, ring = 0, 0, 0
     for r in range(1, shape[0] - 1):
         for c in range(1, shape[1] - 1):
-            normals = _closed_normals(dams, fx, fy, Hs, r, c)
+            normals = _wall_normals(dams, fx, fy, Hs, status, r, c)
             if len(normals) == 0:
                 continue
             beside += 1
             pairs += len(normals) > 1 and not np.allclose(normals, normals[0], atol=1e-12)
+            ring += len(normals) > len(_closed_normals(dams, fx, fy, Hs, r, c))
             for _ in range(30):
                 q = rng.normal(0.0, 2.0, 2)
                 b = rng.normal(0.0, 0.5, 2)
                 g = _metric(b)
-                p = np.array(advection.barrier_reaction_of(q[0], q[1], dams, r, c, b[0], b[1]))
-                assert np.all(normals @ p <= 1e-14 * np.abs(q).sum())
+                p = np.array(advection.barrier_reaction_of(q[0], q[1], dams, status, r, c, b[0], b[1]))
+                assert np.all(normals @ p <= 1e-12 * np.abs(q).sum())
                 assert p @ g @ p <= q @ g @ q * (1.0 + 1e-14)
+                np.testing.assert_allclose(p, _cone_reference(q, normals[:, 0], normals[:, 1], b), rtol=1e-9,
+                                           atol=1e-10 * np.abs(q).sum())
                 if np.all(normals @ q <= 0.0):
                     assert tuple(p) == tuple(q)
                 elif np.allclose(normals, normals[0], atol=1e-12):  # one line: the projection off its normal
@@ -1093,9 +1081,10 @@ def test_barrier_reaction_leaves_nothing_across_the_closed_dams(line):
             for n in normals:  # along the line and away from it
                 for q in (np.array([-n[1], n[0]]), -n, -0.3 * n + np.array([n[1], -n[0]])):
                     if np.all(normals @ q <= 0.0):
-                        assert advection.barrier_reaction_of(q[0], q[1], dams, r, c, 0.4, -0.3) == tuple(q)
+                        assert advection.barrier_reaction_of(q[0], q[1], dams, status, r, c, 0.4, -0.3) == tuple(q)
     assert beside >= 10
-    assert pairs >= (2 if line is BENT else 0)
+    assert pairs >= (0 if line is STRAIGHT else 2)
+    assert ring >= 1  # the line's ends meet the grid's wall
 
 
 def test_barrier_reaction_does_nothing_without_closed_faces():
@@ -1108,15 +1097,16 @@ def test_barrier_reaction_does_nothing_without_closed_faces():
     closed, _, _ = _dam_line(STRAIGHT, shape, 0.5)
     opened, _, _ = _dam_line(STRAIGHT, shape, 2.0)  # H above every sill (1.5): all faces open
     assert np.all(opened[0] & 15 == 0) and np.any(opened[0] != 0)
+    status = _status(*shape, edge=OPEN)  # no grid walls either
     changed = 0
     for r in range(1, shape[0] - 1):
         for c in range(1, shape[1] - 1):
             for _ in range(10):
                 q = rng.normal(0.0, 2.0, 2)
                 b = rng.normal(0.0, 0.5, 2)
-                assert advection.barrier_reaction_of(q[0], q[1], opened, r, c, b[0], b[1]) == tuple(q)
-                assert advection.barrier_reaction_of(q[0], q[1], None, r, c, b[0], b[1]) == tuple(q)
-                changed += advection.barrier_reaction_of(q[0], q[1], closed, r, c, b[0], b[1]) != tuple(q)
+                assert advection.barrier_reaction_of(q[0], q[1], opened, status, r, c, b[0], b[1]) == tuple(q)
+                assert advection.barrier_reaction_of(q[0], q[1], None, status, r, c, b[0], b[1]) == tuple(q)
+                changed += advection.barrier_reaction_of(q[0], q[1], closed, status, r, c, b[0], b[1]) != tuple(q)
     assert changed > 20
 
 
@@ -1313,7 +1303,7 @@ def _cone_reference(u, nx, ny, b):
 
 @pytest.mark.parametrize("k", [1, 2, 3])
 def test_cone_projection_is_the_nearest_admissible_velocity(k):
-    """``plastic._cone_projection`` against the brute-force nearest point of the cone, random normals and beds.
+    """``_bed.cone_projection`` against the brute-force nearest point of the cone, random normals and beds.
 
     Reference: ``_cone_reference`` (the KKT candidates, solved in NumPy), and the variational inequality
     of a projection onto a convex set: (x - p)^T G (u - p) <= 0 for admissible velocities x sampled at
@@ -1328,7 +1318,7 @@ def test_cone_projection_is_the_nearest_admissible_velocity(k):
         u = rng.normal(0.0, 2.0, 2)
         b = rng.normal(0.0, 1.0, 2) * rng.choice([0.0, 0.5, 2.0])
         g = _metric(b)
-        p = np.array(plastic.cone_projection(u[0], u[1], nx, ny, b[0], b[1]))
+        p = np.array(advection.cone_projection_of(u[0], u[1], nx, ny, b[0], b[1]))
         scale = np.abs(u).sum()
         assert np.all(normals @ p <= 1e-12 * scale)
         ref = _cone_reference(u, nx, ny, b)

@@ -1,6 +1,6 @@
 # Per-cell helpers of the compiled (Cython) kernels: bed-metric products, the walls' reaction, neighbours, spans.
 cimport cython
-from libc.math cimport sqrt
+from libc.math cimport fabs, sqrt
 from libc.stdint cimport int64_t
 
 
@@ -199,28 +199,80 @@ cdef inline (double, double) off_normal(double qx, double qy, double nx, double 
     return qx - t * gx, qy - t * gy
 
 
-cdef inline (double, double) off_dams(double qx, double qy, const double* nx, const double* ny, int k, double bx,
-                                      double by) noexcept nogil:
-    """(qx, qy) less, normal after normal, what it carries across each of the k unit normals it points along (``off_normal``)."""
+cdef inline bint outside(double ux, double uy, const double* nx, const double* ny, int k, double tol) noexcept nogil:
+    """Whether (ux, uy) points along one of the k normals (nx, ny) by more than ``tol``."""
     cdef int j
     for j in range(k):
-        if qx * nx[j] + qy * ny[j] > 0.0:
-            qx, qy = off_normal(qx, qy, nx[j], ny[j], bx, by)
-    return qx, qy
+        if ux * nx[j] + uy * ny[j] > tol:
+            return True
+    return False
 
 
-cdef inline (double, double) barrier_reaction(double qx, double qy, const Dams* dm, Py_ssize_t i, double bx,
-                                              double by) noexcept nogil:
-    """``wall_reaction`` of the closed barriers: what (qx, qy) carries across them removed (``closed_dam_normals``).
+cdef inline (double, double) cone_projection(double ux, double uy, const double* nx, const double* ny, int k,
+                                             double bx, double by) noexcept nogil:
+    """The nearest vector (bed metric) to (ux, uy) that points along none of the k unit normals (nx, ny).
 
-    ``bx``, ``by``: the cell's bed slopes (``off_dams``).
+    The set is a cone with its apex at zero, so the nearest point is the
+    vector itself, its projection onto one of the lines ``u . n = 0``
+    (``off_normal``, along ``G^-1 n``), or zero: all of what the vector
+    carries across the walls is taken up at once, also in a corner where
+    two walls meet at an angle (projecting off one normal after the other
+    can push it back across the first).
     """
-    cdef double nx[4]
-    cdef double ny[4]
+    cdef double tol = 1e-12 * (fabs(ux) + fabs(uy))
+    cdef double best, d, cx, cy, ox = 0.0, oy = 0.0
+    cdef int j
+    if not outside(ux, uy, nx, ny, k, tol):
+        return ux, uy
+    best = bed_dot(ux, uy, ux, uy, bx, by)
+    for j in range(k):
+        cx, cy = off_normal(ux, uy, nx[j], ny[j], bx, by)
+        if not outside(cx, cy, nx, ny, k, tol):
+            d = bed_dot(ux - cx, uy - cy, ux - cx, uy - cy, bx, by)
+            if d < best:
+                best, ox, oy = d, cx, cy
+    return ox, oy
+
+
+cdef inline int wall_normals(const Dams* dm, const signed char* status, Py_ssize_t n_cols, Py_ssize_t i, double* nx,
+                             double* ny) noexcept nogil:
+    """The outward unit normals of the walls beside cell i where a closed dam is one of them, into nx, ny (8 at most).
+
+    The closed dams' normals (``closed_dam_normals``), then the grid's own
+    walls (closed neighbours) along their axes.  Returns how many; 0 where
+    no closed dam is beside the cell (the grid's walls alone are
+    ``wall_reaction``'s).
+    """
     cdef int k = closed_dam_normals(dm, i, nx, ny)
     if k == 0:
-        return qx, qy
-    return off_dams(qx, qy, nx, ny, k, bx, by)
+        return 0
+    if status[i + 1] == WALL:
+        nx[k], ny[k], k = 1.0, 0.0, k + 1
+    if status[i - 1] == WALL:
+        nx[k], ny[k], k = -1.0, 0.0, k + 1
+    if status[i + n_cols] == WALL:
+        nx[k], ny[k], k = 0.0, 1.0, k + 1
+    if status[i - n_cols] == WALL:
+        nx[k], ny[k], k = 0.0, -1.0, k + 1
+    return k
+
+
+cdef inline (double, double) barrier_reaction(double qx, double qy, const Dams* dm, const signed char* status,
+                                              Py_ssize_t n_cols, Py_ssize_t i, double bx, double by) noexcept nogil:
+    """``wall_reaction`` with the closed dams beside cell i: what (qx, qy) carries across any wall taken up.
+
+    Where a closed dam is beside the cell, its walls (the dams' lines and
+    the grid's closed neighbours, ``wall_normals``) take up together the
+    nearest vector in the bed metric (``cone_projection``; ``bx``, ``by``
+    the cell's bed slopes); elsewhere ``wall_reaction`` takes up the
+    components into the grid's walls.
+    """
+    cdef double nx[8]
+    cdef double ny[8]
+    cdef int k = wall_normals(dm, status, n_cols, i, nx, ny)
+    if k == 0:
+        return wall_reaction(qx, qy, status, n_cols, i)
+    return cone_projection(qx, qy, nx, ny, k, bx, by)
 
 
 cdef inline Dams* dams_of(tuple dams, Dams* out) except? NULL:

@@ -14,7 +14,7 @@ from libc.stdint cimport int8_t, int64_t
 from .._compare cimport larger, smaller
 from ._bed cimport (
     CORE_NODE, DAM_BIT, EAST, NORTH, SOUTH, WALL, WEST, Dams, above_crest, across_dam, barrier_closed, barrier_reaction,
-    dams_of, neighbour, off_dams, off_normal, pair_span, pressure_xy, wall_reaction,
+    cone_projection, dams_of, neighbour, off_normal, pair_span, pressure_xy, wall_reaction,
 )
 from .exchange cimport Faces, Law, exchange_row, faces_of_state, law_of
 from .fluxes cimport central_upwind, mass_viscosity
@@ -619,8 +619,7 @@ cdef inline void _momentum_cell(double* U, const double* T, const int8_t* status
         - (FY[3 * py + iy] - FY[3 * py + iy - n_cols]) / dy
     )
     qx, qy = _onto_bed(qx, qy, qz, bx, by)
-    qx, qy = wall_reaction(qx, qy, status, n_cols, i)
-    qx, qy = barrier_reaction(qx, qy, dm, i, bx, by)
+    qx, qy = barrier_reaction(qx, qy, dm, status, n_cols, i, bx, by)
     U[_MX * plane + i] = qx
     U[_MY * plane + i] = qy
 
@@ -766,19 +765,19 @@ def off_normal_of(double qx, double qy, double nx, double ny, double bx, double 
     return off_normal(qx, qy, nx, ny, bx, by)
 
 
-def off_dams_of(double qx, double qy, const double[::1] nx, const double[::1] ny, double bx, double by):
-    """``_bed.off_dams`` from Python: (qx, qy) less, normal after normal, what it carries across the normals."""
+def cone_projection_of(double qx, double qy, const double[::1] nx, const double[::1] ny, double bx, double by):
+    """``_bed.cone_projection`` from Python: the nearest vector (bed metric) along none of the normals (nx, ny)."""
     if nx.shape[0] != ny.shape[0]:
         raise ValueError("nx and ny must have the same length")
-    return off_dams(qx, qy, &nx[0], &ny[0], nx.shape[0], bx, by)
+    return cone_projection(qx, qy, &nx[0], &ny[0], nx.shape[0], bx, by)
 
 
-def barrier_reaction_of(double qx, double qy, tuple dams, Py_ssize_t r, Py_ssize_t c, double bx, double by):
-    """``_bed.barrier_reaction`` from Python: (qx, qy) of cell (r, c) less what it carries across its closed dams."""
+def barrier_reaction_of(double qx, double qy, tuple dams, const int8_t[:, ::1] status, Py_ssize_t r, Py_ssize_t c,
+                        double bx, double by):
+    """``_bed.barrier_reaction`` from Python: (qx, qy) of cell (r, c) less what it carries across its walls and closed dams."""
     cdef Dams dams_
     cdef const Dams* dm = dams_of(dams, &dams_)
-    cdef Py_ssize_t n_cols = dams_.n_cols if dm != NULL else 0
-    return barrier_reaction(qx, qy, dm, r * n_cols + c, bx, by)
+    return barrier_reaction(qx, qy, dm, &status[0, 0], status.shape[1], r * status.shape[1] + c, bx, by)
 
 
 def over_crest(tuple dams, const double[:, ::1] H, const double[:, ::1] pn, int axis, Py_ssize_t r, Py_ssize_t c,

@@ -56,8 +56,8 @@ import numpy as np
 
 from ..physics._yield_set cimport YieldSet, project_tensor, support_tensor, yield_set_of
 from ._bed cimport (
-    EAST, NORTH, SOUTH, WEST, Dams, barrier_closed, bed_dot, bed_frame, bed_norm, closed_dam_normals, dams_of,
-    off_normal,
+    EAST, NORTH, SOUTH, WEST, Dams, barrier_closed, bed_dot, bed_frame, bed_norm, cone_projection, dams_of,
+    wall_normals,
 )
 
 from .codes import (
@@ -290,38 +290,6 @@ cdef inline void _traction(const Solve* s, bint xf, Py_ssize_t k, Py_ssize_t r, 
         _face(s, xf, TT_Y, r, c)[0] = cx2
 
 
-cdef inline bint _outside(double ux, double uy, const double* nx, const double* ny, int k, double tol) noexcept nogil:
-    """Whether (ux, uy) points along one of the k normals by more than ``tol``."""
-    cdef int j
-    for j in range(k):
-        if ux * nx[j] + uy * ny[j] > tol:
-            return True
-    return False
-
-
-cdef inline (double, double) _cone_projection(double ux, double uy, const double* nx, const double* ny, int k,
-                                              double bx, double by) noexcept nogil:
-    """The nearest velocity (bed metric) to (ux, uy) that points along none of the k unit normals.
-
-    The set is a cone with its apex at rest, so the nearest point is the
-    velocity itself, its projection onto one of the lines ``u . n = 0``
-    (along ``G^-1 n``), or rest.
-    """
-    cdef double tol = 1e-12 * (fabs(ux) + fabs(uy))
-    cdef double best, d, cx, cy, ox = 0.0, oy = 0.0
-    cdef int j
-    if not _outside(ux, uy, nx, ny, k, tol):
-        return ux, uy
-    best = _norm2(ux, uy, bx, by)
-    for j in range(k):
-        cx, cy = off_normal(ux, uy, nx[j], ny[j], bx, by)
-        if not _outside(cx, cy, nx, ny, k, tol):
-            d = _norm2(ux - cx, uy - cy, bx, by)
-            if d < best:
-                best, ox, oy = d, cx, cy
-    return ox, oy
-
-
 cdef inline (double, double) _wall_projection(const Solve* s, Py_ssize_t r, Py_ssize_t c, double ux,
                                               double uy) noexcept nogil:
     """The nearest velocity (bed metric) of a cell that enters none of its closed neighbours and closed barriers."""
@@ -333,17 +301,9 @@ cdef inline (double, double) _wall_projection(const Solve* s, Py_ssize_t r, Py_s
     cdef double bx = s.T[_BX * s.plane + i], by = s.T[_BY * s.plane + i]
     cdef double nx[8]
     cdef double ny[8]
-    cdef int k = closed_dam_normals(s.dm, i, nx, ny)
+    cdef int k = wall_normals(s.dm, s.status, s.n_cols, i, nx, ny)
     if k > 0:  # a closed dam beside the cell: its walls are the dam's line (with the grid's own, if any)
-        if east:
-            nx[k], ny[k], k = 1.0, 0.0, k + 1
-        if west:
-            nx[k], ny[k], k = -1.0, 0.0, k + 1
-        if north:
-            nx[k], ny[k], k = 0.0, 1.0, k + 1
-        if south:
-            nx[k], ny[k], k = 0.0, -1.0, k + 1
-        return _cone_projection(ux, uy, nx, ny, k, bx, by)
+        return cone_projection(ux, uy, nx, ny, k, bx, by)
     if not (east or west or north or south):
         return ux, uy
     if _admissible(ux, uy, east, west, north, south):
@@ -1121,10 +1081,3 @@ def _family_mask(act, bint xf):
         return on[:, :n_cols - 1] & on[:, 1:] & (free[:, :n_cols - 1] | free[:, 1:])
     return on[:n_rows - 1] & on[1:] & (free[:n_rows - 1] | free[1:])
 
-
-# Python-level access to the cell helpers above, for their unit tests (tests/test_kernels.py).
-def cone_projection(double ux, double uy, const double[::1] nx, const double[::1] ny, double bx, double by):
-    """:func:`_cone_projection` from Python: the nearest velocity (bed metric) along none of the normals (nx, ny)."""
-    if nx.shape[0] != ny.shape[0]:
-        raise ValueError("nx and ny must have the same length")
-    return _cone_projection(ux, uy, &nx[0], &ny[0], nx.shape[0], bx, by)

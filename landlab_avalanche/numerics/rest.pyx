@@ -10,8 +10,8 @@ from libc.stdint cimport int8_t, int64_t
 from ..physics._friction cimport basal_law
 from .._compare cimport larger, smaller
 from ._bed cimport (
-    EAST, NORTH, SOUTH, WEST, Dams, across_dam, barrier_closed, bed_dot, bed_norm, bed_pull, closed_dam_normals, dams_of,
-    neighbour, off_dams, pressure_xy,
+    EAST, NORTH, SOUTH, WEST, Dams, across_dam, barrier_closed, bed_dot, bed_norm, bed_pull, cone_projection, dams_of,
+    neighbour, pressure_xy, wall_normals,
 )
 
 from .codes import (
@@ -44,15 +44,18 @@ cdef inline double _held_norm(double fx, double fy, double bx, double by, bint e
     """Bed-metric magnitude of a force on a cell at rest once the walls beside it have taken their part.
 
     The grid's walls (east, west, north, south) take the force's component
-    along their axis; closed dams, the component along the dam's normal
-    (the n_dams normals nx, ny of ``_bed.closed_dam_normals``).
+    along their axis (``_bed.wall_reaction``); where a closed dam is beside
+    the cell, its walls together (the n_dams normals nx, ny of
+    ``_bed.wall_normals``, the grid's among them) take the nearest force in
+    the bed metric that pushes into none of them (``_bed.cone_projection``).
     """
+    if n_dams > 0:
+        fx, fy = cone_projection(fx, fy, nx, ny, n_dams, bx, by)
+        return bed_norm(fx, fy, bx, by)
     if (fx > 0.0 and east) or (fx < 0.0 and west):
         fx = 0.0
     if (fy > 0.0 and north) or (fy < 0.0 and south):
         fy = 0.0
-    if n_dams > 0:
-        fx, fy = off_dams(fx, fy, nx, ny, n_dams, bx, by)
     return bed_norm(fx, fy, bx, by)
 
 
@@ -134,9 +137,9 @@ cdef inline double _resting_drive(const double[:, :, ::1] U, const double[:, :, 
     cdef bint w_n = g_n or barrier_closed(dm, i, NORTH), w_s = g_s or barrier_closed(dm, i, SOUTH)
     cdef bint crest_x, crest_y
     cdef double sx0, sx1, sy0, sy1
-    cdef double nx[4]
-    cdef double ny[4]
-    cdef int n_dams = closed_dam_normals(dm, i, nx, ny)
+    cdef double nx[8]
+    cdef double ny[8]
+    cdef int n_dams = wall_normals(dm, st, n_cols, i, nx, ny)
     # at a wall the surface continues its slope from the inside (as in ``advection._difference``)
     if w_e and not w_w:
         east = -west

@@ -11,7 +11,7 @@ from cython.parallel cimport prange
 from libc.stdint cimport int8_t, int64_t
 
 from ..physics._friction cimport basal_law, reduced_speed
-from ._bed cimport Dams, barrier_reaction, bed_norm, bed_pull, dams_of, wall_reaction
+from ._bed cimport Dams, barrier_reaction, bed_norm, bed_pull, dams_of
 
 from .codes import B_X, B_Y, CORE, COS_BETA, MASS, MOMENTUM_X, MOMENTUM_Y, MOVING, REST
 
@@ -36,9 +36,8 @@ cdef inline void _source_cell(double[:, :, ::1] U, const double[:, :, ::1] T, co
         U[_MY, r, c] = 0.0
         return
     pull = dt * bed_pull(big_h, g, cos_b)
-    qx, qy = wall_reaction(U[_MX, r, c] + pull * T[_BX, r, c], U[_MY, r, c] + pull * T[_BY, r, c], &status[0, 0],
-                           status.shape[1], r * status.shape[1] + c)
-    qx, qy = barrier_reaction(qx, qy, dm, r * status.shape[1] + c, T[_BX, r, c], T[_BY, r, c])
+    qx, qy = barrier_reaction(U[_MX, r, c] + pull * T[_BX, r, c], U[_MY, r, c] + pull * T[_BY, r, c], dm,
+                              &status[0, 0], status.shape[1], r * status.shape[1] + c, T[_BX, r, c], T[_BY, r, c])
     q = bed_norm(qx, qy, T[_BX, r, c], T[_BY, r, c])
     ux = qx / big_h
     uy = qy / big_h
