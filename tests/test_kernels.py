@@ -1110,12 +1110,14 @@ def test_barrier_reaction_does_nothing_without_closed_faces():
     assert changed > 20
 
 
-def _over_crest_reference(dams, H, pn, axis, r, c, un_l, ut_l, un_r, ut_r):
+def _over_crest_reference(dams, H, pn, pt, pnt, axis, r, c, un_l, ut_l, un_r, ut_r):
     """NumPy: the central-upwind mass flux (``_kp_flux``) of the layers above the crest along the dam's normal nu.
 
     The layers are ``min(max(H - sill, 0), H)`` on each side of the face (``_bed.above_crest``), their
-    velocities along nu ``u . nu``, their wave speeds ``sqrt(2 p_nn a)``; a dry side takes the other's
-    velocity (it bounds no speed).  The flux is the line's, times nu's component along the face's normal.
+    velocities along nu ``u . nu``, their wave speeds ``sqrt(2 p_nu a)`` with the pressure coefficient
+    along nu, ``nu^T p nu`` (p the cell's 2 x 2 tensor of ``pn`` along the face's normal, ``pt`` along
+    the face and ``pnt``); a dry side takes the other's velocity (it bounds no speed).  The flux is the
+    line's, times nu's component along the face's normal.
     """
     _, sill, normal = dams
     rb, cb = (r, c + 1) if axis == 0 else (r + 1, c)
@@ -1130,8 +1132,13 @@ def _over_crest_reference(dams, H, pn, axis, r, c, un_l, ut_l, un_r, ut_r):
         w_l = w_r
     if a_r <= 0.0:
         w_r = w_l
-    left = (a_l, w_l, 0.0, 0.0, np.sqrt(2.0 * pn[r, c] * a_l))
-    right = (a_r, w_r, 0.0, 0.0, np.sqrt(2.0 * pn[rb, cb] * a_r))
+    nu = np.array([nu_n, nu_t])
+
+    def p_nu(i, j):
+        return nu @ np.array([[pn[i, j], pnt[i, j]], [pnt[i, j], pt[i, j]]]) @ nu
+
+    left = (a_l, w_l, 0.0, 0.0, np.sqrt(2.0 * p_nu(r, c) * a_l))
+    right = (a_r, w_r, 0.0, 0.0, np.sqrt(2.0 * p_nu(rb, cb) * a_r))
     return _kp_flux(left, right)[0] * nu_n
 
 
@@ -1157,11 +1164,12 @@ def test_over_crest_is_the_central_upwind_flux_of_the_layers_above_the_crest():
     kinds, passed = {"both": 0, "one": 0, "none": 0}, 0
     for _ in range(40):
         H = rng.uniform(0.0, 2.5, shape) * (rng.random(shape) > 0.15)
-        pn = rng.uniform(2.0, 5.0, shape)
+        pn, pt = rng.uniform(2.0, 5.0, (2, *shape))
+        pnt = rng.uniform(-0.9, 0.9, shape) * np.sqrt(pn * pt)  # a positive definite tensor
         for axis, r, c in faces:
             un_l, ut_l, un_r, ut_r = rng.normal(0.0, 2.0, 4)
-            got = advection.over_crest(dams, H, pn, axis, r, c, un_l, ut_l, un_r, ut_r)
-            ref = _over_crest_reference(dams, H, pn, axis, r, c, un_l, ut_l, un_r, ut_r)
+            got = advection.over_crest(dams, H, pn, pt, pnt, axis, r, c, un_l, ut_l, un_r, ut_r)
+            ref = _over_crest_reference(dams, H, pn, pt, pnt, axis, r, c, un_l, ut_l, un_r, ut_r)
             assert got == pytest.approx(ref, rel=1e-12, abs=1e-14)
             rb, cb = (r, c + 1) if axis == 0 else (r + 1, c)
             above = int(H[r, c] > dams[1][axis, r, c]) + int(H[rb, cb] > dams[1][axis + 2, rb, cb])
@@ -1200,37 +1208,40 @@ def test_over_crest_zero_below_the_crest_along_the_dam_and_odd_under_mirroring()
     shape = (10, 10)
     dams, fx, fy = _dam_line(STRAIGHT, shape, 0.0, crest=1.0)  # flat bed: every sill is 1
     _, sill, normal = dams
-    pn = rng.uniform(2.0, 5.0, shape)
+    pn, pt = rng.uniform(2.0, 5.0, (2, *shape))
+    pnt = rng.uniform(-0.9, 0.9, shape) * np.sqrt(pn * pt)
     faces = _dam_faces(fx, fy)
     for axis, r, c in faces:
         nu_n, nu_t = normal[2 * axis, r, c], normal[2 * axis + 1, r, c]
         below = rng.uniform(0.0, 1.0, shape)
         below[0, 0] = 1.0  # at the sill is below it
         for un_l, ut_l, un_r, ut_r in rng.normal(0.0, 3.0, (5, 4)):
-            assert advection.over_crest(dams, below, pn, axis, r, c, un_l, ut_l, un_r, ut_r) == 0.0
+            assert advection.over_crest(dams, below, pn, pt, pnt, axis, r, c, un_l, ut_l, un_r, ut_r) == 0.0
         level = np.full(shape, 1.4)
         along = (-nu_t, nu_n)  # u . nu = 0 exactly
-        assert advection.over_crest(dams, level, pn, axis, r, c, *along, *along) == 0.0
+        assert advection.over_crest(dams, level, pn, pt, pnt, axis, r, c, *along, *along) == 0.0
         rb, cb = (r, c + 1) if axis == 0 else (r + 1, c)
         spill = np.full(shape, 0.3)
         spill[r, c] = 1.6
-        assert advection.over_crest(dams, spill, pn, axis, r, c, 0.0, 0.0, 0.0, 0.0) > 0.0
+        assert advection.over_crest(dams, spill, pn, pt, pnt, axis, r, c, 0.0, 0.0, 0.0, 0.0) > 0.0
         spill[r, c], spill[rb, cb] = 0.0, 1.6
-        assert advection.over_crest(dams, spill, pn, axis, r, c, 0.0, 0.0, 0.0, 0.0) < 0.0
+        assert advection.over_crest(dams, spill, pn, pt, pnt, axis, r, c, 0.0, 0.0, 0.0, 0.0) < 0.0
     mirrored = _mirror_dams_x(dams)
     n_cols = shape[1]
     for _ in range(20):
         H = rng.uniform(0.0, 2.0, shape) * (rng.random(shape) > 0.15)
         H_m = _c(H[:, ::-1])
-        pn_m = _c(pn[:, ::-1])
+        pn_m, pt_m, pnt_m = _c(pn[:, ::-1]), _c(pt[:, ::-1]), _c(-pnt[:, ::-1])  # p_XY is odd in X
         for axis, r, c in faces:
             un_l, ut_l, un_r, ut_r = rng.normal(0.0, 2.0, 4)
-            got = advection.over_crest(dams, H, pn, axis, r, c, un_l, ut_l, un_r, ut_r)
+            got = advection.over_crest(dams, H, pn, pt, pnt, axis, r, c, un_l, ut_l, un_r, ut_r)
             if axis == 0:  # the face between columns n - 2 - c and n - 1 - c, its sides swapped
-                image = advection.over_crest(mirrored, H_m, pn_m, 0, r, n_cols - 2 - c, -un_r, ut_r, -un_l, ut_l)
+                image = advection.over_crest(mirrored, H_m, pn_m, pt_m, pnt_m, 0, r, n_cols - 2 - c, -un_r, ut_r,
+                                             -un_l, ut_l)
                 assert image == -got
             else:
-                image = advection.over_crest(mirrored, H_m, pn_m, 1, r, n_cols - 1 - c, un_l, -ut_l, un_r, -ut_r)
+                image = advection.over_crest(mirrored, H_m, pn_m, pt_m, pnt_m, 1, r, n_cols - 1 - c, un_l, -ut_l,
+                                             un_r, -ut_r)
                 assert image == got
     assert np.array_equal(_mirror_dams_x(mirrored)[0], dams[0])
 

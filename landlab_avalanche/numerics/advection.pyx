@@ -132,15 +132,19 @@ cdef inline quad _riemann(int8_t s_l, int8_t s_r, int8_t m_l, int8_t m_r, double
     return f_h, f_n, f_t, f_z
 
 
-cdef inline double _over_crest(const Dams* dm, const double* h_, const double* pn_, Py_ssize_t plane, int axis,
-                              Py_ssize_t i_0, Py_ssize_t i_b, double un_l, double ut_l, double un_r,
-                              double ut_r) noexcept nogil:
+cdef inline double _over_crest(const Dams* dm, const double* h_, const double* pn_, const double* pt_, double pnt_l,
+                              double pnt_r, Py_ssize_t plane, int axis, Py_ssize_t i_0, Py_ssize_t i_b, double un_l,
+                              double ut_l, double un_r, double ut_r) noexcept nogil:
     """The mass flux over the crest of an open dam face (per unit face length, m2/s), from cell i_0 to i_b.
 
     The layers above the crest on the two sides (``_bed.above_crest``) meet
     in a Riemann problem along the *dam's* normal (``Dams.normal``), solved
     with the central-upwind flux: the layers' velocities there, their own
-    wave speeds ``sqrt(2 p_nn h)``.  The flux is that of a weir: a layer at
+    wave speeds ``sqrt(2 p_nu h)`` with the pressure coefficient along the
+    dam's normal nu, ``p_nu = nu_n^2 p_nn + 2 nu_n nu_t p_nt + nu_t^2 p_tt``
+    (``pn_``, ``pt_``: the cells' coefficients along the face's normal and
+    along the face; ``pnt_l``, ``pnt_r``: the two cells' p_XY, ``_bed.pressure_xy``).
+    The flux is that of a weir: a layer at
     rest above the crest spills over it at a rate set by its head, whatever
     the width of the cells and whether friction holds the column below it,
     and the flow along the dam crosses none.  Each face passes the line's
@@ -152,14 +156,15 @@ cdef inline double _over_crest(const Dams* dm, const double* h_, const double* p
     cdef int side = EAST if axis == 0 else NORTH
     cdef double a_l = above_crest(dm, h_, i_0, side), a_r = above_crest(dm, h_, i_b, side + 2)
     cdef double w_l = un_l * nu_n + ut_l * nu_t, w_r = un_r * nu_n + ut_r * nu_t
-    cdef double q = 0.0
+    cdef double q = 0.0, p_l, p_r
     if a_l > 0.0 or a_r > 0.0:
         if a_l <= 0.0:  # a dry side does not bound the speeds
             w_l = w_r
         elif a_r <= 0.0:
             w_r = w_l
-        q = central_upwind(a_l, w_l, 0.0, 0.0, sqrt(2.0 * pn_[i_0] * a_l),
-                           a_r, w_r, 0.0, 0.0, sqrt(2.0 * pn_[i_b] * a_r))[0]
+        p_l = nu_n * nu_n * pn_[i_0] + 2.0 * nu_n * nu_t * pnt_l + nu_t * nu_t * pt_[i_0]
+        p_r = nu_n * nu_n * pn_[i_b] + 2.0 * nu_n * nu_t * pnt_r + nu_t * nu_t * pt_[i_b]
+        q = central_upwind(a_l, w_l, 0.0, 0.0, sqrt(2.0 * p_l * a_l), a_r, w_r, 0.0, 0.0, sqrt(2.0 * p_r * a_r))[0]
     return q * nu_n
 
 
@@ -271,7 +276,8 @@ cdef inline void _face(const double* U, const double* T, const int8_t* status, c
             return
         un_l, ut_l, uz_l = _velocity(h_[i_0], qn_[i_0], qt_[i_0], bn_[i_0], bt_[i_0])
         un_r, ut_r, uz_r = _velocity(h_[i_b], qn_[i_b], qt_[i_b], bn_[i_b], bt_[i_b])
-        h = _over_crest(dm, h_, pn_, plane, axis, i_0, i_b, un_l, ut_l, un_r, ut_r)
+        h = _over_crest(dm, h_, pn_, T + (_PYY if axis == 0 else _PXX) * plane, _pxy(T, plane, n_cols, r, c),
+                        _pxy(T, plane, n_cols, rb, cb), plane, axis, i_0, i_b, un_l, ut_l, un_r, ut_r)
         if h < 0.0:  # what passes carries the velocity of the side it leaves
             un_l, ut_l, uz_l = un_r, ut_r, uz_r
         F[i_f] = h
@@ -780,16 +786,17 @@ def barrier_reaction_of(double qx, double qy, tuple dams, const int8_t[:, ::1] s
     return barrier_reaction(qx, qy, dm, &status[0, 0], status.shape[1], r * status.shape[1] + c, bx, by)
 
 
-def over_crest(tuple dams, const double[:, ::1] H, const double[:, ::1] pn, int axis, Py_ssize_t r, Py_ssize_t c,
-               double un_l, double ut_l, double un_r, double ut_r):
+def over_crest(tuple dams, const double[:, ::1] H, const double[:, ::1] pn, const double[:, ::1] pt,
+               const double[:, ::1] pnt, int axis, Py_ssize_t r, Py_ssize_t c, double un_l, double ut_l, double un_r,
+               double ut_r):
     """:func:`_over_crest` from Python: the mass flux over the dam face east (``axis`` 0) or north (1) of (r, c)."""
     cdef Dams dams_
     cdef const Dams* dm = dams_of(dams, &dams_)
-    cdef Py_ssize_t n_cols = H.shape[1], i_0 = r * n_cols + c
+    cdef Py_ssize_t n_cols = H.shape[1], i_0 = r * n_cols + c, i_b = i_0 + (1 if axis == 0 else n_cols)
     if dm == NULL:
         raise ValueError("over_crest needs dams")
-    return _over_crest(dm, &H[0, 0], &pn[0, 0], H.shape[0] * n_cols, axis, i_0, i_0 + (1 if axis == 0 else n_cols),
-                       un_l, ut_l, un_r, ut_r)
+    return _over_crest(dm, &H[0, 0], &pn[0, 0], &pt[0, 0], (&pnt[0, 0])[i_0], (&pnt[0, 0])[i_b], H.shape[0] * n_cols,
+                       axis, i_0, i_b, un_l, ut_l, un_r, ut_r)
 
 
 def turned_at_step(tuple dams, const double[:, ::1] H, const double[:, ::1] QN, const double[:, ::1] QT,
