@@ -219,7 +219,7 @@ def test_a_layer_above_the_crest_spills_alike_at_any_cell_size():
     assert spilled.max() - spilled.min() <= 0.1 * spilled.mean()
 
 
-def _deflector(angle, mirrored=False, dx=1.0, crest=4.0, length=200.0):
+def _deflector(angle, mirrored=False, dx=1.0, crest=4.0, length=200.0, law=None):
     """A block down a 31 degree slope onto flat ground, turned by a wall at 37 degrees to the contours.
 
     The grid lies at ``angle`` to the fall line; ``mirrored``: the terrain, block and wall mirrored across the
@@ -234,7 +234,7 @@ def _deflector(angle, mirrored=False, dx=1.0, crest=4.0, length=200.0):
     h = grid.add_zeros("avalanche__flow_depth", at="node")
     block = (s > -50) & (s < -38) & (np.abs(t + 10) < 8) & (grid.status_at_node == 0)
     h[block] = 288.0 / (np.count_nonzero(block) * dx * dx)  # the same volume whatever the grid
-    flow = AvalancheFlow(grid, basal_friction_angle=20.0)
+    flow = AvalancheFlow(grid, basal_friction_angle=20.0, **(law or {}))
     if crest is not None:
         ends = np.array([[-35.0, -30.0], [-5.0, 10.0]])
         flow.add_dam(in_map(ends * [1.0, -1.0] if mirrored else ends), crest_height=crest)
@@ -280,6 +280,18 @@ def test_a_flow_slides_along_an_oblique_wall_alike_at_any_angle_to_the_grid():
     assert np.all(centres[:, 0] < free_s - 15.0)  # and stopped short of where it ran free
     assert np.ptp(centres[:, 0]) < 3.5 and np.ptp(centres[:, 1]) < 3.5
     assert np.all(runs[:, 2] <= 1e-9)  # and no energy made, in the slow creep along the wall either
+
+
+@pytest.mark.slow
+@pytest.mark.xfail(strict=True, raises=AssertionError, reason="measured: with K = 1 (hydrostatic) the deposit's "
+                   "centre spreads over 8.2 m along the fall line and 8.9 m across it over the six angles (free flow: "
+                   "0.3 m and 0.2 m): the steps' turned flux carries more than the line would without the yield "
+                   "set's stress to even it out; without it the spread is 3.3 m and 5.3 m, but the yield set's is "
+                   "then 6.6 m and 6.9 m and its energy rises")
+def test_a_flow_slides_along_an_oblique_wall_alike_at_any_angle_with_k_equal_one():
+    runs = np.array([_deflector(angle, mirrored, law={"earth_pressure": "hydrostatic"})
+                     for angle in (0.0, 30.0, 45.0) for mirrored in (False, True)])
+    assert np.ptp(runs[:, 0]) < 3.5 and np.ptp(runs[:, 1]) < 3.5
 
 
 def _channel_overtopping(dx, crest=1.0):
