@@ -60,7 +60,7 @@ def test_the_yield_set_runout_settles_with_the_cells(runouts):
     assert runouts[-1] < 0.4 * k_one  # the active stress, not K = 1's
 
 
-@pytest.mark.xfail(strict=True, reason="issue 20 criterion not met: the change from 40 to 80 cells is 8.2 % "
+@pytest.mark.xfail(strict=True, reason="issue 20 criterion not met: the change from 40 to 80 cells is 8.1 % "
                    "(0.049, as large in absolute terms as K = 1's 0.050); the front converges at first order")
 def test_the_runout_changes_less_than_three_percent_from_40_to_80_cells(runouts):
     changes = np.diff(runouts)

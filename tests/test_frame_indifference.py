@@ -143,7 +143,7 @@ def test_thirty_and_sixty_degrees_are_mirror_images(law):
 @pytest.mark.parametrize("law, bound", [("capped", 0.038), ("savage_hutter", 0.036), ("yield_criterion", 0.004)])
 def test_rotation_difference_reached(law, bound):
     # what the scheme reaches at 2 m cells (a regression bound): the capped yield criterion 3.66 %,
-    # Savage-Hutter 3.4 %, the implicit yield set 0.29 % (45 deg, across; along 0.01 %), against
+    # Savage-Hutter 3.4 %, the implicit yield set 0.30 % (45 deg, across; along 0.01 %), against
     # 0.18-0.21 % at K = 1
     for theta in (30.0, 45.0, 60.0):
         assert _difference(law, theta) <= bound
@@ -157,12 +157,12 @@ def _within_twice_k_equal_one(law, ds):
 
 @pytest.mark.parametrize("ds", [
     2.0,
-    # measured at 1 m: 0.093 % across at 45 deg against twice K = 1's 0.047 % (0.094 %: met by a hair; 0.095 %
+    # measured at 1 m: 0.092 % across at 45 deg against twice K = 1's 0.047 % (0.094 %: met by a hair; 0.095 %
     # with the time step of the largest K, which the implicit solve no longer takes)
     pytest.param(1.0, marks=pytest.mark.slow),
 ])
 def test_rotation_difference_of_the_yield_set_within_twice_that_of_k_equal_one(ds):
-    # the law solved on its yield set turns with the plane: measured at 45 deg 0.01 % along and 0.29 % across
+    # the law solved on its yield set turns with the plane: measured at 45 deg 0.01 % along and 0.30 % across
     # at 2 m (K = 1: 0.21 % and 0.18 %), 0.03 % and 0.10 % at 1 m (K = 1: 0.03 % and 0.05 %).  (Before the
     # rest test took the inverse metric's cross term p_XY, it held the cap's upslope margin longer when the
     # fall line was oblique to the grid: 1.2 % along at 2 m, 1.0 % at 1 m.)

@@ -117,9 +117,10 @@ def test_the_bend_hump_with_k_1_is_the_only_one():
 @pytest.mark.slow
 def test_cap_through_a_bend_stops_on_fine_cells():
     # the default law on 1 m cells: a true stop and a single-humped deposit.  During the run the
-    # smooth bend hump (see test_the_bend_hump_with_k_1_is_the_converged_one) reaches 1.12 % of the
-    # deposit height here, so the 1 % criterion on every profile is asserted on fine cells at
-    # delta = 28 deg, where it does not form
+    # smooth bend hump (see test_the_bend_hump_with_k_1_is_the_converged_one) reached 1.12 % of the
+    # deposit height here (0.54 % since held cells give no mass up the head through the viscosity,
+    # 22611a7), so the 1 % criterion on every profile is asserted on fine cells at delta = 28 deg,
+    # where it does not form
     assert _run_cap("yield_criterion", 1.0)["final"] <= 0.01
 
 

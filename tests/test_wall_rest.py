@@ -154,8 +154,8 @@ def test_every_friction_law_rests_against_a_wall(law, thin_layer):
     pytest.param("capped", marks=pytest.mark.xfail(
         strict=True, raises=AssertionError,
         reason="measured: since the rest test takes the inverse metric's cross term p_XY (the bed falls at 29 deg "
-        "to the grid), 4-7 cells of films a hair above thin_layer beside the deposit still creep at 0.05-0.14 m/s "
-        "at 300-400 s: the margin cells next to them move by the local test, are held at zero speed by the "
+        "to the grid), 1-4 cells of films a hair above thin_layer beside the deposit still creep at 0.01-0.04 m/s "
+        "after 300 s (the run stops at 360 s): the margin cells next to them move by the local test, are held at zero speed by the "
         "capped exchange's shear, and refill them through the flux's diffusion; the implicit solve and K = 1 stop within the bound")),
 ])
 def test_mass_in_a_closed_tilted_box_stops_in_its_corner(earth_pressure):
@@ -196,7 +196,7 @@ def test_basin_with_walls_steeper_than_delta_holds_its_deposit(law):
     raises=AssertionError,
     reason="measured: after 300 s films on the 30 deg slope above the deposit still run down (up to 5.6 m/s "
     "at thin_layer 1e-6) and deposit cells in the pockets of the ragged margin (walls on two sides) creep "
-    "out along the wall at 0.06 m/s; with thin_layer 0.01 m it stops at 231 s (issue 11 open)",
+    "out along the wall at 0.06 m/s; with thin_layer 0.01 m it stops at 672 s (issue 11 open)",
 )
 def test_flow_against_a_closed_nodata_margin_stops(tmp_path):
     """A DEM as users bring it: 5 m cells, an irregular nodata margin kept as a wall, a 30 deg slope into it."""
