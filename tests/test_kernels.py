@@ -11,7 +11,7 @@ read the neighbours of core cells without bounds checks).
 import numpy as np
 import pytest
 
-from landlab_avalanche.numerics import advection, plastic, rest, sources, state, wet_region
+from landlab_avalanche.numerics import advection, rest, sources, state, wet_region
 from landlab_avalanche.numerics.codes import WET_HALO
 from landlab_avalanche.numerics.fluxes import central_upwind_flux
 
@@ -79,14 +79,14 @@ def _random_case(rng, n_rows=6, n_cols=7, edge=CLOSED, walls=2, dry=0.3):
     return dict(H=H, QX=QX, QY=QY, PXX=PXX, PYY=PYY, b_x=b_x, b_y=b_y, status=status, moving=moving)
 
 
-def _face_fluxes(case):
+def _face_fluxes(case, dx=1.0, dy=1.0):
     n_rows, n_cols = case["H"].shape
     FX, FY = _fluxes(n_rows, n_cols)
     FX[:] = np.nan  # every face must be written
     FY[:] = np.nan
     U, _, _, _ = _U(case["H"], case["QX"], case["QY"])
     T = _T(case["b_x"], case["b_y"], PXX=case["PXX"], PYY=case["PYY"])
-    advection.face_fluxes(U, T, case["status"], case["moving"], FX, FY, 1.0, 1.0, _box(n_rows, n_cols),
+    advection.face_fluxes(U, T, case["status"], case["moving"], FX, FY, dx, dy, _box(n_rows, n_cols),
                           _spans(_box(n_rows, n_cols), n_rows))
     return FX, FY
 
@@ -247,12 +247,7 @@ def _held_pair(h_a, h_b, slope, q_b=0.0, d=2.0):
     case["H"][1, 1:3] = h_a, h_b
     case["QX"][1, 2] = q_b
     case["PXX"], case["PYY"] = _pressure(case["b_x"], case["b_y"])
-    n_rows, n_cols = 3, 4
-    FX, FY = _fluxes(n_rows, n_cols)
-    U, _, _, _ = _U(case["H"], case["QX"], case["QY"])
-    T = _T(case["b_x"], case["b_y"], PXX=case["PXX"], PYY=case["PYY"])
-    advection.face_fluxes(U, T, case["status"], case["moving"], FX, FY, d, d, _box(n_rows, n_cols),
-                          _spans(_box(n_rows, n_cols), n_rows))
+    FX, _ = _face_fluxes(case, d, d)
     p = case["PXX"][1, 1]
     c_a, c_b = np.sqrt(2.0 * p * h_a), np.sqrt(2.0 * p * h_b)
     u_b = q_b / h_b

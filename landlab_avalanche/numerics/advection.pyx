@@ -242,6 +242,7 @@ cdef inline void _face(const double* U, const double* T, const int8_t* status, c
     cdef const double* bn_ = T + (_BX if axis == 0 else _BY) * plane
     cdef const double* bt_ = T + (_BY if axis == 0 else _BX) * plane
     cdef const double* pn_ = T + (_PXX if axis == 0 else _PYY) * plane
+    cdef const double* pt_ = T + (_PYY if axis == 0 else _PXX) * plane
     cdef const double* cos_ = T + _COS * plane
     cdef Py_ssize_t dr = 0 if axis == 0 else 1, dc = 1 if axis == 0 else 0
     cdef Py_ssize_t rb = r + dr, cb = c + dc, rm, rp, cm, cp, i_m, i_0, i_b, i_p, i_f
@@ -276,8 +277,8 @@ cdef inline void _face(const double* U, const double* T, const int8_t* status, c
             return
         un_l, ut_l, uz_l = _velocity(h_[i_0], qn_[i_0], qt_[i_0], bn_[i_0], bt_[i_0])
         un_r, ut_r, uz_r = _velocity(h_[i_b], qn_[i_b], qt_[i_b], bn_[i_b], bt_[i_b])
-        h = _over_crest(dm, h_, pn_, T + (_PYY if axis == 0 else _PXX) * plane, _pxy(T, plane, n_cols, r, c),
-                        _pxy(T, plane, n_cols, rb, cb), plane, axis, i_0, i_b, un_l, ut_l, un_r, ut_r)
+        h = _over_crest(dm, h_, pn_, pt_, _pxy(T, plane, n_cols, r, c), _pxy(T, plane, n_cols, rb, cb), plane, axis,
+                        i_0, i_b, un_l, ut_l, un_r, ut_r)
         if h < 0.0:  # what passes carries the velocity of the side it leaves
             un_l, ut_l, uz_l = un_r, ut_r, uz_r
         F[i_f] = h

@@ -1080,4 +1080,3 @@ def _family_mask(act, bint xf):
     if xf:
         return on[:, :n_cols - 1] & on[:, 1:] & (free[:, :n_cols - 1] | free[:, 1:])
     return on[:n_rows - 1] & on[1:] & (free[:n_rows - 1] | free[1:])
-
