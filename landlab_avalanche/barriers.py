@@ -98,14 +98,14 @@ class DamMethods:
             raise ValueError(f"crest_height: must be finite and >= 0 m (got {crest_height!r})")
         name = f"dam {len(self._dams) + 1}" if name is None else str(name)
         grid = self._grid
-        fx, fy, nx, ny = faces_crossed(points, self._shape, (grid.dy, grid.dx), (grid.y_of_node[0], grid.x_of_node[0]),
-                                       normals=True)
+        fx, fy, *geometry = faces_crossed(points, self._shape, (grid.dy, grid.dx),
+                                          (grid.y_of_node[0], grid.x_of_node[0]), normals=True, crossings=True)
         on_x, on_y = on_core_faces(fx, fy, self._status == CORE)
         n_faces = int(np.count_nonzero(on_x) + np.count_nonzero(on_y))
         if n_faces == 0:
             raise ValueError(f"xy: the dam {name!r} crosses no face between two core nodes of the grid")
         self._dams.append(Dam(name, points, height, n_faces))
-        self._dam_faces.append((fx, fy, height, nx, ny))
+        self._dam_faces.append((fx, fy, height, *geometry))
         self._place_dams()
         return len(self._dams) - 1
 
@@ -117,8 +117,9 @@ class DamMethods:
     def _place_dams(self):
         """Hand the solver the barriers of the dams on the current DEM and boundaries (none: no barriers)."""
         if not self._dams:
-            self._solver.set_dams(None, None, None, ())
+            self._solver.set_dams(None, None, None, None, ())
             return
         z = self._grid.at_node[TOPOGRAPHY].reshape(self._shape)
-        barrier, sill, normal, faces = barrier_arrays(self._dam_faces, np.asarray(z, dtype=float), self._status == CORE)
-        self._solver.set_dams(barrier, sill, normal, faces)
+        barrier, sill, normal, reach, faces = barrier_arrays(self._dam_faces, np.asarray(z, dtype=float),
+                                                             self._status == CORE)
+        self._solver.set_dams(barrier, sill, normal, reach, faces)

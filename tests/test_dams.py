@@ -251,21 +251,56 @@ def _deflector(angle, mirrored=False, dx=1.0, crest=4.0, length=200.0, law=None)
     return float(np.sum(H * s) / np.sum(H)), float(np.sum(H * t) / np.sum(H)), rise
 
 
+@pytest.mark.parametrize("angle", [0.0, 20.0, 37.0, 45.0, 60.0])
+def test_a_uniform_flow_along_an_oblique_wall_stays_uniform(angle):
+    """A layer sliding steadily along a straight wall stays as it is, whatever the wall's angle to the grid.
+
+    Reference: the exact solution.  On a plane at the friction angle (20
+    degrees) a uniform layer 1 m thick moving at 5 m/s down the fall line
+    beside a wall along the fall line is steady (K = 1: no stress gradient,
+    gravity and friction in balance).  The wall, 0.3 m off the nodes' rows at
+    0 degrees, is a staircase of faces at the other angles.  After 2 s the
+    layer near the wall, away from its ends, is unchanged to 1e-9.  Whole
+    cells beside a staircase held back or hurried on what the line lets
+    pass: with the steps' flux turned instead (the scheme before the faces'
+    open share, ``_bed.face_weight``) H there ranged from 0.29 to 1.40 m at
+    20 to 60 degrees.
+    """
+    grid, s, t, in_map = _turned(angle, 1.0, 120.0)
+    grid.add_field("topographic__elevation", 100.0 - math.tan(math.radians(20.0)) * s, at="node")
+    h = grid.add_zeros("avalanche__flow_depth", at="node")
+    vx = grid.add_zeros("avalanche__x_velocity", at="node")
+    vy = grid.add_zeros("avalanche__y_velocity", at="node")
+    core = grid.status_at_node == 0
+    wall = 0.3
+    layer = (np.abs(s) < 40.0) & (t < wall) & (t > -40.0) & core
+    h[layer] = 1.0
+    vx[layer], vy[layer] = 5.0 * math.cos(math.radians(angle)), 5.0 * math.sin(math.radians(angle))
+    flow = AvalancheFlow(grid, basal_friction_angle=20.0, earth_pressure="hydrostatic")
+    flow.add_dam(in_map([[-55.0, wall], [55.0, wall]]), crest_height=4.0)
+    flow.run_one_step(2.0)
+    near = (np.abs(s) < 10.0) & (t < wall) & (t > -8.0) & core
+    assert np.count_nonzero(near) > 100
+    assert np.max(np.abs(h[near] - 1.0)) < 1e-9
+    assert np.max(np.abs(np.hypot(vx, vy)[near] - 5.0)) < 1e-9
+
+
 def test_a_flow_slides_along_an_oblique_wall_alike_at_any_angle_to_the_grid():
-    """The wall is the line, not its staircase of faces: the flow along it slides on and turns the steps' corners.
+    """The wall is the line, not its staircase of faces: the flow slides along it as along the line.
 
     Reference: the same terrain, block and wall, turned on the grid by 0,
     30 and 45 degrees and mirrored (the wall at 53, 83, 98, -53, -23 and
     -8 degrees to the grid's x axis: its staircase's steps jut into the
     flow along it or fall away from it).  Without the wall the block runs
     straight down the fall line (t = -10 m); the wall turns it across the
-    slope, and the deposit's centre lies within 3.5 m wherever the grid is
-    (measured 2.3 m along the fall line, 2.7 m across it).  Faces that
-    stopped each grid component they were closed to made a rough wall of
-    the staircase, the centres spread over 17 m; with the momentum taken up
-    along the line's normal only, but the steps stopping the mass along
-    the wall, over 6 m; with the steps turned but the horizontal component
-    along the normal taken up (not the bed metric's), over 3.7 m.
+    slope, and the deposit's centre lies within 2.5 m wherever the grid is
+    (measured 1.9 m along the fall line, 1.8 m across it; it shrinks with
+    the cells, ``test_an_oblique_wall_s_grid_dependence_shrinks_with_the_cells``).
+    Faces that stopped each grid component they were closed to made a rough
+    wall of the staircase, the centres spread over 17 m; with the momentum
+    taken up along the line's normal only, but the steps stopping the mass
+    along the wall, over 6 m; with the steps' flux turned along the wall,
+    over 2.3 m and 2.7 m, and as much at 0.5 m cells.
 
     The energy (kinetic and potential) never rises from one second to the
     next.  It rose by up to 4.3e-5 of its first value in the slow creep
@@ -278,20 +313,31 @@ def test_a_flow_slides_along_an_oblique_wall_alike_at_any_angle_to_the_grid():
     centres = runs[:, :2]
     assert np.all(centres[:, 1] > free_t + 20.0)  # turned across the slope
     assert np.all(centres[:, 0] < free_s - 15.0)  # and stopped short of where it ran free
-    assert np.ptp(centres[:, 0]) < 3.5 and np.ptp(centres[:, 1]) < 3.5
+    assert np.ptp(centres[:, 0]) < 2.5 and np.ptp(centres[:, 1]) < 2.5
     assert np.all(runs[:, 2] <= 1e-9)  # and no energy made, in the slow creep along the wall either
 
 
 @pytest.mark.slow
-@pytest.mark.xfail(strict=True, raises=AssertionError, reason="measured: with K = 1 (hydrostatic) the deposit's "
-                   "centre spreads over 8.2 m along the fall line and 8.9 m across it over the six angles (free flow: "
-                   "0.3 m and 0.2 m): the steps' turned flux carries more than the line would without the yield "
-                   "set's stress to even it out; without it the spread is 3.3 m and 5.3 m, but the yield set's is "
-                   "then 6.6 m and 6.9 m and its energy rises")
-def test_a_flow_slides_along_an_oblique_wall_alike_at_any_angle_with_k_equal_one():
-    runs = np.array([_deflector(angle, mirrored, law={"earth_pressure": "hydrostatic"})
-                     for angle in (0.0, 30.0, 45.0) for mirrored in (False, True)])
-    assert np.ptp(runs[:, 0]) < 3.5 and np.ptp(runs[:, 1]) < 3.5
+@pytest.mark.parametrize("law", [None, {"earth_pressure": "hydrostatic"}], ids=["yield_set", "k_equal_one"])
+def test_an_oblique_wall_s_grid_dependence_shrinks_with_the_cells(law):
+    """Halving the cells shrinks how far the deflector's deposit moves with the grid's angle.
+
+    Reference: the deposit's centre over the six angles of
+    ``test_a_flow_slides_along_an_oblique_wall_alike_at_any_angle_to_the_grid``
+    at 1 m and 0.5 m cells: its spread along and across the fall line at
+    0.5 m is below 0.75 of that at 1 m (measured: 1.9 and 1.8 m, then 1.1 and
+    1.1 m with the yield set; 3.5 and 2.4 m, then 2.1 and 1.6 m with K = 1),
+    and the energy never rises.  With the steps' flux turned along the wall
+    instead, the yield set's spread stayed at 2.1 and 2.8 m at 0.5 m, and
+    K = 1 spread over 8.2 and 8.9 m at 1 m.
+    """
+    spreads = []
+    for dx in (1.0, 0.5):
+        runs = np.array([_deflector(angle, mirrored, dx=dx, law=law)
+                         for angle in (0.0, 30.0, 45.0) for mirrored in (False, True)])
+        assert np.all(runs[:, 2] <= 1e-9)
+        spreads.append(np.ptp(runs[:, :2], axis=0))
+    assert np.all(spreads[1] < 0.75 * spreads[0]), spreads
 
 
 def _channel_overtopping(dx, crest=1.0):

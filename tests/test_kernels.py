@@ -944,7 +944,7 @@ def _unit_normals(rng, k):
 
 
 def _dam_line(xy, shape, H, crest=1.5, z=None):
-    """The solver's ``dams`` (barrier bytes, sills, normals) of one dam along ``xy`` on a closed raster of unit spacing.
+    """The solver's ``dams`` (barrier bytes, sills, normals, reach) of one dam along ``xy`` on a closed raster of unit spacing.
 
     Built as ``AvalancheFlow.add_dam`` builds them (``numerics.dams``), the faces then closed or opened for
     the depths H by ``state.close_barriers`` (as at the start of a sub-step).  Also returns the crossed
@@ -954,9 +954,9 @@ def _dam_line(xy, shape, H, crest=1.5, z=None):
 
     status = _status(*shape)
     z = np.zeros(shape) if z is None else z
-    fx, fy, nx, ny = faces_crossed(xy, shape, (1.0, 1.0), normals=True)
-    barrier, sill, normal, faces = barrier_arrays([(fx, fy, crest, nx, ny)], z, status == CORE)
-    dams = (barrier, sill, normal)
+    fx, fy, *geometry = faces_crossed(xy, shape, (1.0, 1.0), normals=True, crossings=True)
+    barrier, sill, normal, reach, faces = barrier_arrays([(fx, fy, crest, *geometry)], z, status == CORE)
+    dams = (barrier, sill, normal, reach)
     U, _, _, _ = _U(np.broadcast_to(H, shape), np.zeros(shape), np.zeros(shape))
     state.close_barriers(U, dams, faces)
     fx, fy = on_core_faces(fx, fy, status == CORE)
@@ -978,7 +978,7 @@ def _closed_normals(dams, fx, fy, H, r, c):
     normal of an X face (planes 0, 1 at its west cell: along X, along Y) and of a Y face (planes 2, 3
     at its south cell: along Y, along X) points east or north, so the west and south faces' are negated.
     """
-    _, sill, normal = dams
+    _, sill, normal, _ = dams
     below = H <= sill  # (4, rows, cols): each side of each cell at or below its sill
     out = []
     if fx[r, c] and below[0, r, c] and below[2, r, c + 1]:
@@ -1114,7 +1114,7 @@ def _over_crest_reference(dams, H, pn, pt, pnt, axis, r, c, un_l, ut_l, un_r, ut
     the face and ``pnt``); a dry side takes the other's velocity (it bounds no speed).  The flux is the
     line's, times nu's component along the face's normal.
     """
-    _, sill, normal = dams
+    _, sill, normal, _ = dams
     rb, cb = (r, c + 1) if axis == 0 else (r + 1, c)
     east, west = (0, 2) if axis == 0 else (1, 3)
     nu_n, nu_t = normal[2 * axis, r, c], normal[2 * axis + 1, r, c]
@@ -1178,7 +1178,7 @@ def test_over_crest_is_the_central_upwind_flux_of_the_layers_above_the_crest():
 
 def _mirror_dams_x(dams):
     """The mirror image X -> -X of the dams: columns reversed, east and west swapped, X components negated."""
-    barrier, sill, normal = dams
+    barrier, sill, normal, reach = dams
     ew = 0b01010101  # the bits of the east and west sides (closed, and dam)
     b = barrier[:, ::-1]
     mirrored = (b & (0xFF ^ ew)) | ((b & 0b00010001) << 2) | ((b & 0b01000100) >> 2)
@@ -1188,7 +1188,7 @@ def _mirror_dams_x(dams):
     n[2:4] = normal[2:4, :, ::-1]
     n[1] *= -1.0  # the X components: along the X faces' tangent, along the Y faces' normal
     n[3] *= -1.0
-    return _c(mirrored.astype(np.uint8)), _c(s), _c(n)
+    return _c(mirrored.astype(np.uint8)), _c(s), _c(n), _c(reach[[2, 1, 0, 3], :, ::-1])
 
 
 def test_over_crest_zero_below_the_crest_along_the_dam_and_odd_under_mirroring():
@@ -1202,7 +1202,7 @@ def test_over_crest_zero_below_the_crest_along_the_dam_and_odd_under_mirroring()
     rng = np.random.default_rng(204)
     shape = (10, 10)
     dams, fx, fy = _dam_line(STRAIGHT, shape, 0.0, crest=1.0)  # flat bed: every sill is 1
-    _, sill, normal = dams
+    _, sill, normal, _ = dams
     pn, pt = rng.uniform(2.0, 5.0, (2, *shape))
     pnt = rng.uniform(-0.9, 0.9, shape) * np.sqrt(pn * pt)
     faces = _dam_faces(fx, fy)
@@ -1241,56 +1241,65 @@ def test_over_crest_zero_below_the_crest_along_the_dam_and_odd_under_mirroring()
     assert np.array_equal(_mirror_dams_x(mirrored)[0], dams[0])
 
 
-def test_turned_at_step_is_the_mass_a_closed_step_stops():
-    """``advection._turned_at_step`` at every cell, both axes and both faces, on a dam partly closed.
+def _crossing(xy, p, q):
+    """NumPy: where the polyline ``xy`` first crosses the segment from p to q, as the fraction of it from p (None: nowhere)."""
+    p, q = np.asarray(p, dtype=float), np.asarray(q, dtype=float)
+    hits = []
+    for a, b in zip(np.asarray(xy[:-1], dtype=float), np.asarray(xy[1:], dtype=float)):
+        m = np.array([q - p, a - b]).T  # p + s (q - p) = a + t (b - a)
+        if abs(np.linalg.det(m)) < 1e-12:
+            continue
+        s_, t_ = np.linalg.solve(m, a - p)
+        if 0.0 <= s_ <= 1.0 and 0.0 <= t_ <= 1.0:
+            hits.append(float(s_))
+    return min(hits) if hits else None
 
-    Reference: the docstring's rule in NumPy.  ``toward H |u_t|`` where the cell is moving, wet, moves
-    along the axis toward the face (``u_n toward > 0``) and, across the other axis, into a face of the dam
-    that is closed (crossed by the line, both sides at or below their sills, as in ``_closed_normals``,
-    from the arrays ``numerics.dams`` builds); 0 otherwise, and 0 without dams.  The random states meet
-    each case on each side: turned, a pushed or resting cell, an open face (the cell or its neighbour above).
+
+@pytest.mark.parametrize("line", [STRAIGHT, BENT], ids=["straight", "bent"])
+def test_face_weight_is_the_least_reach_of_the_closed_dam_faces_across(line):
+    """``_bed.face_weight`` at every face between core cells, beside a dam partly closed.
+
+    Reference: the docstring's rule in NumPy, from the line's geometry.  For each of the face's two cells,
+    its closed dam faces across the other axis (north and south for an X face, east and west for a Y face;
+    closed: crossed by the line, both sides at or below their sills) and, for each, where the line crosses
+    the link from the cell's node to that neighbour (intersected here; the nearest, where the bent line
+    crosses a link twice); the weight is the least such
+    fraction of either cell, 1 where they have none, and 1 without dams.  The random depths leave some
+    crossed faces open (above the crest), which then set no weight.
     """
-    rng = np.random.default_rng(205)
+    rng = np.random.default_rng(207)
     shape = (10, 10)
-    seen = dict(turned=[0] * 4, held=[0] * 4, above_here=[0] * 4, above_there=[0] * 4)  # by side
-    for _ in range(20):
-        H = rng.uniform(0.2, 2.0, shape) * (rng.random(shape) > 0.1)
-        dams, fx, fy = _dam_line([(0.6, 0.3), (8.1, 8.6)], shape, H, crest=1.4)  # near the diagonal: X and Y faces
+    steps = {0: (0, 1), 1: (1, 0), 2: (0, -1), 3: (-1, 0)}  # side: (dr, dc), EAST, NORTH, WEST, SOUTH
+    weighted = 0
+    for _ in range(6):
+        H = rng.uniform(0.2, 2.0, shape)
+        dams, fx, fy = _dam_line(line, shape, H, crest=1.4)
         below = H <= dams[1]
-        moving = rng.choice(np.array([REST, PUSHED, MOVING], dtype=np.int8), shape, p=[0.2, 0.2, 0.6])
-        QX, QY = rng.normal(0.0, 1.0, shape) * H, rng.normal(0.0, 1.0, shape) * H
-        QX[2, :] = 0.0  # no motion along X (u_n = 0 on the X faces), or along Y
-        QY[4, :] = 0.0
-        # on each side of a cell: (a dam there, this side at or below its sill, the other side too)
-        faces = {0: lambda r, c: (fx[r, c], below[0, r, c], below[2, r, c + 1]),
-                 2: lambda r, c: (fx[r, c - 1], below[2, r, c], below[0, r, c - 1]),
-                 1: lambda r, c: (fy[r, c], below[1, r, c], below[3, r + 1, c]),
-                 3: lambda r, c: (fy[r - 1, c], below[3, r, c], below[1, r - 1, c])}
+
+        def closed_reach(r, c, side):
+            dr, dc = steps[side]
+            rb, cb = r + dr, c + dc
+            if not (0 < rb < shape[0] - 1 and 0 < cb < shape[1] - 1):
+                return None
+            crossed = fx[r, min(c, cb)] if dr == 0 else fy[min(r, rb), c]
+            if not (crossed and below[side, r, c] and below[(side + 2) % 4, rb, cb]):
+                return None
+            return _crossing(line, (c, r), (cb, rb))  # map (x, y) of unit spacing: column, row
+
         for axis in (0, 1):
-            QN, QT = (QX, QY) if axis == 0 else (QY, QX)
-            for r in range(1, shape[0] - 1):
-                for c in range(1, shape[1] - 1):
-                    for toward in (1.0, -1.0):
-                        got = advection.turned_at_step(dams, H, QN, QT, moving, r, c, axis, toward)
-                        ref = 0.0
-                        if H[r, c] > 0.0:
-                            un, ut = QN[r, c] / H[r, c], QT[r, c] / H[r, c]
-                            side = (1 if ut > 0.0 else 3) if axis == 0 else (0 if ut > 0.0 else 2)
-                            dam, here, there = faces[side](r, c)
-                            if un * toward > 0.0 and ut != 0.0 and dam:
-                                if moving[r, c] != MOVING:
-                                    seen["held"][side] += here and there
-                                elif here and there:
-                                    ref = toward * H[r, c] * abs(ut)
-                                    seen["turned"][side] += 1
-                                elif here:  # open: the neighbour above its sill
-                                    seen["above_there"][side] += 1
-                                else:
-                                    seen["above_here"][side] += 1
-                        assert got == ref, (axis, r, c, toward)
-                        assert got == 0.0 or got == pytest.approx(toward * abs(QT[r, c]), rel=1e-14)
-                        assert advection.turned_at_step(None, H, QN, QT, moving, r, c, axis, toward) == 0.0
-    assert min(min(counts) for counts in seen.values()) >= 3, seen
+            across = (1, 3) if axis == 0 else (0, 2)
+            for r in range(1, shape[0] - 1 - axis):
+                for c in range(1, shape[1] - 1 - (1 - axis)):
+                    rb, cb = (r, c + 1) if axis == 0 else (r + 1, c)
+                    reaches = [closed_reach(rr, cc, side) for rr, cc in ((r, c), (rb, cb)) for side in across]
+                    reaches = [x for x in reaches if x is not None]
+                    ref = min(reaches + [1.0])
+                    got = advection.face_weight_of(dams, r, c, rb, cb, axis)
+                    assert got == pytest.approx(ref, abs=1e-12), (axis, r, c)
+                    assert advection.face_weight_of(dams, rb, cb, r, c, axis) == got  # the face's, either way
+                    assert advection.face_weight_of(None, r, c, rb, cb, axis) == 1.0
+                    weighted += ref < 1.0
+    assert weighted >= 20
 
 
 def _cone_reference(u, nx, ny, b):

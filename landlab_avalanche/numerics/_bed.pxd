@@ -121,6 +121,8 @@ cdef struct Dams:
     const double* sill         # (4, rows, cols): the H a cell needs on each side before it spills over the crest
     const double* normal       # (4, rows, cols): the dam's unit normal at the X face (planes 0, 1) and Y face
                                # (2, 3) east and north of a cell, along the face's normal and along the face
+    const double* reach        # (4, rows, cols): per side, how far the line lies from the cell's node along the
+                               # link to that side (a fraction of the link; ``face_weight``)
     Py_ssize_t plane
     Py_ssize_t n_cols
 
@@ -128,6 +130,44 @@ cdef struct Dams:
 cdef inline bint barrier_closed(const Dams* dm, Py_ssize_t i, int side) noexcept nogil:
     """Whether the face on ``side`` of cell i is a closed barrier now (False without dams: ``dm`` NULL)."""
     return dm != NULL and (dm.bar[i] & (1 << side)) != 0
+
+
+cdef inline double _reach_across(const Dams* dm, Py_ssize_t i, int axis) noexcept nogil:
+    """The least ``Dams.reach`` of cell i's closed dam faces on the sides across ``axis`` (north and south for
+    the X faces, axis 0; east and west for the Y faces), 1 where it has none."""
+    cdef int one = NORTH if axis == 0 else EAST, other = SOUTH if axis == 0 else WEST
+    cdef double r = 1.0, f
+    if barrier_closed(dm, i, one):
+        r = dm.reach[one * dm.plane + i]
+    if barrier_closed(dm, i, other):
+        f = dm.reach[other * dm.plane + i]
+        if f < r:
+            r = f
+    return r
+
+
+cdef inline double face_weight(const Dams* dm, Py_ssize_t i, Py_ssize_t j, int axis) noexcept nogil:
+    """The share of the open face between cells i and j (along ``axis``) that is open, beside a dam's staircase.
+
+    Where a dam oblique to the grid closes a staircase of faces, the cells
+    beside it are whole cells, but the line runs through them.  A flow along
+    the line crosses the faces between those cells over only part of their
+    width: a face of a cell whose closed dam face across the other axis is
+    met by the line at ``reach`` of the link (``Dams.reach``) passes that
+    share of what it would without the dam.  With the least reach of the
+    face's two cells (1 without dams, or away from the line), a uniform flow
+    along a straight line at any angle to the grid is steady: every cell
+    beside the staircase passes on just what it receives.  The advective
+    fluxes, the pressure's differences and the explicit laws' exchange across
+    the face all take the weight, so what the flow's pressure does across the
+    face matches the mass it moves (the rest of the face is a wall).
+    """
+    cdef double a, b
+    if dm == NULL:
+        return 1.0
+    a = _reach_across(dm, i, axis)
+    b = _reach_across(dm, j, axis)
+    return a if a < b else b
 
 
 cdef inline double above_crest(const Dams* dm, const double* H, Py_ssize_t i, int side) noexcept nogil:
@@ -276,21 +316,24 @@ cdef inline (double, double) barrier_reaction(double qx, double qy, const Dams* 
 
 
 cdef inline Dams* dams_of(tuple dams, Dams* out) except? NULL:
-    """``out`` filled from a solver's ``dams`` (barrier bytes, sills, normals; ``FlowSolver.dams``), or NULL for None.
+    """``out`` filled from a solver's ``dams`` (barrier bytes, sills, normals, reach; ``FlowSolver.dams``), or NULL for None.
 
     The pointers stay valid while the caller holds ``dams``.
     """
     cdef const unsigned char[:, ::1] bar
     cdef const double[:, :, ::1] sill
     cdef const double[:, :, ::1] normal
+    cdef const double[:, :, ::1] reach
     if dams is None:
         return NULL
     bar = dams[0]
     sill = dams[1]
     normal = dams[2]
+    reach = dams[3]
     out.bar = &bar[0, 0]
     out.sill = &sill[0, 0, 0]
     out.normal = &normal[0, 0, 0]
+    out.reach = &reach[0, 0, 0]
     out.plane = bar.shape[0] * bar.shape[1]
     out.n_cols = bar.shape[1]
     return out

@@ -14,7 +14,7 @@ from libc.stdint cimport int8_t, int64_t
 from .._compare cimport larger, smaller
 from ._bed cimport (
     CORE_NODE, DAM_BIT, EAST, NORTH, SOUTH, WALL, WEST, Dams, above_crest, across_dam, barrier_closed, barrier_reaction,
-    cone_projection, dams_of, neighbour, off_normal, pair_span, pressure_xy, wall_reaction,
+    cone_projection, dams_of, face_weight, neighbour, off_normal, pair_span, pressure_xy, wall_reaction,
 )
 from .exchange cimport Faces, Law, exchange_row, faces_of_state, law_of
 from .fluxes cimport central_upwind, mass_viscosity
@@ -168,35 +168,6 @@ cdef inline double _over_crest(const Dams* dm, const double* h_, const double* p
     return q * nu_n
 
 
-cdef inline double _turned_at_step(const Dams* dm, const double* h_, const double* qn_, const double* qt_,
-                                  const int8_t* moving, Py_ssize_t i, int axis, double toward) noexcept nogil:
-    """The mass flux (per unit face length) a step of a dam turns onto the face of cell i on the ``toward`` side.
-
-    A staircase of faces under a dam oblique to the grid has steps: faces
-    across the flow *along* the dam.  Where cell i moves along the face's
-    axis toward this face (``toward`` +1: its east or north face, -1: its
-    west or south face) and also into a closed dam face across the other
-    axis, the mass that closed face stops, ``H |u_t|``, passes through this
-    face instead, with the cell's velocity: the flow along the dam turns the
-    step's corner as along the line, rather than piling up against the step.
-    """
-    cdef double h = h_[i], un, ut
-    cdef int side
-    if moving[i] != _MOVING or h <= 0.0:
-        return 0.0
-    un = qn_[i] / h
-    ut = qt_[i] / h
-    if un * toward <= 0.0 or ut == 0.0:
-        return 0.0
-    if axis == 0:
-        side = NORTH if ut > 0.0 else SOUTH
-    else:
-        side = EAST if ut > 0.0 else WEST
-    if not barrier_closed(dm, i, side):
-        return 0.0
-    return toward * h * fabs(ut)
-
-
 cdef inline bint _lifts_mass(double v, double h_a, double h_b, double b_a, double b_b, double cos_a, double cos_b,
                              double d) noexcept nogil:
     """Whether a mass flux ``v`` from cell a to cell b (negative: from b to a) climbs the hydrostatic head.
@@ -222,7 +193,8 @@ cdef inline void _face(const double* U, const double* T, const int8_t* status, c
 
     A face with a dam (``dm``, ``numerics.dams``) is a wall while it is closed (no flux: the walls' reaction
     takes up what moves into it); open, what lies above the crest passes over the top as over a weir
-    (``_over_crest``), with the velocity of the side it leaves.
+    (``_over_crest``), with the velocity of the side it leaves.  A face beside a closed dam's staircase passes
+    its open share (``_bed.face_weight``) of its flux.
 
     Between two moving cells the central-upwind viscosity ``w (H_r - H_l)`` (``fluxes.mass_viscosity``)
     carries mass from the thicker cell to the thinner whatever drives the flow.  Where it would take
@@ -248,7 +220,7 @@ cdef inline void _face(const double* U, const double* T, const int8_t* status, c
     cdef Py_ssize_t rb = r + dr, cb = c + dc, rm, rp, cm, cp, i_m, i_0, i_b, i_p, i_f
     cdef int8_t s_l = status[r * n_cols + c], s_r = status[rb * n_cols + cb]
     cdef int side = EAST if axis == 0 else NORTH
-    cdef double h, un, ut, uz
+    cdef double h, un, ut, uz, w
     cdef bint held_l, held_r
     cdef double h_l = 0.0, un_l = 0.0, ut_l = 0.0, uz_l = 0.0, pnn_l = 0.0, bn_l = 0.0
     cdef double h_r = 0.0, un_r = 0.0, ut_r = 0.0, uz_r = 0.0, pnn_r = 0.0, bn_r = 0.0
@@ -310,14 +282,10 @@ cdef inline void _face(const double* U, const double* T, const int8_t* status, c
                 h, h_[i_0], h_[i_b], bn_[i_0], bn_[i_b], cos_[i_0], cos_[i_b], d
             ):
                 f = (f[0] - h, f[1], f[2], f[3])
-    if dm != NULL and s_l == _CORE and s_r == _CORE:  # what a step of a closed dam turns onto this face
-        h_l = _turned_at_step(dm, h_, qn_, qt_, moving, i_0, axis, 1.0)
-        h_r = _turned_at_step(dm, h_, qn_, qt_, moving, i_b, axis, -1.0)
-        if h_l != 0.0 or h_r != 0.0:
-            un_l, ut_l, uz_l = _velocity(h_[i_0], qn_[i_0], qt_[i_0], bn_[i_0], bt_[i_0])
-            un_r, ut_r, uz_r = _velocity(h_[i_b], qn_[i_b], qt_[i_b], bn_[i_b], bt_[i_b])
-            f = (f[0] + h_l + h_r, f[1] + h_l * un_l + h_r * un_r, f[2] + h_l * ut_l + h_r * ut_r,
-                 f[3] + h_l * uz_l + h_r * uz_r)
+    if dm != NULL and s_l == _CORE and s_r == _CORE:  # beside a dam's staircase: the face's open share
+        w = face_weight(dm, i_0, i_b, axis)
+        if w < 1.0:
+            f = (f[0] * w, f[1] * w, f[2] * w, f[3] * w)
     F[i_f] = f[0]
     F[f_plane + i_f] = f[1]
     F[2 * f_plane + i_f] = f[2]
@@ -514,23 +482,30 @@ cdef inline double _difference(const double* H, const int8_t* status, const int8
 
     A closed barrier (``dm``; ``side_m``, ``side_p``: the sides of the two
     neighbours) is a wall; across an open dam the neighbour's value is the
-    one the crest lets the cell see (``_bed.across_dam``).
+    one the crest lets the cell see (``_bed.across_dam``).  Beside a dam's
+    staircase a face open over only a share of it (``_bed.face_weight``) is
+    that share open and the rest a wall: the neighbour's value weighs that
+    share, the cell's own the rest.
     """
     cdef Py_ssize_t i = r * n_cols + c, im = rm * n_cols + cm, ip = rp * n_cols + cp
+    cdef int axis = 0 if side_p == EAST else 1
     cdef double own = H[i], a_m, a_p
     cdef bint closed_m = status[im] == _CLOSED or barrier_closed(dm, i, side_m)
     cdef bint closed_p = status[ip] == _CLOSED or barrier_closed(dm, i, side_p)
     cdef int8_t s_m, s_p
     if closed_m != closed_p:  # one-sided from the inside at a wall
         if closed_m and status[ip] == _CORE:
-            return (across_dam(dm, H, i, ip, side_p, H[ip]) - own) / d
+            return face_weight(dm, i, ip, axis) * (across_dam(dm, H, i, ip, side_p, H[ip]) - own) / d
         if closed_p and status[im] == _CORE:
-            return (own - across_dam(dm, H, i, im, side_m, H[im])) / d
+            return face_weight(dm, i, im, axis) * (own - across_dam(dm, H, i, im, side_m, H[im])) / d
         return 0.0
     if closed_m:  # between two walls (the mirrors of both sides give 0 too)
         return 0.0
     a_m = across_dam(dm, H, i, im, side_m, neighbour(H, status, n_cols, rm, cm, own))
     a_p = across_dam(dm, H, i, ip, side_p, neighbour(H, status, n_cols, rp, cp, own))
+    if dm != NULL:
+        a_m = own + face_weight(dm, i, im, axis) * (a_m - own)
+        a_p = own + face_weight(dm, i, ip, axis) * (a_p - own)
     s_m = rest[im] if status[im] == _CORE else 0
     s_p = rest[ip] if status[ip] == _CORE else 0
     if s_m == _AT_REST and s_p == _IN_MOTION and a_m < own:
@@ -573,15 +548,16 @@ cdef inline (double, double) _pressure_force(const double* U, const double* T, c
     cdef double pxy_w = _pxy(T, plane, n_cols, r, c - 1) if status[i - 1] == _CORE else pxy
     cdef double pxy_n = _pxy(T, plane, n_cols, r + 1, c) if status[i + n_cols] == _CORE else pxy
     cdef double pxy_s = _pxy(T, plane, n_cols, r - 1, c) if status[i - n_cols] == _CORE else pxy
-    if dm != NULL:
-        if barrier_closed(dm, i, EAST):
-            pxx_e, pxy_e = pxx, pxy
-        if barrier_closed(dm, i, WEST):
-            pxx_w, pxy_w = pxx, pxy
-        if barrier_closed(dm, i, NORTH):
-            pyy_n, pxy_n = pyy, pxy
-        if barrier_closed(dm, i, SOUTH):
-            pyy_s, pxy_s = pyy, pxy
+    cdef double w
+    if dm != NULL:  # a closed barrier mirrors the cell's own; a face open over a share weighs them (``_difference``)
+        w = 0.0 if barrier_closed(dm, i, EAST) else face_weight(dm, i, i + 1, 0)
+        pxx_e, pxy_e = pxx + w * (pxx_e - pxx), pxy + w * (pxy_e - pxy)
+        w = 0.0 if barrier_closed(dm, i, WEST) else face_weight(dm, i, i - 1, 0)
+        pxx_w, pxy_w = pxx + w * (pxx_w - pxx), pxy + w * (pxy_w - pxy)
+        w = 0.0 if barrier_closed(dm, i, NORTH) else face_weight(dm, i, i + n_cols, 1)
+        pyy_n, pxy_n = pyy + w * (pyy_n - pyy), pxy + w * (pxy_n - pxy)
+        w = 0.0 if barrier_closed(dm, i, SOUTH) else face_weight(dm, i, i - n_cols, 1)
+        pyy_s, pxy_s = pyy + w * (pyy_s - pyy), pxy + w * (pxy_s - pxy)
     cdef double dpxx_x = (pxx_e - pxx_w) / (2.0 * dx)
     cdef double dpxy_x = (pxy_e - pxy_w) / (2.0 * dx)
     cdef double dpxy_y = (pxy_n - pxy_s) / (2.0 * dy)
@@ -800,9 +776,9 @@ def over_crest(tuple dams, const double[:, ::1] H, const double[:, ::1] pn, cons
                        axis, i_0, i_b, un_l, ut_l, un_r, ut_r)
 
 
-def turned_at_step(tuple dams, const double[:, ::1] H, const double[:, ::1] QN, const double[:, ::1] QT,
-                   const int8_t[:, ::1] moving, Py_ssize_t r, Py_ssize_t c, int axis, double toward):
-    """:func:`_turned_at_step` from Python: the mass flux a closed dam's step turns onto a face of cell (r, c)."""
+def face_weight_of(tuple dams, Py_ssize_t r, Py_ssize_t c, Py_ssize_t rb, Py_ssize_t cb, int axis):
+    """``_bed.face_weight`` from Python: the open share of the face between cells (r, c) and (rb, cb) along ``axis``."""
     cdef Dams dams_
     cdef const Dams* dm = dams_of(dams, &dams_)
-    return _turned_at_step(dm, &H[0, 0], &QN[0, 0], &QT[0, 0], &moving[0, 0], r * H.shape[1] + c, axis, toward)
+    cdef Py_ssize_t n_cols = dm.n_cols if dm != NULL else 0
+    return face_weight(dm, r * n_cols + c, rb * n_cols + cb, axis)

@@ -17,7 +17,12 @@ sides are both at or below their sills: a closed face is a wall (no flux, no
 stress across it in the stress solve), and what it takes up is the momentum
 along the *line's* normal, which each face keeps from the segment crossing it
 (``_bed.closed_dam_normals``): flow along an oblique dam slides along its
-staircase of faces as along a smooth wall.  An open face passes only what lies
+staircase of faces as along a smooth wall.  The cells beside the staircase
+are whole cells the line runs through, so a flow along the line crosses the
+faces between them over only part of their width: each keeps where the line
+crosses its links (``reach``), and a face beside a closed dam passes the share
+``_bed.face_weight`` gives it, which keeps a uniform flow along a straight
+line steady at any angle to the grid.  An open face passes only what lies
 above the crest, as over a weir: ``advection._over_crest`` solves the layers
 above the crest on its two sides as a Riemann problem along the line's normal
 (a layer at rest spills at the rate its head sets, whatever the cells' width)
@@ -38,7 +43,7 @@ def _left(ax, ay, bx, by, px, py):
     return (bx - ax) * (py - ay) - (by - ay) * (px - ax) >= 0.0
 
 
-def faces_crossed(xy, shape, spacing, origin=(0.0, 0.0), *, normals=False):
+def faces_crossed(xy, shape, spacing, origin=(0.0, 0.0), *, normals=False, crossings=False):
     """The X faces (between columns c and c + 1) and Y faces (rows r, r + 1) of a raster that a polyline crosses.
 
     Parameters
@@ -53,6 +58,8 @@ def faces_crossed(xy, shape, spacing, origin=(0.0, 0.0), *, normals=False):
         Map coordinates (y, x) of node 0 (m).
     normals : bool, optional
         Also give the line's unit normal at each crossed face.
+    crossings : bool, optional
+        Also give where the line crosses each crossed face's link.
 
     Returns
     -------
@@ -62,6 +69,11 @@ def faces_crossed(xy, shape, spacing, origin=(0.0, 0.0), *, normals=False):
         With ``normals``: the line's unit normal at each X face, shape (2, rows, cols - 1), and Y face,
         (2, rows - 1, cols), as its components along the face's own normal (x for an X face, y for a Y
         face; >= 0) and along the face (y, x); where segments meet on a face, their mean.  0 elsewhere.
+    (ndarray of float, ndarray of float)
+        With ``crossings``: where the line crosses the link of each crossed X face, shape
+        (2, rows, cols - 1), as the fraction of the link from its west node, and each Y face's, shape
+        (2, rows - 1, cols), from its south node: [0] the crossing nearest that node, [1] the one
+        nearest the other (the same where one segment crosses the link).  0 elsewhere.
 
     Examples
     --------
@@ -76,6 +88,12 @@ def faces_crossed(xy, shape, spacing, origin=(0.0, 0.0), *, normals=False):
            [0, 1, 0]])
     >>> int(fy.sum())
     0
+
+    It crosses those links halfway:
+
+    >>> fx, fy, ax, ay = faces_crossed([(1.5, -0.5), (1.5, 2.5)], (3, 4), (1.0, 1.0), crossings=True)
+    >>> ax[0, :, 1].tolist()
+    [0.5, 0.5, 0.5]
     """
     xy = np.asarray(xy, dtype=float)
     n_rows, n_cols = shape
@@ -85,6 +103,8 @@ def faces_crossed(xy, shape, spacing, origin=(0.0, 0.0), *, normals=False):
     fy = np.zeros((n_rows - 1, n_cols), dtype=bool)
     nx = np.zeros((2, n_rows, n_cols - 1))
     ny = np.zeros((2, n_rows - 1, n_cols))
+    at_x = np.stack([np.full((n_rows, n_cols - 1), np.inf), np.full((n_rows, n_cols - 1), -np.inf)])
+    at_y = np.stack([np.full((n_rows - 1, n_cols), np.inf), np.full((n_rows - 1, n_cols), -np.inf)])
     for (ax, ay), (bx, by) in zip(xy[:-1], xy[1:]):
         if ax == bx and ay == by:
             continue
@@ -110,6 +130,10 @@ def faces_crossed(xy, shape, spacing, origin=(0.0, 0.0), *, normals=False):
         flip = -1.0 if n_x < 0.0 else 1.0
         nx[0, r_lo:r_hi, c_lo:c_hi - 1][hit] += flip * n_x
         nx[1, r_lo:r_hi, c_lo:c_hi - 1][hit] += flip * n_y
+        if hit.any():  # the X link at height py meets the segment at x = ax + (py - ay) (bx - ax) / (by - ay)
+            at = np.clip((ax + (py[hit] - ay) * (bx - ax) / (by - ay) - px[hit]) / dx, 0.0, 1.0)
+            near, far = at_x[0, r_lo:r_hi, c_lo:c_hi - 1], at_x[1, r_lo:r_hi, c_lo:c_hi - 1]
+            near[hit], far[hit] = np.minimum(near[hit], at), np.maximum(far[hit], at)
         # Y links: (r, c) to (r + 1, c)
         px, py, qx, qy = x[:-1, :], y[:-1, :], x[1:, :], y[1:, :]
         hit = (side[:-1, :] != side[1:, :]) & (_left(px, py, qx, qy, ax, ay) != _left(px, py, qx, qy, bx, by))
@@ -117,9 +141,18 @@ def faces_crossed(xy, shape, spacing, origin=(0.0, 0.0), *, normals=False):
         flip = -1.0 if n_y < 0.0 else 1.0
         ny[0, r_lo:r_hi - 1, c_lo:c_hi][hit] += flip * n_y
         ny[1, r_lo:r_hi - 1, c_lo:c_hi][hit] += flip * n_x
-    if not normals:
-        return fx, fy
-    return fx, fy, _unit(nx, fx), _unit(ny, fy)
+        if hit.any():
+            at = np.clip((ay + (px[hit] - ax) * (by - ay) / (bx - ax) - py[hit]) / dy, 0.0, 1.0)
+            near, far = at_y[0, r_lo:r_hi - 1, c_lo:c_hi], at_y[1, r_lo:r_hi - 1, c_lo:c_hi]
+            near[hit], far[hit] = np.minimum(near[hit], at), np.maximum(far[hit], at)
+    out = (fx, fy)
+    if normals:
+        out += (_unit(nx, fx), _unit(ny, fy))
+    if crossings:
+        at_x[:, ~fx] = 0.0
+        at_y[:, ~fy] = 0.0
+        out += (at_x, at_y)
+    return out
 
 
 def _unit(n, hit):
@@ -152,9 +185,9 @@ def barrier_arrays(dams, z, core):
 
     Parameters
     ----------
-    dams : sequence of (fx, fy, crest_height, nx, ny)
-        Each dam's crossed faces, its crest height above the ground (m) and its normals at the
-        faces (:func:`faces_crossed` with ``normals``).
+    dams : sequence of (fx, fy, crest_height, nx, ny, ax, ay)
+        Each dam's crossed faces, its crest height above the ground (m), its normals at the faces
+        and where it crosses their links (:func:`faces_crossed` with ``normals`` and ``crossings``).
     z : ndarray of shape (rows, cols)
         Bed elevation (m).
     core : ndarray of bool, shape (rows, cols)
@@ -162,13 +195,16 @@ def barrier_arrays(dams, z, core):
 
     Returns
     -------
-    (ndarray of uint8, ndarray of float, ndarray of float, ndarray of int64)
+    (ndarray of uint8, ndarray of float, ndarray of float, ndarray of float, ndarray of int64)
         ``barrier`` (rows, cols): ``DAM_BIT << side`` set on both cells of every dam face;
         ``sill`` (4, rows, cols): per side, the H a cell needs to reach that face's crest
         (where dams share a face, the higher crest; 0 where there is none);
         ``normal`` (4, rows, cols): at the west or south cell of each X face (planes 0, 1) and
         Y face (planes 2, 3), the dam's unit normal along the face's normal and along the face
         (the higher dam's where dams share a face; 0 where there is none);
+        ``reach`` (4, rows, cols): per side, how far the dam's line lies from the cell's node along
+        the link to that side's neighbour (its nearest crossing), as a fraction of the link (0 where
+        there is no dam; the higher dam's where dams share a face);
         ``faces`` (n, 2): the dam faces, as (flat index of the west or south cell, 0 for an X face or
         1 for a Y face), in the order ``state.close_barriers`` visits them.
 
@@ -180,10 +216,12 @@ def barrier_arrays(dams, z, core):
     >>> from landlab_avalanche.numerics.dams import barrier_arrays, faces_crossed
     >>> core = np.zeros((3, 4), dtype=bool)
     >>> core[1, 1:3] = True
-    >>> fx, fy, nx, ny = faces_crossed([(1.5, 0.5), (1.5, 1.5)], (3, 4), (1.0, 1.0), normals=True)
-    >>> barrier, sill, normal, faces = barrier_arrays([(fx, fy, 2.0, nx, ny)], np.zeros((3, 4)), core)
+    >>> fx, fy, *geometry = faces_crossed([(1.3, 0.5), (1.3, 1.5)], (3, 4), (1.0, 1.0), normals=True, crossings=True)
+    >>> barrier, sill, normal, reach, faces = barrier_arrays([(fx, fy, 2.0, *geometry)], np.zeros((3, 4)), core)
     >>> faces.tolist(), float(sill[0, 1, 1]), float(sill[2, 1, 2]), normal[:2, 1, 1].tolist()
     ([[5, 0]], 2.0, 2.0, [1.0, 0.0])
+    >>> round(float(reach[0, 1, 1]), 2), round(float(reach[2, 1, 2]), 2)  # EAST of the west cell, WEST of the east one
+    (0.3, 0.7)
     """
     n_rows, n_cols = z.shape
     crest_x = np.full((n_rows, n_cols - 1), -np.inf)
@@ -191,7 +229,9 @@ def barrier_arrays(dams, z, core):
     mean_x = 0.5 * (z[:, :-1] + z[:, 1:])
     mean_y = 0.5 * (z[:-1, :] + z[1:, :])
     normal = np.zeros((4, n_rows, n_cols))
-    for fx, fy, height, nx, ny in dams:
+    at_x = np.zeros((2, n_rows, n_cols - 1))
+    at_y = np.zeros((2, n_rows - 1, n_cols))
+    for fx, fy, height, nx, ny, ax, ay in dams:
         fx, fy = on_core_faces(fx, fy, core)
         higher_x = fx & (mean_x + height > crest_x)
         higher_y = fy & (mean_y + height > crest_y)
@@ -199,6 +239,8 @@ def barrier_arrays(dams, z, core):
         crest_y = np.where(higher_y, mean_y + height, crest_y)
         normal[0:2, :, :-1][:, higher_x] = nx[:, higher_x]
         normal[2:4, :-1, :][:, higher_y] = ny[:, higher_y]
+        at_x[:, higher_x] = ax[:, higher_x]
+        at_y[:, higher_y] = ay[:, higher_y]
     on_x, on_y = np.isfinite(crest_x), np.isfinite(crest_y)
     barrier = np.zeros((n_rows, n_cols), dtype=np.uint8)
     sill = np.zeros((4, n_rows, n_cols))
@@ -210,10 +252,15 @@ def barrier_arrays(dams, z, core):
     sill[WEST, :, 1:][on_x] = (crest_x - z[:, 1:])[on_x]
     sill[NORTH, :-1, :][on_y] = (crest_y - z[:-1, :])[on_y]
     sill[SOUTH, 1:, :][on_y] = (crest_y - z[1:, :])[on_y]
+    reach = np.zeros((4, n_rows, n_cols))
+    reach[EAST, :, :-1][on_x] = at_x[0][on_x]
+    reach[WEST, :, 1:][on_x] = 1.0 - at_x[1][on_x]
+    reach[NORTH, :-1, :][on_y] = at_y[0][on_y]
+    reach[SOUTH, 1:, :][on_y] = 1.0 - at_y[1][on_y]
     rows_x, cols_x = np.nonzero(on_x)
     rows_y, cols_y = np.nonzero(on_y)
     faces = np.concatenate([
         np.stack([rows_x * n_cols + cols_x, np.zeros_like(rows_x)], axis=1),
         np.stack([rows_y * n_cols + cols_y, np.ones_like(rows_y)], axis=1),
     ]).astype(np.int64).reshape(-1, 2)
-    return barrier, sill, normal, np.ascontiguousarray(faces)
+    return barrier, sill, normal, reach, np.ascontiguousarray(faces)

@@ -13,7 +13,7 @@ from libc.stdint cimport int8_t, int64_t
 
 from ..physics._earth_pressure cimport savage_hutter_k, yield_criterion_tensor
 from .._compare cimport larger, smaller
-from ._bed cimport EAST, NORTH, Dams, barrier_closed, bed_dot, bed_frame, pair_span
+from ._bed cimport EAST, NORTH, Dams, barrier_closed, bed_dot, bed_frame, face_weight, pair_span
 
 from .codes import B_X, B_Y, CORE, COS_BETA, MASS, MOMENTUM_X, MOMENTUM_Y, P_XX, P_YY
 
@@ -273,16 +273,23 @@ cdef void faces_of_state(const double* u, const double* t, const double* mu, con
 
 cdef void exchange_row(const Faces* fx, const Faces* fy, const Law* law, const int8_t* moving, double* FX, double* FY,
                        const int64_t* spans, Py_ssize_t n_rows, Py_ssize_t r, double dt, const Dams* dm) noexcept nogil:
-    """The capped exchange of the X faces of row r and the Y faces between rows r and r + 1 (none across a closed barrier of ``dm``)."""
+    """The capped exchange of the X faces of row r and the Y faces between rows r and r + 1.
+
+    None across a closed barrier of ``dm``; beside a dam's staircase a face
+    exchanges its open share (``_bed.face_weight``), as its fluxes do.
+    """
     cdef Py_ssize_t n_cols = fx.n_cols, c, c_lo, c_hi, ia
     cdef Py_ssize_t px = n_rows * (n_cols - 1), py = (n_rows - 1) * n_cols
-    cdef double j_n, j_t
+    cdef double j_n, j_t, w
     c_lo = spans[2 * r] - 1 if spans[2 * r] - 1 > 0 else 0
     c_hi = spans[2 * r + 1] if spans[2 * r + 1] < n_cols - 1 else n_cols - 1
     for c in range(c_lo, c_hi):
         ia = r * n_cols + c
         if _exchanging(fx.status, moving, fx.h, ia, ia + 1) and not barrier_closed(dm, ia, EAST):
             j_n, j_t = _face_impulse(fx, law, ia, ia + 1, dt, True, 0.0)
+            if dm != NULL:
+                w = face_weight(dm, ia, ia + 1, 0)
+                j_n, j_t = w * j_n, w * j_t
             if j_n != 0.0 or j_t != 0.0:
                 _add_impulse(FX, px, r * (n_cols - 1) + c, fx, ia, ia + 1, j_n, j_t, dt)
     if r + 1 >= n_rows:
@@ -292,6 +299,9 @@ cdef void exchange_row(const Faces* fx, const Faces* fy, const Law* law, const i
         ia = r * n_cols + c
         if _exchanging(fy.status, moving, fy.h, ia, ia + n_cols) and not barrier_closed(dm, ia, NORTH):
             j_n, j_t = _face_impulse(fy, law, ia, ia + n_cols, dt, True, 0.0)
+            if dm != NULL:
+                w = face_weight(dm, ia, ia + n_cols, 1)
+                j_n, j_t = w * j_n, w * j_t
             if j_n != 0.0 or j_t != 0.0:
                 _add_impulse(FY, py, ia, fy, ia, ia + n_cols, j_n, j_t, dt)
 

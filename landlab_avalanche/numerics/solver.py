@@ -304,8 +304,8 @@ class FlowSolver:
             )
             face_frames(self.b_x, self.b_y, self.plastic_work[2], self.plastic_work[3])
 
-    def set_dams(self, barrier, sill, normal, faces):
-        """The barriers on faces of ``numerics.dams.barrier_arrays`` (its bytes, sills, normals, faces); None: no dams.
+    def set_dams(self, barrier, sill, normal, reach, faces):
+        """The barriers on faces of ``numerics.dams.barrier_arrays`` (bytes, sills, normals, reach, faces); None: no dams.
 
         The kernels then treat a closed dam face as a wall and let an open
         one pass what lies above its crest; ``state.close_barriers`` decides
@@ -315,7 +315,7 @@ class FlowSolver:
             self.dams, self.dam_faces = None, None
             return
         self.dams = (np.ascontiguousarray(barrier, dtype=np.uint8), np.ascontiguousarray(sill, dtype=float),
-                     np.ascontiguousarray(normal, dtype=float))
+                     np.ascontiguousarray(normal, dtype=float), np.ascontiguousarray(reach, dtype=float))
         self.dam_faces = np.ascontiguousarray(faces, dtype=np.int64)
 
     def set_friction(self, law, P, mu):
