@@ -467,7 +467,8 @@ cdef inline double _pxy(const double* T, Py_ssize_t plane, Py_ssize_t n_cols, Py
 
 cdef inline double _difference(const double* H, const int8_t* status, const int8_t* rest, Py_ssize_t n_cols,
                                Py_ssize_t r, Py_ssize_t c, Py_ssize_t rm, Py_ssize_t cm, Py_ssize_t rp,
-                               Py_ssize_t cp, double d, const Dams* dm, int side_m, int side_p) noexcept nogil:
+                               Py_ssize_t cp, double d, const Dams* dm, int side_m, int side_p, double w_m,
+                               double w_p) noexcept nogil:
     """d H / d(axis) at a cell from its neighbours (rm, cm) and (rp, cp), spacing ``d``.
 
     Centred, except at a rest-motion interface along the axis (one
@@ -483,29 +484,28 @@ cdef inline double _difference(const double* H, const int8_t* status, const int8
     A closed barrier (``dm``; ``side_m``, ``side_p``: the sides of the two
     neighbours) is a wall; across an open dam the neighbour's value is the
     one the crest lets the cell see (``_bed.across_dam``).  Beside a dam's
-    staircase a face open over only a share of it (``_bed.face_weight``) is
-    that share open and the rest a wall: the neighbour's value weighs that
-    share, the cell's own the rest.
+    staircase a face open over only a share of it (``w_m``, ``w_p``: the two
+    faces' ``_bed.face_weight``) is that share open and the rest a wall: the
+    neighbour's value weighs that share, the cell's own the rest.
     """
     cdef Py_ssize_t i = r * n_cols + c, im = rm * n_cols + cm, ip = rp * n_cols + cp
-    cdef int axis = 0 if side_p == EAST else 1
     cdef double own = H[i], a_m, a_p
     cdef bint closed_m = status[im] == _CLOSED or barrier_closed(dm, i, side_m)
     cdef bint closed_p = status[ip] == _CLOSED or barrier_closed(dm, i, side_p)
     cdef int8_t s_m, s_p
     if closed_m != closed_p:  # one-sided from the inside at a wall
         if closed_m and status[ip] == _CORE:
-            return face_weight(dm, i, ip, axis) * (across_dam(dm, H, i, ip, side_p, H[ip]) - own) / d
+            return w_p * (across_dam(dm, H, i, ip, side_p, H[ip]) - own) / d
         if closed_p and status[im] == _CORE:
-            return face_weight(dm, i, im, axis) * (own - across_dam(dm, H, i, im, side_m, H[im])) / d
+            return w_m * (own - across_dam(dm, H, i, im, side_m, H[im])) / d
         return 0.0
     if closed_m:  # between two walls (the mirrors of both sides give 0 too)
         return 0.0
     a_m = across_dam(dm, H, i, im, side_m, neighbour(H, status, n_cols, rm, cm, own))
     a_p = across_dam(dm, H, i, ip, side_p, neighbour(H, status, n_cols, rp, cp, own))
     if dm != NULL:
-        a_m = own + face_weight(dm, i, im, axis) * (a_m - own)
-        a_p = own + face_weight(dm, i, ip, axis) * (a_p - own)
+        a_m = own + w_m * (a_m - own)
+        a_p = own + w_p * (a_p - own)
     s_m = rest[im] if status[im] == _CORE else 0
     s_p = rest[ip] if status[ip] == _CORE else 0
     if s_m == _AT_REST and s_p == _IN_MOTION and a_m < own:
@@ -536,8 +536,11 @@ cdef inline (double, double) _pressure_force(const double* U, const double* T, c
     cdef const double* PYY = T + _PYY * plane
     cdef double h = H[i]
     cdef double pxy = _pxy(T, plane, n_cols, r, c)
-    cdef double dh_x = _difference(H, status, rest, n_cols, r, c, r, c - 1, r, c + 1, dx, dm, WEST, EAST)
-    cdef double dh_y = _difference(H, status, rest, n_cols, r, c, r - 1, c, r + 1, c, dy, dm, SOUTH, NORTH)
+    # the open shares of the four faces beside a dam's staircase (``_bed.face_weight``; 1 without dams)
+    cdef double w_e = face_weight(dm, i, i + 1, 0), w_w = face_weight(dm, i, i - 1, 0)
+    cdef double w_n = face_weight(dm, i, i + n_cols, 1), w_s = face_weight(dm, i, i - n_cols, 1)
+    cdef double dh_x = _difference(H, status, rest, n_cols, r, c, r, c - 1, r, c + 1, dx, dm, WEST, EAST, w_w, w_e)
+    cdef double dh_y = _difference(H, status, rest, n_cols, r, c, r - 1, c, r + 1, c, dy, dm, SOUTH, NORTH, w_s, w_n)
     cdef double pxx = PXX[i]
     cdef double pyy = PYY[i]
     cdef double pxx_e = neighbour(PXX, status, n_cols, r, c + 1, pxx)
@@ -550,13 +553,13 @@ cdef inline (double, double) _pressure_force(const double* U, const double* T, c
     cdef double pxy_s = _pxy(T, plane, n_cols, r - 1, c) if status[i - n_cols] == _CORE else pxy
     cdef double w
     if dm != NULL:  # a closed barrier mirrors the cell's own; a face open over a share weighs them (``_difference``)
-        w = 0.0 if barrier_closed(dm, i, EAST) else face_weight(dm, i, i + 1, 0)
+        w = 0.0 if barrier_closed(dm, i, EAST) else w_e
         pxx_e, pxy_e = pxx + w * (pxx_e - pxx), pxy + w * (pxy_e - pxy)
-        w = 0.0 if barrier_closed(dm, i, WEST) else face_weight(dm, i, i - 1, 0)
+        w = 0.0 if barrier_closed(dm, i, WEST) else w_w
         pxx_w, pxy_w = pxx + w * (pxx_w - pxx), pxy + w * (pxy_w - pxy)
-        w = 0.0 if barrier_closed(dm, i, NORTH) else face_weight(dm, i, i + n_cols, 1)
+        w = 0.0 if barrier_closed(dm, i, NORTH) else w_n
         pyy_n, pxy_n = pyy + w * (pyy_n - pyy), pxy + w * (pxy_n - pxy)
-        w = 0.0 if barrier_closed(dm, i, SOUTH) else face_weight(dm, i, i - n_cols, 1)
+        w = 0.0 if barrier_closed(dm, i, SOUTH) else w_s
         pyy_s, pxy_s = pyy + w * (pyy_s - pyy), pxy + w * (pxy_s - pxy)
     cdef double dpxx_x = (pxx_e - pxx_w) / (2.0 * dx)
     cdef double dpxy_x = (pxy_e - pxy_w) / (2.0 * dx)
