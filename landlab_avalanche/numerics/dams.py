@@ -121,30 +121,20 @@ def faces_crossed(xy, shape, spacing, origin=(0.0, 0.0), *, normals=False, cross
         y = y0 + rows[:, None] * dy
         x, y = np.broadcast_arrays(x, y)
         side = _left(ax, ay, bx, by, x, y)
+        length = np.hypot(bx - ax, by - ay)
+        n_x, n_y = (by - ay) / length, (ax - bx) / length  # the segment's unit normal
         # X links: (r, c) to (r, c + 1)
         px, py, qx, qy = x[:, :-1], y[:, :-1], x[:, 1:], y[:, 1:]
         hit = (side[:, :-1] != side[:, 1:]) & (_left(px, py, qx, qy, ax, ay) != _left(px, py, qx, qy, bx, by))
         fx[r_lo:r_hi, c_lo:c_hi - 1] |= hit
-        length = np.hypot(bx - ax, by - ay)
-        n_x, n_y = (by - ay) / length, (ax - bx) / length  # the segment's unit normal
-        flip = -1.0 if n_x < 0.0 else 1.0
-        nx[0, r_lo:r_hi, c_lo:c_hi - 1][hit] += flip * n_x
-        nx[1, r_lo:r_hi, c_lo:c_hi - 1][hit] += flip * n_y
-        if hit.any():  # the X link at height py meets the segment at x = ax + (py - ay) (bx - ax) / (by - ay)
-            at = np.clip((ax + (py[hit] - ay) * (bx - ax) / (by - ay) - px[hit]) / dx, 0.0, 1.0)
-            near, far = at_x[0, r_lo:r_hi, c_lo:c_hi - 1], at_x[1, r_lo:r_hi, c_lo:c_hi - 1]
-            near[hit], far[hit] = np.minimum(near[hit], at), np.maximum(far[hit], at)
+        _add_crossings(hit, nx[:, r_lo:r_hi, c_lo:c_hi - 1], at_x[:, r_lo:r_hi, c_lo:c_hi - 1], (n_x, n_y),
+                       (px, py), (ax, ay), (bx, by), dx)
         # Y links: (r, c) to (r + 1, c)
         px, py, qx, qy = x[:-1, :], y[:-1, :], x[1:, :], y[1:, :]
         hit = (side[:-1, :] != side[1:, :]) & (_left(px, py, qx, qy, ax, ay) != _left(px, py, qx, qy, bx, by))
         fy[r_lo:r_hi - 1, c_lo:c_hi] |= hit
-        flip = -1.0 if n_y < 0.0 else 1.0
-        ny[0, r_lo:r_hi - 1, c_lo:c_hi][hit] += flip * n_y
-        ny[1, r_lo:r_hi - 1, c_lo:c_hi][hit] += flip * n_x
-        if hit.any():
-            at = np.clip((ay + (px[hit] - ax) * (by - ay) / (bx - ax) - py[hit]) / dy, 0.0, 1.0)
-            near, far = at_y[0, r_lo:r_hi - 1, c_lo:c_hi], at_y[1, r_lo:r_hi - 1, c_lo:c_hi]
-            near[hit], far[hit] = np.minimum(near[hit], at), np.maximum(far[hit], at)
+        _add_crossings(hit, ny[:, r_lo:r_hi - 1, c_lo:c_hi], at_y[:, r_lo:r_hi - 1, c_lo:c_hi], (n_y, n_x),
+                       (py, px), (ay, ax), (by, bx), dy)
     out = (fx, fy)
     if normals:
         out += (_unit(nx, fx), _unit(ny, fy))
@@ -153,6 +143,23 @@ def faces_crossed(xy, shape, spacing, origin=(0.0, 0.0), *, normals=False, cross
         at_y[:, ~fy] = 0.0
         out += (at_x, at_y)
     return out
+
+
+def _add_crossings(hit, normal, at, n, p, a, b, spacing):
+    """Add one segment's crossings of one family of links (X or Y) to that family's ``normal`` and ``at``.
+
+    Every argument is given along the links first, then across them: ``n`` the segment's unit normal, ``p``
+    the links' first nodes, ``a``, ``b`` the segment's ends (m); ``spacing`` the links' length (m).
+    ``normal`` (2, ...) sums the normal turned to point along the links; ``at`` (2, ...) keeps the crossing
+    nearest each end of a link, as its fraction from the first node.
+    """
+    flip = -1.0 if n[0] < 0.0 else 1.0
+    normal[0][hit] += flip * n[0]
+    normal[1][hit] += flip * n[1]
+    if hit.any():  # the link across at p[1] meets the segment at a[0] + (p[1] - a[1]) (b[0] - a[0]) / (b[1] - a[1])
+        here = np.clip((a[0] + (p[1][hit] - a[1]) * (b[0] - a[0]) / (b[1] - a[1]) - p[0][hit]) / spacing, 0.0, 1.0)
+        at[0][hit] = np.minimum(at[0][hit], here)
+        at[1][hit] = np.maximum(at[1][hit], here)
 
 
 def _unit(n, hit):
